@@ -1,0 +1,315 @@
+"""Reservoir core: weight initialisation, state-update kernels and the ridge readout.
+
+Everything here is plain arrays in, arrays out, so that the estimators in
+``sktactile.esn`` stay thin. Notation follows Lukoševičius (2012), "A practical guide
+to applying echo state networks":
+
+.. math::
+
+    \\tilde x(n) = \\tanh(W^{in} u(n) + W x(n-1) + b), \\qquad
+    x(n) = (1 - a) \\odot x(n-1) + a \\odot \\tilde x(n), \\qquad
+    y(n) = W^{out} [1; x(n); u(n)].
+
+Two kernel families compute the same recursion:
+
+* batched NumPy (one matrix product per time step for all sequences at once), used for
+  fitting and for large batches, where BLAS does the work;
+* Numba per-sequence loops (imported lazily, compiled on first use and cached), used for
+  small batches and for :meth:`ESNRegressor.stream`, where Python call overhead would
+  otherwise dominate. ``predict`` on one window and ``stream`` go through the very same
+  Numba functions, so they agree bit for bit.
+"""
+
+import functools
+import warnings
+
+import numpy as np
+import scipy.linalg
+from scipy.sparse.linalg import ArpackNoConvergence, eigs
+
+from sktactile.utils._threads import limit_blas_threads
+
+# Below this many sequences the per-sequence Numba kernels beat batched NumPy.
+_NUMBA_MAX_BATCH = 32
+# Time steps of state features accumulated before each Gram-matrix update.
+_CHUNK_ROWS = 65536
+
+
+# ----------------------------------------------------------------------------- weights
+def spectral_radius_of(W):
+    """Largest absolute eigenvalue of a square matrix."""
+    n = W.shape[0]
+    if n <= 1500:
+        return float(np.max(np.abs(np.linalg.eigvals(W))))
+    try:
+        vals = eigs(W, k=1, which="LM", return_eigenvectors=False, maxiter=10 * n)
+    except ArpackNoConvergence:  # pragma: no cover - dense fallback
+        vals = np.linalg.eigvals(W)
+    return float(np.max(np.abs(vals)))
+
+
+def init_reservoir(n_reservoir, connectivity, spectral_radius, rng, max_draws=20):
+    """Sparse random recurrent matrix rescaled to a spectral radius.
+
+    ``round(connectivity * n_reservoir**2)`` entries (at least one) are drawn uniformly
+    in ``[-1, 1]`` at random positions. A draw whose spectral radius is zero (a nilpotent
+    matrix, possible for tiny sparse reservoirs) is redrawn.
+    """
+    n = n_reservoir
+    n_nonzero = max(1, int(round(connectivity * n * n)))
+    for _ in range(max_draws):
+        W = np.zeros((n, n))
+        flat = rng.choice(n * n, size=n_nonzero, replace=False)
+        W.flat[flat] = rng.uniform(-1.0, 1.0, size=n_nonzero)
+        rho = spectral_radius_of(W)
+        if rho > 1e-12:
+            return W * (spectral_radius / rho)
+    raise ValueError(
+        f"Could not draw a reservoir with non-zero spectral radius for n_reservoir={n} and "
+        f"connectivity={connectivity} in {max_draws} draws; increase connectivity or "
+        "n_reservoir."
+    )
+
+
+def unit_leak_rates(n_reservoir, leak_rate, time_constants):
+    """Per-unit leaking rates.
+
+    Without ``time_constants`` every unit leaks at ``leak_rate``. With ``g`` relative time
+    constants the units are split into ``g`` contiguous groups of (nearly) equal size and
+    group ``k`` leaks at ``leak_rate * time_constants[k]``.
+    """
+    if time_constants is None:
+        return np.full(n_reservoir, float(leak_rate))
+    tc = np.asarray(time_constants, dtype=float)
+    groups = np.array_split(np.arange(n_reservoir), tc.size)
+    leak = np.empty(n_reservoir)
+    for k, idx in enumerate(groups):
+        leak[idx] = leak_rate * tc[k]
+    return leak
+
+
+def input_scaling_vector(input_scaling, n_features):
+    """Per-input-channel scaling from a scalar, per-channel or per-group specification.
+
+    ``g`` values for ``n_features`` channels (``g`` dividing ``n_features``) scale
+    ``g`` contiguous equal groups of channels.
+    """
+    s = np.atleast_1d(np.asarray(input_scaling, dtype=float)).ravel()
+    if s.size == 1:
+        return np.full(n_features, s[0])
+    if s.size == n_features:
+        return s.copy()
+    if n_features % s.size == 0:
+        return np.repeat(s, n_features // s.size)
+    raise ValueError(
+        f"input_scaling has {s.size} values for {n_features} input channels: give one value, "
+        f"one per channel ({n_features}), or one per group of channels with the number of "
+        f"groups dividing {n_features}."
+    )
+
+
+# ----------------------------------------------------------------------------- numpy kernels
+def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, out=None):
+    """Teacher-forced states for a batch of input sequences.
+
+    Parameters
+    ----------
+    U : ndarray of shape (n_sequences, n_steps, n_features)
+    W, W_in, b, leak : reservoir weights (N, N), (N, C), (N,), (N,).
+    x0 : ndarray of shape (n_sequences, N), default=None
+        Initial states (zeros when None).
+    noise : float
+        Amplitude of uniform noise added to each state update (training only).
+    rng : numpy.random.RandomState
+        Source of the noise.
+    out : ndarray of shape (n_sequences, n_steps, N), default=None
+        Where to write the states.
+
+    Returns
+    -------
+    states : ndarray of shape (n_sequences, n_steps, N)
+    """
+    n, T, _ = U.shape
+    N = W.shape[0]
+    if out is None:
+        out = np.empty((n, T, N))
+    drive = U @ W_in.T
+    drive += b
+    x = np.zeros((n, N)) if x0 is None else np.array(x0, dtype=float)
+    WT = np.ascontiguousarray(W.T)
+    keep = 1.0 - leak
+    with limit_blas_threads(1):
+        for t in range(T):
+            pre = drive[:, t]
+            pre += x @ WT
+            np.tanh(pre, out=pre)
+            if noise > 0:
+                pre += rng.uniform(-noise, noise, size=pre.shape)
+            x = keep * x + leak * pre
+            out[:, t] = x
+    return out
+
+
+def rollout_numpy(x, u, W, W_in, b, leak, W_out, horizon, skip):
+    """Open-loop rollout of ``horizon`` steps for a batch of primed states.
+
+    ``x`` (n, N) are the states after the last primer input ``u`` (n, C). Each step reads
+    out ``y = W_out [1; x; u]`` and feeds ``y`` back as the next input.
+    Returns ``(n, horizon, C)``.
+    """
+    n, N = x.shape
+    C = W_in.shape[1]
+    out = np.empty((n, horizon, C))
+    b_out = W_out[0]
+    Wo_x = np.ascontiguousarray(W_out[1 : 1 + N])
+    Wo_u = np.ascontiguousarray(W_out[1 + N :]) if skip else None
+    WT = np.ascontiguousarray(W.T)
+    W_inT = np.ascontiguousarray(W_in.T)
+    keep = 1.0 - leak
+    x = np.array(x, dtype=float)
+    u = np.array(u, dtype=float)
+    with limit_blas_threads(1):
+        for h in range(horizon):
+            y = x @ Wo_x
+            if skip:
+                y += u @ Wo_u
+            y += b_out
+            out[:, h] = y
+            if h + 1 < horizon:
+                pre = y @ W_inT
+                pre += x @ WT
+                pre += b
+                np.tanh(pre, out=pre)
+                x = keep * x + leak * pre
+                u = y
+    return out
+
+
+# ----------------------------------------------------------------------------- numba kernels
+@functools.cache
+def numba_kernels():
+    """Compile (once, cached on disk) and return the Numba kernels, or None without Numba."""
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a core dependency
+        return None
+
+    jit = numba.njit(cache=True, fastmath=True, nogil=True)
+
+    @jit
+    def advance(x, u, W, W_in, b, leak, x_new):
+        N = x.shape[0]
+        C = u.shape[0]
+        for i in range(N):
+            s = b[i]
+            for j in range(C):
+                s += W_in[i, j] * u[j]
+            for j in range(N):
+                s += W[i, j] * x[j]
+            x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * np.tanh(s)
+
+    @jit
+    def readout(x, u, W_outT, skip, y):
+        K, _ = W_outT.shape
+        N = x.shape[0]
+        C = u.shape[0]
+        for k in range(K):
+            s = W_outT[k, 0]
+            for j in range(N):
+                s += W_outT[k, 1 + j] * x[j]
+            if skip:
+                for j in range(C):
+                    s += W_outT[k, 1 + N + j] * u[j]
+            y[k] = s
+
+    @jit
+    def prime(U, x, W, W_in, b, leak):
+        """Advance state x in place through the inputs U (T, C)."""
+        tmp = np.empty_like(x)
+        for t in range(U.shape[0]):
+            advance(x, U[t], W, W_in, b, leak, tmp)
+            x[:] = tmp
+
+    @jit
+    def rollout(x0, u0, W, W_in, b, leak, W_outT, skip, out):
+        """Roll out out.shape[0] steps from state x0 after input u0 (both left untouched)."""
+        H = out.shape[0]
+        x = x0.copy()
+        u = u0.copy()
+        tmp = np.empty_like(x)
+        for h in range(H):
+            readout(x, u, W_outT, skip, out[h])
+            if h + 1 < H:
+                advance(x, out[h], W, W_in, b, leak, tmp)
+                x[:] = tmp
+                u[:] = out[h]
+
+    @jit
+    def forecast_batch(U, W, W_in, b, leak, W_outT, skip, out):
+        """Prime on each U[i] (T, C) from a zero state and roll out out.shape[1] steps."""
+        N = W.shape[0]
+        for i in range(U.shape[0]):
+            x = np.zeros(N)
+            prime(U[i], x, W, W_in, b, leak)
+            rollout(x, U[i, U.shape[1] - 1], W, W_in, b, leak, W_outT, skip, out[i])
+
+    @jit
+    def regress_batch(U, W, W_in, b, leak, W_outT, skip, out):
+        """Teacher-forced readout at every step of each U[i] (T, C) -> out[i] (T, K)."""
+        N = W.shape[0]
+        tmp = np.empty(N)
+        for i in range(U.shape[0]):
+            x = np.zeros(N)
+            for t in range(U.shape[1]):
+                advance(x, U[i, t], W, W_in, b, leak, tmp)
+                x[:] = tmp
+                readout(x, U[i, t], W_outT, skip, out[i, t])
+
+    return {
+        "advance": advance,
+        "readout": readout,
+        "prime": prime,
+        "rollout": rollout,
+        "forecast_batch": forecast_batch,
+        "regress_batch": regress_batch,
+    }
+
+
+# ----------------------------------------------------------------------------- readout
+def ridge_solve(G, ZtY, alpha, n_unpenalized=1):
+    """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
+
+    ``G = Z^T Z`` is the Gram matrix of the features ``Z = [1, x, u]``; ``P`` is the
+    identity except for the first ``n_unpenalized`` entries (the bias is not penalised).
+    Features are equilibrated (Jacobi scaling) and the system solved by Cholesky through
+    :func:`scipy.linalg.solve`; when LAPACK reports the matrix singular or
+    ill-conditioned, the minimum-norm least-squares solution (:func:`scipy.linalg.lstsq`,
+    SVD based) is used instead.
+    """
+    D = G.shape[0]
+    A = G.copy()
+    pen = np.full(D, float(alpha))
+    pen[:n_unpenalized] = 0.0
+    A[np.diag_indices(D)] += pen
+    d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
+    A_s = A / d[:, None] / d[None, :]
+    B_s = ZtY / d[:, None]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+            W_s = scipy.linalg.solve(A_s, B_s, assume_a="pos", check_finite=False)
+    except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
+        W_s = scipy.linalg.lstsq(A_s, B_s, check_finite=False, lapack_driver="gelsd")[0]
+    return W_s / d[:, None]
+
+
+def accumulate_gram(features, targets, G=None, ZtY=None):
+    """Add ``features^T features`` and ``features^T targets`` to running sums."""
+    with limit_blas_threads(None):
+        g = features.T @ features
+        zy = features.T @ targets
+    if G is None:
+        return g, zy
+    G += g
+    ZtY += zy
+    return G, ZtY

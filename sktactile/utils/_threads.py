@@ -1,0 +1,23 @@
+"""Thread control for small, latency-bound matrix products."""
+
+import contextlib
+
+from threadpoolctl import threadpool_limits
+
+
+@contextlib.contextmanager
+def limit_blas_threads(n_threads=1):
+    """Limit BLAS threads inside a block.
+
+    The reservoir update multiplies small matrices step after step; there, extra
+    BLAS threads cost more in synchronisation than they save (measured 5-7x slower
+    with two threads than with one on a 2-core machine). The library wraps its hot
+    loops in this context so that users need not set environment variables.
+
+    Parameters
+    ----------
+    n_threads : int, default=1
+        Threads allowed to the BLAS library inside the block.
+    """
+    with threadpool_limits(limits=n_threads, user_api="blas"):
+        yield

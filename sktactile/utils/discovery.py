@@ -1,0 +1,51 @@
+"""Discovery of the public estimators of sktactile (like ``sklearn.utils.all_estimators``)."""
+
+import importlib
+import inspect
+
+from sklearn.base import BaseEstimator
+
+# Public subpackages that may define estimators.  Kept explicit so that discovery does not
+# import optional heavy modules (mujoco, matplotlib) as a side effect.
+_ESTIMATOR_MODULES = [
+    "sktactile.esn",
+    "sktactile.fusion",
+    "sktactile.preprocessing",
+    "sktactile.model_selection",
+    "sktactile.experiments.baselines",
+]
+
+
+def all_estimators():
+    """List the public estimators defined in sktactile.
+
+    Returns
+    -------
+    estimators : list of (str, type)
+        ``(name, class)`` pairs, sorted by name, of every public class deriving from
+        :class:`sklearn.base.BaseEstimator` exported in a subpackage's ``__all__``.
+
+    Examples
+    --------
+    >>> from sktactile.utils import all_estimators
+    >>> "ESNRegressor" in dict(all_estimators())
+    True
+    """
+    found = {}
+    for modname in _ESTIMATOR_MODULES:
+        try:
+            module = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:
+            if exc.name is not None and exc.name.startswith("sktactile"):
+                continue  # subpackage not there (yet)
+            raise
+        for name in getattr(module, "__all__", []):
+            obj = getattr(module, name)
+            if (
+                inspect.isclass(obj)
+                and issubclass(obj, BaseEstimator)
+                and not inspect.isabstract(obj)
+                and not name.startswith("_")
+            ):
+                found[name] = obj
+    return sorted(found.items())
