@@ -160,7 +160,7 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     >>> signal = np.c_[np.sin(t), np.cos(0.5 * t)]
     >>> windows = np.stack([signal[i : i + 200] for i in range(0, 1700, 50)])
     >>> primers, futures = windows[:, :150], windows[:, 150:]
-    >>> esn = ESNRegressor(n_reservoir=50, horizon=50, random_state=0)
+    >>> esn = ESNRegressor(n_reservoir=50, n_warmup=10, horizon=50, random_state=0)
     >>> esn.fit(primers, futures).predict(primers).shape
     (34, 50, 2)
     >>> bool(esn.score(primers, futures) > 0.99)
@@ -420,23 +420,18 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
 
     def _forecast(self, U, horizon):
         W, W_in, b, leak = self._weights()
+        F, f = R.closed_loop_matrix(W, W_in, b, self.readout_, self.skip_connections)
         n = U.shape[0]
         kernels = R.numba_kernels()
         if kernels is not None and n <= R._NUMBA_MAX_BATCH:
             out = np.empty((n, horizon, U.shape[2]))
-            kernels["forecast_batch"](
-                U, W, W_in, b, leak, np.ascontiguousarray(self._readout_2d().T),
-                self.skip_connections, out,
-            )
+            kernels["forecast_batch"](U, W, W_in, b, leak, F, f, out)
             return out
         out = np.empty((n, horizon, U.shape[2]))
-        per_chunk = max(1, R._CHUNK_ROWS // U.shape[1])
-        for s in range(0, n, per_chunk):
-            Uc = U[s : s + per_chunk]
-            x = R.run_states_numpy(Uc[:, :, :], W, W_in, b, leak)[:, -1]
-            out[s : s + per_chunk] = R.rollout_numpy(
-                x, Uc[:, -1], W, W_in, b, leak, self.readout_, horizon, self.skip_connections
-            )
+        for s in range(0, n, R._BATCH):
+            Uc = U[s : s + R._BATCH]
+            x = R.run_states_numpy(Uc, W, W_in, b, leak, last_only=True)
+            out[s : s + R._BATCH] = R.rollout_numpy(x, Uc[:, -1], F, f, leak, horizon)
         return out
 
     def _regress(self, U):
@@ -543,6 +538,11 @@ class ESNStream:
         self._readout = estimator._readout_2d()
         self._W_outT = np.ascontiguousarray(self._readout.T)
         self._skip = bool(estimator.skip_connections)
+        if estimator.horizon is not None:
+            self._F, self._f = R.closed_loop_matrix(
+                self._W, self._W_in, self._b, self._readout, self._skip
+            )
+        self._skip = bool(estimator.skip_connections)
         self._center = estimator.center_
         self._scale = estimator.scale_
         self._n_features = estimator.n_features_in_
@@ -602,12 +602,9 @@ class ESNStream:
             return y[0] if self._y_1d else y
         out = np.empty((self.horizon, self._n_features))
         if kernels is not None:
-            kernels["rollout"](
-                self._x, u, self._W, self._W_in, self._b, self._leak, self._W_outT, self._skip, out
-            )
+            kernels["rollout"](self._x, u, self._F, self._f, self._leak, out)
         else:  # pragma: no cover
             out = R.rollout_numpy(
-                self._x[None], u[None], self._W, self._W_in, self._b, self._leak,
-                self._readout, self.horizon, self._skip,
+                self._x[None], u[None], self._F, self._f, self._leak, self.horizon
             )[0]
         return out * self._scale + self._center

@@ -33,6 +33,9 @@ from sktactile.utils._threads import limit_blas_threads
 _NUMBA_MAX_BATCH = 32
 # Time steps of state features accumulated before each Gram-matrix update.
 _CHUNK_ROWS = 65536
+# Sequences primed and rolled out together by the batched NumPy kernels (keeps the
+# rollout buffers in cache; measured best between 250 and 500).
+_BATCH = 256
 
 
 # ----------------------------------------------------------------------------- weights
@@ -109,7 +112,7 @@ def input_scaling_vector(input_scaling, n_features):
 
 
 # ----------------------------------------------------------------------------- numpy kernels
-def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, out=None):
+def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_only=False):
     """Teacher-forced states for a batch of input sequences.
 
     Parameters
@@ -122,67 +125,98 @@ def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, out=None
         Amplitude of uniform noise added to each state update (training only).
     rng : numpy.random.RandomState
         Source of the noise.
-    out : ndarray of shape (n_sequences, n_steps, N), default=None
-        Where to write the states.
+    last_only : bool
+        Return only the final states ``(n_sequences, N)``.
 
     Returns
     -------
-    states : ndarray of shape (n_sequences, n_steps, N)
+    states : ndarray of shape (n_sequences, n_steps, N), or (n_sequences, N)
     """
     n, T, _ = U.shape
     N = W.shape[0]
-    if out is None:
-        out = np.empty((n, T, N))
-    drive = U @ W_in.T
-    drive += b
-    x = np.zeros((n, N)) if x0 is None else np.array(x0, dtype=float)
-    WT = np.ascontiguousarray(W.T)
-    keep = 1.0 - leak
     with limit_blas_threads(1):
+        # time-major drive W_in u(t) + b for all steps in one product
+        drive = np.ascontiguousarray(U.transpose(1, 0, 2)) @ W_in.T
+        drive += b
+        x = np.zeros((n, N)) if x0 is None else np.array(x0, dtype=float)
+        states = None if last_only else np.empty((T, n, N))
+        WT = np.ascontiguousarray(W.T)
+        keep = 1.0 - leak
+        pre = np.empty((n, N))
         for t in range(T):
-            pre = drive[:, t]
-            pre += x @ WT
+            np.matmul(x, WT, out=pre)
+            pre += drive[t]
             np.tanh(pre, out=pre)
             if noise > 0:
                 pre += rng.uniform(-noise, noise, size=pre.shape)
-            x = keep * x + leak * pre
-            out[:, t] = x
-    return out
+            pre *= leak
+            x *= keep
+            x += pre
+            if states is not None:
+                states[t] = x
+    return x if last_only else states.transpose(1, 0, 2)
 
 
-def rollout_numpy(x, u, W, W_in, b, leak, W_out, horizon, skip):
+def closed_loop_matrix(W, W_in, b, readout, skip):
+    """Fold readout and reservoir into one map for the open-loop rollout.
+
+    With the rollout state ``s = [x; u]`` (state and last input), one product
+    ``s @ F + f`` gives both the readout ``y = W_out [1; x; u]`` and the next
+    pre-activation ``b + W_in y + W x``:
+
+    ``F = [[Wo_x, W^T + Wo_x W_in^T], [Wo_u, Wo_u W_in^T]]``, ``f = [b_o, b + W_in b_o]``.
+
+    Returns ``F`` of shape (N + C, C + N) and ``f`` of shape (C + N,).
+    """
+    N, C = W_in.shape
+    b_o = readout[0]
+    Wo_x = readout[1 : 1 + N]
+    Wo_u = readout[1 + N :] if skip else np.zeros((C, readout.shape[1]))
+    F = np.empty((N + C, C + N))
+    F[:N, :C] = Wo_x
+    F[:N, C:] = W.T + Wo_x @ W_in.T
+    F[N:, :C] = Wo_u
+    F[N:, C:] = Wo_u @ W_in.T
+    f = np.concatenate([b_o, b + W_in @ b_o])
+    return F, f
+
+
+def rollout_numpy(x, u, F, f, leak, horizon):
     """Open-loop rollout of ``horizon`` steps for a batch of primed states.
 
-    ``x`` (n, N) are the states after the last primer input ``u`` (n, C). Each step reads
-    out ``y = W_out [1; x; u]`` and feeds ``y`` back as the next input.
-    Returns ``(n, horizon, C)``.
+    ``x`` (n, N) are the states after the last primer input ``u`` (n, C); ``F, f`` come
+    from :func:`closed_loop_matrix`. Each step reads out ``y`` and feeds it back as the
+    next input. Returns ``(n, horizon, C)``.
+
+    The rollout state ``S = [x, u, 1]`` is one buffer, so each step is two BLAS products
+    (readout straight into the output, pre-activations into a contiguous buffer) and
+    four in-place element-wise passes.
     """
     n, N = x.shape
-    C = W_in.shape[1]
-    out = np.empty((n, horizon, C))
-    b_out = W_out[0]
-    Wo_x = np.ascontiguousarray(W_out[1 : 1 + N])
-    Wo_u = np.ascontiguousarray(W_out[1 + N :]) if skip else None
-    WT = np.ascontiguousarray(W.T)
-    W_inT = np.ascontiguousarray(W_in.T)
+    C = u.shape[1]
+    out = np.empty((horizon, n, C))
+    Fb = np.vstack([F, f])
+    Fy = np.ascontiguousarray(Fb[:, :C])
+    Fp = np.ascontiguousarray(Fb[:, C:])
+    S = np.empty((n, N + C + 1))
+    S[:, :N] = x
+    S[:, N : N + C] = u
+    S[:, -1] = 1.0
+    xs, us = S[:, :N], S[:, N : N + C]
+    pre = np.empty((n, N))
     keep = 1.0 - leak
-    x = np.array(x, dtype=float)
-    u = np.array(u, dtype=float)
     with limit_blas_threads(1):
         for h in range(horizon):
-            y = x @ Wo_x
-            if skip:
-                y += u @ Wo_u
-            y += b_out
-            out[:, h] = y
+            y = out[h]
+            np.matmul(S, Fy, out=y)
             if h + 1 < horizon:
-                pre = y @ W_inT
-                pre += x @ WT
-                pre += b
+                np.matmul(S, Fp, out=pre)
+                us[...] = y
                 np.tanh(pre, out=pre)
-                x = keep * x + leak * pre
-                u = y
-    return out
+                pre *= leak
+                xs *= keep
+                xs += pre
+    return out.transpose(1, 0, 2)
 
 
 # ----------------------------------------------------------------------------- numba kernels
@@ -197,6 +231,14 @@ def numba_kernels():
     jit = numba.njit(cache=True, fastmath=True, nogil=True)
 
     @jit
+    def tanh(v):
+        # libm's tanh is not vectorised and costs ~25 ns; through expm1 it is ~4x faster,
+        # accurate to a few ulp, and exact at saturation (|v| >= 20 gives +-1.0).
+        v = min(max(v, -20.0), 20.0)
+        e = np.expm1(2.0 * v)
+        return e / (e + 2.0)
+
+    @jit
     def advance(x, u, W, W_in, b, leak, x_new):
         N = x.shape[0]
         C = u.shape[0]
@@ -206,7 +248,7 @@ def numba_kernels():
                 s += W_in[i, j] * u[j]
             for j in range(N):
                 s += W[i, j] * x[j]
-            x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * np.tanh(s)
+            x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * tanh(s)
 
     @jit
     def readout(x, u, W_outT, skip, y):
@@ -231,27 +273,38 @@ def numba_kernels():
             x[:] = tmp
 
     @jit
-    def rollout(x0, u0, W, W_in, b, leak, W_outT, skip, out):
-        """Roll out out.shape[0] steps from state x0 after input u0 (both left untouched)."""
-        H = out.shape[0]
-        x = x0.copy()
-        u = u0.copy()
-        tmp = np.empty_like(x)
+    def rollout(x0, u0, FT, f, leak, out):
+        """Roll out out.shape[0] steps from state x0 after input u0 (both left untouched).
+
+        FT, f: the closed-loop map of closed_loop_matrix; s = [x; u] -> [y; pre].
+        """
+        H, C = out.shape
+        N = x0.shape[0]
+        M = C + N
+        s = np.empty(N + C)
+        s[:N] = x0
+        s[N:] = u0
+        acc = np.empty(M)
         for h in range(H):
-            readout(x, u, W_outT, skip, out[h])
+            acc[:] = f
+            for j in range(N + C):
+                sj = s[j]
+                for i in range(M):
+                    acc[i] += FT[j, i] * sj
+            out[h, :] = acc[:C]
             if h + 1 < H:
-                advance(x, out[h], W, W_in, b, leak, tmp)
-                x[:] = tmp
-                u[:] = out[h]
+                for i in range(N):
+                    s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(acc[C + i])
+                s[N:] = acc[:C]
 
     @jit
-    def forecast_batch(U, W, W_in, b, leak, W_outT, skip, out):
+    def forecast_batch(U, W, W_in, b, leak, FT, f, out):
         """Prime on each U[i] (T, C) from a zero state and roll out out.shape[1] steps."""
         N = W.shape[0]
         for i in range(U.shape[0]):
             x = np.zeros(N)
             prime(U[i], x, W, W_in, b, leak)
-            rollout(x, U[i, U.shape[1] - 1], W, W_in, b, leak, W_outT, skip, out[i])
+            rollout(x, U[i, U.shape[1] - 1], FT, f, leak, out[i])
 
     @jit
     def regress_batch(U, W, W_in, b, leak, W_outT, skip, out):

@@ -8,6 +8,25 @@ a written reason.  ``tests/test_common.py`` reads these tables.
 # Estimator name -> callable returning a list of instances to check.
 # Estimators absent from this table are checked with their default parameters.
 INIT_PARAMS = {
+    # A search needs an estimator and a space; a tiny Ridge search keeps the checks fast.
+    "PSOSearchCV": lambda: [
+        __import__("sktactile.model_selection", fromlist=["PSOSearchCV"]).PSOSearchCV(
+            __import__("sklearn.linear_model", fromlist=["Ridge"]).Ridge(),
+            {"alpha": (1e-3, 1e3, "log")},
+            n_particles=3,
+            n_iter=2,
+            cv=2,
+            error_score="raise",
+            random_state=0,
+        )
+    ],
+    # sample_rate is required (no default); 30 Hz with 0.1 s windows gives 3-sample windows
+    # that fit the checks' tiny "clips"; flatten=True gives the 2-D output the checks expect.
+    "MelSpectrogram": lambda: [
+        __import__("sktactile.preprocessing", fromlist=["MelSpectrogram"]).MelSpectrogram(
+            sample_rate=30, window_length=0.1, n_mels=1, flatten=True
+        )
+    ],
     # The default layout fixes the input width at 1050 taxels; the checks feed 1-10 features,
     # so the sectioner builds a one-section strip layout of whatever width it is fitted on.
     "TekscanSectioner": lambda: [
@@ -24,7 +43,31 @@ _ORDER_DEPENDENT = (
 )
 
 # Estimator name -> {check name: reason}
+_MEL_TWO_SAMPLES = (
+    "the check fits on 'clips' of 2 samples; a Mel band needs a window of at least 3 samples "
+    "to hold a spectral bin inside it (librosa warns on empty filters), and a clip shorter "
+    "than one window is rejected by design"
+)
+
 EXPECTED_FAILED_CHECKS = {
+    "PSOSearchCV": {
+        # as declared for GridSearchCV / RandomizedSearchCV in scikit-learn itself
+        "check_supervised_y_2d": (
+            "the DataConversionWarning is raised by the sub-estimator's fit inside the "
+            "cross-validation loop and not re-emitted by the search (as in GridSearchCV)"
+        ),
+    },
+    "MelSpectrogram": {
+        name: _MEL_TWO_SAMPLES
+        for name in (
+            "check_estimators_overwrite_params",
+            "check_estimators_fit_returns_self",
+            "check_readonly_memmap_input",
+            "check_fit_idempotent",
+            "check_fit_check_is_fitted",
+            "check_n_features_in",
+        )
+    },
     "ESNRegressor": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,

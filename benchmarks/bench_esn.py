@@ -1,0 +1,197 @@
+"""ESNRegressor speed and accuracy, against reservoirpy 0.4.2 and a naive NumPy loop.
+
+Run: ``python benchmarks/bench_esn.py`` (``--quick`` times reservoirpy on 400 windows and
+extrapolates to 4000; ``--skip-reservoirpy`` if it is not installed:
+``pip install -e ".[benchmark]"``).
+
+Figures printed:
+
+1. 4000 windows of 39 quasi-periodic channels at 100 Hz, ``n_reservoir=30``,
+   ``connectivity=0.1``: 150-step primer + 300-step open-loop forecast. Seconds for all
+   windows with sktactile's ``predict``, a naive batched NumPy loop and reservoirpy
+   (reset, run the primer, then ``step`` 299 times per window); ratios.
+2. Latency: one window ``(1, 150, 39)`` through ``predict``; one ``stream().update``
+   with a 300-step forecast (medians).
+3. Mackey-Glass (tau=17, 500 units, leak 0.5, spectral radius 0.99, input scaling 0.5,
+   connectivity 0.1, alpha 1e-8, warm-up 100, 10,000 training steps, 500 generated):
+   NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds.
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from sktactile.datasets._synthetic import make_mackey_glass, make_quasi_periodic
+from sktactile.esn import ESNRegressor
+
+
+def windows_from(trials, n_primer, horizon, stride):
+    X, y = [], []
+    for tr in trials:
+        for s in range(0, tr.shape[0] - n_primer - horizon + 1, stride):
+            X.append(tr[s : s + n_primer])
+            y.append(tr[s + n_primer : s + n_primer + horizon])
+    return np.asarray(X), np.asarray(y)
+
+
+def naive_numpy_forecast(esn, X, horizon):
+    """The straightforward batched loop: one step at a time for all windows, no tricks."""
+    U = (X - esn.center_) / esn.scale_
+    W, W_in, b, a = esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_
+    Wout = esn.readout_
+    x = np.zeros((U.shape[0], W.shape[0]))
+    for t in range(U.shape[1]):
+        x = (1 - a) * x + a * np.tanh(U[:, t] @ W_in.T + x @ W.T + b)
+    u = U[:, -1]
+    out = []
+    for _ in range(horizon):
+        y = np.hstack([np.ones((x.shape[0], 1)), x, u]) @ Wout
+        out.append(y)
+        x = (1 - a) * x + a * np.tanh(y @ W_in.T + x @ W.T + b)
+        u = y
+    return np.stack(out, axis=1) * esn.scale_ + esn.center_
+
+
+def reservoirpy_forecast(model, X, horizon):
+    out = np.empty((X.shape[0], horizon, X.shape[2]))
+    for i in range(X.shape[0]):
+        model.reset()
+        y = model.run(X[i])[-1]
+        out[i, 0] = y
+        for h in range(1, horizon):
+            y = model.step(y)
+            out[i, h] = y
+    return out
+
+
+def median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--skip-reservoirpy", action="store_true")
+    args = parser.parse_args()
+    rpy = None
+    if not args.skip_reservoirpy:
+        from reservoirpy.nodes import Reservoir, Ridge
+
+        rpy = (Reservoir, Ridge)
+
+    # ---------------------------------------------------------------- 1. throughput
+    n_primer, horizon, n_windows = 150, 300, 4000
+    trials = make_quasi_periodic(10, 6200, random_state=0)
+    X_all, y_all = windows_from(trials, n_primer, horizon, stride=14)
+    X, y = X_all[:n_windows], y_all[:n_windows]
+    assert X.shape == (n_windows, n_primer, 39), X.shape
+    esn = ESNRegressor(
+        30,
+        connectivity=0.1,
+        spectral_radius=0.9,
+        leak_rate=0.5,
+        input_scaling=0.3,
+        alpha=1e-4,
+        n_warmup=20,
+        horizon=horizon,
+        random_state=0,
+    ).fit(X[:2000], y[:2000])
+    esn.predict(X[:2])  # compile the kernels once
+    esn.predict(X[:64])
+    t_sk = median_time(lambda: esn.predict(X), 3)
+    t_naive = median_time(lambda: naive_numpy_forecast(esn, X, horizon), 3)
+    np.testing.assert_allclose(
+        esn.predict(X[:100]), naive_numpy_forecast(esn, X[:100], horizon), rtol=1e-7, atol=1e-7
+    )
+    flops = 2 * n_windows * (n_primer * 30 * 69 + horizon * (30 * 69 + 70 * 39))
+    print(
+        "== 1. 4000 windows, 150-step primer + 300-step open-loop forecast, 39 channels, "
+        "30 units =="
+    )
+    print(f"sktactile ESNRegressor.predict : {t_sk:8.3f} s  ({flops / t_sk / 1e9:.1f} GFLOP/s)")
+    print(f"naive batched numpy loop       : {t_naive:8.3f} s  (ratio {t_naive / t_sk:.1f}x)")
+    if rpy is not None:
+        Reservoir, Ridge = rpy
+        model = Reservoir(
+            30, lr=0.5, sr=0.9, input_scaling=0.3, rc_connectivity=0.1, seed=0
+        ) >> Ridge(ridge=1e-4)
+        model.fit(X[:200, :-1], X[:200, 1:], warmup=20)
+        n_rpy = 400 if args.quick else n_windows
+        t0 = time.perf_counter()
+        reservoirpy_forecast(model, X[:n_rpy], horizon)
+        t_rpy = (time.perf_counter() - t0) * n_windows / n_rpy
+        note = f" (timed on {n_rpy}, scaled)" if n_rpy != n_windows else ""
+        print(
+            f"reservoirpy 0.4.2 step loop    : {t_rpy:8.3f} s{note}  "
+            f"(ratio {t_rpy / t_sk:.1f}x, goal >= 30x)"
+        )
+        print(f"reservoirpy per window         : {t_rpy / n_windows * 1e3:8.3f} ms")
+
+    # ---------------------------------------------------------------- 2. latency
+    one = X[:1]
+    t_one = median_time(lambda: esn.predict(one), 300)
+    stream = esn.stream()
+    for frame in X[0]:
+        stream.update(frame)
+    frames = X[1]
+    times = []
+    for frame in frames:
+        t0 = time.perf_counter()
+        stream.update(frame)
+        times.append(time.perf_counter() - t0)
+    t_stream = float(np.median(times))
+    print("\n== 2. latency (medians) ==")
+    print(
+        f"predict, one window (1, 150, 39) -> (1, 300, 39) : {t_one * 1e3:6.3f} ms (goal <= 1 ms)"
+    )
+    print(
+        f"stream().update(frame), 300-step forecast      : {t_stream * 1e3:6.3f} ms "
+        "(goal <= 0.5 ms)"
+    )
+
+    # ---------------------------------------------------------------- 3. Mackey-Glass
+    series = make_mackey_glass(10_500, n_discard=200)
+    train, test = series[:10_000], series[10_000:10_500]
+    std = float(series.std())
+    ours, theirs = [], []
+    for seed in range(5):
+        mg = ESNRegressor(
+            500,
+            leak_rate=0.5,
+            spectral_radius=0.99,
+            input_scaling=0.5,
+            connectivity=0.1,
+            alpha=1e-8,
+            n_warmup=100,
+            horizon=500,
+            random_state=seed,
+        ).fit(train)
+        pred = mg.predict(train)
+        ours.append(np.sqrt(np.mean((pred[:84] - test[:84]) ** 2)) / std)
+        if rpy is not None:
+            Reservoir, Ridge = rpy
+            model = Reservoir(
+                500, lr=0.5, sr=0.99, input_scaling=0.5, rc_connectivity=0.1, seed=seed
+            ) >> Ridge(ridge=1e-8)
+            model.fit(train[:-1], train[1:], warmup=100)
+            gen = reservoirpy_forecast(model, train[None], 500)[0]
+            theirs.append(np.sqrt(np.mean((gen[:84] - test[:84]) ** 2)) / std)
+    print("\n== 3. Mackey-Glass, NRMSE over 84 generated steps, median of 5 seeds ==")
+    print(
+        f"sktactile   : {np.median(ours):.3e}  per seed {np.round(ours, 6).tolist()} (goal <= 7e-4)"
+    )
+    if theirs:
+        print(
+            f"reservoirpy : {np.median(theirs):.3e}  per seed {np.round(theirs, 6).tolist()} "
+            f"(ratio {np.median(theirs) / np.median(ours):.2f}x)"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,14 @@
+"""Preprocessing: Tekscan layout and sectioner, Mel spectrogram, windows and splits."""
+
+from sktactile.preprocessing._mel import MelSpectrogram
+from sktactile.preprocessing._tekscan import TekscanLayout, TekscanSectioner
+from sktactile.preprocessing._windows import make_windows, train_test_split_trials, window_starts
+
+__all__ = [
+    "MelSpectrogram",
+    "TekscanLayout",
+    "TekscanSectioner",
+    "make_windows",
+    "train_test_split_trials",
+    "window_starts",
+]

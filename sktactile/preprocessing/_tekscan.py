@@ -1,0 +1,866 @@
+"""Tekscan tactile skin: taxel layout and per-section centre of pressure / force."""
+
+import numbers
+
+import numpy as np
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_array, check_is_fitted, validate_data
+
+ALLEGRO_SECTION_NAMES = (
+    "palm",
+    "index_proximal",
+    "index_medial",
+    "index_distal",
+    "middle_proximal",
+    "middle_medial",
+    "middle_distal",
+    "ring_proximal",
+    "ring_medial",
+    "ring_distal",
+    "thumb_proximal",
+    "thumb_medial",
+    "thumb_distal",
+)
+
+# (rows along y, cols along x) of each section of the default Allegro layout.
+_ALLEGRO_SHAPES = (
+    (24, 20),  # palm: 110.4 mm (wrist -> finger bases) x 92 mm (thumb side -> little side)
+    (11, 6),
+    (8, 6),
+    (5, 6),  # index: 50.6, 36.8, 23 mm long, 27.6 mm wide
+    (11, 6),
+    (8, 6),
+    (5, 6),  # middle
+    (11, 6),
+    (8, 6),
+    (5, 6),  # ring
+    (10, 6),
+    (8, 6),
+    (5, 6),  # thumb: 46, 36.8, 23 mm long
+)
+
+# Top-left corner (sheet row, sheet col) of each section on the default flattened sheet of
+# 48 x 26 cells: the thumb strip at cols 0-5, the palm at rows 0-23 / cols 6-25, the three
+# fingers above the palm (rows 24-47), index nearest to the thumb.
+_ALLEGRO_SHEET_SHAPE = (48, 26)
+_ALLEGRO_SHEET_ORIGINS = (
+    (0, 6),
+    (24, 6),
+    (35, 6),
+    (43, 6),
+    (24, 13),
+    (35, 13),
+    (43, 13),
+    (24, 20),
+    (35, 20),
+    (43, 20),
+    (0, 0),
+    (10, 0),
+    (18, 0),
+)
+
+
+def _rectangle(width, length):
+    return np.array([[0.0, 0.0], [width, 0.0], [width, length], [0.0, length]])
+
+
+def _cell_outline(rr, cc):
+    """Outer boundary of a union of unit grid cells, as polygon vertices ``(col, row)``.
+
+    Cells are ``[c, c + 1] x [r, r + 1]``; the boundary edges (cell sides not shared with
+    another cell of the set) are chained into loops and the loop of largest area is
+    returned (holes are ignored), with collinear vertices removed.
+    """
+    cells = set(zip(rr.tolist(), cc.tolist(), strict=True))
+    nxt = {}
+    for r, c in cells:
+        # counter-clockwise sides in (x=col, y=row)
+        if (r - 1, c) not in cells:
+            nxt.setdefault((c, r), []).append((c + 1, r))
+        if (r, c + 1) not in cells:
+            nxt.setdefault((c + 1, r), []).append((c + 1, r + 1))
+        if (r + 1, c) not in cells:
+            nxt.setdefault((c + 1, r + 1), []).append((c, r + 1))
+        if (r, c - 1) not in cells:
+            nxt.setdefault((c, r + 1), []).append((c, r))
+    best, best_area = None, -1.0
+    while nxt:
+        start = next(iter(nxt))
+        loop, v = [start], start
+        while True:
+            outs = nxt[v]
+            w = outs.pop()
+            if not outs:
+                del nxt[v]
+            if w == start:
+                break
+            loop.append(w)
+            v = w
+        pts = np.asarray(loop, dtype=float)
+        x, y = pts[:, 0], pts[:, 1]
+        area = abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2
+        if area > best_area:
+            best, best_area = pts, area
+    prev, after = np.roll(best, 1, axis=0), np.roll(best, -1, axis=0)
+    cross = (best[:, 0] - prev[:, 0]) * (after[:, 1] - best[:, 1]) - (best[:, 1] - prev[:, 1]) * (
+        after[:, 0] - best[:, 0]
+    )
+    return best[cross != 0]
+
+
+class TekscanLayout:
+    """Which taxel of a Tekscan skin lies in which section, and where.
+
+    A layout assigns each of the ``n_taxels`` entries of a raw frame vector to one section
+    (palm or phalanx) and gives the taxel centre in millimetres in the section's own frame.
+    It is a plain value object (not an estimator): :class:`TekscanSectioner` takes one as its
+    ``layout`` parameter.
+
+    Use :meth:`allegro` for the default 1050-taxel layout of the Allegro hand,
+    :meth:`from_grids` for a layout of rectangular sections, :meth:`from_mask` for a layout
+    drawn on a Tekscan sensor grid (as read by :func:`sktactile.io.read_tekscan`), or the
+    constructor for arbitrary arrays.
+
+    Parameters
+    ----------
+    section_names : sequence of str
+        Unique name of each section, in output order.
+    section_index : array-like of int, shape (n_taxels,)
+        Section (index into ``section_names``) of each taxel. Every section must own at least
+        one taxel.
+    positions_mm : array-like of float, shape (n_taxels, 2)
+        Taxel centre ``(x, y)`` in mm in the frame of its section.
+    outlines_mm : list of array-like, shape (k, 2), default=None
+        Outline polygon of each section in its frame (used for distances to the section's
+        edge). ``None``: the bounding box of the section's taxel centres widened by half a
+        pitch on each side.
+    pitch_mm : float, default=4.6
+        Taxel pitch in mm.
+    section_shapes : array-like of int, shape (n_sections, 2), default=None
+        Taxel ``(rows, cols)`` of each rectangular section, ``(-1, -1)`` for sections that
+        are not full rectangles. ``None``: all ``(-1, -1)``.
+    grid_shape : tuple of int (rows, cols), default=None
+        Shape of the sensor grid (the flattened sheet) the taxels are cut from, if known.
+    grid_index : array-like of int, shape (n_taxels,), default=None
+        Row-major flat index of each taxel in that grid (required with ``grid_shape``).
+
+    Attributes
+    ----------
+    section_names : tuple of str
+    section_index : ndarray of int, shape (n_taxels,)
+    positions_mm : ndarray of float, shape (n_taxels, 2)
+    outlines_mm : list of ndarray, shape (k, 2)
+    section_shapes : ndarray of int, shape (n_sections, 2)
+    pitch_mm : float
+    grid_shape : tuple of int or None
+    grid_index : ndarray of int or None
+    n_taxels : int
+    n_sections : int
+
+    Notes
+    -----
+    Frames of the default Allegro layout (:meth:`allegro`):
+
+    - every section is a rectangle whose frame has its origin at a corner of the
+      rectangle; ``x`` runs across the section's width and ``y`` along its length;
+    - phalanges: ``y`` from the proximal joint towards the finger tip, ``x`` from the side
+      facing the thumb;
+    - palm: ``y`` from the wrist towards the finger bases, ``x`` from the thumb side towards
+      the ring-finger side;
+    - taxel centres sit at ``((j + 0.5) * pitch, (i + 0.5) * pitch)`` for taxel row ``i``
+      (along ``y``) and column ``j`` (along ``x``); inside a section taxels are ordered
+      row-major, and sections follow each other in ``section_names`` order.
+
+    Examples
+    --------
+    >>> from sktactile.preprocessing import TekscanLayout
+    >>> layout = TekscanLayout.allegro()
+    >>> layout.n_taxels, layout.n_sections
+    (1050, 13)
+    >>> layout.section_names[:2]
+    ('palm', 'index_proximal')
+    >>> layout.positions_mm[0].tolist()
+    [2.3, 2.3]
+    """
+
+    def __init__(
+        self,
+        section_names,
+        section_index,
+        positions_mm,
+        *,
+        outlines_mm=None,
+        pitch_mm=4.6,
+        section_shapes=None,
+        grid_shape=None,
+        grid_index=None,
+    ):
+        names = tuple(section_names)
+        if len(names) == 0:
+            raise ValueError("A TekscanLayout needs at least one section.")
+        if not all(isinstance(n, str) and n for n in names):
+            raise TypeError("section_names must be non-empty strings.")
+        if len(set(names)) != len(names):
+            raise ValueError(f"section_names must be unique, got {names}.")
+        index = np.asarray(section_index)
+        if index.ndim != 1 or index.size == 0:
+            raise ValueError(
+                f"section_index must be a non-empty 1-D array, got shape {index.shape}."
+            )
+        if not np.issubdtype(index.dtype, np.integer):
+            raise TypeError(f"section_index must hold integers, got dtype {index.dtype}.")
+        if index.min() < 0 or index.max() >= len(names):
+            raise ValueError(
+                f"section_index values must lie in [0, {len(names) - 1}] (one per section name)."
+            )
+        counts = np.bincount(index, minlength=len(names))
+        if np.any(counts == 0):
+            missing = [names[k] for k in np.flatnonzero(counts == 0)]
+            raise ValueError(f"Sections without any taxel: {missing}.")
+        positions = np.asarray(positions_mm, dtype=float)
+        if positions.shape != (index.size, 2):
+            raise ValueError(
+                f"positions_mm must have shape (n_taxels, 2) = ({index.size}, 2), "
+                f"got {positions.shape}."
+            )
+        if not np.all(np.isfinite(positions)):
+            raise ValueError("positions_mm must be finite.")
+        if not isinstance(pitch_mm, numbers.Real) or not pitch_mm > 0:
+            raise ValueError(f"pitch_mm must be a positive number, got {pitch_mm!r}.")
+        self.section_names = names
+        self.section_index = index.astype(np.intp)
+        self.positions_mm = positions
+        self.pitch_mm = float(pitch_mm)
+
+        if section_shapes is None:
+            shapes = np.full((len(names), 2), -1, dtype=int)
+        else:
+            shapes = np.asarray(section_shapes, dtype=int)
+            if shapes.shape != (len(names), 2):
+                raise ValueError(
+                    f"section_shapes must have shape (n_sections, 2) = ({len(names)}, 2), "
+                    f"got {shapes.shape}."
+                )
+            for k, (r, c) in enumerate(shapes):
+                if r > 0 and c > 0 and r * c != counts[k]:
+                    raise ValueError(
+                        f"section {names[k]!r} has shape {r} x {c} but {counts[k]} taxels."
+                    )
+        self.section_shapes = shapes
+
+        if outlines_mm is None:
+            half = self.pitch_mm / 2
+            outlines = []
+            for k in range(len(names)):
+                p = positions[index == k]
+                lo = p.min(axis=0) - half
+                hi = p.max(axis=0) + half
+                outlines.append(
+                    np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+                )
+        else:
+            outlines = [np.asarray(o, dtype=float) for o in outlines_mm]
+            if len(outlines) != len(names):
+                raise ValueError(
+                    f"outlines_mm needs one polygon per section ({len(names)}), got {len(outlines)}."
+                )
+            for name, o in zip(names, outlines, strict=True):
+                if o.ndim != 2 or o.shape[1] != 2 or o.shape[0] < 3:
+                    raise ValueError(
+                        f"outline of section {name!r} must have shape (k>=3, 2), got {o.shape}."
+                    )
+        self.outlines_mm = outlines
+
+        if (grid_shape is None) != (grid_index is None):
+            raise ValueError("grid_shape and grid_index must be given together.")
+        if grid_shape is not None:
+            grid_shape = tuple(int(s) for s in grid_shape)
+            gidx = np.asarray(grid_index)
+            if len(grid_shape) != 2 or min(grid_shape) < 1:
+                raise ValueError(f"grid_shape must be (rows, cols), got {grid_shape}.")
+            if gidx.shape != index.shape or not np.issubdtype(gidx.dtype, np.integer):
+                raise ValueError(f"grid_index must be {index.size} integers, got {gidx.shape}.")
+            if gidx.min() < 0 or gidx.max() >= grid_shape[0] * grid_shape[1]:
+                raise ValueError("grid_index values must lie inside the grid.")
+            if np.unique(gidx).size != gidx.size:
+                raise ValueError("grid_index must not map two taxels to one grid cell.")
+            gidx = gidx.astype(np.intp)
+        else:
+            gidx = None
+        self.grid_shape = grid_shape
+        self.grid_index = gidx
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def allegro(cls):
+        """Default 1050-taxel layout of the Allegro hand (13 rectangular sections).
+
+        Palm 24 x 20 taxels (110.4 x 92 mm), index/middle/ring phalanges 6 taxels wide
+        (27.6 mm) and 11, 8, 5 long (50.6, 36.8, 23 mm: Allegro links of about 54, 38.4 and
+        27 mm), thumb phalanges 10, 8, 5 long. 480 + 3 x 144 + 138 = 1050 taxels at 4.6 mm.
+        The layout also carries a schematic flattened sheet of 48 x 26 cells
+        (``grid_shape``/``grid_index``): thumb strip in columns 0-5, palm in rows 0-23 of
+        columns 6-25, fingers above it; it is this library's own drawing, not Tekscan's
+        sensor map.
+
+        Returns
+        -------
+        layout : TekscanLayout
+
+        Examples
+        --------
+        >>> from sktactile.preprocessing import TekscanLayout
+        >>> layout = TekscanLayout.allegro()
+        >>> layout.section_shapes[0].tolist(), layout.grid_shape
+        ([24, 20], (48, 26))
+        """
+        return cls.from_grids(
+            _ALLEGRO_SHAPES,
+            ALLEGRO_SECTION_NAMES,
+            pitch_mm=4.6,
+            grid_shape=_ALLEGRO_SHEET_SHAPE,
+            grid_origins=_ALLEGRO_SHEET_ORIGINS,
+        )
+
+    @classmethod
+    def from_grids(
+        cls, shapes, section_names=None, *, pitch_mm=4.6, grid_shape=None, grid_origins=None
+    ):
+        """Layout of rectangular sections of ``rows x cols`` taxels.
+
+        Parameters
+        ----------
+        shapes : sequence of (int, int)
+            ``(rows, cols)`` of each section; rows run along ``y``, columns along ``x``.
+        section_names : sequence of str, default=None
+            ``None``: ``"section0"``, ``"section1"``, ...
+        pitch_mm : float, default=4.6
+            Taxel pitch.
+        grid_shape : (int, int), default=None
+            Shape of a sensor sheet holding all sections (optional).
+        grid_origins : sequence of (int, int), default=None
+            Sheet ``(row, col)`` of taxel ``(0, 0)`` of each section (with ``grid_shape``).
+
+        Returns
+        -------
+        layout : TekscanLayout
+
+        Examples
+        --------
+        >>> from sktactile.preprocessing import TekscanLayout
+        >>> layout = TekscanLayout.from_grids([(2, 3)], ["pad"], pitch_mm=1.0)
+        >>> layout.positions_mm.tolist()
+        [[0.5, 0.5], [1.5, 0.5], [2.5, 0.5], [0.5, 1.5], [1.5, 1.5], [2.5, 1.5]]
+        """
+        shapes = [tuple(int(v) for v in s) for s in shapes]
+        if len(shapes) == 0 or any(len(s) != 2 or min(s) < 1 for s in shapes):
+            raise ValueError(
+                f"shapes must be a non-empty list of positive (rows, cols), got {shapes}."
+            )
+        if section_names is None:
+            section_names = [f"section{k}" for k in range(len(shapes))]
+        if len(section_names) != len(shapes):
+            raise ValueError(
+                f"{len(section_names)} section names for {len(shapes)} section shapes."
+            )
+        pitch = float(pitch_mm)
+        index, positions, outlines, gidx = [], [], [], []
+        if (grid_shape is None) != (grid_origins is None):
+            raise ValueError("grid_shape and grid_origins must be given together.")
+        for k, (rows, cols) in enumerate(shapes):
+            ii, jj = np.meshgrid(np.arange(rows), np.arange(cols), indexing="ij")
+            ii, jj = ii.ravel(), jj.ravel()
+            index.append(np.full(ii.size, k))
+            positions.append(np.column_stack([(jj + 0.5) * pitch, (ii + 0.5) * pitch]))
+            outlines.append(_rectangle(cols * pitch, rows * pitch))
+            if grid_shape is not None:
+                r0, c0 = grid_origins[k]
+                if r0 < 0 or c0 < 0 or r0 + rows > grid_shape[0] or c0 + cols > grid_shape[1]:
+                    raise ValueError(f"section {section_names[k]!r} does not fit in the grid.")
+                gidx.append((r0 + ii) * grid_shape[1] + (c0 + jj))
+        return cls(
+            section_names,
+            np.concatenate(index),
+            np.concatenate(positions),
+            outlines_mm=outlines,
+            pitch_mm=pitch,
+            section_shapes=shapes,
+            grid_shape=grid_shape,
+            grid_index=None if grid_shape is None else np.concatenate(gidx),
+        )
+
+    @classmethod
+    def from_mask(cls, mask, section_names=None, *, row_spacing_mm=4.6, col_spacing_mm=None):
+        """Layout drawn on a Tekscan sensor grid with a region mask.
+
+        Parameters
+        ----------
+        mask : array-like of int, shape (rows, cols)
+            Section of each grid cell (``0 .. n_sections - 1``), negative for cells that
+            belong to no section (outside the outline, or unused such as finger sides).
+        section_names : sequence of str, default=None
+            One name per section label; ``None``: ``"section0"``, ...
+        row_spacing_mm : float, default=4.6
+            Distance between grid rows (the read file's ``row_spacing``).
+        col_spacing_mm : float, default=None
+            Distance between grid columns; ``None``: same as ``row_spacing_mm``.
+
+        Returns
+        -------
+        layout : TekscanLayout
+            Taxels ordered section by section, row-major inside a section; each section's
+            frame has its origin at the corner (lowest row, lowest column) of the section's
+            bounding box, ``x`` along grid columns and ``y`` along grid rows. Sections that
+            fill their bounding box get their ``section_shapes``; others ``(-1, -1)``. Each
+            outline traces the outer boundary of the section's cells (holes ignored).
+            ``grid_shape``/``grid_index`` record where each taxel sits in the grid, so that
+            :meth:`taxels_from_grid` cuts recorded frames into the layout's vector.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from sktactile.preprocessing import TekscanLayout
+        >>> mask = np.array([[0, 0, -1], [1, 1, 1]])
+        >>> layout = TekscanLayout.from_mask(mask, ["a", "b"], row_spacing_mm=2.0)
+        >>> layout.section_index.tolist(), layout.grid_index.tolist()
+        ([0, 0, 1, 1, 1], [0, 1, 3, 4, 5])
+        >>> layout.positions_mm[2:].tolist()
+        [[1.0, 1.0], [3.0, 1.0], [5.0, 1.0]]
+        """
+        mask = np.asarray(mask)
+        if mask.ndim != 2 or mask.size == 0:
+            raise ValueError(f"mask must be a non-empty 2-D grid, got shape {mask.shape}.")
+        if not np.issubdtype(mask.dtype, np.integer):
+            raise TypeError(f"mask must hold integer section labels, got dtype {mask.dtype}.")
+        labels = np.unique(mask[mask >= 0])
+        if labels.size == 0:
+            raise ValueError("mask has no cell with a section label (all negative).")
+        n_sections = int(labels.max()) + 1
+        if section_names is None:
+            section_names = [f"section{k}" for k in range(n_sections)]
+        if len(section_names) != n_sections:
+            raise ValueError(
+                f"mask labels go up to {n_sections - 1} but {len(section_names)} names are given."
+            )
+        dy = float(row_spacing_mm)
+        dx = dy if col_spacing_mm is None else float(col_spacing_mm)
+        if not (dx > 0 and dy > 0):
+            raise ValueError("grid spacings must be positive.")
+        index, positions, outlines, gidx, shapes = [], [], [], [], []
+        for k in range(n_sections):
+            rr, cc = np.nonzero(mask == k)
+            if rr.size == 0:
+                raise ValueError(f"section {section_names[k]!r} (label {k}) has no cell in mask.")
+            r0, c0 = rr.min(), cc.min()
+            nr, nc = rr.max() - r0 + 1, cc.max() - c0 + 1
+            index.append(np.full(rr.size, k))
+            positions.append(np.column_stack([(cc - c0 + 0.5) * dx, (rr - r0 + 0.5) * dy]))
+            outline = _cell_outline(rr - r0, cc - c0)
+            outlines.append(outline * [dx, dy])
+            gidx.append(rr * mask.shape[1] + cc)
+            shapes.append((nr, nc) if rr.size == nr * nc else (-1, -1))
+        return cls(
+            section_names,
+            np.concatenate(index),
+            np.concatenate(positions),
+            outlines_mm=outlines,
+            pitch_mm=min(dx, dy),
+            section_shapes=shapes,
+            grid_shape=mask.shape,
+            grid_index=np.concatenate(gidx),
+        )
+
+    @classmethod
+    def strip(cls, n_taxels, *, pitch_mm=4.6):
+        """One rectangular section ``"strip"`` of ``1 x n_taxels`` taxels.
+
+        Useful as a layout factory (``TekscanSectioner(layout=TekscanLayout.strip)``) when
+        the width of the data is only known at fit time.
+
+        Parameters
+        ----------
+        n_taxels : int
+            Number of taxels, laid along ``x``.
+        pitch_mm : float, default=4.6
+            Taxel pitch.
+
+        Returns
+        -------
+        layout : TekscanLayout
+
+        Examples
+        --------
+        >>> from sktactile.preprocessing import TekscanLayout
+        >>> TekscanLayout.strip(3, pitch_mm=1.0).positions_mm[:, 0].tolist()
+        [0.5, 1.5, 2.5]
+        """
+        if int(n_taxels) < 1:
+            raise ValueError(f"A strip needs at least one taxel, got n_taxels={n_taxels}.")
+        return cls.from_grids([(1, int(n_taxels))], ["strip"], pitch_mm=pitch_mm)
+
+    # ------------------------------------------------------------------ properties / helpers
+    @property
+    def n_taxels(self):
+        """Number of taxels."""
+        return self.section_index.size
+
+    @property
+    def n_sections(self):
+        """Number of sections."""
+        return len(self.section_names)
+
+    def feature_names(self):
+        """Names of the sectioner's output channels, section-major.
+
+        Returns
+        -------
+        names : ndarray of str, shape (3 * n_sections,)
+            ``<section>_cop_x``, ``<section>_cop_y``, ``<section>_force`` for each section.
+        """
+        return np.asarray(
+            [f"{s}_{q}" for s in self.section_names for q in ("cop_x", "cop_y", "force")],
+            dtype=object,
+        )
+
+    def section_centers_mm(self):
+        """Mean taxel centre of each section, shape ``(n_sections, 2)``."""
+        sums = np.zeros((self.n_sections, 2))
+        np.add.at(sums, self.section_index, self.positions_mm)
+        return sums / np.bincount(self.section_index, minlength=self.n_sections)[:, None]
+
+    def taxels_from_grid(self, frames):
+        """Cut sensor-grid frames ``(..., rows, cols)`` into taxel vectors ``(..., n_taxels)``.
+
+        Parameters
+        ----------
+        frames : array-like, shape (..., rows, cols)
+            Frames on the layout's ``grid_shape`` (e.g. ``read_tekscan(path).frames``).
+
+        Returns
+        -------
+        taxels : ndarray, shape (..., n_taxels)
+        """
+        if self.grid_shape is None:
+            raise ValueError("This layout has no grid_shape/grid_index: it cannot cut grids.")
+        frames = np.asarray(frames)
+        if frames.ndim < 2 or frames.shape[-2:] != self.grid_shape:
+            raise ValueError(
+                f"frames must end with the layout's grid shape {self.grid_shape}, "
+                f"got shape {frames.shape}."
+            )
+        flat = frames.reshape(frames.shape[:-2] + (-1,))
+        return flat[..., self.grid_index]
+
+    def edge_distance_mm(self, points, section):
+        """Distance (mm) from points to the outline of one section.
+
+        Parameters
+        ----------
+        points : array-like, shape (..., 2)
+            Points ``(x, y)`` in the section's frame (e.g. a centre of pressure).
+        section : int or str
+            Section index or name.
+
+        Returns
+        -------
+        distance : ndarray, shape (...)
+            Euclidean distance to the nearest outline edge (unsigned).
+
+        Examples
+        --------
+        >>> from sktactile.preprocessing import TekscanLayout
+        >>> layout = TekscanLayout.allegro()
+        >>> float(layout.edge_distance_mm([10.0, 50.0], "palm"))
+        10.0
+        """
+        k = self.section_names.index(section) if isinstance(section, str) else int(section)
+        poly = self.outlines_mm[k]
+        p = np.asarray(points, dtype=float)[..., None, :]
+        a = poly
+        b = np.roll(poly, -1, axis=0)
+        ab = b - a
+        t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+        closest = a + t[..., None] * ab
+        return np.sqrt(np.sum((p - closest) ** 2, axis=-1)).min(axis=-1)
+
+    def __repr__(self):
+        return f"TekscanLayout(n_sections={self.n_sections}, n_taxels={self.n_taxels})"
+
+    def __eq__(self, other):
+        if not isinstance(other, TekscanLayout):
+            return NotImplemented
+        return (
+            self.section_names == other.section_names
+            and np.array_equal(self.section_index, other.section_index)
+            and np.array_equal(self.positions_mm, other.positions_mm)
+            and self.pitch_mm == other.pitch_mm
+            and self.grid_shape == other.grid_shape
+        )
+
+    __hash__ = None
+
+
+def _check_layout(layout, n_taxels):
+    if layout is None:
+        return TekscanLayout.allegro()
+    if isinstance(layout, TekscanLayout):
+        return layout
+    if callable(layout):
+        built = layout(n_taxels)
+        if not isinstance(built, TekscanLayout) or built.n_taxels != n_taxels:
+            raise ValueError(
+                f"The layout factory {layout!r} must return a TekscanLayout of {n_taxels} "
+                f"taxels, got {built!r}."
+            )
+        return built
+    raise TypeError(
+        f"layout must be a TekscanLayout, a callable or None, got {type(layout).__name__}."
+    )
+
+
+class TekscanSectioner(TransformerMixin, BaseEstimator):
+    """Raw Tekscan counts to per-section centre of pressure and total force.
+
+    For each section of the layout, the transformer computes the force-weighted centre of
+    pressure ``cop_x``, ``cop_y`` (mm, in the section's frame) and the total force (N):
+    ``(..., n_taxels)`` counts become ``(..., 3 * n_sections)`` channels, section-major
+    (``palm_cop_x, palm_cop_y, palm_force, index_proximal_cop_x, ...``): 39 channels for the
+    default 13-section Allegro layout.
+
+    Parameters
+    ----------
+    layout : TekscanLayout, callable or None, default=None
+        Taxel layout; ``None``: :meth:`TekscanLayout.allegro` (1050 taxels). A callable is
+        called in ``fit`` with the number of taxels of ``X`` and must return a layout of that
+        size (e.g. :meth:`TekscanLayout.strip` for a single strip of taxels).
+    newtons_per_count : float, default=0.007
+        Force of one count (N).
+    noise_threshold : float, default=0
+        Counts below this value are treated as zero (Tekscan's noise threshold).
+    empty : {"center", "nan", "hold"}, default="center"
+        Centre of pressure of a section without load (total force 0 after thresholding):
+
+        - ``"center"``: the section's mean taxel centre (finite, constant: safe input for an
+          ESN, and the force channel still says 0 N);
+        - ``"nan"``: NaN (mathematically honest, but an ESN cannot consume it);
+        - ``"hold"``: the last centre of pressure of that section in the same sequence
+          (along the time axis; the section centre before any load).
+    nan_policy : {"raise", "zero"}, default="raise"
+        What to do with NaN counts (e.g. cells outside a sensor outline): raise a
+        ``ValueError`` or count them as 0.
+
+    Attributes
+    ----------
+    layout_ : TekscanLayout
+        The layout used.
+    n_features_in_ : int
+        Number of taxels (``layout_.n_taxels``).
+    feature_names_in_ : ndarray of str
+        Input names, when fitted on a DataFrame with string column names.
+
+    See Also
+    --------
+    TekscanLayout : taxel geometry.
+    sktactile.io.read_tekscan : read Tekscan ASCII exports.
+
+    Notes
+    -----
+    Input may be 2-D ``(n_frames, n_taxels)`` (frames in time order, which matters only for
+    ``empty="hold"``) or 3-D ``(n_sequences, n_steps, n_taxels)``; the output keeps the
+    leading axes. The computation is a single matrix product per block of frames with a
+    ``(n_taxels, 3 * n_sections)`` weight matrix, so throughput does not depend on the
+    number of sections (see ``benchmarks/bench_sectioner.py``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.preprocessing import TekscanSectioner
+    >>> counts = np.zeros((1, 1050))
+    >>> counts[0, 21] = 100  # palm taxel at row 1, column 1
+    >>> out = TekscanSectioner().fit_transform(counts)
+    >>> out.shape
+    (1, 39)
+    >>> out[0, :3].round(3).tolist()  # palm cop_x, cop_y (mm), force (N)
+    [6.9, 6.9, 0.7]
+    """
+
+    _parameter_constraints = {
+        "layout": [TekscanLayout, callable, None],
+        "newtons_per_count": [Interval(numbers.Real, 0, None, closed="neither")],
+        "noise_threshold": [Interval(numbers.Real, 0, None, closed="left")],
+        "empty": [StrOptions({"center", "nan", "hold"})],
+        "nan_policy": [StrOptions({"raise", "zero"})],
+    }
+
+    _BLOCK = 1024  # frames per matrix product: cache-sized blocks, bounded memory
+
+    def __init__(
+        self,
+        layout=None,
+        *,
+        newtons_per_count=0.007,
+        noise_threshold=0,
+        empty="center",
+        nan_policy="raise",
+    ):
+        self.layout = layout
+        self.newtons_per_count = newtons_per_count
+        self.noise_threshold = noise_threshold
+        self.empty = empty
+        self.nan_policy = nan_policy
+
+    def _check_counts(self, X, reset):
+        finite = True if self.nan_policy == "raise" else "allow-nan"
+        X = check_array(X, allow_nd=True, dtype=None, ensure_all_finite=False, input_name="X")
+        if X.ndim > 3:
+            raise ValueError(
+                f"X must be 2-D (n_frames, n_taxels) or 3-D (n_sequences, n_steps, n_taxels), "
+                f"got {X.ndim}-D."
+            )
+        if reset:
+            self.layout_ = _check_layout(self.layout, X.shape[-1])
+        if reset and X.shape[-1] != self.layout_.n_taxels:
+            n_taxels = self.layout_.n_taxels
+            raise ValueError(
+                f"X has {X.shape[-1]} taxels on its last axis but the layout expects "
+                f"{n_taxels} (shape (..., {n_taxels})); got shape {X.shape}."
+            )
+        lead = X.shape[:-1]
+        X2 = X.reshape(-1, X.shape[-1])
+        X2 = validate_data(
+            self,
+            X2,
+            reset=reset,
+            dtype=[np.float64, np.float32, np.uint8, np.uint16, np.int16, np.int32, np.int64],
+            ensure_all_finite=finite,
+            ensure_min_samples=1,
+        )
+        if X2.dtype.kind == "f":
+            if self.nan_policy == "zero" and np.isnan(X2).any():
+                X2 = np.where(np.isnan(X2), 0, X2)
+        if X2.dtype.kind in "fi" and X2.size and X2.min() < 0:
+            bad = np.argwhere(X2 < 0)[0]
+            raise ValueError(
+                f"Negative values in data passed to {type(self).__name__}: Tekscan counts are "
+                f">= 0 (found {X2[tuple(bad)]} at frame {bad[0]}, taxel {bad[1]})."
+            )
+        return X2, lead
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Check the layout and the width of ``X``.
+
+        Parameters
+        ----------
+        X : array-like, shape (n_frames, n_taxels) or (n_sequences, n_steps, n_taxels)
+            Raw counts (>= 0).
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : TekscanSectioner
+        """
+        self._check_counts(X, reset=True)
+        layout = self.layout_
+        n_sec = layout.n_sections
+        W = np.zeros((layout.n_taxels, 3 * n_sec))
+        cols = 3 * layout.section_index
+        rows = np.arange(layout.n_taxels)
+        W[rows, cols] = layout.positions_mm[:, 0]
+        W[rows, cols + 1] = layout.positions_mm[:, 1]
+        W[rows, cols + 2] = 1.0
+        self._weights = W
+        self._centers = layout.section_centers_mm()
+        return self
+
+    def transform(self, X):
+        """Centre of pressure and force of each section.
+
+        Parameters
+        ----------
+        X : array-like, shape (n_frames, n_taxels) or (n_sequences, n_steps, n_taxels)
+            Raw counts (>= 0).
+
+        Returns
+        -------
+        channels : ndarray of float64, shape (n_frames, 3 * n_sections) or \
+(n_sequences, n_steps, 3 * n_sections)
+            ``cop_x`` (mm), ``cop_y`` (mm), ``force`` (N) of each section, section-major.
+        """
+        check_is_fitted(self)
+        X2, lead = self._check_counts(X, reset=False)
+        n = X2.shape[0]
+        out = np.empty((n, self._weights.shape[1]))
+        thr = self.noise_threshold
+        buf = np.empty((min(n, self._BLOCK), X2.shape[1]))
+        for start in range(0, n, self._BLOCK):
+            stop = min(start + self._BLOCK, n)
+            block = buf[: stop - start]
+            np.copyto(block, X2[start:stop], casting="unsafe")
+            if thr > 0:
+                block[block < thr] = 0.0
+            np.matmul(block, self._weights, out=out[start:stop])
+        sums = out[:, 2::3]
+        empty = sums <= 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[:, 0::3] /= sums
+            out[:, 1::3] /= sums
+        out[:, 2::3] *= self.newtons_per_count
+        out = out.reshape(lead + (out.shape[1],))
+        empty = empty.reshape(lead + (empty.shape[1],))
+        if empty.any():
+            self._fill_empty(out, empty)
+        return out
+
+    def _fill_empty(self, out, empty):
+        centers = self._centers
+        cop = (out[..., 0::3], out[..., 1::3])
+        if self.empty == "nan":
+            for c in cop:
+                c[empty] = np.nan
+            return
+        if self.empty == "center":
+            for axis, c in enumerate(cop):
+                c[empty] = np.broadcast_to(centers[:, axis], empty.shape)[empty]
+            return
+        # hold: forward fill along the time axis (axis -2), the centre before any load
+        shape = empty.shape
+        t_axis = empty.ndim - 2
+        steps = np.arange(shape[t_axis]).reshape((-1, 1))
+        last = np.where(empty, -1, steps)
+        np.maximum.accumulate(last, axis=t_axis, out=last)
+        never = last < 0
+        safe = np.where(never, 0, last)
+        for axis, c in enumerate(cop):
+            held = np.take_along_axis(c, safe, axis=t_axis)
+            held[never] = np.broadcast_to(centers[:, axis], shape)[never]
+            c[...] = held
+
+    def get_feature_names_out(self, input_features=None):
+        """Output channel names, e.g. ``palm_cop_x``.
+
+        Parameters
+        ----------
+        input_features : array-like of str, default=None
+            Ignored except for a length check against ``n_features_in_``.
+
+        Returns
+        -------
+        feature_names_out : ndarray of str
+        """
+        check_is_fitted(self)
+        if input_features is not None and len(input_features) != self.n_features_in_:
+            raise ValueError(
+                f"input_features should have length {self.n_features_in_}, "
+                f"got {len(input_features)}."
+            )
+        return self.layout_.feature_names()
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.positive_only = True
+        tags.input_tags.allow_nan = self.nan_policy == "zero"
+        tags.input_tags.three_d_array = True
+        return tags

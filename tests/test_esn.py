@@ -1,0 +1,384 @@
+"""Tests of sktactile.esn.ESNRegressor and its reservoir core."""
+
+import pickle
+
+import joblib
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.exceptions import NotFittedError
+from sklearn.model_selection import GridSearchCV, GroupKFold, cross_val_score
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+
+from sktactile.datasets._synthetic import make_mackey_glass, make_quasi_periodic
+from sktactile.esn import ESNRegressor
+from sktactile.esn import _reservoir as R
+
+
+def _windows(trials, n_primer=60, horizon=40, stride=20):
+    X, y, g = [], [], []
+    for i, tr in enumerate(trials):
+        for s in range(0, tr.shape[0] - n_primer - horizon + 1, stride):
+            X.append(tr[s : s + n_primer])
+            y.append(tr[s + n_primer : s + n_primer + horizon])
+            g.append(i)
+    return np.asarray(X), np.asarray(y), np.asarray(g)
+
+
+@pytest.fixture
+def windows(seed):
+    trials = make_quasi_periodic(4, 600, n_channels=6, rate=50, period=1.0, random_state=seed)
+    return _windows(trials)
+
+
+# ------------------------------------------------------------------ reservoir core
+@pytest.mark.parametrize("n, connectivity, rho", [(30, 0.1, 0.9), (200, 0.05, 1.3), (5, 1.0, 0.5)])
+def test_reservoir_spectral_radius_and_sparsity(n, connectivity, rho, seed):
+    W = R.init_reservoir(n, connectivity, rho, np.random.RandomState(seed))
+    assert_allclose(np.max(np.abs(np.linalg.eigvals(W))), rho, rtol=1e-10)
+    assert np.count_nonzero(W) == max(1, round(connectivity * n * n))
+
+
+def test_fitted_weights_follow_parameters(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(
+        40,
+        spectral_radius=0.7,
+        connectivity=0.2,
+        input_scaling=[0.1, 2.0, 0.5],
+        leak_rate=0.5,
+        time_constants=[1.0, 0.5, 0.25, 0.1],
+        horizon=5,
+        random_state=seed,
+    ).fit(X, y)
+    assert_allclose(np.max(np.abs(np.linalg.eigvals(esn.W_))), 0.7, rtol=1e-10)
+    # three groups of two channels: weights bounded by each group's scaling
+    bounds = np.repeat([0.1, 2.0, 0.5], 2)
+    assert np.all(np.abs(esn.W_in_) <= bounds)
+    assert np.all(np.abs(esn.W_in_).max(axis=0) > 0.5 * bounds)
+    # 40 units in 4 equal groups of leak 0.5 * tc
+    assert_array_equal(esn.leak_rates_, np.repeat([0.5, 0.25, 0.125, 0.05], 10))
+    assert esn.readout_.shape == (1 + 40 + 6, 6)
+
+
+def test_input_scaling_vector_errors():
+    assert_array_equal(R.input_scaling_vector(0.5, 3), [0.5, 0.5, 0.5])
+    assert_array_equal(R.input_scaling_vector([1, 2], 4), [1, 1, 2, 2])
+    with pytest.raises(ValueError, match="3 values for 4 input channels"):
+        R.input_scaling_vector([1, 2, 3], 4)
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(1, 60), g=st.integers(1, 8))
+def test_unit_leak_rates_groups_are_equal_sized(n, g):
+    g = min(g, n)
+    tc = np.linspace(1.0, 0.1, g)
+    leak = R.unit_leak_rates(n, 0.8, tc)
+    values, counts = np.unique(leak, return_counts=True)
+    assert set(np.round(values, 12)) == set(np.round(0.8 * tc, 12))
+    assert counts.max() - counts.min() <= 1
+
+
+def test_ridge_solve_matches_closed_form_and_leaves_bias_unpenalized(rng):
+    Z = np.c_[np.ones(200), rng.normal(size=(200, 5))]
+    Y = Z @ rng.normal(size=(6, 2)) + 5.0 + 0.1 * rng.normal(size=(200, 2))
+    alpha = 3.0
+    W = R.ridge_solve(Z.T @ Z, Z.T @ Y, alpha)
+    P = np.eye(6)
+    P[0, 0] = 0
+    assert_allclose(W, np.linalg.solve(Z.T @ Z + alpha * P, Z.T @ Y), rtol=1e-10)
+    # adding a constant to the targets only moves the (unpenalised) bias
+    W2 = R.ridge_solve(Z.T @ Z, Z.T @ (Y + 100.0), alpha)
+    assert_allclose(W2[1:], W[1:], atol=1e-9)
+    assert_allclose(W2[0] - W[0], 100.0, rtol=1e-9)
+
+
+def test_ridge_solve_falls_back_on_singular_system(rng):
+    # duplicated feature and no regularisation: singular normal equations
+    a = rng.normal(size=(100, 1))
+    Z = np.c_[np.ones(100), a, a]
+    Y = 2.0 * a + 1.0
+    W = R.ridge_solve(Z.T @ Z, Z.T @ Y, 0.0)
+    assert np.all(np.isfinite(W))
+    assert_allclose(Z @ W, Y, atol=1e-8)
+    assert_allclose(W[1], W[2], rtol=1e-6)  # minimum-norm solution splits the weight
+
+
+def test_numba_and_numpy_kernels_agree(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    U = (X - esn.center_) / esn.scale_
+    W, W_in, b, leak = esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_
+    x = R.run_states_numpy(U, W, W_in, b, leak, last_only=True)
+    assert_array_equal(x, R.run_states_numpy(U, W, W_in, b, leak)[:, -1])
+    F, f = R.closed_loop_matrix(W, W_in, b, esn.readout_, True)
+    ref = R.rollout_numpy(x, U[:, -1], F, f, leak, 40)
+    out = np.empty_like(ref)
+    R.numba_kernels()["forecast_batch"](np.ascontiguousarray(U), W, W_in, b, leak, F, f, out)
+    assert_allclose(out, ref, rtol=1e-9, atol=1e-9)
+    # the folded closed-loop map equals reading out, then feeding back step by step
+    y0 = esn.readout_[0] + x @ esn.readout_[1:31] + U[:, -1] @ esn.readout_[31:]
+    x1 = (1 - leak) * x + leak * np.tanh(y0 @ W_in.T + x @ W.T + b)
+    y1 = esn.readout_[0] + x1 @ esn.readout_[1:31] + y0 @ esn.readout_[31:]
+    assert_allclose(ref[:, 0], y0, rtol=1e-10, atol=1e-10)
+    assert_allclose(ref[:, 1], y1, rtol=1e-10, atol=1e-10)
+
+
+# ------------------------------------------------------------------ behaviour
+def test_forecast_shapes_2d_and_3d(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=25, random_state=seed).fit(X, y)
+    assert esn.predict(X).shape == (X.shape[0], 25, X.shape[2])
+    assert esn.predict(X[0]).shape == (25, X.shape[2])
+    assert_allclose(esn.predict(X[0]), esn.predict(X[:1])[0])
+    # fit on one 2-D sequence learns one-step-ahead on it
+    esn2 = ESNRegressor(30, horizon=10, random_state=seed).fit(X[0])
+    assert esn2.predict(X[0]).shape == (10, X.shape[2])
+
+
+def test_regression_shapes_follow_y(seed, rng):
+    X = rng.normal(size=(3, 50, 2))
+    y1 = X[..., 0]
+    esn = ESNRegressor(20, random_state=seed).fit(X, y1)
+    assert esn.predict(X).shape == (3, 50)
+    esn = ESNRegressor(20, random_state=seed).fit(X, X)
+    assert esn.predict(X).shape == (3, 50, 2)
+    esn = ESNRegressor(20, random_state=seed).fit(X[0], y1[0])
+    assert esn.predict(X[0]).shape == (50,)
+
+
+def test_regression_uses_memory(rng, seed):
+    # target = input two steps ago: impossible without the reservoir's memory
+    u = rng.uniform(-1, 1, size=(4000, 1))
+    y = np.r_[np.zeros(2), u[:-2, 0]]
+    esn = ESNRegressor(100, spectral_radius=0.5, input_scaling=0.5, n_warmup=20, random_state=seed)
+    esn.fit(u[:3000], y[:3000])
+    assert esn.score(u[3000:], y[3000:]) > 0.95
+    no_reservoir = ESNRegressor(1, spectral_radius=0.0, n_warmup=20, random_state=seed)
+    assert no_reservoir.fit(u[:3000], y[:3000]).score(u[3000:], y[3000:]) < 0.3
+
+
+def test_forecast_beats_repeat_last_on_held_out_trials(seed):
+    trials = make_quasi_periodic(6, 900, n_channels=4, rate=50, period=1.0, random_state=seed)
+    X_tr, y_tr, _ = _windows(trials[:4], 75, 100, 10)
+    X_te, y_te, _ = _windows(trials[4:], 75, 100, 10)
+    esn = ESNRegressor(
+        200,
+        leak_rate=0.5,
+        input_scaling=0.3,
+        n_warmup=20,
+        alpha=1e-3,
+        horizon=100,
+        random_state=seed,
+    ).fit(X_tr, y_tr)
+    err = np.sqrt(np.mean((esn.predict(X_te) - y_te) ** 2))
+    repeat = np.sqrt(np.mean((X_te[:, -1:] - y_te) ** 2))
+    assert err < 0.5 * repeat
+    assert esn.score(X_te, y_te) > 0.8
+
+
+def test_mackey_glass_generation_is_accurate(seed):
+    x = make_mackey_glass(3200, n_discard=100)
+    esn = ESNRegressor(
+        200,
+        leak_rate=0.5,
+        spectral_radius=0.99,
+        input_scaling=0.5,
+        alpha=1e-8,
+        n_warmup=100,
+        horizon=50,
+        random_state=seed,
+    )
+    pred = esn.fit(x[:3000]).predict(x[:3000])
+    nrmse = np.sqrt(np.mean((pred - x[3000:3050]) ** 2)) / np.std(x)
+    assert nrmse < 1e-2
+
+
+def test_deterministic_for_random_state(windows):
+    X, y, _ = windows
+    p1 = ESNRegressor(30, noise=0.05, horizon=10, random_state=3).fit(X, y).predict(X)
+    p2 = ESNRegressor(30, noise=0.05, horizon=10, random_state=3).fit(X, y).predict(X)
+    p3 = ESNRegressor(30, noise=0.05, horizon=10, random_state=4).fit(X, y).predict(X)
+    assert_array_equal(p1, p2)
+    assert not np.allclose(p1, p3)
+
+
+def test_training_noise_changes_readout_only_at_training(windows, seed):
+    X, y, _ = windows
+    clean = ESNRegressor(30, horizon=10, random_state=seed).fit(X, y)
+    noisy = ESNRegressor(30, noise=0.1, horizon=10, random_state=seed).fit(X, y)
+    assert_array_equal(clean.W_, noisy.W_)  # same reservoir
+    assert not np.allclose(clean.readout_, noisy.readout_)
+    assert_array_equal(noisy.predict(X), noisy.predict(X))  # no noise at prediction
+
+
+@pytest.mark.parametrize("dump", ["pickle", "joblib"])
+def test_round_trip_predicts_identically(windows, seed, dump, tmp_path):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=10, random_state=seed).fit(X, y)
+    if dump == "pickle":
+        clone = pickle.loads(pickle.dumps(esn))
+    else:
+        joblib.dump(esn, tmp_path / "esn.joblib")
+        clone = joblib.load(tmp_path / "esn.joblib")
+    assert_array_equal(clone.predict(X), esn.predict(X))
+    assert_array_equal(
+        clone.predict(np.repeat(X, 20, axis=0)), esn.predict(np.repeat(X, 20, axis=0))
+    )
+
+
+def test_stream_gives_what_predict_gives(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    stream = esn.stream()
+    for frame in X[0]:
+        forecast = stream.update(frame)
+    assert stream.n_seen == X.shape[1]
+    assert_array_equal(forecast, esn.predict(X[:1])[0])
+    # large batches take the BLAS path: equal to rounding
+    big = np.repeat(X, 40 // X.shape[0] + 2, axis=0)
+    assert_allclose(esn.predict(big)[0], forecast, rtol=1e-9, atol=1e-9)
+    # reset starts over
+    stream.reset()
+    for frame in X[1]:
+        forecast = stream.update(frame)
+    assert_array_equal(forecast, esn.predict(X[1:2])[0])
+
+
+def test_stream_other_horizon_and_regression(windows, seed, rng):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    s = esn.stream(horizon=5)
+    for frame in X[0]:
+        f5 = s.update(frame)
+    assert f5.shape == (5, X.shape[2])
+    assert_array_equal(f5, esn.predict(X[:1])[0, :5])
+    U = rng.normal(size=(80, 2))
+    reg = ESNRegressor(20, random_state=seed).fit(U, U[:, 0])
+    s = reg.stream()
+    out = np.array([s.update(u) for u in U])
+    assert_array_equal(out, reg.predict(U))
+
+
+def test_stream_rejects_bad_frames(windows, seed):
+    X, y, _ = windows
+    s = ESNRegressor(30, horizon=4, random_state=seed).fit(X, y).stream()
+    with pytest.raises(ValueError, match=r"frame must have shape \(6,\)"):
+        s.update(np.zeros(5))
+    with pytest.raises(ValueError, match="NaN"):
+        s.update(np.full(6, np.nan))
+    assert s.n_seen == 0
+    with pytest.raises(ValueError, match="horizon must be a positive integer"):
+        ESNRegressor(30, horizon=4, random_state=seed).fit(X, y).stream(horizon=0)
+
+
+# ------------------------------------------------------------------ sklearn integration
+def test_pipeline_cross_val_and_grid_search_with_group_kfold(windows, seed):
+    X, y, groups = windows
+    esn = ESNRegressor(100, leak_rate=0.5, alpha=1e-3, horizon=40, n_warmup=10, random_state=seed)
+    pipe = make_pipeline(FunctionTransformer(), esn)
+    scores = cross_val_score(pipe, X, y, groups=groups, cv=GroupKFold(n_splits=2))
+    assert scores.shape == (2,)
+    assert np.all(scores > 0.5)
+    search = GridSearchCV(
+        esn, {"leak_rate": [0.2, 0.5], "spectral_radius": [0.5, 0.9]}, cv=GroupKFold(n_splits=2)
+    )
+    search.fit(X, y, groups=groups)
+    assert search.best_estimator_.predict(X).shape == y.shape
+    assert len(search.cv_results_["params"]) == 4
+
+
+def test_score_is_r2_over_steps_and_channels(windows, seed):
+    from sklearn.metrics import r2_score
+
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    pred = esn.predict(X)
+    expected = r2_score(y.reshape(-1, y.shape[2]), pred.reshape(-1, y.shape[2]))
+    assert esn.score(X, y) == pytest.approx(expected)
+    with pytest.raises(ValueError, match="exactly horizon=40 steps"):
+        esn.score(X, y[:, :10])
+
+
+# ------------------------------------------------------------------ errors
+def test_not_fitted():
+    with pytest.raises(NotFittedError):
+        ESNRegressor().predict(np.zeros((5, 2)))
+    with pytest.raises(NotFittedError):
+        ESNRegressor().stream()
+
+
+@pytest.mark.parametrize(
+    "make_X, match",
+    [
+        (lambda X: np.where(np.arange(X.size).reshape(X.shape) == 7, np.nan, X), "NaN"),
+        (lambda X: np.where(np.arange(X.size).reshape(X.shape) == 7, np.inf, X), "infinity"),
+        (lambda X: X[..., None], "4 dimensions"),
+    ],
+)
+def test_bad_X_is_rejected_before_fit(windows, make_X, match):
+    X, y, _ = windows
+    esn = ESNRegressor(10, horizon=5)
+    with pytest.raises(ValueError, match=match):
+        esn.fit(make_X(X), y)
+    assert not hasattr(esn, "W_")
+
+
+def test_channel_count_and_futures_must_match(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(10, horizon=5, random_state=seed).fit(X, y)
+    with pytest.raises(ValueError, match="X has 5 features, but ESNRegressor is expecting 6"):
+        esn.predict(X[..., :5])
+    with pytest.raises(ValueError, match="do not match the primers"):
+        ESNRegressor(10, horizon=5).fit(X, y[:-1])
+    with pytest.raises(ValueError, match="do not match the primers"):
+        ESNRegressor(10, horizon=5).fit(X, y[..., :3])
+    with pytest.raises(ValueError, match="align with the steps of X"):
+        ESNRegressor(10).fit(X, y)
+
+
+def test_warmup_longer_than_data(windows):
+    X, y, _ = windows
+    with pytest.raises(ValueError, match="n_warmup=500 must be smaller .* 99"):
+        ESNRegressor(10, n_warmup=500, horizon=5).fit(X, y)
+
+
+@pytest.mark.parametrize(
+    "params, match",
+    [
+        ({"leak_rate": 0.0}, "leak_rate"),
+        ({"connectivity": 1.5}, "connectivity"),
+        ({"n_reservoir": 0}, "n_reservoir"),
+        ({"alpha": -1.0}, "alpha"),
+        ({"horizon": 0}, "horizon"),
+        ({"time_constants": [0.5, 1.5]}, r"time_constants must lie in \(0, 1\]"),
+        ({"input_scaling": [1.0, 2.0, 3.0, 4.0]}, "4 values for 6 input channels"),
+        ({"input_scaling": [1.0, -2.0]}, "input_scaling must be finite and >= 0"),
+    ],
+)
+def test_bad_parameters(windows, params, match):
+    X, y, _ = windows
+    esn = ESNRegressor(**{"n_reservoir": 10, "horizon": 5, **params})
+    with pytest.raises(ValueError, match=match):
+        esn.fit(X, y)
+    assert not hasattr(esn, "readout_")
+
+
+def test_blas_threads_limited_in_hot_loop(monkeypatch, windows, seed):
+    from threadpoolctl import threadpool_info
+
+    seen = []
+    real_tanh = np.tanh
+
+    def spy_tanh(*args, **kwargs):
+        seen.append([d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"])
+        return real_tanh(*args, **kwargs)
+
+    X, y, _ = windows
+    esn = ESNRegressor(10, horizon=3, random_state=seed).fit(X, y)
+    monkeypatch.setattr(R.np, "tanh", spy_tanh)
+    esn.predict(np.repeat(X, 10, axis=0))  # large batch: numpy path
+    assert seen and all(n == 1 for threads in seen for n in threads)
