@@ -1,0 +1,1 @@
+"""Descriptions (DESCR) of the datasets, shipped as package data."""
