@@ -17,6 +17,7 @@ from sktactile.datasets import (  # noqa: E402
     get_data_home,
     make_bottle_rotation,
 )
+from sktactile.datasets._bottle_rotation import GENERATOR_VERSION  # noqa: E402
 from sktactile.datasets._skin import _line_profile, quantise  # noqa: E402
 from sktactile.preprocessing import TekscanLayout, TekscanSectioner  # noqa: E402
 
@@ -138,7 +139,8 @@ def test_fetch_cache_roundtrip(tmp_path):
     files = sorted(p.name for p in tmp_path.iterdir())
     assert len(files) == 2 and files[0].endswith(".json") and files[1].endswith(".npz")
     name = Path(first.filename).name
-    for token in ("rice", "t1", "r1", "p0.3", "a60", "g1.5", "s0", "v1", "mujoco"):
+    version = f"v{GENERATOR_VERSION}"
+    for token in ("rice", "t1", "r1", "p0.3", "a60", "g1.5", "s0", version, "mujoco"):
         assert token in name
     with np.load(first.filename, allow_pickle=False) as z:  # no object arrays inside
         assert sorted(z.files) == ["audio", "tactile", "wrist_angle"]

@@ -37,25 +37,25 @@ def test_allegro_layout_contract():
     assert len(lay.outlines_mm) == 13
     counts = np.bincount(lay.section_index)
     assert counts.tolist() == [480, 66, 48, 30, 66, 48, 30, 66, 48, 30, 60, 48, 30]
-    assert lay.section_shapes.tolist()[0] == [24, 20]
+    assert lay.section_shapes.tolist()[0] == [20, 24]
     # section-major, non-decreasing section index
     assert np.all(np.diff(lay.section_index) >= 0)
-    # row-major inside the palm: taxel 21 = row 1, col 1
-    np.testing.assert_allclose(lay.positions_mm[21], [1.5 * 4.6, 1.5 * 4.6])
-    np.testing.assert_allclose(lay.positions_mm[19], [19.5 * 4.6, 0.5 * 4.6])
+    # row-major inside the palm (24 columns): taxel 25 = row 1, col 1
+    np.testing.assert_allclose(lay.positions_mm[25], [1.5 * 4.6, 1.5 * 4.6])
+    np.testing.assert_allclose(lay.positions_mm[23], [23.5 * 4.6, 0.5 * 4.6])
     # every taxel centre lies inside its section's outline (rectangles from the origin)
     for k in range(13):
         p = lay.positions_mm[lay.section_index == k]
         o = lay.outlines_mm[k]
         assert np.all(p >= o.min(axis=0)) and np.all(p <= o.max(axis=0))
         np.testing.assert_allclose(o.min(axis=0), [0, 0])
-    np.testing.assert_allclose(lay.outlines_mm[0].max(axis=0), [92.0, 110.4])
+    np.testing.assert_allclose(lay.outlines_mm[0].max(axis=0), [110.4, 92.0])
     np.testing.assert_allclose(lay.outlines_mm[1].max(axis=0), [27.6, 50.6])
 
 
 def test_allegro_sheet_is_a_bijection_onto_cells():
     lay = ALLEGRO
-    assert lay.grid_shape == (48, 26)
+    assert lay.grid_shape == (44, 30)
     assert np.unique(lay.grid_index).size == 1050
     sheet = np.full(lay.grid_shape, -1)
     sheet.ravel()[lay.grid_index] = lay.section_index
@@ -99,8 +99,9 @@ def test_layout_errors():
 
 
 def test_edge_distance():
-    d = ALLEGRO.edge_distance_mm([[10.0, 50.0], [46.0, 55.2], [0.0, 0.0]], "palm")
-    np.testing.assert_allclose(d, [10.0, 46.0, 0.0])
+    # palm rectangle 110.4 x 92 mm: nearest edges at x=10, at y=92-55.2, and a corner
+    d = ALLEGRO.edge_distance_mm([[10.0, 50.0], [55.2, 55.2], [0.0, 0.0]], "palm")
+    np.testing.assert_allclose(d, [10.0, 36.8, 0.0])
     np.testing.assert_allclose(ALLEGRO.edge_distance_mm([13.8, 3.0], 1), 3.0)
 
 
@@ -125,7 +126,7 @@ def test_single_taxel_gives_its_centre_and_force():
 def test_two_taxels_give_weighted_mean():
     x = np.zeros((1, 1050))
     x[0, 0] = 30  # palm (2.3, 2.3)
-    x[0, 23] = 10  # palm row 1 col 3: (16.1, 6.9)
+    x[0, 27] = 10  # palm row 1 col 3 (24 columns a row): (16.1, 6.9)
     out = _fitted().transform(x)[0]
     np.testing.assert_allclose(out[0], (30 * 2.3 + 10 * 16.1) / 40)
     np.testing.assert_allclose(out[1], (30 * 2.3 + 10 * 6.9) / 40)
@@ -150,7 +151,7 @@ def test_empty_policies():
     x = np.zeros((4, 1050))
     x[1, 0] = 5  # palm loaded at frame 1 only
     centre = ALLEGRO.section_centers_mm()[0]
-    np.testing.assert_allclose(centre, [46.0, 55.2])
+    np.testing.assert_allclose(centre, [55.2, 46.0])
     c = _fitted(empty="center").transform(x)
     np.testing.assert_allclose(c[[0, 2, 3], :2], [centre] * 3)
     np.testing.assert_allclose(c[1, :2], [2.3, 2.3])

@@ -25,7 +25,8 @@ ALLEGRO_SECTION_NAMES = (
 
 # (rows along y, cols along x) of each section of the default Allegro layout.
 _ALLEGRO_SHAPES = (
-    (24, 20),  # palm: 110.4 mm (wrist -> finger bases) x 92 mm (thumb side -> little side)
+    (20, 24),  # palm: 92 mm (wrist -> finger bases) x 110.4 mm (thumb side -> little side),
+    # as the Allegro palm, 95 mm long and 113 mm wide across the finger bases
     (11, 6),
     (8, 6),
     (5, 6),  # index: 50.6, 36.8, 23 mm long, 27.6 mm wide
@@ -41,20 +42,20 @@ _ALLEGRO_SHAPES = (
 )
 
 # Top-left corner (sheet row, sheet col) of each section on the default flattened sheet of
-# 48 x 26 cells: the thumb strip at cols 0-5, the palm at rows 0-23 / cols 6-25, the three
-# fingers above the palm (rows 24-47), index nearest to the thumb.
-_ALLEGRO_SHEET_SHAPE = (48, 26)
+# 44 x 30 cells: the thumb strip at cols 0-5, the palm at rows 0-19 / cols 6-29, the three
+# fingers above the palm (rows 20-43), index nearest to the thumb.
+_ALLEGRO_SHEET_SHAPE = (44, 30)
 _ALLEGRO_SHEET_ORIGINS = (
     (0, 6),
-    (24, 6),
-    (35, 6),
-    (43, 6),
-    (24, 13),
-    (35, 13),
-    (43, 13),
-    (24, 20),
-    (35, 20),
-    (43, 20),
+    (20, 6),
+    (31, 6),
+    (39, 6),
+    (20, 15),
+    (31, 15),
+    (39, 15),
+    (20, 24),
+    (31, 24),
+    (39, 24),
     (0, 0),
     (10, 0),
     (18, 0),
@@ -296,12 +297,12 @@ class TekscanLayout:
     def allegro(cls):
         """Default 1050-taxel layout of the Allegro hand (13 rectangular sections).
 
-        Palm 24 x 20 taxels (110.4 x 92 mm), index/middle/ring phalanges 6 taxels wide
-        (27.6 mm) and 11, 8, 5 long (50.6, 36.8, 23 mm: Allegro links of about 54, 38.4 and
+        Palm 20 x 24 taxels (92 mm long x 110.4 mm wide), index/middle/ring phalanges 6
+        taxels wide (27.6 mm) and 11, 8, 5 long (50.6, 36.8, 23 mm: Allegro links of about 54, 38.4 and
         27 mm), thumb phalanges 10, 8, 5 long. 480 + 3 x 144 + 138 = 1050 taxels at 4.6 mm.
-        The layout also carries a schematic flattened sheet of 48 x 26 cells
-        (``grid_shape``/``grid_index``): thumb strip in columns 0-5, palm in rows 0-23 of
-        columns 6-25, fingers above it; it is this library's own drawing, not Tekscan's
+        The layout also carries a schematic flattened sheet of 44 x 30 cells
+        (``grid_shape``/``grid_index``): thumb strip in columns 0-5, palm in rows 0-19 of
+        columns 6-29, fingers above it; it is this library's own drawing, not Tekscan's
         sensor map.
 
         Returns
@@ -313,7 +314,7 @@ class TekscanLayout:
         >>> from sktactile.preprocessing import TekscanLayout
         >>> layout = TekscanLayout.allegro()
         >>> layout.section_shapes[0].tolist(), layout.grid_shape
-        ([24, 20], (48, 26))
+        ([20, 24], (44, 30))
         """
         return cls.from_grids(
             _ALLEGRO_SHAPES,
@@ -677,7 +678,7 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
     >>> import numpy as np
     >>> from sktactile.preprocessing import TekscanSectioner
     >>> counts = np.zeros((1, 1050))
-    >>> counts[0, 21] = 100  # palm taxel at row 1, column 1
+    >>> counts[0, 25] = 100  # palm taxel at row 1, column 1 (24 columns a row)
     >>> out = TekscanSectioner().fit_transform(counts)
     >>> out.shape
     (1, 39)

@@ -12,8 +12,10 @@ _ESTIMATOR_MODULES = [
     "sktactile.fusion",
     "sktactile.preprocessing",
     "sktactile.model_selection",
-    "sktactile.experiments.baselines",
 ]
+# Not listed: the Table III baselines of ``sktactile.experiments`` are forecasters only
+# (``y`` = futures, never per-step targets), so scikit-learn's common checks, which fit 1-D
+# per-sample targets, do not apply to them; ``tests/test_baselines.py`` runs the checks that do.
 
 
 def all_estimators():

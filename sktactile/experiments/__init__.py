@@ -1,0 +1,9 @@
+"""The paper's studies, their baselines and the slip controller; the CLI calls these."""
+
+from sktactile.experiments._baselines import (
+    LinearExtrapolationForecaster,
+    LSTMForecaster,
+    MLPForecaster,
+)
+
+__all__ = ["LSTMForecaster", "LinearExtrapolationForecaster", "MLPForecaster"]
