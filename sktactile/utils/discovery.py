@@ -41,7 +41,10 @@ def all_estimators():
             if exc.name is not None and exc.name.startswith("sktactile"):
                 continue  # subpackage not there (yet)
             raise
+        lazy = getattr(module, "_LAZY", ())  # names whose access imports optuna & co.
         for name in getattr(module, "__all__", []):
+            if name in lazy:
+                continue
             obj = getattr(module, name)
             if (
                 inspect.isclass(obj)

@@ -1,0 +1,387 @@
+"""PSOSearchCV: hyper-parameter search by particle swarm optimisation."""
+
+import numbers
+import warnings
+
+import numpy as np
+from sklearn.base import _fit_context
+from sklearn.exceptions import FitFailedWarning
+from sklearn.model_selection._search import BaseSearchCV
+from sklearn.utils._param_validation import HasMethods, Interval
+
+from sktactile.model_selection._pso import (
+    DEFAULT_COGNITIVE,
+    DEFAULT_INERTIA,
+    DEFAULT_SOCIAL,
+    DEFAULT_VELOCITY_CLAMP,
+    ParticleSwarm,
+)
+from sktactile.model_selection._space import check_search_space
+
+__all__ = ["PSOSearchCV"]
+
+
+class _RecordingSplitter:
+    """Delegates to a splitter and remembers the splits of its first ``split`` call."""
+
+    def __init__(self, cv):
+        self.cv = cv
+        self.splits = None
+
+    def get_n_splits(self, X=None, y=None, **params):
+        return self.cv.get_n_splits(X, y, **params)
+
+    def split(self, X, y=None, **params):
+        self.splits = [(np.asarray(tr), np.asarray(te)) for tr, te in self.cv.split(X, y, **params)]
+        return iter(self.splits)
+
+
+class _FixedSplits:
+    """Replays recorded splits, so that every swarm iteration sees the same folds."""
+
+    def __init__(self, splits):
+        self.splits = splits
+
+    def get_n_splits(self, X=None, y=None, **params):
+        return len(self.splits)
+
+    def split(self, X=None, y=None, **params):
+        return iter(self.splits)
+
+
+def _candidate_key(params):
+    items = []
+    for name in sorted(params):
+        value = params[name]
+        try:
+            hash(value)
+        except TypeError:
+            value = repr(value)
+        items.append((name, value))
+    return tuple(items)
+
+
+class PSOSearchCV(BaseSearchCV):
+    """Search over hyper-parameters by particle swarm optimisation with cross-validation.
+
+    A drop-in alternative to :class:`~sklearn.model_selection.RandomizedSearchCV`: the
+    same ``param_distributions`` (bounded scipy.stats distributions or tuples), the same
+    ``cv_results_``, ``best_params_``, ``best_estimator_``, ``refit``, multi-metric
+    ``scoring``, ``error_score``, ``return_train_score`` and ``n_jobs`` semantics. Each of
+    the ``n_iter`` swarm iterations evaluates the ``n_particles`` particle positions with
+    one call to ``evaluate_candidates``; the swarm then moves towards the best scores.
+
+    Parameters
+    ----------
+    estimator : estimator object
+        The estimator (or Pipeline) to tune.
+    param_distributions : dict
+        Parameter name -> ``(low, high)`` (integers if both bounds are ``int``),
+        ``(low, high, "log")``, frozen ``scipy.stats.uniform`` / ``loguniform`` /
+        ``randint``, or a list of choices (searched in the order given, see Notes).
+        Names ``"p[0]"``, ``"p[1]"``, ... are assembled into one tuple parameter ``p``.
+    n_particles : int, default=10
+        Swarm size; at most ``n_particles * n_iter`` candidates are evaluated.
+    n_iter : int, default=10
+        Number of swarm iterations (generations).
+    scoring : str, callable, list, tuple or dict, default=None
+        As in :class:`~sklearn.model_selection.GridSearchCV`.
+    objective : str, default=None
+        With several metrics, the one the swarm maximises. Defaults to ``refit`` when
+        it is a metric name; required otherwise.
+    n_jobs : int, default=None
+        Parallel fits within an iteration (joblib; ``parallel_backend("dask")`` works).
+    refit : bool, str or callable, default=True
+        As in :class:`~sklearn.model_selection.GridSearchCV`.
+    cv : int, cross-validation generator or iterable, default=None
+        As in :class:`~sklearn.model_selection.GridSearchCV`. The folds of the first
+        iteration are recorded and replayed at every later iteration, so a shuffling
+        splitter without a seed still gives all particles the same folds.
+    verbose : int, default=0
+        ``> 0`` prints one progress line per iteration (plus sklearn's own messages).
+    pre_dispatch : int or str, default="2*n_jobs"
+        As in :class:`~sklearn.model_selection.GridSearchCV`.
+    random_state : int, RandomState instance or None, default=None
+        Seeds the swarm (initial Latin hypercube and random coefficients).
+    error_score : "raise" or float, default=np.nan
+        Score of a failed fit. A particle whose score is NaN counts as the worst.
+    return_train_score : bool, default=False
+        Include training scores in ``cv_results_``.
+    inertia, cognitive, social : float, default=0.7298, 1.49618, 1.49618
+        Velocity update weights (Clerc's constriction coefficients).
+    velocity_clamp : float, default=0.2
+        Largest step per iteration as a fraction of each dimension's range.
+    patience : int, default=None
+        Stop early when the best score has not improved for ``patience`` iterations.
+    init_swarm : ParticleSwarm, default=None
+        Resume from a previous swarm (e.g. ``previous_search.swarm_``) instead of a new
+        random one; it is copied, never modified. Its space and size must match.
+
+    Attributes
+    ----------
+    cv_results_ : dict of numpy arrays
+        As in ``GridSearchCV``, plus ``iteration`` and ``particle`` columns (the swarm
+        iteration and the first particle that proposed each candidate).
+    best_estimator_, best_score_, best_params_, best_index_, scorer_, n_splits_,
+    refit_time_, multimetric_ :
+        As in ``GridSearchCV``.
+    swarm_ : ParticleSwarm
+        The swarm after the last iteration (pass it as ``init_swarm`` to continue).
+    n_iterations_ : int
+        Number of iterations run (fewer than ``n_iter`` after an early stop).
+
+    See Also
+    --------
+    sklearn.model_selection.RandomizedSearchCV : Random search with the same interface.
+    ParticleSwarm : The ask/tell core.
+
+    Notes
+    -----
+    * Integer parameters are rounded; candidates that several particles (or earlier
+      iterations) propose again are scored once and appear once in ``cv_results_``.
+    * Categorical parameters (lists) are encoded as one coordinate split into equal cells
+      in the order given. PSO treats them as ordered, which is meaningful for ordered
+      choices only.
+    * When every fit of one iteration fails, scikit-learn's search machinery raises. In
+      the first iteration this error is re-raised (the model is misconfigured); in a later
+      iteration a :class:`~sklearn.exceptions.FitFailedWarning` is emitted, the particles
+      get the worst score, and the search continues (their candidates are then absent
+      from ``cv_results_``).
+
+    Examples
+    --------
+    >>> from sklearn.datasets import make_regression
+    >>> from sklearn.linear_model import Ridge
+    >>> from sktactile.model_selection import PSOSearchCV
+    >>> X, y = make_regression(n_samples=60, n_features=5, noise=5.0, random_state=0)
+    >>> search = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, n_particles=4,
+    ...                      n_iter=3, cv=3, random_state=0).fit(X, y)
+    >>> len(search.cv_results_["params"]) <= 12
+    True
+    >>> sorted(search.best_params_)
+    ['alpha']
+    """
+
+    _parameter_constraints: dict = {
+        **BaseSearchCV._parameter_constraints,
+        "param_distributions": [dict],
+        "n_particles": [Interval(numbers.Integral, 1, None, closed="left")],
+        "n_iter": [Interval(numbers.Integral, 1, None, closed="left")],
+        "objective": [str, None],
+        "random_state": ["random_state"],
+        "inertia": [Interval(numbers.Real, 0, 1, closed="both")],
+        "cognitive": [Interval(numbers.Real, 0, 4, closed="both")],
+        "social": [Interval(numbers.Real, 0, 4, closed="both")],
+        "velocity_clamp": [Interval(numbers.Real, 0, 1, closed="right")],
+        "patience": [Interval(numbers.Integral, 1, None, closed="left"), None],
+        "init_swarm": [HasMethods(["ask", "tell"]), None],
+    }
+
+    def __init__(
+        self,
+        estimator,
+        param_distributions,
+        *,
+        n_particles=10,
+        n_iter=10,
+        scoring=None,
+        objective=None,
+        n_jobs=None,
+        refit=True,
+        cv=None,
+        verbose=0,
+        pre_dispatch="2*n_jobs",
+        random_state=None,
+        error_score=np.nan,
+        return_train_score=False,
+        inertia=DEFAULT_INERTIA,
+        cognitive=DEFAULT_COGNITIVE,
+        social=DEFAULT_SOCIAL,
+        velocity_clamp=DEFAULT_VELOCITY_CLAMP,
+        patience=None,
+        init_swarm=None,
+    ):
+        super().__init__(
+            estimator=estimator,
+            scoring=scoring,
+            n_jobs=n_jobs,
+            refit=refit,
+            cv=cv,
+            verbose=verbose,
+            pre_dispatch=pre_dispatch,
+            error_score=error_score,
+            return_train_score=return_train_score,
+        )
+        self.param_distributions = param_distributions
+        self.n_particles = n_particles
+        self.n_iter = n_iter
+        self.objective = objective
+        self.random_state = random_state
+        self.inertia = inertia
+        self.cognitive = cognitive
+        self.social = social
+        self.velocity_clamp = velocity_clamp
+        self.patience = patience
+        self.init_swarm = init_swarm
+
+    def _objective_key(self):
+        multi = not (
+            self.scoring is None or isinstance(self.scoring, str) or callable(self.scoring)
+        )
+        if not multi:
+            if self.objective not in (None, "score"):
+                raise ValueError(
+                    f"objective={self.objective!r} is only meaningful with several metrics in "
+                    "scoring; with a single metric the objective is that metric."
+                )
+            return "score"
+        names = list(self.scoring)  # metric names (list / tuple / set) or dict keys
+        if self.objective is not None:
+            if self.objective not in names:
+                raise ValueError(f"objective={self.objective!r} is not one of the metrics {names}.")
+            return self.objective
+        if isinstance(self.refit, str):
+            return self.refit
+        raise ValueError(
+            "With several metrics in scoring the swarm needs one to maximise: set "
+            "objective='<metric name>' (or refit='<metric name>')."
+        )
+
+    def _check_space(self):
+        space = check_search_space(self.param_distributions)
+        valid = self.estimator.get_params(deep=True)
+        for name in space.estimator_param_names():
+            if name not in valid:
+                raise ValueError(
+                    f"Invalid parameter {name!r} in param_distributions for estimator "
+                    f"{self.estimator!r}. Valid parameters are: {sorted(valid)!r}."
+                )
+        if self.init_swarm is not None:
+            ws = self.init_swarm
+            same = (
+                getattr(ws, "space_", None) is not None
+                and ws.space_.names == space.names
+                and [repr(d) for d in ws.space_.dimensions] == [repr(d) for d in space.dimensions]
+            )
+            if not same:
+                raise ValueError(
+                    "init_swarm: the swarm was built on a different search space than "
+                    "param_distributions."
+                )
+            if ws.n_particles != self.n_particles:
+                raise ValueError(
+                    f"init_swarm: the swarm has {ws.n_particles} particles, but "
+                    f"n_particles={self.n_particles}."
+                )
+        return space
+
+    @_fit_context(
+        # PSOSearchCV.estimator is not validated yet
+        prefer_skip_nested_validation=False
+    )
+    def fit(self, X, y=None, **params):
+        """Run the swarm search, then refit the best candidate.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, ...)
+            Training data; 3-D windows are fine for estimators that take them
+            (cross-validation splits along axis 0).
+        y : array-like of shape (n_samples, ...), default=None
+            Targets.
+        **params : dict
+            Passed to the estimator's ``fit``, the scorer and the splitter (e.g.
+            ``groups`` for :class:`~sklearn.model_selection.GroupKFold`).
+
+        Returns
+        -------
+        self : PSOSearchCV
+        """
+        # Everything that can be checked without fitting is checked first.
+        self._check_space()
+        self._objective_key_ = self._objective_key()
+        super().fit(X, y, **params)
+        for key in ("iteration", "particle"):
+            self.cv_results_[key] = np.asarray(self.cv_results_[key], dtype=np.int64)
+        return self
+
+    def _run_search(self, evaluate_candidates):
+        if self.init_swarm is not None:
+            swarm = self.init_swarm.copy()
+        else:
+            swarm = ParticleSwarm(
+                self.param_distributions,
+                n_particles=self.n_particles,
+                inertia=self.inertia,
+                cognitive=self.cognitive,
+                social=self.social,
+                velocity_clamp=self.velocity_clamp,
+                patience=self.patience,
+                random_state=self.random_state,
+            )
+        objective = self._objective_key_
+        cache = {}
+        recorder = None
+        n_scored = 0
+        best = -np.inf
+        self.n_iterations_ = 0
+        for iteration in range(self.n_iter):
+            candidates = swarm.ask()
+            keys = [_candidate_key(c) for c in candidates]
+            new_params, new_keys, particles = [], [], []
+            for particle, (key, params) in enumerate(zip(keys, candidates, strict=True)):
+                if key not in cache and key not in new_keys:
+                    new_keys.append(key)
+                    new_params.append(params)
+                    particles.append(particle)
+            if new_params:
+                if recorder is None:
+                    recorder = _RecordingSplitter(self._checked_cv_orig)
+                    cv = recorder
+                else:
+                    cv = _FixedSplits(recorder.splits)
+                more = {"iteration": [iteration] * len(new_params), "particle": particles}
+                try:
+                    results = evaluate_candidates(new_params, cv=cv, more_results=more)
+                except ValueError as exc:
+                    if n_scored == 0 or "fits failed" not in str(exc):
+                        raise
+                    warnings.warn(
+                        f"PSOSearchCV: all fits of iteration {iteration} failed; these "
+                        f"{len(new_params)} particles get the worst score and the search "
+                        f"continues.{exc}",
+                        FitFailedWarning,
+                        stacklevel=2,
+                    )
+                    scores = np.full(len(new_params), np.nan)
+                else:
+                    column = f"mean_test_{objective}"
+                    if column not in results:
+                        raise ValueError(
+                            f"the search cannot find {column!r} in the results: with a "
+                            "callable scoring that returns several metrics, set objective."
+                        )
+                    scores = np.asarray(results[column][-len(new_params) :], dtype=float)
+                    n_scored += len(new_params)
+                for key, score in zip(new_keys, scores, strict=True):
+                    cache[key] = score
+            scores = np.array([cache[k] for k in keys], dtype=float)
+            finite = scores[np.isfinite(scores)]
+            if finite.size:
+                best = max(best, float(finite.max()))
+            swarm.tell(-scores)
+            self.n_iterations_ = iteration + 1
+            if self.verbose > 0:
+                print(
+                    f"[PSOSearchCV] iteration {iteration + 1}/{self.n_iter}: "
+                    f"{len(new_params)} new candidates, "
+                    f"{len(candidates) - len(new_params)} already scored; "
+                    f"best {objective} so far {best:.6g}"
+                )
+            if swarm.stop_:
+                if self.verbose > 0:
+                    print(
+                        f"[PSOSearchCV] early stop: no improvement for {self.patience} iterations"
+                    )
+                break
+        self.swarm_ = swarm

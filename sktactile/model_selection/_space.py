@@ -1,0 +1,374 @@
+"""Search-space dimensions for particle swarm optimisation.
+
+Every dimension maps the unit interval ``[0, 1]`` (where the swarm flies) to parameter
+values and back:
+
+* ``Real``: continuous, linear or log scale (searched in log space);
+* ``Integer``: integers on a regular grid (``step``), linear or log scale; the unit interval
+  is split into equal cells, one per admissible value, and a position is rounded to its cell;
+* ``Categorical``: ``k`` unordered choices, one cell of width ``1 / k`` per choice.
+
+Categorical dimensions are accepted but searched as if their choices were ordered (in the
+order given): the swarm has no notion of distance between unordered values, so keep
+categorical dimensions few and short, or fix them and run one search per choice.
+
+A parameter name of the form ``"name[i]"`` declares component ``i`` of a vector parameter:
+``"time_constants[0]"``, ``"time_constants[1]"`` are searched as two scalars and passed to
+the estimator as one tuple ``time_constants=(v0, v1)``.
+"""
+
+import math
+import numbers
+import re
+
+import numpy as np
+
+__all__ = ["Categorical", "Integer", "Real", "check_search_space"]
+
+_VECTOR_KEY = re.compile(r"^(?P<name>.+)\[(?P<index>\d+)\]$")
+
+
+class Real:
+    """A continuous dimension ``[low, high]``, linear or log scale.
+
+    Parameters
+    ----------
+    low, high : float
+        Bounds, ``low <= high`` (``low > 0`` on a log scale).
+    log : bool, default=False
+        Search ``log(value)`` uniformly instead of ``value``.
+    step : float, default=None
+        If given, values are restricted to ``low + k * step`` (a discrete grid).
+
+    Examples
+    --------
+    >>> from sktactile.model_selection import Real
+    >>> dim = Real(1e-3, 10.0, log=True)
+    >>> round(float(dim.decode(0.5)), 12)
+    0.1
+    """
+
+    def __init__(self, low, high, *, log=False, step=None):
+        low, high = _check_bounds(low, high, log)
+        if step is not None:
+            if log:
+                raise ValueError("a log-scale dimension cannot have a step.")
+            if not step > 0:
+                raise ValueError(f"step must be > 0, got {step!r}.")
+        self.low, self.high, self.log, self.step = low, high, bool(log), step
+        if step is not None:
+            self._n = int(math.floor((high - low) / step + 1e-9)) + 1
+        if log:
+            self._a, self._b = math.log(low), math.log(high)
+        else:
+            self._a, self._b = low, high
+
+    def decode(self, u):
+        """Map unit coordinates ``u`` (array-like in [0, 1]) to values."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        if self.step is not None:
+            k = np.minimum(np.floor(u * self._n), self._n - 1)
+            return np.minimum(self.low + k * self.step, self.high)
+        x = self._a + u * (self._b - self._a)
+        if self.log:
+            x = np.exp(x)
+        return np.clip(x, self.low, self.high)
+
+    def encode(self, value):
+        """Map values to unit coordinates (the inverse of :meth:`decode`)."""
+        value = np.asarray(value, dtype=float)
+        if self.step is not None:
+            k = np.round((value - self.low) / self.step)
+            return np.clip((k + 0.5) / self._n, 0.0, 1.0)
+        if self._b == self._a:
+            return np.full_like(value, 0.5)
+        x = np.log(value) if self.log else value
+        return np.clip((x - self._a) / (self._b - self._a), 0.0, 1.0)
+
+    def __repr__(self):
+        extra = ", log=True" if self.log else ""
+        extra += f", step={self.step!r}" if self.step is not None else ""
+        return f"Real({self.low!r}, {self.high!r}{extra})"
+
+
+class Integer:
+    """An integer dimension ``{low, low + step, ..., high}``, linear or log scale.
+
+    Parameters
+    ----------
+    low, high : int
+        Bounds, both included, ``low <= high`` (``low >= 1`` on a log scale).
+    log : bool, default=False
+        Cells of equal width in ``log(value)`` (``value`` in ``[low - 0.5, high + 0.5]``).
+    step : int, default=1
+        Grid spacing (must be 1 on a log scale).
+
+    Examples
+    --------
+    >>> from sktactile.model_selection import Integer
+    >>> dim = Integer(1, 4)
+    >>> dim.decode([0.0, 0.3, 0.99]).tolist()
+    [1, 2, 4]
+    """
+
+    def __init__(self, low, high, *, log=False, step=1):
+        for name, v in (("low", low), ("high", high), ("step", step)):
+            if not isinstance(v, numbers.Integral) or isinstance(v, bool):
+                raise TypeError(f"Integer dimension: {name} must be an integer, got {v!r}.")
+        low, high = int(low), int(high)
+        if low > high:
+            raise ValueError(f"inverted bounds: low={low!r} > high={high!r}.")
+        if log and low < 1:
+            raise ValueError(f"a log-scale integer dimension needs low >= 1, got {low!r}.")
+        if step < 1 or (log and step != 1):
+            raise ValueError(f"step must be >= 1 (and 1 on a log scale), got {step!r}.")
+        self.low, self.high, self.log, self.step = low, high, bool(log), int(step)
+        self._n = (high - low) // self.step + 1
+        if log:
+            self._a, self._b = math.log(low - 0.5), math.log(high + 0.5)
+
+    def decode(self, u):
+        """Map unit coordinates to integers (rounded, clipped to the bounds)."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        if self.log:
+            v = np.round(np.exp(self._a + u * (self._b - self._a)))
+            return np.clip(v, self.low, self.high).astype(np.int64)
+        k = np.minimum(np.floor(u * self._n), self._n - 1)
+        return (self.low + k * self.step).astype(np.int64)
+
+    def encode(self, value):
+        """Map integers to the centre of their cell in unit coordinates."""
+        value = np.asarray(value, dtype=float)
+        if self.log:
+            return np.clip((np.log(value) - self._a) / (self._b - self._a), 0.0, 1.0)
+        k = np.round((value - self.low) / self.step)
+        return np.clip((k + 0.5) / self._n, 0.0, 1.0)
+
+    def __repr__(self):
+        extra = ", log=True" if self.log else ""
+        extra += f", step={self.step!r}" if self.step != 1 else ""
+        return f"Integer({self.low!r}, {self.high!r}{extra})"
+
+
+class Categorical:
+    """A dimension over ``k`` choices, searched in the order given (see module notes).
+
+    Parameters
+    ----------
+    choices : sequence
+        The admissible values (at least one).
+
+    Examples
+    --------
+    >>> from sktactile.model_selection import Categorical
+    >>> Categorical(["a", "b", "c"]).decode([0.1, 0.5, 1.0]).tolist()
+    ['a', 'b', 'c']
+    """
+
+    def __init__(self, choices):
+        choices = list(choices)
+        if len(choices) == 0:
+            raise ValueError("a categorical dimension needs at least one choice.")
+        self.choices = choices
+        self._n = len(choices)
+
+    def index(self, u):
+        """Index of the choice selected by unit coordinates ``u``."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        return np.minimum(np.floor(u * self._n), self._n - 1).astype(np.int64)
+
+    def decode(self, u):
+        """Map unit coordinates to choices (an object array)."""
+        idx = self.index(u)
+        out = np.empty(idx.shape, dtype=object)
+        for pos, k in np.ndenumerate(idx):
+            out[pos] = self.choices[k]
+        return out
+
+    def encode(self, value):
+        """Map a choice to the centre of its cell."""
+        for k, c in enumerate(self.choices):
+            if c is value or c == value:
+                return np.float64((k + 0.5) / self._n)
+        raise ValueError(f"{value!r} is not one of the choices {self.choices!r}.")
+
+    def __repr__(self):
+        return f"Categorical({self.choices!r})"
+
+
+def _check_bounds(low, high, log):
+    for name, v in (("low", low), ("high", high)):
+        if not isinstance(v, numbers.Real) or isinstance(v, bool) or not math.isfinite(v):
+            raise TypeError(f"{name} must be a finite real number, got {v!r}.")
+    low, high = float(low), float(high)
+    if low > high:
+        raise ValueError(f"inverted bounds: low={low!r} > high={high!r}.")
+    if log and low <= 0:
+        raise ValueError(f"a log-scale dimension needs low > 0, got low={low!r}.")
+    return low, high
+
+
+def _from_scipy(name, dist):
+    """Translate a frozen scipy.stats uniform / loguniform / randint."""
+    dname = getattr(getattr(dist, "dist", None), "name", None)
+    lo, hi = dist.support()
+    if dname == "uniform":
+        return Real(float(lo), float(hi))
+    if dname in ("loguniform", "reciprocal"):
+        return Real(float(lo), float(hi), log=True)
+    if dname == "randint":
+        return Integer(int(lo), int(hi))
+    raise TypeError(
+        f"parameter {name!r}: unsupported distribution scipy.stats.{dname}; use uniform, "
+        "loguniform or randint (the swarm needs bounds), a tuple (low, high[, 'log']) or "
+        "a list of choices."
+    )
+
+
+def _to_dimension(name, spec):
+    if isinstance(spec, (Real, Integer, Categorical)):
+        return spec
+    if hasattr(spec, "rvs") and hasattr(spec, "support"):
+        return _from_scipy(name, spec)
+    if isinstance(spec, tuple):
+        log = False
+        if len(spec) == 3:
+            if spec[2] != "log":
+                raise ValueError(
+                    f"parameter {name!r}: the third element of a bounds tuple must be 'log', "
+                    f"got {spec[2]!r}."
+                )
+            log = True
+        elif len(spec) != 2:
+            raise ValueError(
+                f"parameter {name!r}: a bounds tuple is (low, high) or (low, high, 'log'), "
+                f"got {spec!r}."
+            )
+        low, high = spec[0], spec[1]
+        try:
+            if all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in spec[:2]):
+                return Integer(low, high, log=log)
+            return Real(low, high, log=log)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"parameter {name!r}: {exc}") from None
+    if isinstance(spec, (list, np.ndarray)):
+        try:
+            return Categorical(spec)
+        except ValueError as exc:
+            raise ValueError(f"parameter {name!r}: {exc}") from None
+    raise TypeError(
+        f"parameter {name!r}: cannot search {spec!r}; give a tuple (low, high), "
+        "(low, high, 'log'), a scipy.stats uniform/loguniform/randint, or a list of choices."
+    )
+
+
+class SearchSpace:
+    """Ordered dimensions with the vector-parameter assembly (internal helper)."""
+
+    def __init__(self, names, dimensions):
+        self.names = list(names)
+        self.dimensions = list(dimensions)
+        # vector parameters: base name -> list of (index, column)
+        groups = {}
+        for col, key in enumerate(self.names):
+            m = _VECTOR_KEY.match(key)
+            if m is not None:
+                groups.setdefault(m.group("name"), []).append((int(m.group("index")), col))
+        for base, items in groups.items():
+            idx = sorted(i for i, _ in items)
+            if idx != list(range(len(idx))):
+                raise ValueError(
+                    f"vector parameter {base!r}: components must be numbered 0..{len(idx) - 1} "
+                    f"without gaps, got {idx}."
+                )
+            if base in self.names:
+                raise ValueError(f"parameter {base!r} is given both whole and by components.")
+        self._vectors = {b: [c for _, c in sorted(items)] for b, items in groups.items()}
+        self._scalars = [
+            (key, col) for col, key in enumerate(self.names) if _VECTOR_KEY.match(key) is None
+        ]
+
+    @property
+    def n_dims(self):
+        return len(self.dimensions)
+
+    def estimator_param_names(self):
+        """Names passed to ``set_params`` (vector components merged)."""
+        return [k for k, _ in self._scalars] + list(self._vectors)
+
+    def _fast_columns(self):
+        """Columns of continuous (stepless) Real dimensions, decoded in one vector op."""
+        if not hasattr(self, "_fast"):
+            cols = [
+                j for j, d in enumerate(self.dimensions) if isinstance(d, Real) and d.step is None
+            ]
+            dims = [self.dimensions[j] for j in cols]
+            self._fast = (
+                np.array(cols, dtype=np.intp),
+                np.array([d._a for d in dims]),
+                np.array([d._b - d._a for d in dims]),
+                np.array([d.log for d in dims], dtype=bool),
+                np.array([d.low for d in dims]),
+                np.array([d.high for d in dims]),
+            )
+        return self._fast
+
+    def decode(self, U):
+        """Unit positions ``(n, d)`` -> list of parameter dicts (Python scalars)."""
+        U = np.clip(np.atleast_2d(np.asarray(U, dtype=float)), 0.0, 1.0)
+        cols = [None] * self.n_dims
+        fast, a, span, log, low, high = self._fast_columns()
+        if fast.size:
+            V = a + U[:, fast] * span
+            if log.any():
+                V[:, log] = np.exp(V[:, log])
+            np.clip(V, low, high, out=V)
+            for k, j in enumerate(fast.tolist()):
+                cols[j] = V[:, k].tolist()
+        for j, dim in enumerate(self.dimensions):
+            if cols[j] is None:
+                v = dim.decode(U[:, j])
+                cols[j] = v.tolist() if v.dtype != object else list(v)
+        scalars, vectors = self._scalars, self._vectors
+        out = []
+        for i in range(U.shape[0]):
+            params = {key: cols[col][i] for key, col in scalars}
+            for base, members in vectors.items():
+                params[base] = tuple(cols[c][i] for c in members)
+            out.append(params)
+        return out
+
+    def snap(self, U):
+        """Move unit positions to the centre of their integer/categorical/step cells."""
+        U = np.array(U, dtype=float, copy=True)
+        for j, dim in enumerate(self.dimensions):
+            if isinstance(dim, Categorical):
+                U[:, j] = (dim.index(U[:, j]) + 0.5) / dim._n
+            elif isinstance(dim, Integer) or getattr(dim, "step", None) is not None:
+                U[:, j] = dim.encode(dim.decode(U[:, j]))
+        return U
+
+
+def check_search_space(param_distributions):
+    """Validate ``param_distributions`` and return a :class:`SearchSpace`.
+
+    Accepts a dict mapping parameter names to a tuple ``(low, high)`` (integers if both
+    bounds are integers), ``(low, high, "log")``, a frozen ``scipy.stats.uniform``,
+    ``loguniform`` or ``randint``, a list of choices, or a :class:`Real`,
+    :class:`Integer`, :class:`Categorical` instance.
+    """
+    if not isinstance(param_distributions, dict):
+        raise TypeError(
+            "param_distributions must be a dict mapping parameter names to bounds or "
+            f"distributions, got {type(param_distributions).__name__} (a list of dicts, as "
+            "RandomizedSearchCV allows, is not supported: run one search per sub-space)."
+        )
+    if len(param_distributions) == 0:
+        raise ValueError("param_distributions is empty: nothing to search.")
+    names, dims = [], []
+    for name, spec in param_distributions.items():
+        if not isinstance(name, str):
+            raise TypeError(f"parameter names must be str, got {name!r}.")
+        names.append(name)
+        dims.append(_to_dimension(name, spec))
+    return SearchSpace(names, dims)

@@ -1,0 +1,625 @@
+"""Tests of PSOSearchCV."""
+
+import re
+
+import joblib
+import numpy as np
+import pytest
+from scipy.stats import loguniform, randint, uniform
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.datasets import load_diabetes, make_regression
+from sklearn.decomposition import PCA
+from sklearn.dummy import DummyRegressor
+from sklearn.exceptions import FitFailedWarning
+from sklearn.linear_model import Ridge
+from sklearn.model_selection import GroupKFold, KFold, RandomizedSearchCV
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVR
+
+from sktactile.model_selection import PSOSearchCV, tactile_esn_space
+
+
+@pytest.fixture(scope="module")
+def data():
+    return make_regression(n_samples=80, n_features=6, noise=10.0, random_state=0)
+
+
+class _NeverFit(BaseEstimator, RegressorMixin):
+    """Fails the test if any fit happens (to prove checks run before fitting)."""
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        raise AssertionError("fit was called")
+
+
+class _FailAbove(BaseEstimator, RegressorMixin):
+    """Ridge that raises for alpha above a threshold."""
+
+    def __init__(self, alpha=1.0, threshold=np.inf):
+        self.alpha = alpha
+        self.threshold = threshold
+
+    def fit(self, X, y):
+        if self.alpha > self.threshold:
+            raise ValueError("alpha too large")
+        self.model_ = Ridge(alpha=self.alpha).fit(X, y)
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+
+class _FailAfter(BaseEstimator, RegressorMixin):
+    """Ridge whose fits fail once a class-level budget of fits is used up."""
+
+    budget = 0
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        if type(self).budget <= 0:
+            raise ValueError("budget exhausted")
+        type(self).budget -= 1
+        self.model_ = Ridge(alpha=self.alpha).fit(X, y)
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+
+class _RecordFolds(BaseEstimator, RegressorMixin):
+    """Ridge that records which training folds it saw."""
+
+    seen = set()
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        type(self).seen.add(tuple(np.round(y, 6)))
+        self.model_ = Ridge(alpha=self.alpha).fit(X, y)
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+
+class _VectorParam(BaseEstimator, RegressorMixin):
+    """Predicts w[0] + w[1] * x0: a tuple-valued parameter."""
+
+    def __init__(self, w=(0.0, 0.0)):
+        self.w = w
+
+    def fit(self, X, y):
+        assert isinstance(self.w, tuple) and len(self.w) == 2
+        self.n_features_in_ = X.shape[1]
+        return self
+
+    def predict(self, X):
+        return self.w[0] + self.w[1] * X[:, 0]
+
+
+class _DampedLast(BaseEstimator, RegressorMixin):
+    """A 3-D forecaster: repeats the last primer frame times damping ** k."""
+
+    def __init__(self, damping=1.0):
+        self.damping = damping
+
+    def fit(self, X, y):
+        assert X.ndim == 3 and y.ndim == 3
+        self.horizon_ = y.shape[1]
+        return self
+
+    def predict(self, X):
+        k = np.arange(1, self.horizon_ + 1)[None, :, None]
+        return X[:, -1:, :] * self.damping**k
+
+    def score(self, X, y):
+        return -float(np.mean((self.predict(X) - y) ** 2))
+
+
+def test_basic_search_and_cv_results(data, seed):
+    X, y = data
+    search = PSOSearchCV(
+        Ridge(), {"alpha": (1e-3, 1e3, "log")}, n_particles=5, n_iter=4, cv=3, random_state=seed
+    ).fit(X, y)
+    res = search.cv_results_
+    n = len(res["params"])
+    assert 1 <= n <= 20
+    for key in ("iteration", "particle", "mean_test_score", "rank_test_score", "param_alpha"):
+        assert len(res[key]) == n
+    assert res["iteration"].dtype == np.int64 and set(res["iteration"]) <= set(range(4))
+    assert set(res["particle"]) <= set(range(5))
+    assert np.all(np.diff(res["iteration"]) >= 0)
+    assert search.best_score_ == pytest.approx(np.max(res["mean_test_score"]))
+    assert search.best_params_ == res["params"][int(np.argmax(res["mean_test_score"]))]
+    assert 1e-3 <= search.best_params_["alpha"] <= 1e3
+    assert search.best_estimator_.alpha == search.best_params_["alpha"]
+    assert search.n_iterations_ == 4 and search.swarm_.n_iter_ == 4
+    assert "mean_train_score" not in res
+    np.testing.assert_allclose(search.predict(X[:3]), search.best_estimator_.predict(X[:3]))
+
+
+def test_accepts_what_randomized_search_accepts(data, seed):
+    X, y = data
+    space = {"n_neighbors": randint(1, 20), "p": uniform(1.0, 1.0)}
+    for cls, kwargs in ((PSOSearchCV, {"n_particles": 4, "n_iter": 3}), (RandomizedSearchCV, {})):
+        search = cls(KNeighborsRegressor(), space, cv=3, random_state=seed, **kwargs).fit(X, y)
+        assert 1 <= search.best_params_["n_neighbors"] <= 19
+        assert 1.0 <= search.best_params_["p"] <= 2.0
+
+
+def test_same_random_state_same_search(data, seed):
+    X, y = data
+    kw = dict(n_particles=4, n_iter=3, cv=KFold(3), random_state=seed)
+    a = PSOSearchCV(Ridge(), {"alpha": loguniform(1e-3, 1e2)}, **kw).fit(X, y)
+    b = PSOSearchCV(Ridge(), {"alpha": loguniform(1e-3, 1e2)}, **kw).fit(X, y)
+    assert a.cv_results_["params"] == b.cv_results_["params"]
+    np.testing.assert_array_equal(
+        a.cv_results_["mean_test_score"], b.cv_results_["mean_test_score"]
+    )
+    c = PSOSearchCV(Ridge(), {"alpha": loguniform(1e-3, 1e2)}, **{**kw, "random_state": 1}).fit(
+        X, y
+    )
+    assert c.cv_results_["params"] != a.cv_results_["params"]
+
+
+def test_integer_duplicates_are_scored_once(data, seed):
+    X, y = data
+    search = PSOSearchCV(
+        KNeighborsRegressor(),
+        {"n_neighbors": (1, 3)},
+        n_particles=8,
+        n_iter=4,
+        cv=3,
+        random_state=seed,
+    ).fit(X, y)
+    values = [p["n_neighbors"] for p in search.cv_results_["params"]]
+    assert sorted(values) == sorted(set(values)) and set(values) <= {1, 2, 3}
+    assert len(values) <= 3  # 32 particle positions, at most 3 distinct candidates
+
+
+@pytest.mark.parametrize(
+    "space, kwargs, message",
+    [
+        ({"alpha": (2.0, 1.0)}, {}, "inverted bounds"),
+        ({"alhpa": (0.1, 1.0)}, {}, "Invalid parameter 'alhpa'"),
+        ({"alpha": (0.1, 1.0)}, {"n_particles": 0}, "n_particles"),
+        ({"alpha": (0.1, 1.0)}, {"n_iter": 0}, "n_iter"),
+        ({"alpha": (0.0, 1.0, "log")}, {}, "log-scale dimension needs low > 0"),
+        ({"alpha": (0.1, 1.0)}, {"scoring": ["r2", "max_error"], "refit": False}, "set objective"),
+        (
+            {"alpha": (0.1, 1.0)},
+            {"scoring": ["r2", "max_error"], "refit": "r2", "objective": "mae"},
+            "not one of the metrics",
+        ),
+        ({"alpha": (0.1, 1.0)}, {"objective": "r2"}, "only meaningful with several metrics"),
+    ],
+)
+def test_bad_spaces_fail_before_any_fit(data, space, kwargs, message):
+    X, y = data
+    with pytest.raises(ValueError, match=message):
+        PSOSearchCV(_NeverFit(), space, **kwargs).fit(X, y)
+
+
+def test_list_of_dicts_refused(data):
+    X, y = data
+    with pytest.raises(ValueError, match="param_distributions"):
+        PSOSearchCV(_NeverFit(), [{"alpha": (0.1, 1.0)}]).fit(X, y)
+
+
+def test_multimetric_scoring(data, seed):
+    X, y = data
+    scoring = {"r2": "r2", "mae": "neg_mean_absolute_error"}
+    search = PSOSearchCV(
+        Ridge(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=4,
+        n_iter=3,
+        scoring=scoring,
+        refit="mae",
+        cv=3,
+        random_state=seed,
+        return_train_score=True,
+    ).fit(X, y)
+    res = search.cv_results_
+    for key in ("mean_test_r2", "mean_test_mae", "mean_train_r2", "mean_train_mae"):
+        assert len(res[key]) == len(res["params"])
+    assert search.best_score_ == pytest.approx(np.max(res["mean_test_mae"]))
+    no_refit = PSOSearchCV(
+        Ridge(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=4,
+        n_iter=3,
+        scoring=scoring,
+        refit=False,
+        objective="r2",
+        cv=3,
+        random_state=seed,
+    ).fit(X, y)
+    assert not hasattr(no_refit, "best_estimator_")
+    assert not hasattr(no_refit, "best_params_")
+
+
+def test_callable_refit(data, seed):
+    X, y = data
+    search = PSOSearchCV(
+        Ridge(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=3,
+        n_iter=2,
+        cv=3,
+        refit=lambda res: int(np.argmin(res["mean_test_score"])),
+        random_state=seed,
+    ).fit(X, y)
+    assert search.best_index_ == int(np.argmin(search.cv_results_["mean_test_score"]))
+
+
+@pytest.mark.filterwarnings("ignore:One or more of the test scores are non-finite")
+def test_error_score_and_partial_failures(data, seed):
+    X, y = data
+    est = _FailAbove(threshold=1.0)
+    with pytest.warns(FitFailedWarning):
+        search = PSOSearchCV(
+            est, {"alpha": (1e-3, 1e3, "log")}, n_particles=6, n_iter=3, cv=3, random_state=seed
+        ).fit(X, y)
+    res = search.cv_results_
+    alphas = np.array([p["alpha"] for p in res["params"]])
+    assert np.all(np.isnan(res["mean_test_score"][alphas > 1.0]))
+    assert np.all(np.isfinite(res["mean_test_score"][alphas <= 1.0]))
+    assert search.best_params_["alpha"] <= 1.0
+    with pytest.raises(ValueError, match="alpha too large"):
+        PSOSearchCV(
+            _FailAbove(threshold=0.0),
+            {"alpha": (1e-3, 1e3, "log")},
+            n_particles=3,
+            n_iter=2,
+            cv=3,
+            error_score="raise",
+            random_state=seed,
+        ).fit(X, y)
+
+
+def test_all_fits_failing_first_iteration_raises(data, seed):
+    X, y = data
+    with pytest.raises(ValueError, match="All the 9 fits failed"):
+        PSOSearchCV(
+            _FailAbove(threshold=0.0),
+            {"alpha": (1e-3, 1e3, "log")},
+            n_particles=3,
+            n_iter=2,
+            cv=3,
+            random_state=seed,
+        ).fit(X, y)
+
+
+def test_all_fits_failing_later_iteration_warns_and_continues(data, seed):
+    X, y = data
+    _FailAfter.budget = 9  # the 3 particles x 3 folds of the first iteration
+    search = PSOSearchCV(
+        _FailAfter(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=3,
+        n_iter=3,
+        cv=3,
+        random_state=seed,
+        refit=False,
+    )
+    with pytest.warns(FitFailedWarning) as record:
+        search.fit(X, y)
+    messages = [str(w.message) for w in record]
+    assert any("all fits of iteration 1 failed" in m for m in messages)
+    assert any("all fits of iteration 2 failed" in m for m in messages)
+    assert search.n_iterations_ == 3
+    assert len(search.cv_results_["params"]) == 3  # only the first iteration's candidates
+    assert set(search.cv_results_["iteration"]) == {0}
+    assert np.all(np.isfinite(search.cv_results_["mean_test_score"]))
+
+
+def test_splits_are_the_same_at_every_iteration(data, seed):
+    X, y = data
+    _RecordFolds.seen = set()
+    PSOSearchCV(
+        _RecordFolds(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=3,
+        n_iter=4,
+        cv=KFold(3, shuffle=True),
+        refit=False,
+        random_state=seed,
+    ).fit(X, y)
+    # KFold(shuffle=True) without a seed gives new folds at every split() call; the
+    # search replays the first iteration's folds, so only 3 distinct training sets occur.
+    assert len(_RecordFolds.seen) == 3
+
+
+def test_verbose_prints_one_line_per_iteration(data, seed, capsys):
+    X, y = data
+    PSOSearchCV(
+        Ridge(),
+        {"alpha": (1e-3, 1e3, "log")},
+        n_particles=3,
+        n_iter=3,
+        cv=2,
+        verbose=1,
+        random_state=seed,
+    ).fit(X, y)
+    out = capsys.readouterr().out
+    lines = re.findall(r"\[PSOSearchCV\] iteration (\d)/3: (\d+) new candidates", out)
+    assert [it for it, _ in lines] == ["1", "2", "3"]
+
+
+def test_pipeline_search(data, seed):
+    X, y = data
+    pipe = Pipeline([("scale", StandardScaler()), ("pca", PCA()), ("ridge", Ridge())])
+    space = {"pca__n_components": (1, 6), "ridge__alpha": (1e-3, 1e3, "log")}
+    search = PSOSearchCV(pipe, space, n_particles=4, n_iter=3, cv=3, random_state=seed).fit(X, y)
+    assert set(search.best_params_) == set(space)
+    assert isinstance(search.best_params_["pca__n_components"], int)
+    assert (
+        search.best_estimator_.named_steps["pca"].n_components_
+        == search.best_params_["pca__n_components"]
+    )
+
+
+def test_vector_parameters_are_assembled(seed):
+    rng = np.random.RandomState(seed)
+    X = rng.uniform(-1, 1, size=(60, 1))
+    y = 0.5 + 2.0 * X[:, 0]
+    search = PSOSearchCV(
+        _VectorParam(),
+        {"w[0]": (-1.0, 1.0), "w[1]": (0.0, 4.0)},
+        n_particles=10,
+        n_iter=30,
+        cv=3,
+        random_state=seed,
+    ).fit(X, y)
+    w = search.best_params_["w"]
+    assert isinstance(w, tuple) and len(w) == 2
+    assert w[0] == pytest.approx(0.5, abs=0.05) and w[1] == pytest.approx(2.0, abs=0.05)
+
+
+def test_early_stop_with_patience(data, seed):
+    X, y = data
+    # DummyRegressor(strategy="mean") ignores `constant`: every candidate scores the same
+    search = PSOSearchCV(
+        DummyRegressor(),
+        {"constant": (0.0, 1.0)},
+        n_particles=3,
+        n_iter=20,
+        patience=2,
+        cv=2,
+        random_state=seed,
+    ).fit(X, y)
+    assert search.n_iterations_ == 3  # 1 improving iteration + 2 stale ones
+    assert search.swarm_.stop_
+
+
+def test_init_swarm_continues_a_swarm(data, seed):
+    X, y = data
+    space = {"alpha": (1e-3, 1e3, "log")}
+    first = PSOSearchCV(Ridge(), space, n_particles=4, n_iter=2, cv=3, random_state=seed).fit(X, y)
+    swarm_before = first.swarm_.positions_.copy()
+    second = PSOSearchCV(
+        Ridge(), space, n_particles=4, n_iter=2, cv=3, init_swarm=first.swarm_
+    ).fit(X, y)
+    np.testing.assert_array_equal(first.swarm_.positions_, swarm_before)  # not modified
+    assert second.swarm_.n_iter_ == 4
+    whole = PSOSearchCV(Ridge(), space, n_particles=4, n_iter=4, cv=3, random_state=seed).fit(X, y)
+    np.testing.assert_array_equal(second.swarm_.positions_, whole.swarm_.positions_)
+    with pytest.raises(ValueError, match="n_particles=5"):
+        PSOSearchCV(Ridge(), space, n_particles=5, init_swarm=first.swarm_).fit(X, y)
+    with pytest.raises(ValueError, match="different search space"):
+        PSOSearchCV(Ridge(), {"alpha": (1.0, 2.0)}, n_particles=4, init_swarm=first.swarm_).fit(
+            X, y
+        )
+
+
+def test_n_jobs_gives_the_sequential_result(data, seed):
+    X, y = data
+    kw = dict(n_particles=4, n_iter=2, cv=3, random_state=seed)
+    seq = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, **kw).fit(X, y)
+    par = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, n_jobs=2, **kw).fit(X, y)
+    assert seq.cv_results_["params"] == par.cv_results_["params"]
+    np.testing.assert_allclose(
+        seq.cv_results_["mean_test_score"], par.cv_results_["mean_test_score"]
+    )
+
+
+def test_dask_backend_gives_the_sequential_result(data, seed):
+    distributed = pytest.importorskip("dask.distributed")
+    X, y = data
+    kw = dict(n_particles=4, n_iter=3, cv=GroupKFold(3), random_state=seed)
+    groups = np.arange(len(X)) % 6
+    space = {"alpha": (1e-3, 1e3, "log")}
+    seq = PSOSearchCV(Ridge(), space, **kw).fit(X, y, groups=groups)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None
+    ) as cluster:  # in-process
+        with distributed.Client(cluster):
+            with joblib.parallel_backend("dask"):
+                dsk = PSOSearchCV(Ridge(), space, n_jobs=-1, **kw).fit(X, y, groups=groups)
+    assert dsk.cv_results_["params"] == seq.cv_results_["params"]
+    np.testing.assert_allclose(
+        dsk.cv_results_["mean_test_score"], seq.cv_results_["mean_test_score"]
+    )
+    assert dsk.best_params_ == seq.best_params_
+
+
+def test_three_d_windows_with_group_kfold(seed):
+    rng = np.random.RandomState(seed)
+    n_trials, per_trial = 4, 6
+    # windows of a decaying signal: the best damping is the true decay 0.9
+    level = rng.uniform(1, 2, size=(n_trials * per_trial, 1, 2))
+    X = level * 0.9 ** np.arange(-9, 1)[None, :, None]
+    y = level * 0.9 ** np.arange(1, 6)[None, :, None]
+    groups = np.repeat(np.arange(n_trials), per_trial)
+    search = PSOSearchCV(
+        _DampedLast(),
+        {"damping": (0.5, 1.5)},
+        n_particles=6,
+        n_iter=10,
+        cv=GroupKFold(4),
+        random_state=seed,
+    ).fit(X, y, groups=groups)
+    assert search.n_splits_ == 4
+    assert search.best_params_["damping"] == pytest.approx(0.9, abs=0.01)
+    assert search.predict(X[:2]).shape == (2, 5, 2)
+
+
+def _pso_vs_random(seeds):
+    X, y = load_diabetes(return_X_y=True)
+    X, y = X[:200], y[:200]
+    est = make_pipeline(StandardScaler(), SVR())
+    space = {
+        "svr__C": loguniform(1e-1, 1e4),
+        "svr__gamma": loguniform(1e-4, 1e1),
+        "svr__epsilon": loguniform(1e-2, 1e2),
+    }
+    cv = KFold(3, shuffle=True, random_state=0)
+    pso, rnd = [], []
+    for s in seeds:  # same budget: 6 particles x 5 iterations = 30 candidates
+        p = PSOSearchCV(est, space, n_particles=6, n_iter=5, cv=cv, random_state=s, refit=False)
+        r = RandomizedSearchCV(est, space, n_iter=30, cv=cv, random_state=s, refit=False)
+        pso.append(np.max(p.fit(X, y).cv_results_["mean_test_score"]))
+        rnd.append(np.max(r.fit(X, y).cv_results_["mean_test_score"]))
+    return np.median(pso), np.median(rnd)
+
+
+def test_at_least_as_good_as_randomized_search():
+    pso, rnd = _pso_vs_random(range(5))
+    assert pso >= rnd
+
+
+@pytest.mark.slow
+def test_dask_processes_cluster_gives_the_sequential_result(data, seed):
+    distributed = pytest.importorskip("dask.distributed")
+    X, y = data
+    kw = dict(n_particles=3, n_iter=2, cv=3, random_state=seed)
+    seq = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, **kw).fit(X, y)
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, host="127.0.0.1"
+    ) as cluster:
+        with distributed.Client(cluster):
+            with joblib.parallel_backend("dask"):
+                dsk = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, n_jobs=-1, **kw).fit(X, y)
+    assert dsk.cv_results_["params"] == seq.cv_results_["params"]
+    np.testing.assert_allclose(
+        dsk.cv_results_["mean_test_score"], seq.cv_results_["mean_test_score"]
+    )
+
+
+@pytest.mark.slow
+def test_at_least_as_good_as_randomized_search_many_seeds():
+    pso, rnd = _pso_vs_random(range(25))
+    assert pso >= rnd
+
+
+def _esn_module():
+    esn = pytest.importorskip("sktactile.esn")
+    if not hasattr(esn, "ESNRegressor"):
+        pytest.skip("sktactile.esn.ESNRegressor is not written yet (the lead will unskip)")
+    return esn
+
+
+def test_esn_windows_group_kfold():
+    esn = _esn_module()
+    rng = np.random.RandomState(0)
+    n_trials, per_trial, horizon = 3, 4, 5
+    t = np.arange(150 + horizon) * 0.05
+    phase = rng.uniform(0, 2 * np.pi, size=(n_trials * per_trial, 1, 1))
+    series = np.concatenate([np.sin(t[None, :, None] + phase), np.cos(t[None, :, None] + phase)], 2)
+    X, y = series[:, :150], series[:, 150:]
+    groups = np.repeat(np.arange(n_trials), per_trial)
+    wanted = (
+        "spectral_radius",
+        "leak_rate",
+        "input_scaling",
+        "time_constants[0]",
+        "time_constants[1]",
+    )
+    space = {k: v for k, v in tactile_esn_space(n_time_constant_groups=2).items() if k in wanted}
+    est = esn.ESNRegressor(n_reservoir=30, horizon=horizon, random_state=0)
+    search = PSOSearchCV(est, space, n_particles=3, n_iter=2, cv=GroupKFold(3), random_state=0).fit(
+        X, y, groups=groups
+    )
+    assert search.predict(X[:2]).shape == (2, horizon, 2)
+    assert np.isfinite(search.best_score_)
+    assert len(search.best_estimator_.time_constants) == 2
+
+
+class _MeanFrameRidge(BaseEstimator, RegressorMixin):
+    """Ridge on the time-averaged Mel frames (a stand-in for the audio ESN)."""
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        self.model_ = Ridge(alpha=self.alpha).fit(np.asarray(X).mean(axis=1), y)
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(np.asarray(X).mean(axis=1))
+
+
+def _tone_clips(n_clips, rng):
+    freqs = rng.uniform(300, 3000, size=n_clips)
+    t = np.arange(24000) / 16000  # 1.5 s at 16 kHz
+    return np.sin(2 * np.pi * freqs[:, None] * t[None, :]), freqs / 1000
+
+
+def test_pipeline_searches_mel_parameters(seed):
+    pytest.importorskip("librosa")
+    from sktactile.model_selection import audio_esn_space
+    from sktactile.preprocessing import MelSpectrogram
+
+    rng = np.random.RandomState(seed)
+    X, y = _tone_clips(12, rng)
+    full = audio_esn_space(mel_prefix="mel__")
+    space = {k: full[k] for k in ("mel__window_length", "mel__overlap")}
+    space["reg__alpha"] = (1e-3, 1e2, "log")
+    pipe = Pipeline(
+        [("mel", MelSpectrogram(sample_rate=16000, n_mels=16)), ("reg", _MeanFrameRidge())]
+    )
+    search = PSOSearchCV(
+        pipe, space, n_particles=3, n_iter=2, cv=GroupKFold(3), random_state=seed
+    ).fit(X, y, groups=np.arange(12) % 3)
+    assert 0.15 <= search.best_params_["mel__window_length"] <= 1.35
+    assert (
+        search.best_estimator_.named_steps["mel"].window_length
+        == search.best_params_["mel__window_length"]
+    )
+    assert len(search.cv_results_["params"]) <= 6
+
+
+def test_pipeline_searches_mel_and_audio_esn_together(seed):
+    pytest.importorskip("librosa")
+    esn = _esn_module()
+    if not hasattr(esn, "AudioESNForecaster"):
+        pytest.skip("sktactile.esn.AudioESNForecaster is not written yet (the lead will unskip)")
+    from sktactile.model_selection import audio_esn_space
+    from sktactile.preprocessing import MelSpectrogram
+
+    rng = np.random.RandomState(seed)
+    X, _ = _tone_clips(6, rng)
+    y = rng.normal(size=(6, 10, 3))
+    full = audio_esn_space(n_fusion_weights=0)
+    space = {
+        k: full[k]
+        for k in ("mel__window_length", "mel__overlap", "esn__spectral_radius", "esn__leak_rate")
+    }
+    pipe = Pipeline(
+        [
+            ("mel", MelSpectrogram(sample_rate=16000)),
+            ("esn", esn.AudioESNForecaster(random_state=0)),
+        ]
+    )
+    search = PSOSearchCV(
+        pipe, space, n_particles=2, n_iter=2, cv=GroupKFold(3), random_state=seed
+    ).fit(X, y, groups=np.arange(6) % 3)
+    assert set(search.best_params_) == set(space)
