@@ -366,3 +366,133 @@ def accumulate_gram(features, targets, G=None, ZtY=None):
     G += g
     ZtY += zy
     return G, ZtY
+
+
+# ----------------------------------------------------------------------------- blended rollout
+def rollout_blend_numpy(x, u, F, f, leak, horizon, targets, weights, W_in):
+    """Open-loop rollout in which some readouts are pulled towards external forecasts.
+
+    As :func:`rollout_numpy`, but the readout ``y`` of step ``h < targets.shape[1]`` is
+    replaced by ``y + weights[h] * (targets[:, h] - y)`` (that is
+    ``weights * target + (1 - weights) * y``, element-wise per channel) before it is
+    stored and fed back as the next input, so the correction propagates through the rest
+    of the rollout. The folded map ``F`` feeds back the unblended readout, so the
+    pre-activation of a blended step is corrected by ``(y_blend - y) W_in^T``. A weight of
+    0 leaves a step untouched.
+
+    Parameters
+    ----------
+    x, u, F, f, leak, horizon : as in :func:`rollout_numpy`.
+    targets : ndarray of shape (n, n_blend, C)
+        External forecasts of the first ``n_blend`` steps (same units as the readout).
+    weights : ndarray of shape (n_blend, C)
+        Blend weights in ``[0, 1]``.
+    W_in : ndarray of shape (N, C)
+        Input weights of the reservoir.
+
+    Returns
+    -------
+    out : ndarray of shape (n, horizon, C)
+    """
+    n, N = x.shape
+    C = u.shape[1]
+    n_blend = min(targets.shape[1], horizon)
+    out = np.empty((horizon, n, C))
+    Fb = np.vstack([F, f])
+    Fy = np.ascontiguousarray(Fb[:, :C])
+    Fp = np.ascontiguousarray(Fb[:, C:])
+    W_inT = np.ascontiguousarray(W_in.T)
+    S = np.empty((n, N + C + 1))
+    S[:, :N] = x
+    S[:, N : N + C] = u
+    S[:, -1] = 1.0
+    xs, us = S[:, :N], S[:, N : N + C]
+    pre = np.empty((n, N))
+    keep = 1.0 - leak
+    with limit_blas_threads(1):
+        for h in range(horizon):
+            y = out[h]
+            np.matmul(S, Fy, out=y)
+            delta = weights[h] * (targets[:, h] - y) if h < n_blend else None
+            if delta is not None:
+                y += delta
+            if h + 1 < horizon:
+                np.matmul(S, Fp, out=pre)
+                if delta is not None:
+                    pre += delta @ W_inT
+                us[...] = y
+                np.tanh(pre, out=pre)
+                pre *= leak
+                xs *= keep
+                xs += pre
+    return out.transpose(1, 0, 2)
+
+
+@functools.cache
+def blend_kernels():
+    """Numba kernels of the blended rollout (compiled once, cached), or None without Numba.
+
+    ``blend_rollout`` is :func:`numba_kernels`' ``rollout`` with the correction of
+    :func:`rollout_blend_numpy`; ``blend_forecast_batch`` primes each sequence from a
+    zero state with ``numba_kernels()["prime"]`` and rolls out with blending.
+    """
+    base = numba_kernels()
+    if base is None:  # pragma: no cover - numba is a core dependency
+        return None
+    import numba
+
+    jit = numba.njit(cache=True, fastmath=True, nogil=True)
+    prime = base["prime"]
+
+    @jit
+    def tanh(v):
+        # the same expm1 form as numba_kernels' tanh, so unblended steps agree with rollout
+        v = min(max(v, -20.0), 20.0)
+        e = np.expm1(2.0 * v)
+        return e / (e + 2.0)
+
+    @jit
+    def blend_rollout(x0, u0, FT, f, leak, W_in, targets, weights, out):
+        """Roll out out.shape[0] steps; step h < targets.shape[0] is blended."""
+        H, C = out.shape
+        N = x0.shape[0]
+        M = C + N
+        n_blend = min(targets.shape[0], H)
+        s = np.empty(N + C)
+        s[:N] = x0
+        s[N:] = u0
+        acc = np.empty(M)
+        delta = np.empty(C)
+        for h in range(H):
+            acc[:] = f
+            for j in range(N + C):
+                sj = s[j]
+                for i in range(M):
+                    acc[i] += FT[j, i] * sj
+            blended = h < n_blend
+            if blended:
+                for c in range(C):
+                    delta[c] = weights[h, c] * (targets[h, c] - acc[c])
+                    acc[c] += delta[c]
+            out[h, :] = acc[:C]
+            if h + 1 < H:
+                for i in range(N):
+                    p = acc[C + i]
+                    if blended:
+                        for c in range(C):
+                            p += W_in[i, c] * delta[c]
+                    s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(p)
+                s[N:] = acc[:C]
+
+    @jit
+    def blend_forecast_batch(U, W, W_in, b, leak, FT, f, targets, weights, out):
+        """Prime on each U[i] (T, C) from zero and roll out with targets[i] blended."""
+        N = W.shape[0]
+        for i in range(U.shape[0]):
+            x = np.zeros(N)
+            prime(U[i], x, W, W_in, b, leak)
+            blend_rollout(
+                x, U[i, U.shape[1] - 1], FT, f, leak, W_in, targets[i], weights, out[i]
+            )
+
+    return {"blend_rollout": blend_rollout, "blend_forecast_batch": blend_forecast_batch}

@@ -1,0 +1,412 @@
+"""AudioESNForecaster: an echo state network over Mel frames, one-shot tactile forecast."""
+
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
+from sklearn.metrics import r2_score
+from sklearn.utils import check_array, check_random_state
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from sktactile.esn import _reservoir as R
+
+
+class AudioESNForecaster(RegressorMixin, BaseEstimator):
+    """Echo state network over Mel-spectrogram frames forecasting tactile steps in one shot.
+
+    The Mel frames of each window (e.g. 1.5 s of audio in 0.1 s windows, 32 bands, from
+    :class:`~sktactile.preprocessing.MelSpectrogram`) are fed through a leaky-integrator
+    reservoir in order, starting from a zero state. A ridge readout on the final state
+    (and on the last ``n_readout_frames`` frames) predicts the next ``horizon`` tactile
+    steps at once (the paper's audio model, Section III-D: 10 steps from 1.5 s of audio).
+
+    Read more in the :ref:`User Guide <esn>`.
+
+    Parameters
+    ----------
+    n_reservoir : int, default=100
+        Number of reservoir units.
+
+    spectral_radius : float, default=0.9
+        Largest absolute eigenvalue the recurrent matrix is rescaled to.
+
+    input_scaling : float or array-like, default=1.0
+        Scale of the uniform input weights: one value, one value per Mel band, or one
+        value per group of bands (``g`` values split the bands into ``g`` contiguous equal
+        groups: 4 values for 32 bands scale bands 1-8, 9-16, 17-24 and 25-32, as in the
+        paper's Table II).
+
+    bias_scaling : float, default=1.0
+        Scale of the uniform reservoir bias.
+
+    leak_rate : float, default=1.0
+        Leaking rate in ``(0, 1]``.
+
+    connectivity : float, default=0.1
+        Fraction of non-zero recurrent weights, in ``(0, 1]``.
+
+    alpha : float, default=1e-6
+        Ridge regularisation of the readout (the bias is not penalised).
+
+    horizon : int, default=10
+        Tactile steps forecast at once, used when ``y`` is 3-D (a future).
+
+    n_readout_frames : int, default=1
+        Number of final Mel frames fed to the readout beside the final reservoir state
+        (skip connections); 0: the state only. Windows shorter than this use all their
+        frames.
+
+    channels : array-like of int, default=None
+        Indices along the last axis of a 3-D ``y`` of the tactile channels to predict
+        (e.g. ``(0, 1, 2)``, the palm's CoP x, CoP y and force among the 39 sectioner
+        channels); None: every channel of ``y``.
+
+    standardize : bool, default=True
+        Centre and scale each Mel band with its training mean and standard deviation
+        before it enters the reservoir (dB values are far from the unit range).
+
+    random_state : int, RandomState instance or None, default=None
+        Seed of the reservoir weights.
+
+    Attributes
+    ----------
+    W_in_ : ndarray of shape (n_reservoir, n_features_in_)
+        Input weights (scaled per band).
+
+    W_ : ndarray of shape (n_reservoir, n_reservoir)
+        Recurrent weights.
+
+    bias_ : ndarray of shape (n_reservoir,)
+        Reservoir bias.
+
+    leak_rates_ : ndarray of shape (n_reservoir,)
+        Leaking rate of each unit.
+
+    readout_ : ndarray of shape (1 + n_reservoir + n_readout_frames_ * n_features_in_, n_targets)
+        Ridge readout; rows are the bias, the final state and the last frames (oldest
+        first); columns are the flattened targets (``horizon * n_channels`` for 3-D ``y``,
+        step-major).
+
+    center_, scale_ : ndarray of shape (n_features_in_,)
+        Band means and scales (zeros and ones with ``standardize=False``).
+
+    n_readout_frames_ : int
+        Frames fed to the readout (``min(n_readout_frames, n_frames)``).
+
+    n_frames_in_ : int
+        Frames per window seen in ``fit``.
+
+    channels_ : ndarray of int or None
+        Channels of ``y`` predicted (3-D ``y``); None for 1-D/2-D ``y``.
+
+    n_features_in_ : int
+        Number of Mel bands.
+
+    feature_names_in_ : ndarray of shape (n_features_in_,)
+        Band names, when fitted on a 2-D DataFrame.
+
+    See Also
+    --------
+    sktactile.esn.ESNRegressor : The tactile ESN (open-loop forecaster).
+    sktactile.fusion.WeightedFusion : Blends this forecast into the tactile rollout.
+    sktactile.preprocessing.MelSpectrogram : Raw audio to Mel frames.
+
+    Notes
+    -----
+    Shapes. ``X`` is 3-D ``(n_windows, n_frames, n_mels)``: each window a sequence of
+    frames. A 2-D ``X`` ``(n_windows, n_mels)`` is read as windows of a single frame, so
+    the windows stay the samples and scikit-learn's common checks apply as to any
+    regressor. The shape of ``y`` sets the output: a 3-D ``y`` ``(n_windows, n_future,
+    n_channels)`` is the tactile future after each window, of which the first
+    ``horizon`` steps (``n_future >= horizon``) of the ``channels`` are learnt, and
+    :meth:`predict` returns ``(n_windows, horizon, n_selected_channels)``; a 1-D or 2-D
+    ``y`` ``(n_windows[, n_targets])`` holds per-window targets, returned with the same
+    shape. Every window in one call must have the ``n_frames_in_`` frames seen in fit.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.esn import AudioESNForecaster
+    >>> rng = np.random.RandomState(0)
+    >>> loudness = rng.uniform(-1, 1, size=200)        # hidden cause, heard and felt
+    >>> frames = loudness[:, None, None] + 0.05 * rng.randn(200, 15, 8)  # 15 frames, 8 bands
+    >>> future = loudness[:, None, None] * np.linspace(1, 2, 10)[None, :, None]  # 10 steps
+    >>> future = np.repeat(future, 3, axis=2)          # 3 tactile channels
+    >>> model = AudioESNForecaster(n_reservoir=50, horizon=10, random_state=0)
+    >>> model.fit(frames[:150], future[:150]).predict(frames[150:]).shape
+    (50, 10, 3)
+    >>> bool(model.score(frames[150:], future[150:]) > 0.9)
+    True
+    """
+
+    _parameter_constraints: dict = {
+        "n_reservoir": [Interval(Integral, 1, None, closed="left")],
+        "spectral_radius": [Interval(Real, 0, None, closed="left")],
+        "input_scaling": [Interval(Real, 0, None, closed="left"), "array-like"],
+        "bias_scaling": [Interval(Real, 0, None, closed="left")],
+        "leak_rate": [Interval(Real, 0, 1, closed="right")],
+        "connectivity": [Interval(Real, 0, 1, closed="right")],
+        "alpha": [Interval(Real, 0, None, closed="left")],
+        "horizon": [Interval(Integral, 1, None, closed="left")],
+        "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
+        "channels": [None, "array-like"],
+        "standardize": ["boolean"],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(
+        self,
+        n_reservoir=100,
+        *,
+        spectral_radius=0.9,
+        input_scaling=1.0,
+        bias_scaling=1.0,
+        leak_rate=1.0,
+        connectivity=0.1,
+        alpha=1e-6,
+        horizon=10,
+        n_readout_frames=1,
+        channels=None,
+        standardize=True,
+        random_state=None,
+    ):
+        self.n_reservoir = n_reservoir
+        self.spectral_radius = spectral_radius
+        self.input_scaling = input_scaling
+        self.bias_scaling = bias_scaling
+        self.leak_rate = leak_rate
+        self.connectivity = connectivity
+        self.alpha = alpha
+        self.horizon = horizon
+        self.n_readout_frames = n_readout_frames
+        self.channels = channels
+        self.standardize = standardize
+        self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.three_d_array = True
+        tags.target_tags.required = True
+        tags.target_tags.multi_output = True
+        return tags
+
+    # ------------------------------------------------------------------ validation
+    def _validate_X(self, X, *, reset):
+        """Validate Mel frames; return a 3-D float array (n_windows, n_frames, n_mels)."""
+        ndim = getattr(X if hasattr(X, "ndim") else np.asarray(X), "ndim", 2)
+        if ndim == 3:
+            X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X")
+            if X3.shape[1] < 1 or X3.shape[2] < 1:
+                raise ValueError(
+                    f"X has shape {X3.shape}: Mel frame sequences need at least one frame "
+                    "and one band."
+                )
+            if reset:
+                self.n_features_in_ = X3.shape[2]
+                if hasattr(self, "feature_names_in_"):
+                    del self.feature_names_in_
+            elif X3.shape[2] != self.n_features_in_:
+                raise ValueError(
+                    f"X has {X3.shape[2]} features, but {type(self).__name__} is expecting "
+                    f"{self.n_features_in_} features as input (Mel bands)."
+                )
+        elif ndim > 3:
+            raise ValueError(
+                f"X must be 3-D Mel frames (n_windows, n_frames, n_mels) or 2-D "
+                f"(n_windows, n_mels) single frames; got {ndim} dimensions."
+            )
+        else:
+            X3 = validate_data(self, X, reset=reset, dtype=np.float64)[:, None, :]
+        if reset:
+            self.n_frames_in_ = X3.shape[1]
+        elif X3.shape[1] != self.n_frames_in_:
+            raise ValueError(
+                f"X has {X3.shape[1]} Mel frames per window, but {type(self).__name__} was "
+                f"fitted on {self.n_frames_in_}; the readout needs windows of the same "
+                "length (same clip length and Mel window/overlap)."
+            )
+        return X3
+
+    def _validate_y(self, y, n):
+        if y is None:
+            raise ValueError(
+                f"{type(self).__name__} requires y to be passed, but the target y is None: "
+                "give the tactile future after each window (n_windows, n_future, "
+                "n_channels) or per-window targets."
+            )
+        y_arr = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y_arr.ndim == 0 or y_arr.ndim > 3 or y_arr.shape[0] != n:
+            raise ValueError(
+                f"y must have one entry per window of X ({n}): shape ({n},), ({n}, "
+                f"n_targets) or ({n}, n_future, n_channels); got {y_arr.shape}."
+            )
+        if y_arr.ndim < 3:
+            if self.channels is not None:
+                raise ValueError(
+                    "channels selects tactile channels of a 3-D y (n_windows, n_future, "
+                    f"n_channels); got a {y_arr.ndim}-D y of shape {y_arr.shape}."
+                )
+            return y_arr.reshape(n, -1), None, y_arr.shape[1:]
+        if y_arr.shape[1] < self.horizon:
+            raise ValueError(
+                f"y holds {y_arr.shape[1]} future steps per window, fewer than "
+                f"horizon={self.horizon}."
+            )
+        C = y_arr.shape[2]
+        if self.channels is None:
+            channels = np.arange(C)
+        else:
+            channels = np.asarray(self.channels)
+            if (
+                channels.ndim != 1
+                or channels.size == 0
+                or not np.issubdtype(channels.dtype, np.integer)
+                or channels.min() < 0
+                or channels.max() >= C
+                or np.unique(channels).size != channels.size
+            ):
+                raise ValueError(
+                    f"channels must be distinct integer indices in [0, {C}) of the "
+                    f"{C} channels of y; got {self.channels!r}."
+                )
+        Y = y_arr[:, : self.horizon][:, :, channels]
+        return Y.reshape(n, -1), channels, (self.horizon, channels.size)
+
+    # ------------------------------------------------------------------ fit
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Fit the readout on the final reservoir states of the Mel frame sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_frames, n_mels) or (n_windows, n_mels)
+            Mel frames of each window (a 2-D ``X``: one frame per window).
+
+        y : array-like of shape (n_windows,), (n_windows, n_targets) or \
+                (n_windows, n_future, n_channels)
+            Targets; a 3-D ``y`` is the tactile future after each window (the first
+            ``horizon`` steps of the ``channels`` are learnt).
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        X3 = self._validate_X(X, reset=True)
+        n, T, B = X3.shape
+        Y, channels, out_shape = self._validate_y(y, n)
+        scaling = R.input_scaling_vector(self.input_scaling, B)
+        if np.any(scaling < 0) or not np.all(np.isfinite(scaling)):
+            raise ValueError(f"input_scaling must be finite and >= 0; got {self.input_scaling!r}.")
+
+        rng = check_random_state(self.random_state)
+        N = self.n_reservoir
+        self.W_ = R.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
+        self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, B)) * scaling
+        self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
+        self.leak_rates_ = R.unit_leak_rates(N, self.leak_rate, None)
+        if self.standardize:
+            flat = X3.reshape(-1, B)
+            self.center_ = flat.mean(axis=0)
+            scale = flat.std(axis=0)
+            self.scale_ = np.where(
+                scale > 1e-12 * max(1.0, np.abs(self.center_).max()), scale, 1.0
+            )
+        else:
+            self.center_ = np.zeros(B)
+            self.scale_ = np.ones(B)
+        self.n_readout_frames_ = min(self.n_readout_frames, T)
+        Z = self._features(X3)
+        G, ZtY = R.accumulate_gram(Z, Y)
+        self.readout_ = R.ridge_solve(G, ZtY, self.alpha)
+        self.channels_ = channels
+        self._out_shape = tuple(int(s) for s in out_shape)
+        return self
+
+    def _features(self, X3):
+        """Readout features [1, final state, last frames] of standardized windows."""
+        U = np.ascontiguousarray((X3 - self.center_) / self.scale_)
+        n, T, B = U.shape
+        x = self._final_states(U)
+        k = self.n_readout_frames_
+        Z = np.empty((n, 1 + x.shape[1] + k * B))
+        Z[:, 0] = 1.0
+        Z[:, 1 : 1 + x.shape[1]] = x
+        if k:
+            Z[:, 1 + x.shape[1] :] = U[:, T - k :].reshape(n, k * B)
+        return Z
+
+    def _final_states(self, U):
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        n = U.shape[0]
+        kernels = R.numba_kernels()
+        if kernels is not None and n <= R._NUMBA_MAX_BATCH:
+            x = np.zeros((n, W.shape[0]))
+            for i in range(n):
+                kernels["prime"](U[i], x[i], W, W_in, b, leak)
+            return x
+        out = np.empty((n, W.shape[0]))
+        for s in range(0, n, R._BATCH):
+            out[s : s + R._BATCH] = R.run_states_numpy(
+                U[s : s + R._BATCH], W, W_in, b, leak, last_only=True
+            )
+        return out
+
+    # ------------------------------------------------------------------ predict
+    def predict(self, X):
+        """Forecast the tactile steps (or targets) after each window of Mel frames.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_frames_in_, n_mels) or (n_windows, n_mels)
+            Mel frames.
+
+        Returns
+        -------
+        y_pred : ndarray
+            ``(n_windows, horizon, n_selected_channels)`` when fitted on a 3-D ``y``;
+            otherwise shaped like the ``y`` of fit for these windows.
+        """
+        check_is_fitted(self)
+        X3 = self._validate_X(X, reset=False)
+        Yp = self._features(X3) @ self.readout_
+        return Yp.reshape((X3.shape[0],) + self._out_shape)
+
+    def score(self, X, y, sample_weight=None):
+        """Coefficient of determination R² over all steps and channels.
+
+        3-D targets ``(n_windows, horizon, n_channels)`` are flattened to
+        ``(n_windows * horizon, n_channels)`` and scored with
+        :func:`sklearn.metrics.r2_score` (uniform average over channels); the ``y`` of a
+        3-D fit may hold a longer future, of which the first ``horizon`` steps of the
+        ``channels`` are scored.
+
+        Parameters
+        ----------
+        X : array-like
+            Mel frames, as in :meth:`predict`.
+        y : array-like
+            True targets, as in :meth:`fit`.
+        sample_weight : array-like of shape (n_windows,), default=None
+            Weight of each window (repeated over its steps).
+
+        Returns
+        -------
+        score : float
+        """
+        y_pred = self.predict(X)
+        y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y_pred.ndim == 3 and y_true.ndim == 3:
+            channels = self.channels_ if self.channels_ is not None else slice(None)
+            y_true = y_true[:, : self.horizon][:, :, channels]
+        if y_true.shape != y_pred.shape:
+            raise ValueError(
+                f"y has shape {y_true.shape} but the prediction for X has shape {y_pred.shape}."
+            )
+        if y_true.ndim == 3:
+            n, T, C = y_true.shape
+            if sample_weight is not None:
+                sample_weight = np.repeat(np.asarray(sample_weight, dtype=float), T)
+            y_true, y_pred = y_true.reshape(n * T, C), y_pred.reshape(n * T, C)
+        return r2_score(y_true, y_pred, sample_weight=sample_weight)
