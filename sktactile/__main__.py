@@ -16,6 +16,16 @@ def _build_parser():
     demo.add_argument("--output", default="sktactile-demo", help="folder for the figure")
     demo.add_argument("--random-state", type=int, default=0)
     demo.add_argument("--no-plot", action="store_true", help="do not save a figure")
+    rep = sub.add_parser(
+        "reproduce", help="run the paper's studies on simulated data, write results.json"
+    )
+    rep.add_argument("--quick", action="store_true", help="the <= 30 min run (default: full)")
+    rep.add_argument("--smoke", action="store_true", help="a seconds-long run (tests)")
+    rep.add_argument("--output", default="sktactile-results", help="folder for the results")
+    rep.add_argument("--random-state", type=int, default=0)
+    rep.add_argument("--studies", nargs="+", default=None,
+                     choices=["table3", "materials", "frequency", "audio", "slip"])
+    rep.add_argument("--no-plot", action="store_true", help="do not save figures")
     return parser
 
 
@@ -26,6 +36,12 @@ def main(argv=None):
         from sktactile._demo import run_demo
 
         run_demo(output=args.output, random_state=args.random_state, plot=not args.no_plot)
+    elif args.command == "reproduce":
+        from sktactile.experiments import reproduce
+
+        mode = "smoke" if args.smoke else "quick" if args.quick else "full"
+        reproduce(args.output, mode=mode, random_state=args.random_state,
+                  studies=args.studies, plot=not args.no_plot)
     return 0
 
 

@@ -6,4 +6,6 @@ from sktactile.experiments._baselines import (
     MLPForecaster,
 )
 
-__all__ = ["LSTMForecaster", "LinearExtrapolationForecaster", "MLPForecaster"]
+from sktactile.experiments._reproduce import reproduce
+
+__all__ = ["LSTMForecaster", "LinearExtrapolationForecaster", "MLPForecaster", "reproduce"]

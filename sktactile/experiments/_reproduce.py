@@ -1,0 +1,186 @@
+"""``python -m sktactile reproduce``: run every study, write ``results.json`` and figures."""
+
+import json
+import os
+import platform
+import tempfile
+import time
+
+import numpy as np
+
+from sktactile.experiments import _studies as S
+
+
+def _versions():
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for dist in ("sktactile", "numpy", "scipy", "scikit-learn", "mujoco", "librosa", "optuna",
+                 "torch"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def _write_json(path, obj):
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path) or ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(obj, f, indent=2, allow_nan=False)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _to_jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_to_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
+def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbose=True,
+              data_home=None, plot=True, studies=None):
+    """Run the paper's studies on simulated data and write ``output/results.json``.
+
+    Parameters
+    ----------
+    output : str
+        Folder for ``results.json`` and the figures (created if needed).
+    mode : {"quick", "full", "smoke"}, default="quick"
+        Run size (see ``sktactile.experiments._studies.CONFIGS``): ``quick`` takes under
+        30 minutes on a 2-core machine, ``full`` uses the default dataset (4 trials x 10
+        rotations per content), ``smoke`` is a seconds-long run for the test suite.
+    random_state : int, default=0
+        Seed of the data and the models.
+    verbose : bool, default=True
+        Print progress.
+    data_home : str, default=None
+        Dataset cache folder (default :func:`sktactile.datasets.get_data_home`).
+    plot : bool, default=True
+        Save PNG figures (needs matplotlib).
+    studies : list of str, default=None
+        Subset of ``["table3", "materials", "frequency", "audio", "slip"]``; all by default.
+
+    Returns
+    -------
+    results : dict
+        What is written to ``results.json``.
+    """
+    if mode not in S.CONFIGS:
+        raise ValueError(f"mode must be one of {sorted(S.CONFIGS)}; got {mode!r}.")
+    all_studies = ("table3", "materials", "frequency", "audio", "slip")
+    studies = all_studies if studies is None else tuple(studies)
+    unknown = set(studies) - set(all_studies)
+    if unknown:
+        raise ValueError(f"Unknown studies {sorted(unknown)}; choose from {list(all_studies)}.")
+    cfg = S.CONFIGS[mode]
+    os.makedirs(output, exist_ok=True)
+    t0 = time.perf_counter()
+    kw = {"random_state": random_state, "verbose": verbose, "data_home": data_home}
+    results = {"config": {"mode": mode, "random_state": random_state, **cfg,
+                          "n_primer": S.N_PRIMER, "horizon": S.HORIZON,
+                          "errors": "palm section: CoP (mm, Euclidean) and force (N, absolute), "
+                                    "mean and std over test windows and the 300 steps"},
+               "versions": _versions()}
+
+    S.log(verbose, f"reproduce ({mode}): tuning the tactile ESN on the water training windows")
+    water, _ = S.load_channels("water", cfg, random_state=random_state, data_home=data_home)
+    train, _ = S.split_windows(water, cfg)
+    esn_params, history = S.tune_esn(train, cfg, random_state=random_state, verbose=verbose)
+    results["config"]["esn_params"] = esn_params
+    results["config"]["esn_params_source"] = "PSOSearchCV" if history else "untuned defaults"
+    results["tuning_history"] = history
+
+    if "table3" in studies:
+        S.log(verbose, "Table III: baselines and the 30-unit ESN (water)")
+        results["table3"] = S.table3_study(cfg, esn_params, **kw)
+    curves = None
+    if "materials" in studies:
+        S.log(verbose, "Figs. 7-9: material-specific, generalized and subset models")
+        results["materials"], curves = S.materials_study(cfg, esn_params, **kw)
+    if "frequency" in studies:
+        S.log(verbose, "Fig. 10: rotation-frequency-specific and -agnostic models")
+        results["frequency"] = S.frequency_study(cfg, esn_params, **kw)
+    if "audio" in studies:
+        S.log(verbose, "Figs. 11-12: audio-tactile fusion vs tactile only")
+        results["audio"] = S.audio_study(cfg, esn_params, **kw)
+    if "slip" in studies:
+        S.log(verbose, "Table IV: slip anticipation in closed loop (open palm)")
+        results["slip"] = S.slip_study(cfg, **kw)
+
+    results["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    results = _to_jsonable(results)
+    path = os.path.join(output, "results.json")
+    _write_json(path, results)
+    S.log(verbose, f"wrote {path}")
+    if plot:
+        for fig_path in _figures(results, curves, output):
+            S.log(verbose, f"wrote {fig_path}")
+    return results
+
+
+def _figures(results, curves, output):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no figures (pip install 'sktactile[plot]').")
+        return []
+    paths = []
+    if curves:
+        fig, axes = plt.subplots(2, 4, figsize=(14, 5), sharex=True)
+        t = np.arange(1, S.HORIZON + 1) / S.RATE
+        for j, m in enumerate(curves):
+            for i, (kind, unit) in enumerate((("cop", "mm"), ("force", "N"))):
+                ax = axes[i, j]
+                for side, color in (("train", "C0"), ("test", "C3")):
+                    mean = np.asarray(curves[m][side][f"{kind}_mean"])
+                    std = np.asarray(curves[m][side][f"{kind}_std"])
+                    ax.plot(t, mean, color=color, label=side)
+                    ax.fill_between(t, mean - std, mean + std, color=color, alpha=0.2)
+                ax.set(title=f"{m}" if i == 0 else None,
+                       ylabel=f"palm {kind} error ({unit})" if j == 0 else None,
+                       xlabel="lead time (s)" if i == 1 else None)
+        axes[0, 0].legend()
+        fig.tight_layout()
+        paths.append(os.path.join(output, "fig7_8_error_by_horizon.png"))
+        fig.savefig(paths[-1], dpi=90)
+        plt.close(fig)
+    if "materials" in results:
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+        kinds = ("specific", "generalized", "subset")
+        mats = list(results["materials"])
+        for i, (key, unit) in enumerate((("cop_error_mm", "mm"), ("force_error_n", "N"))):
+            for k, kind in enumerate(kinds):
+                vals = [results["materials"][m][kind][key] for m in mats]
+                axes[i].bar(np.arange(len(mats)) + 0.27 * (k - 1), vals, width=0.27, label=kind)
+            axes[i].set_xticks(range(len(mats)), mats)
+            axes[i].set_ylabel(f"palm {key.split('_')[0]} error ({unit})")
+        axes[0].legend()
+        fig.tight_layout()
+        paths.append(os.path.join(output, "fig9_materials.png"))
+        fig.savefig(paths[-1], dpi=90)
+        plt.close(fig)
+    if "table3" in results:
+        fig, ax = plt.subplots(figsize=(7, 3.5))
+        rows = results["table3"]
+        ax.barh([r["model"] for r in rows], [r["cop_error_mm"] for r in rows],
+                xerr=[r["cop_error_std"] for r in rows], color="C0")
+        ax.set_xlabel("palm CoP error (mm), water, 3 s horizon")
+        fig.tight_layout()
+        paths.append(os.path.join(output, "table3.png"))
+        fig.savefig(paths[-1], dpi=90)
+        plt.close(fig)
+    return paths

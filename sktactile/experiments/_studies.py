@@ -1,0 +1,344 @@
+"""The paper's studies on the simulated bottle data (Section IV, Table III, Figs. 7-10).
+
+Each study is a function that returns plain data (dicts and lists of floats), so that the
+reproduction can write it to JSON and the docs can tabulate it. Errors are those of the
+palm section (the paper's figures are of the palm): the centre-of-pressure error in mm
+(Euclidean) and the total-force error in N (absolute), averaged over the test windows
+and the 300 forecast steps, with their standard deviation over windows and steps.
+"""
+
+import time
+
+import numpy as np
+
+from sktactile.esn import ESNRegressor
+from sktactile.metrics import cop_error, force_error
+
+MATERIALS = ("water", "slurry", "rice", "gummies")
+
+# Settings of the three run sizes. ``smoke`` is for the test suite only.
+CONFIGS = {
+    "smoke": {
+        "n_trials": 2, "n_rotations": 2, "stride": 30, "tune": None,
+        "mlp_max_iter": 20, "lstm_epochs": 1, "lstm_units": (4,),
+        "periods": (2.5, 3.0, 3.5), "freq_trials": 2, "freq_rotations": 2, "freq_train": (2.5, 3.5),
+    },
+    "quick": {
+        "n_trials": 4, "n_rotations": 4, "stride": 10,
+        "tune": {"n_particles": 8, "n_iter": 4},
+        "mlp_max_iter": 150, "lstm_epochs": 8, "lstm_units": (30, 200),
+        "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 2, "freq_rotations": 3,
+        "freq_train": (2.0, 3.0, 4.0),
+    },
+    "full": {
+        "n_trials": 4, "n_rotations": 10, "stride": 3,
+        "tune": {"n_particles": 16, "n_iter": 12},
+        "mlp_max_iter": 400, "lstm_epochs": 30, "lstm_units": (30, 200),
+        "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 4, "freq_rotations": 6,
+        "freq_train": (2.0, 3.0, 4.0),
+    },
+}
+
+N_PRIMER, HORIZON, RATE = 150, 300, 100
+
+# Used when a configuration does not tune (smoke tests): a plain, untuned setting.
+DEFAULT_ESN_PARAMS = {
+    "spectral_radius": 0.9, "leak_rate": 0.3, "input_scaling": 1.0, "noise": 0.01,
+    "alpha": 100.0,
+}
+
+
+def log(verbose, msg, t0=[None]):  # noqa: B006 - a start time shared by the calls
+    if t0[0] is None:
+        t0[0] = time.perf_counter()
+    if verbose:
+        print(f"[{time.perf_counter() - t0[0]:7.1f} s] {msg}", flush=True)
+
+
+def load_channels(material, cfg, *, period=3.0, n_trials=None, n_rotations=None,
+                  random_state=0, data_home=None):
+    """Simulated trials of one content as sectioned channels ``(n_trials, n_frames, 39)``."""
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.preprocessing import TekscanSectioner
+
+    bunch = fetch_bottle_rotation(
+        material, n_trials=n_trials or cfg["n_trials"],
+        n_rotations=n_rotations or cfg["n_rotations"], period=period,
+        random_state=random_state, data_home=data_home,
+    )
+    channels = TekscanSectioner().fit_transform(bunch.tactile)
+    return channels, bunch
+
+
+def split_windows(channels, cfg):
+    """The paper's 50/50 split by trial, then primer/future windows on each side."""
+    from sktactile.preprocessing import make_windows
+
+    n = channels.shape[0]
+    n_train = max(1, n // 2)
+    train = make_windows(channels[:n_train], n_primer=N_PRIMER, horizon=HORIZON,
+                         stride=cfg["stride"])
+    test = make_windows(channels[n_train:], n_primer=N_PRIMER, horizon=HORIZON,
+                        stride=cfg["stride"])
+    return train, test
+
+
+def palm_errors(y_true, y_pred):
+    """Mean and std of the palm's CoP (mm) and force (N) errors over windows and steps."""
+    cop = cop_error(y_true, y_pred, sections="palm", reduce="none")
+    force = force_error(y_true, y_pred, sections="palm", reduce="none")
+    return {
+        "cop_error_mm": float(cop.mean()), "cop_error_std": float(cop.std()),
+        "force_error_n": float(force.mean()), "force_error_std": float(force.std()),
+    }
+
+
+def make_esn(params, random_state=0):
+    """The paper's tactile ESN: 30 units, connectivity 0.1, 300-step open-loop forecast."""
+    kw = {"n_reservoir": 30, "connectivity": 0.1, "n_warmup": 50, "horizon": HORIZON,
+          "random_state": random_state, **params}
+    return ESNRegressor(**kw)
+
+
+def tune_esn(train, cfg, *, random_state=0, verbose=False):
+    """Hyperparameters by PSOSearchCV on the training windows (GroupKFold by trial).
+
+    The space is the paper's Table I (spectral radius, input scaling, noise, leakage,
+    connectivity) plus the ridge ``alpha``, which open-loop stability depends on.
+    Without a tuning budget in ``cfg`` the untuned :data:`DEFAULT_ESN_PARAMS` are used.
+    """
+    if cfg["tune"] is None:
+        return dict(DEFAULT_ESN_PARAMS), None
+    from sklearn.model_selection import GroupKFold, KFold
+
+    from sktactile.metrics import get_scorer
+    from sktactile.model_selection import PSOSearchCV, tactile_esn_space
+
+    space = {**tactile_esn_space(), "alpha": (1e-2, 1e4, "log")}
+    space.pop("connectivity")  # fixed at 0.1 for the paper's 30-unit ESN
+    n_groups = np.unique(train.groups).size
+    cv = GroupKFold(n_splits=min(2, n_groups)) if n_groups >= 2 else KFold(2)
+    search = PSOSearchCV(
+        make_esn({}, random_state), space, n_particles=cfg["tune"]["n_particles"],
+        n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections="palm"),
+        cv=cv, refit=False, random_state=random_state, error_score=np.nan,
+    )
+    search.fit(train.X, train.y, groups=train.groups)
+    best = {k: float(v) for k, v in search.best_params_.items()}
+    log(verbose, f"  PSO best palm CoP error {-search.best_score_:.2f} mm with {best}")
+    history = [float(v) for v in np.maximum.accumulate(
+        np.nan_to_num(search.cv_results_["mean_test_score"], nan=-np.inf))]
+    return best, history
+
+
+def table3_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
+    """Table III: baselines and the 30-unit ESN on the water data."""
+    from sktactile.experiments._baselines import (
+        LinearExtrapolationForecaster,
+        LSTMForecaster,
+        MLPForecaster,
+    )
+    from sktactile.preprocessing import make_windows
+
+    channels, _ = load_channels("water", cfg, random_state=random_state, data_home=data_home)
+    train, test = split_windows(channels, cfg)
+    rows = []
+
+    def run(name, model, tr=train, te=test):
+        t0 = time.perf_counter()
+        model.fit(tr.X, tr.y)
+        pred = model.predict(te.X)
+        n_weights = model.readout_.size if hasattr(model, "readout_") else model.n_weights_
+        row = {"model": name, **palm_errors(te.y, pred), "n_weights": int(n_weights),
+               "fit_predict_s": round(time.perf_counter() - t0, 2)}
+        rows.append(row)
+        log(verbose, f"  {name:<14} CoP {row['cop_error_mm']:6.2f} +- {row['cop_error_std']:5.2f}"
+            f" mm, force {row['force_error_n']:5.2f} +- {row['force_error_std']:5.2f} N, "
+            f"{row['n_weights']} weights")
+
+    run("linear_10ms", LinearExtrapolationForecaster(1, horizon=HORIZON))
+    # the 3000 ms line needs 301 past samples: same trials, primers of 301 steps
+    n_train = max(1, channels.shape[0] // 2)
+    if channels.shape[1] >= 301 + HORIZON:
+        long_te = make_windows(channels[n_train:], n_primer=301, horizon=HORIZON,
+                               stride=cfg["stride"])
+        run("linear_3000ms", LinearExtrapolationForecaster(300, horizon=HORIZON), te=long_te)
+    else:
+        log(verbose, "  linear_3000ms skipped: trials shorter than 301 + 300 steps")
+    run("esn_30", make_esn(esn_params, random_state))
+    for h in (1, 30):
+        run(f"mlp_{h}", MLPForecaster((h,), horizon=HORIZON, max_iter=cfg["mlp_max_iter"],
+                                      random_state=random_state))
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        log(True, "  torch is not installed: the LSTM rows are skipped "
+                  "(pip install 'sktactile[torch]')")
+    else:
+        for units in cfg["lstm_units"]:
+            run(f"lstm_{units}", LSTMForecaster(units, horizon=HORIZON,
+                                                n_epochs=cfg["lstm_epochs"],
+                                                random_state=random_state))
+    return rows
+
+
+def _curves(y_true, y_pred):
+    cop = cop_error(y_true, y_pred, sections="palm", reduce="none")[..., 0]
+    force = force_error(y_true, y_pred, sections="palm", reduce="none")[..., 0]
+    return {"cop_mean": cop.mean(0).tolist(), "cop_std": cop.std(0).tolist(),
+            "force_mean": force.mean(0).tolist(), "force_std": force.std(0).tolist()}
+
+
+def materials_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
+    """Figs. 7-9: material-specific, generalized and subset-trained ESNs.
+
+    Returns ``(results, curves)``: ``results[material]`` holds the test errors of the
+    ``specific`` (trained on that content), ``generalized`` (all four contents) and
+    ``subset`` (water and gummies) models; ``curves[material]`` the train and test error
+    by horizon step of the specific model (Figs. 7-8).
+    """
+    data = {}
+    for m in MATERIALS:
+        channels, _ = load_channels(m, cfg, random_state=random_state, data_home=data_home)
+        data[m] = split_windows(channels, cfg)
+
+    def stack(materials):
+        return (np.concatenate([data[m][0].X for m in materials]),
+                np.concatenate([data[m][0].y for m in materials]))
+
+    results, curves = {}, {}
+    general = make_esn(esn_params, random_state).fit(*stack(MATERIALS))
+    subset = make_esn(esn_params, random_state).fit(*stack(("water", "gummies")))
+    for m in MATERIALS:
+        train, test = data[m]
+        specific = make_esn(esn_params, random_state).fit(train.X, train.y)
+        pred = specific.predict(test.X)
+        results[m] = {
+            "specific": palm_errors(test.y, pred),
+            "generalized": palm_errors(test.y, general.predict(test.X)),
+            "subset": palm_errors(test.y, subset.predict(test.X)),
+        }
+        curves[m] = {"train": _curves(train.y, specific.predict(train.X)),
+                     "test": _curves(test.y, pred)}
+        r = results[m]
+        log(verbose, f"  {m:<8} CoP mm: specific {r['specific']['cop_error_mm']:6.2f}, "
+            f"generalized {r['generalized']['cop_error_mm']:6.2f}, "
+            f"subset {r['subset']['cop_error_mm']:6.2f}")
+    return results, curves
+
+
+def frequency_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
+    """Fig. 10: rotation-period-specific vs period-agnostic ESNs (water).
+
+    ``specific``: one model per period; ``agnostic``: one model on all periods;
+    ``subset``: trained on ``cfg["freq_train"]`` periods only, reported on every period
+    with ``seen`` saying whether the period was in its training set.
+    """
+    data = {}
+    for p in cfg["periods"]:
+        channels, _ = load_channels("water", cfg, period=p, n_trials=cfg["freq_trials"],
+                                    n_rotations=cfg["freq_rotations"],
+                                    random_state=random_state, data_home=data_home)
+        data[p] = split_windows(channels, cfg)
+    agnostic = make_esn(esn_params, random_state).fit(
+        np.concatenate([d[0].X for d in data.values()]),
+        np.concatenate([d[0].y for d in data.values()]))
+    train_periods = tuple(cfg["freq_train"])
+    subset = make_esn(esn_params, random_state).fit(
+        np.concatenate([data[p][0].X for p in train_periods]),
+        np.concatenate([data[p][0].y for p in train_periods]))
+    out = {"periods_s": list(cfg["periods"]), "subset_train_periods_s": list(train_periods),
+           "per_period": {}}
+    for p, (train, test) in data.items():
+        specific = make_esn(esn_params, random_state).fit(train.X, train.y)
+        out["per_period"][f"{p:g}"] = {
+            "specific": palm_errors(test.y, specific.predict(test.X)),
+            "agnostic": palm_errors(test.y, agnostic.predict(test.X)),
+            "subset": {**palm_errors(test.y, subset.predict(test.X)),
+                       "seen": p in train_periods},
+        }
+        r = out["per_period"][f"{p:g}"]
+        log(verbose, f"  period {p:g} s: specific {r['specific']['cop_error_mm']:6.2f}, "
+            f"agnostic {r['agnostic']['cop_error_mm']:6.2f}, subset "
+            f"{r['subset']['cop_error_mm']:6.2f} mm ({'seen' if p in train_periods else 'unseen'})")
+    for kind in ("specific", "agnostic", "subset"):
+        vals = [r[kind]["cop_error_mm"] for r in out["per_period"].values()]
+        out[f"{kind}_cop_error_mm"] = float(np.mean(vals))
+        out[f"{kind}_force_error_n"] = float(np.mean(
+            [r[kind]["force_error_n"] for r in out["per_period"].values()]))
+    return out
+
+
+def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
+    """Figs. 11-12: audio-tactile fusion vs the tactile-only ESN, per content.
+
+    Two fused models are reported. ``audio_tactile`` is causal (the default of
+    :class:`~sktactile.fusion.WeightedFusion`): one audio forecast at the prediction
+    origin, from the 1.5 s of audio recorded with the primer, blended into the first 10
+    steps. ``audio_tactile_offline`` takes an audio forecast every 50 steps of the
+    rollout, from the recorded audio of the trial, as the paper's Fig. 11 marks; it is an
+    offline evaluation (it reads audio from after the prediction origin).
+    """
+    from sklearn.pipeline import make_pipeline
+
+    from sktactile.esn import AudioESNForecaster
+    from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
+    from sktactile.preprocessing import MelSpectrogram
+
+    offline_steps = tuple(range(0, HORIZON - 10 + 1, 50))
+    per_material = {}
+    sums = {k: [] for k in ("tactile_only", "audio_tactile", "audio_tactile_offline")}
+    for m in MATERIALS:
+        channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
+        n_train = max(1, channels.shape[0] // 2)
+
+        def windows(sl, after):
+            return make_audio_tactile_windows(
+                channels[sl], bunch.audio[sl], audio_rate=bunch.audio_rate,
+                tactile_rate=bunch.tactile_rate, n_primer=N_PRIMER, horizon=HORIZON,
+                stride=cfg["stride"], audio_after=after)
+
+        after = offline_steps[-1]
+        train, test = windows(slice(0, n_train), after), windows(slice(n_train, None), after)
+
+        def audio_model():
+            return make_pipeline(
+                MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
+                               n_mels=32),
+                AudioESNForecaster(n_reservoir=100, horizon=10, channels=(0, 1, 2),
+                                   random_state=random_state))
+
+        tactile = make_esn(esn_params, random_state).fit(train.X.tactile, train.y)
+        t0 = time.perf_counter()
+        p_tactile = tactile.predict(test.X.tactile)
+        t_tactile = (time.perf_counter() - t0) / len(test.y)
+        row = {"tactile_only": palm_errors(test.y, p_tactile)}
+        for name, kw in (("audio_tactile", {}),
+                         ("audio_tactile_offline", {"audio_steps": offline_steps,
+                                                    "offline": True})):
+            fusion = WeightedFusion(make_esn(esn_params, random_state), audio_model(),
+                                    random_state=random_state, **kw).fit(train.X, train.y)
+            t0 = time.perf_counter()
+            pred = fusion.predict(test.X)
+            row[name] = {**palm_errors(test.y, pred),
+                         "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y)}
+        row["tactile_only"]["ms_per_window"] = 1e3 * t_tactile
+        per_material[m] = row
+        for k in sums:
+            sums[k].append(row[k])
+        log(verbose, f"  {m:<8} palm CoP mm: tactile {row['tactile_only']['cop_error_mm']:6.2f},"
+            f" fused {row['audio_tactile']['cop_error_mm']:6.2f}, fused offline "
+            f"{row['audio_tactile_offline']['cop_error_mm']:6.2f}")
+    out = {k: {key: float(np.mean([r[key] for r in v])) for key in ("cop_error_mm",
+                                                                     "force_error_n")}
+           for k, v in sums.items()}
+    out["per_material"] = per_material
+    return out
+
+
+def slip_study(cfg, *, random_state=0, verbose=False, data_home=None):
+    """Table IV: slip anticipation in closed loop (see ``sktactile.experiments._slip``)."""
+    from sktactile.experiments._slip import slip_anticipation_study
+
+    quick = cfg["tune"] is None or cfg is CONFIGS["quick"]
+    return slip_anticipation_study(quick=quick, random_state=random_state, verbose=verbose)
