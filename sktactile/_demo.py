@@ -1,4 +1,10 @@
-"""The main job: fit a tactile ESN, forecast held-out windows 3 s ahead, report errors."""
+"""The main job: forecast the palm's touch signals 3 s ahead on the simulated bottle data.
+
+On the built-in quick dataset (the MuJoCo bottle-rotation scene, water, 2 trials x 2
+rotations; simulated once, then cached under ``get_data_home()``), fit the tactile ESN on
+one trial, forecast every held-out window of the other trial 300 steps ahead, print the
+palm's CoP and force errors against the linear and repeat-last baselines, and save a figure.
+"""
 
 import os
 import time
@@ -10,53 +16,46 @@ def _log(msg, t0):
     print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
 
 
-def _windows(trials, n_primer, horizon, stride):
-    X, y, g = [], [], []
-    for i, trial in enumerate(trials):
-        for s in range(0, trial.shape[0] - n_primer - horizon + 1, stride):
-            X.append(trial[s : s + n_primer])
-            y.append(trial[s + n_primer : s + n_primer + horizon])
-            g.append(i)
-    return np.asarray(X), np.asarray(y), np.asarray(g)
-
-
-def run_demo(output="sktactile-demo", random_state=0, plot=True):
+def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water"):
     """Run the forecasting demo and return its errors as a dict."""
-    from sktactile.datasets._synthetic import make_quasi_periodic
-    from sktactile.esn import ESNRegressor
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.experiments import LinearExtrapolationForecaster
+    from sktactile.experiments._studies import DEFAULT_ESN_PARAMS, make_esn, palm_errors
+    from sktactile.preprocessing import TekscanSectioner, make_windows
 
     t0 = time.perf_counter()
-    n_primer, horizon = 150, 300
-    _log("making 8 trials of 39 quasi-periodic tactile-like channels (100 Hz, 3 s period)", t0)
-    trials = make_quasi_periodic(8, 3000, random_state=random_state)
-    X_tr, y_tr, _ = _windows(trials[:4], n_primer, horizon, stride=10)
-    X_te, y_te, _ = _windows(trials[4:], n_primer, horizon, stride=10)
-    _log(f"{len(X_tr)} training and {len(X_te)} test windows of {n_primer} + {horizon} steps", t0)
+    _log(f"loading the quick simulated dataset ({material}; simulated with MuJoCo on first use)",
+         t0)
+    bunch = fetch_bottle_rotation(material, quick=True, random_state=random_state,
+                                  verbose=True)
+    channels = TekscanSectioner().fit_transform(bunch.tactile)  # (trials, frames, 39)
+    _log(f"{bunch.tactile.shape[0]} trials of {bunch.tactile.shape[1]} frames x 1050 taxels "
+         "-> 39 channels (CoP x/y in mm and force in N of 13 hand sections)", t0)
+    train = make_windows(channels[:1], n_primer=150, horizon=300, stride=5)
+    test = make_windows(channels[1:], n_primer=150, horizon=300, stride=5)
+    _log(f"{len(train.X)} training and {len(test.X)} held-out windows: 1.5 s primer, "
+         "3 s forecast", t0)
 
-    esn = ESNRegressor(
-        n_reservoir=300, spectral_radius=0.9, leak_rate=0.3, input_scaling=0.3,
-        alpha=1e-4, n_warmup=50, horizon=horizon, random_state=random_state,
-    )
-    esn.fit(X_tr, y_tr)
-    _log("fitted the ESN (300 units)", t0)
+    esn = make_esn(DEFAULT_ESN_PARAMS, random_state).fit(train.X, train.y)
+    _log(f"fitted the 30-unit ESN ({esn.readout_.size} readout weights)", t0)
+    esn.predict(test.X[:1])  # compiles the Numba kernels on first use (cached on disk)
     t1 = time.perf_counter()
-    pred = esn.predict(X_te)
-    per_window = (time.perf_counter() - t1) / len(X_te)
-    _log(f"forecast {len(X_te)} test windows 3 s ahead ({per_window * 1e3:.2f} ms per window)", t0)
+    pred = esn.predict(test.X)
+    per_window = (time.perf_counter() - t1) / len(test.X)
+    _log(f"forecast {len(test.X)} windows 300 steps ahead ({per_window * 1e3:.2f} ms each)", t0)
 
-    # Baseline: extrapolate the slope of the last 10 steps of each primer.
-    slope = (X_te[:, -1] - X_te[:, -11]) / 10.0
-    steps = np.arange(1, horizon + 1)[None, :, None]
-    linear = X_te[:, -1:, :] + slope[:, None, :] * steps
-    last = np.repeat(X_te[:, -1:, :], horizon, axis=1)
-
-    def rmse(p):
-        return float(np.sqrt(np.mean((p - y_te) ** 2)))
-
-    results = {"esn": rmse(pred), "linear_10_steps": rmse(linear), "repeat_last": rmse(last)}
-    print("\nRMSE over 300 forecast steps (signal std %.2f):" % float(y_te.std()))
-    for name, value in results.items():
-        print(f"  {name:<16} {value:8.4f}")
+    linear = LinearExtrapolationForecaster(1, horizon=300).fit(train.X).predict(test.X)
+    last = np.repeat(test.X[:, -1:], 300, axis=1)
+    results = {
+        "esn_30": palm_errors(test.y, pred),
+        "linear_10ms": palm_errors(test.y, linear),
+        "repeat_last": palm_errors(test.y, last),
+    }
+    print("\nPalm errors over the 300 forecast steps (mean +- std over windows and steps):")
+    print(f"  {'model':<12} {'CoP (mm)':>16} {'force (N)':>16}")
+    for name, r in results.items():
+        print(f"  {name:<12} {r['cop_error_mm']:8.2f} +- {r['cop_error_std']:5.2f} "
+              f"{r['force_error_n']:8.2f} +- {r['force_error_std']:5.2f}")
     if plot:
         try:
             import matplotlib
@@ -67,15 +66,21 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True):
             print("matplotlib is not installed: no figure (pip install 'sktactile[plot]').")
         else:
             os.makedirs(output, exist_ok=True)
-            fig, ax = plt.subplots(figsize=(8, 3))
-            t = np.arange(-n_primer, horizon) / 100.0
-            ax.plot(t, np.r_[X_te[0, :, 0], y_te[0, :, 0]], "k", label="truth")
-            ax.plot(t[n_primer:], pred[0, :, 0], "C3", label="ESN forecast")
-            ax.plot(t[n_primer:], linear[0, :, 0], "C0--", label="linear (10 steps)")
-            ax.axvline(0, color="0.5", lw=0.8)
-            ax.set(xlabel="time from end of primer (s)", ylabel="channel 0", ylim=(
-                y_te[0, :, 0].min() - 1, y_te[0, :, 0].max() + 1))
-            ax.legend(loc="upper right")
+            k = len(test.X) // 2
+            t = np.arange(-150, 300) / 100.0
+            fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+            labels = ("palm CoP x (mm)", "palm CoP y (mm)", "palm force (N)")
+            for c, ax in enumerate(axes):
+                ax.plot(t, np.r_[test.X[k, :, c], test.y[k, :, c]], "k", label="simulated")
+                ax.plot(t[150:], pred[k, :, c], "C3", label="ESN forecast")
+                ax.plot(t[150:], linear[k, :, c], "C0--", lw=0.8, label="linear (10 ms)")
+                ax.axvline(0, color="0.5", lw=0.8)
+                lo, hi = np.percentile(np.r_[test.X[k, :, c], test.y[k, :, c]], [0, 100])
+                pad = 0.3 * (hi - lo + 1e-9)
+                ax.set(ylabel=labels[c], ylim=(lo - pad, hi + pad))
+            axes[0].legend(loc="upper left", ncol=3, fontsize=8)
+            axes[-1].set_xlabel("time from the end of the primer (s)")
+            fig.suptitle(f"{material}: 3 s open-loop forecast of a held-out window")
             fig.tight_layout()
             path = os.path.join(output, "forecast.png")
             fig.savefig(path, dpi=100)

@@ -220,112 +220,23 @@ def rollout_numpy(x, u, F, f, leak, horizon):
 
 
 # ----------------------------------------------------------------------------- numba kernels
+_KERNEL_NAMES = ("advance", "readout", "prime", "rollout", "forecast_batch", "regress_batch")
+_BLEND_NAMES = ("blend_rollout", "blend_forecast_batch")
+
+
 @functools.cache
-def numba_kernels():
-    """Compile (once, cached on disk) and return the Numba kernels, or None without Numba."""
+def _kernels_module():
     try:
-        import numba
+        from sktactile.esn import _kernels
     except ImportError:  # pragma: no cover - numba is a core dependency
         return None
+    return _kernels
 
-    jit = numba.njit(cache=True, fastmath=True, nogil=True)
 
-    @jit
-    def tanh(v):
-        # libm's tanh is not vectorised and costs ~25 ns; through expm1 it is ~4x faster,
-        # accurate to a few ulp, and exact at saturation (|v| >= 20 gives +-1.0).
-        v = min(max(v, -20.0), 20.0)
-        e = np.expm1(2.0 * v)
-        return e / (e + 2.0)
-
-    @jit
-    def advance(x, u, W, W_in, b, leak, x_new):
-        N = x.shape[0]
-        C = u.shape[0]
-        for i in range(N):
-            s = b[i]
-            for j in range(C):
-                s += W_in[i, j] * u[j]
-            for j in range(N):
-                s += W[i, j] * x[j]
-            x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * tanh(s)
-
-    @jit
-    def readout(x, u, W_outT, skip, y):
-        K, _ = W_outT.shape
-        N = x.shape[0]
-        C = u.shape[0]
-        for k in range(K):
-            s = W_outT[k, 0]
-            for j in range(N):
-                s += W_outT[k, 1 + j] * x[j]
-            if skip:
-                for j in range(C):
-                    s += W_outT[k, 1 + N + j] * u[j]
-            y[k] = s
-
-    @jit
-    def prime(U, x, W, W_in, b, leak):
-        """Advance state x in place through the inputs U (T, C)."""
-        tmp = np.empty_like(x)
-        for t in range(U.shape[0]):
-            advance(x, U[t], W, W_in, b, leak, tmp)
-            x[:] = tmp
-
-    @jit
-    def rollout(x0, u0, FT, f, leak, out):
-        """Roll out out.shape[0] steps from state x0 after input u0 (both left untouched).
-
-        FT, f: the closed-loop map of closed_loop_matrix; s = [x; u] -> [y; pre].
-        """
-        H, C = out.shape
-        N = x0.shape[0]
-        M = C + N
-        s = np.empty(N + C)
-        s[:N] = x0
-        s[N:] = u0
-        acc = np.empty(M)
-        for h in range(H):
-            acc[:] = f
-            for j in range(N + C):
-                sj = s[j]
-                for i in range(M):
-                    acc[i] += FT[j, i] * sj
-            out[h, :] = acc[:C]
-            if h + 1 < H:
-                for i in range(N):
-                    s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(acc[C + i])
-                s[N:] = acc[:C]
-
-    @jit
-    def forecast_batch(U, W, W_in, b, leak, FT, f, out):
-        """Prime on each U[i] (T, C) from a zero state and roll out out.shape[1] steps."""
-        N = W.shape[0]
-        for i in range(U.shape[0]):
-            x = np.zeros(N)
-            prime(U[i], x, W, W_in, b, leak)
-            rollout(x, U[i, U.shape[1] - 1], FT, f, leak, out[i])
-
-    @jit
-    def regress_batch(U, W, W_in, b, leak, W_outT, skip, out):
-        """Teacher-forced readout at every step of each U[i] (T, C) -> out[i] (T, K)."""
-        N = W.shape[0]
-        tmp = np.empty(N)
-        for i in range(U.shape[0]):
-            x = np.zeros(N)
-            for t in range(U.shape[1]):
-                advance(x, U[i, t], W, W_in, b, leak, tmp)
-                x[:] = tmp
-                readout(x, U[i, t], W_outT, skip, out[i, t])
-
-    return {
-        "advance": advance,
-        "readout": readout,
-        "prime": prime,
-        "rollout": rollout,
-        "forecast_batch": forecast_batch,
-        "regress_batch": regress_batch,
-    }
+def numba_kernels():
+    """The Numba kernels (:mod:`sktactile.esn._kernels`) by name, or None without Numba."""
+    mod = _kernels_module()
+    return None if mod is None else {name: getattr(mod, name) for name in _KERNEL_NAMES}
 
 
 # ----------------------------------------------------------------------------- readout
@@ -428,71 +339,13 @@ def rollout_blend_numpy(x, u, F, f, leak, horizon, targets, weights, W_in):
     return out.transpose(1, 0, 2)
 
 
-@functools.cache
 def blend_kernels():
-    """Numba kernels of the blended rollout (compiled once, cached), or None without Numba.
+    """Numba kernels of the blended rollout, or None without Numba.
 
-    ``blend_rollout`` is :func:`numba_kernels`' ``rollout`` with the correction of
-    :func:`rollout_blend_numpy`; ``blend_forecast_batch`` primes each sequence from a
-    zero state with ``numba_kernels()["prime"]`` and rolls out with blending.
+    ``blend_rollout`` is the rollout with the correction of :func:`rollout_blend_numpy`
+    (the plain ``rollout`` is the same kernel with no target rows);
+    ``blend_forecast_batch`` primes each sequence from a zero state and rolls out with
+    blending.
     """
-    base = numba_kernels()
-    if base is None:  # pragma: no cover - numba is a core dependency
-        return None
-    import numba
-
-    jit = numba.njit(cache=True, fastmath=True, nogil=True)
-    prime = base["prime"]
-
-    @jit
-    def tanh(v):
-        # the same expm1 form as numba_kernels' tanh, so unblended steps agree with rollout
-        v = min(max(v, -20.0), 20.0)
-        e = np.expm1(2.0 * v)
-        return e / (e + 2.0)
-
-    @jit
-    def blend_rollout(x0, u0, FT, f, leak, W_in, targets, weights, out):
-        """Roll out out.shape[0] steps; step h < targets.shape[0] is blended."""
-        H, C = out.shape
-        N = x0.shape[0]
-        M = C + N
-        n_blend = min(targets.shape[0], H)
-        s = np.empty(N + C)
-        s[:N] = x0
-        s[N:] = u0
-        acc = np.empty(M)
-        delta = np.empty(C)
-        for h in range(H):
-            acc[:] = f
-            for j in range(N + C):
-                sj = s[j]
-                for i in range(M):
-                    acc[i] += FT[j, i] * sj
-            blended = h < n_blend
-            if blended:
-                for c in range(C):
-                    delta[c] = weights[h, c] * (targets[h, c] - acc[c])
-                    acc[c] += delta[c]
-            out[h, :] = acc[:C]
-            if h + 1 < H:
-                for i in range(N):
-                    p = acc[C + i]
-                    if blended:
-                        for c in range(C):
-                            p += W_in[i, c] * delta[c]
-                    s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(p)
-                s[N:] = acc[:C]
-
-    @jit
-    def blend_forecast_batch(U, W, W_in, b, leak, FT, f, targets, weights, out):
-        """Prime on each U[i] (T, C) from zero and roll out with targets[i] blended."""
-        N = W.shape[0]
-        for i in range(U.shape[0]):
-            x = np.zeros(N)
-            prime(U[i], x, W, W_in, b, leak)
-            blend_rollout(
-                x, U[i, U.shape[1] - 1], FT, f, leak, W_in, targets[i], weights, out[i]
-            )
-
-    return {"blend_rollout": blend_rollout, "blend_forecast_batch": blend_forecast_batch}
+    mod = _kernels_module()
+    return None if mod is None else {name: getattr(mod, name) for name in _BLEND_NAMES}

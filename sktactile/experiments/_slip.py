@@ -1,0 +1,872 @@
+"""Slip anticipation on the open palm (the paper's Section III-E and Table IV).
+
+A bottle lies on the open palm while the wrist tilts it a little one way and then far the
+other way, until it slides off. A controller feeds each 10 ms tactile frame to a streaming
+ESN forecaster and closes the fingers as soon as the forecast of the next ``H`` frames
+crosses the slip rule (palm force under 1 N, or palm centre of pressure within 5 mm of the
+palm's edge). :func:`slip_anticipation_study` counts early, on-time and late closings for
+forecast horizons of 10, 30 and 50 ms, beside a controller without prediction.
+
+mujoco (through :class:`sktactile.datasets.OpenPalmSlipSimulation`) and matplotlib are
+imported inside the functions that need them.
+"""
+
+import numbers
+
+import numpy as np
+from sklearn.base import clone
+from sklearn.utils import check_random_state
+
+FRAME_S = 0.01  # the simulation's tactile frame period (100 Hz)
+SLIP_FORCE_N = 1.0  # slip rule: palm force under this ...
+SLIP_EDGE_MM = 5.0  # ... or palm CoP closer than this to the palm's edge
+# The bottle counts as moving once its centre is this far from where it settled: ten times
+# the elastic give of the soft skin seen while it rests under the first tilt (under 0.1 mm).
+MOVING_MM = 1.0
+OUTCOMES = ("early", "on_time", "late", "no_close")
+_DIRECTIONS = ("thumb", "ring")
+_TRAINING = ("held", "open")
+
+
+# ---------------------------------------------------------------------------- the rule
+def _layout_or_default(layout):
+    from sktactile.preprocessing import TekscanLayout
+
+    if layout is None:
+        return TekscanLayout.allegro()
+    if not isinstance(layout, TekscanLayout):
+        raise TypeError(f"layout must be a TekscanLayout or None, got {type(layout).__name__}.")
+    if "palm" not in layout.section_names:
+        raise ValueError(f"The layout has no 'palm' section: {layout.section_names}.")
+    return layout
+
+
+def _check_positive(name, value):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
+        raise ValueError(f"{name} must be a positive number, got {value!r}.")
+    return float(value)
+
+
+def _palm_channels(channels, layout):
+    """(..., 3) palm channels or (..., 3 * n_sections) section channels -> (..., 3) palm."""
+    x = np.asarray(channels, dtype=float)
+    n_all = 3 * layout.n_sections
+    if x.ndim < 1 or x.shape[-1] not in (3, n_all):
+        raise ValueError(
+            f"channels must end with the palm's 3 channels (cop_x, cop_y, force) or the "
+            f"layout's {n_all} section channels; got shape {x.shape}."
+        )
+    if x.shape[-1] == n_all:
+        p = 3 * layout.section_names.index("palm")
+        x = x[..., p : p + 3]
+    return x
+
+
+def slip_margins(channels, *, layout=None):
+    """Palm force (N) and palm CoP distance to the palm's edge (mm) of tactile channels.
+
+    Parameters
+    ----------
+    channels : array-like of shape (..., 3) or (..., 3 * n_sections)
+        Palm ``(cop_x, cop_y, force)`` in mm, mm, N, or all section channels of the
+        layout (as :class:`~sktactile.preprocessing.TekscanSectioner` returns them).
+    layout : TekscanLayout, default=None
+        Layout giving the palm's outline; ``None``: the Allegro layout.
+
+    Returns
+    -------
+    force_n : ndarray of shape (...)
+        Palm force.
+    edge_mm : ndarray of shape (...)
+        Distance of the palm CoP to the nearest edge of the palm outline.
+
+    Examples
+    --------
+    >>> from sktactile.experiments._slip import slip_margins
+    >>> force, edge = slip_margins([[10.0, 50.0, 6.0], [108.4, 46.0, 0.5]])
+    >>> force.tolist(), edge.round(1).tolist()
+    ([6.0, 0.5], [10.0, 2.0])
+    """
+    layout = _layout_or_default(layout)
+    palm = _palm_channels(channels, layout)
+    return palm[..., 2], layout.edge_distance_mm(palm[..., :2], "palm")
+
+
+def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,
+              edge_threshold_mm=SLIP_EDGE_MM):
+    """The paper's slip rule: palm force under 1 N or palm CoP within 5 mm of the edge.
+
+    Parameters
+    ----------
+    channels : array-like of shape (..., 3) or (..., 3 * n_sections)
+        Palm ``(cop_x, cop_y, force)`` or all section channels (see :func:`slip_margins`).
+    layout : TekscanLayout, default=None
+        ``None``: the Allegro layout.
+    force_threshold_n : float, default=1.0
+        The rule fires when the palm force is below this (N).
+    edge_threshold_mm : float, default=5.0
+        The rule fires when the palm CoP is closer than this to the palm's edge (mm).
+
+    Returns
+    -------
+    slip : ndarray of bool, shape (...)
+        Where the rule fires (a NaN CoP never fires the edge part).
+
+    Examples
+    --------
+    >>> from sktactile.experiments._slip import slip_rule
+    >>> slip_rule([[55.2, 46.0, 8.0], [55.2, 46.0, 0.9], [107.0, 46.0, 8.0]]).tolist()
+    [False, True, True]
+    """
+    force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
+    edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
+    force, edge = slip_margins(channels, layout=layout)
+    return (force < force_threshold_n) | (edge < edge_threshold_mm)
+
+
+# ---------------------------------------------------------------------------- controller
+class SlipController:
+    """Close the hand when the measured frame or its forecast crosses the slip rule.
+
+    At each frame the controller evaluates :func:`slip_rule` on the measured palm channels
+    and, once the forecaster's reservoir has seen ``n_primer`` frames, on each of the
+    ``horizon`` forecast steps that the stream returns from there. It asks to close as soon
+    as any of them fires. Before ``n_primer`` frames (the reservoir's washout) and without a
+    forecaster (the "no prediction" reference) only the measured frame counts.
+
+    This is a plain object, not an estimator: it holds a fitted forecaster and a state.
+
+    Parameters
+    ----------
+    forecaster : fitted ESNRegressor or None, default=None
+        A forecaster of the palm's 3 channels (``cop_x, cop_y, force``) with a ``stream``
+        method; ``None``: no prediction.
+    horizon : int, default=None
+        Forecast steps (10 ms frames) checked by the rule; required with a forecaster.
+    n_primer : int, default=100
+        Frames the stream must have seen before its forecasts are used.
+    layout : TekscanLayout, default=None
+        ``None``: the Allegro layout.
+    force_threshold_n, edge_threshold_mm : float, default=1.0, 5.0
+        The slip rule (see :func:`slip_rule`).
+
+    Attributes
+    ----------
+    n_seen : int
+        Frames received since :meth:`reset`.
+    last_forecast : ndarray of shape (horizon, 3) or None
+        The latest forecast used (``None`` while not forecasting).
+
+    Examples
+    --------
+    >>> from sktactile.experiments._slip import SlipController
+    >>> controller = SlipController()  # no prediction: the rule on the measured frame
+    >>> controller.update([55.2, 46.0, 8.0]), controller.update([55.2, 46.0, 0.5])
+    (False, True)
+    """
+
+    def __init__(self, forecaster=None, *, horizon=None, n_primer=100, layout=None,
+                 force_threshold_n=SLIP_FORCE_N, edge_threshold_mm=SLIP_EDGE_MM):
+        self.layout = _layout_or_default(layout)
+        self.force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
+        self.edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
+        if not isinstance(n_primer, numbers.Integral) or isinstance(n_primer, bool) \
+                or n_primer < 0:
+            raise ValueError(f"n_primer must be a non-negative integer, got {n_primer!r}.")
+        self.n_primer = int(n_primer)
+        self.forecaster = forecaster
+        if forecaster is not None:
+            if not hasattr(forecaster, "stream"):
+                raise TypeError(
+                    f"forecaster must be a fitted forecaster with a stream() method (an "
+                    f"ESNRegressor), got {type(forecaster).__name__}."
+                )
+            if not isinstance(horizon, numbers.Integral) or isinstance(horizon, bool) \
+                    or horizon < 1:
+                raise ValueError(
+                    f"horizon must be a positive number of frames with a forecaster, got "
+                    f"{horizon!r}."
+                )
+            n_in = getattr(forecaster, "n_features_in_", None)
+            if n_in != 3:
+                raise ValueError(
+                    f"the forecaster must be fitted on the palm's 3 channels (cop_x, cop_y, "
+                    f"force); it has n_features_in_={n_in}."
+                )
+            self.horizon = int(horizon)
+        else:
+            self.horizon = None
+        self.reset()
+
+    def reset(self):
+        """Start a new trial (empties the forecaster's stream)."""
+        self._stream = None if self.forecaster is None else self.forecaster.stream(self.horizon)
+        self.n_seen = 0
+        self.last_forecast = None
+        return self
+
+    def _fires(self, palm):
+        return slip_rule(palm, layout=self.layout, force_threshold_n=self.force_threshold_n,
+                         edge_threshold_mm=self.edge_threshold_mm)
+
+    def update(self, palm):
+        """Take one measured frame; return whether to close the hand now.
+
+        Parameters
+        ----------
+        palm : array-like of shape (3,)
+            Palm ``cop_x`` (mm), ``cop_y`` (mm), ``force`` (N) of this frame.
+
+        Returns
+        -------
+        close : bool
+        """
+        palm = np.asarray(palm, dtype=float)
+        if palm.shape != (3,):
+            raise ValueError(
+                f"palm must be one frame of the palm's 3 channels, shape (3,); got {palm.shape}."
+            )
+        self.n_seen += 1
+        fire = bool(self._fires(palm))
+        if self._stream is not None:
+            forecast = self._stream.update(palm)
+            if self.n_seen >= self.n_primer:
+                self.last_forecast = forecast
+                fire = fire or bool(self._fires(forecast).any())
+        return fire
+
+
+# ---------------------------------------------------------------------------- one trial
+class _PalmReader:
+    """Palm ``(cop_x, cop_y, force)`` of one raw frame, as ``TekscanSectioner()`` gives it.
+
+    The same arithmetic as the sectioner's default (0.007 N per count, no threshold, the
+    section centre for an empty palm) on the palm's taxels only: a control loop calls it
+    every frame, where the sectioner's input validation would cost as much as the physics.
+    """
+
+    def __init__(self, layout, newtons_per_count=0.007):
+        mask = layout.section_index == layout.section_names.index("palm")
+        self.taxels = np.flatnonzero(mask)
+        self.positions = layout.positions_mm[mask]
+        self.center = self.positions.mean(axis=0)
+        self.newtons_per_count = newtons_per_count
+        self.n_taxels = layout.n_taxels
+
+    def __call__(self, frame):
+        frame = np.asarray(frame)
+        if frame.shape != (self.n_taxels,):
+            raise ValueError(f"a frame must have shape ({self.n_taxels},), got {frame.shape}.")
+        c = frame[self.taxels].astype(float)
+        total = c.sum()
+        cop = self.positions.T @ c / total if total > 0 else self.center
+        return np.array([cop[0], cop[1], total * self.newtons_per_count])
+
+
+def _sectioner(layout):
+    from sktactile.preprocessing import TekscanSectioner
+
+    return TekscanSectioner(layout).fit(np.zeros((1, layout.n_taxels)))
+
+
+def _palm_index(layout):
+    p = 3 * layout.section_names.index("palm")
+    return slice(p, p + 3)
+
+
+def run_slip_trial(controller, *, first_direction="thumb", seed=0, material="water",
+                   simulation_params=None, close_at_step=None, return_trace=False):
+    """Run one open-palm trial under a controller; classify its closing.
+
+    The wrist program of :class:`~sktactile.datasets.OpenPalmSlipSimulation` runs to its
+    end. After each 10 ms frame the controller sees the palm's 3 channels; the first time it
+    asks to close, :meth:`~sktactile.datasets.OpenPalmSlipSimulation.close` is commanded
+    (the fingers then take ``close_time_s`` to close) and the controller is no longer asked.
+
+    Outcomes (``displacement`` is the distance of the bottle's centre, in the palm frame,
+    from where it settled on the open palm before the program started):
+
+    - ``"late"``: the simulation reports the bottle slipped (its centre passed the palm's
+      edge or dropped below the palm) at any time before the program ends, whether the
+      closing came too late or never came;
+    - ``"early"``: not slipped, and the close command came while the displacement was still
+      under 1 mm (``MOVING_MM``): the bottle was stable;
+    - ``"on_time"``: not slipped, and the close command came once the bottle had moved
+      1 mm or more: moving, but caught;
+    - ``"no_close"``: not slipped and never closed (the program did not push it off).
+
+    Parameters
+    ----------
+    controller : SlipController or None
+        ``None`` runs the program without any closing (or only ``close_at_step``).
+    first_direction : {"thumb", "ring"}, default="thumb"
+        Side tilted down first.
+    seed : int, default=0
+        Seed of the trial (``OpenPalmSlipSimulation.reset``).
+    material : str, default="water"
+        Bottle content.
+    simulation_params : dict, default=None
+        Further keyword arguments of ``OpenPalmSlipSimulation`` (``close_time_s``, ...).
+    close_at_step : int, default=None
+        Command the closing after this frame regardless of the controller (diagnostics).
+    return_trace : bool, default=False
+        Add a ``"trace"`` entry with per-frame arrays (for :func:`plot_slip_trial`).
+
+    Returns
+    -------
+    record : dict
+        ``first_direction``, ``seed``, ``outcome``, ``slipped``, ``close_step`` and
+        ``close_time_s`` (``None`` if never closed), ``slip_time_s`` (first frame reported
+        slipped, ``None`` if never), ``moving_time_s`` (first frame with a displacement of
+        ``MOVING_MM`` or more), ``displacement_at_close_mm``, ``phase_at_close``
+        (``"first_tilt"`` before the second tilt starts, else ``"second_tilt"``) and
+        ``horizon_ms`` (``0`` without prediction). The trace holds ``time_s``, ``palm``
+        (n, 3), ``edge_mm``, ``displacement_mm``, ``forecast_min_force_n`` and
+        ``forecast_min_edge_mm`` (NaN where no forecast was used) and the rule's thresholds.
+    """
+    from sktactile.datasets import OpenPalmSlipSimulation
+
+    if first_direction not in _DIRECTIONS:
+        raise ValueError(f"first_direction must be one of {_DIRECTIONS}, got {first_direction!r}.")
+    if controller is not None and not isinstance(controller, SlipController):
+        raise TypeError(
+            f"controller must be a SlipController or None, got {type(controller).__name__}."
+        )
+    params = dict(simulation_params or {})
+    for key in ("material", "first_direction", "hold_bottle", "random_state"):
+        if key in params:
+            raise ValueError(f"simulation_params must not set {key!r}: it is set by the study.")
+    layout = controller.layout if controller is not None else _layout_or_default(None)
+    read_palm = _PalmReader(layout)
+    sim = OpenPalmSlipSimulation(material, first_direction=first_direction, **params)
+    frame = sim.reset(seed=int(seed))
+    x0 = sim.bottle_position_mm()
+    second_tilt_s = 0.4 * sim.program_s  # the wrist program's second ramp starts here
+    if controller is not None:
+        controller.reset()
+    times, palms, disp, f_force, f_edge = [], [], [], [], []
+    close_step = slip_step = moving_step = None
+    disp_at_close = None
+    step = 0
+    while True:
+        palm = read_palm(frame)
+        d = float(np.linalg.norm(sim.bottle_position_mm() - x0))
+        if moving_step is None and d >= MOVING_MM:
+            moving_step = step
+        if slip_step is None and sim.slipped:
+            slip_step = step
+        times.append(sim.time_s)
+        palms.append(palm)
+        disp.append(d)
+        mf = me = np.nan
+        if close_step is None:
+            want = False
+            if controller is not None:
+                want = controller.update(palm)
+                fc = controller.last_forecast
+                if fc is not None:
+                    force, edge = slip_margins(fc, layout=layout)
+                    mf, me = float(force.min()), float(np.nanmin(edge))
+            if close_at_step is not None and step >= close_at_step:
+                want = True
+            if want:
+                sim.close()
+                close_step = step
+                disp_at_close = d
+        f_force.append(mf)
+        f_edge.append(me)
+        if sim.done:
+            break
+        frame = sim.step()
+        step += 1
+    slipped = bool(sim.slipped)
+    if slipped:
+        outcome = "late"
+    elif close_step is None:
+        outcome = "no_close"
+    elif disp_at_close < MOVING_MM:
+        outcome = "early"
+    else:
+        outcome = "on_time"
+    close_time = None if close_step is None else round(close_step * FRAME_S, 6)
+    record = {
+        "first_direction": first_direction,
+        "seed": int(seed),
+        "horizon_ms": 0 if controller is None or controller.horizon is None
+        else int(round(controller.horizon * FRAME_S * 1000)),
+        "outcome": outcome,
+        "slipped": slipped,
+        "close_step": close_step,
+        "close_time_s": close_time,
+        "slip_time_s": None if slip_step is None else round(slip_step * FRAME_S, 6),
+        "moving_time_s": None if moving_step is None else round(moving_step * FRAME_S, 6),
+        "displacement_at_close_mm": None if disp_at_close is None else round(disp_at_close, 3),
+        "phase_at_close": None if close_time is None
+        else ("first_tilt" if close_time < second_tilt_s else "second_tilt"),
+    }
+    if return_trace:
+        palm_arr = np.asarray(palms)
+        record["trace"] = {
+            "time_s": np.asarray(times),
+            "palm": palm_arr,
+            "edge_mm": layout.edge_distance_mm(palm_arr[:, :2], "palm"),
+            "displacement_mm": np.asarray(disp),
+            "forecast_min_force_n": np.asarray(f_force),
+            "forecast_min_edge_mm": np.asarray(f_edge),
+            "force_threshold_n": controller.force_threshold_n if controller else SLIP_FORCE_N,
+            "edge_threshold_mm": controller.edge_threshold_mm if controller else SLIP_EDGE_MM,
+        }
+    return record
+
+
+def latest_catching_step(*, first_direction="thumb", seed=0, material="water",
+                         simulation_params=None, max_step=None):
+    """Latest frame after which a close command still keeps the bottle on the hand.
+
+    Bisection over the closing frame between 0 and ``max_step`` (default: the frame at
+    which the bottle slips when the hand never closes), assuming that closing earlier never
+    loses a bottle that closing later would catch. About ``log2(max_step)`` simulations.
+
+    Returns
+    -------
+    step : int or None
+        ``None`` when even closing at frame 0 loses the bottle, or when the bottle never
+        slips without closing (nothing to catch).
+    """
+    kw = {"first_direction": first_direction, "seed": seed, "material": material,
+          "simulation_params": simulation_params}
+    if max_step is None:
+        free = run_slip_trial(None, **kw)
+        if not free["slipped"]:
+            return None
+        max_step = int(round(free["slip_time_s"] / FRAME_S))
+    lo, hi = 0, int(max_step)  # invariant: closing at lo catches, at hi does not
+    if run_slip_trial(None, close_at_step=lo, **kw)["slipped"]:
+        return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if run_slip_trial(None, close_at_step=mid, **kw)["slipped"]:
+            hi = mid
+        else:
+            lo = mid
+    return lo
+
+
+# ---------------------------------------------------------------------------- training data
+def record_slip_training(n_trials=20, *, material="water", training="held",
+                         simulation_params=None, random_state=None, seeds=None):
+    """Record the training trials of the slip study: palm channels of 5 s wrist programs.
+
+    Trials alternate the first direction (thumb, ring, thumb, ...), as in the paper.
+
+    Parameters
+    ----------
+    n_trials : int, default=20
+        Number of recordings.
+    material : str, default="water"
+    training : {"held", "open"}, default="held"
+        ``"held"``: the bottle welded to the palm (``hold_bottle=True``), as in the paper;
+        the whole program is kept. ``"open"``: the bottle free on the open palm, each
+        recording cut just before the frame at which it slipped (what follows is an empty
+        palm that the controller never needs to forecast). This is not the paper's protocol:
+        these recordings show the bottle starting to slide.
+    simulation_params : dict, default=None
+        Further ``OpenPalmSlipSimulation`` arguments.
+    random_state : int, RandomState instance or None, default=None
+        Draws the trial seeds when ``seeds`` is not given.
+    seeds : sequence of int, default=None
+        Trial seeds (``len(seeds)`` must equal ``n_trials``).
+
+    Returns
+    -------
+    recordings : list of ndarray of shape (n_frames_i, 3)
+        Palm ``cop_x`` (mm), ``cop_y`` (mm), ``force`` (N) of each trial.
+    finger_force_max_n : float
+        Largest force on any finger section over all recordings (the open hand's fingers
+        should carry nothing, which is why only the palm channels are kept).
+    """
+    from sktactile.datasets import OpenPalmSlipSimulation
+
+    if training not in _TRAINING:
+        raise ValueError(f"training must be one of {_TRAINING}, got {training!r}.")
+    if not isinstance(n_trials, numbers.Integral) or isinstance(n_trials, bool) or n_trials < 1:
+        raise ValueError(f"n_trials must be a positive integer, got {n_trials!r}.")
+    if seeds is None:
+        seeds = check_random_state(random_state).randint(0, 2**31 - 1, size=n_trials)
+    elif len(seeds) != n_trials:
+        raise ValueError(f"seeds must hold n_trials={n_trials} values, got {len(seeds)}.")
+    layout = _layout_or_default(None)
+    sectioner = _sectioner(layout)
+    palm_idx = _palm_index(layout)
+    finger_force = np.ones(3 * layout.n_sections, bool)
+    finger_force[:] = False
+    finger_force[2::3] = True
+    finger_force[palm_idx] = False
+    params = dict(simulation_params or {})
+    out, finger_max = [], 0.0
+    for i, seed in enumerate(seeds):
+        sim = OpenPalmSlipSimulation(material, first_direction=_DIRECTIONS[i % 2],
+                                     hold_bottle=training == "held", **params)
+        frames = [sim.reset(seed=int(seed))]
+        while not sim.done:
+            frame = sim.step()
+            if training == "open" and sim.slipped:
+                break
+            frames.append(frame)
+        channels = sectioner.transform(np.asarray(frames))
+        finger_max = max(finger_max, float(channels[:, finger_force].max()))
+        out.append(channels[:, palm_idx])
+    return out, finger_max
+
+
+def _windows(recordings, length, stride):
+    wins = []
+    for x in recordings:
+        for s in range(0, x.shape[0] - length + 1, stride):
+            wins.append(x[s : s + length])
+    if not wins:
+        raise ValueError(
+            f"The recordings (lengths {[x.shape[0] for x in recordings]}) are shorter than "
+            f"one training window of {length} frames."
+        )
+    return np.stack(wins)
+
+
+def default_forecaster(random_state=None):
+    """The slip study's ESN (unfitted): 200 units, leaky, ridge ``alpha=10``, noise 0.01."""
+    from sktactile.esn import ESNRegressor
+
+    return ESNRegressor(200, spectral_radius=0.9, input_scaling=0.5, leak_rate=0.3,
+                        alpha=10.0, noise=0.01, n_warmup=50, random_state=random_state)
+
+
+def fit_slip_forecaster(recordings, *, horizon, n_primer=100, stride=10, forecaster=None,
+                        random_state=None):
+    """Fit an ESN forecaster of the palm channels on windows of the training recordings.
+
+    Windows of ``n_primer + horizon`` frames every ``stride`` frames; the ESN learns
+    one-step-ahead prediction on each (primer followed by its future) and forecasts in
+    open loop.
+
+    Parameters
+    ----------
+    recordings : list of ndarray of shape (n_frames_i, 3)
+        From :func:`record_slip_training`.
+    horizon : int
+        Longest forecast (frames) the study needs.
+    n_primer : int, default=100
+        Primer length (frames, 1 s); must not be shorter than the ESN's ``n_warmup``.
+    stride : int, default=10
+    forecaster : ESNRegressor, default=None
+        Unfitted template (cloned; its ``horizon`` is set); ``None``:
+        :func:`default_forecaster`.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the default forecaster's reservoir (ignored with ``forecaster``).
+
+    Returns
+    -------
+    forecaster : fitted ESNRegressor
+    """
+    est = default_forecaster(random_state) if forecaster is None else clone(forecaster)
+    est.set_params(horizon=int(horizon))
+    if getattr(est, "n_warmup", 0) > n_primer:
+        raise ValueError(
+            f"n_primer={n_primer} is shorter than the forecaster's n_warmup={est.n_warmup}."
+        )
+    wins = _windows(recordings, n_primer + int(horizon), int(stride))
+    return est.fit(wins[:, :n_primer], wins[:, n_primer:])
+
+
+# ---------------------------------------------------------------------------- the study
+def _counts(records):
+    counts = {k: 0 for k in OUTCOMES}
+    for r in records:
+        counts[r["outcome"]] += 1
+    return counts
+
+
+def _summary(records, horizon_ms, free):
+    row = {"horizon_ms": int(horizon_ms), **_counts(records)}
+    row["by_side"] = {d: _counts([r for r in records if r["first_direction"] == d])
+                      for d in _DIRECTIONS}
+    leads = []
+    for r in records:
+        f = free[(r["first_direction"], r["seed"])]
+        if r["close_time_s"] is not None and f["slip_time_s"] is not None:
+            leads.append(f["slip_time_s"] - r["close_time_s"])
+    row["lead_s"] = {  # free-run slip time minus close command time, closed trials only
+        "n": len(leads),
+        "mean": round(float(np.mean(leads)), 4) if leads else None,
+        "min": round(float(np.min(leads)), 4) if leads else None,
+        "max": round(float(np.max(leads)), 4) if leads else None,
+    }
+    return row
+
+
+def _check_horizons(horizons_ms):
+    out = []
+    for h in horizons_ms:
+        if isinstance(h, bool) or not isinstance(h, numbers.Real) or not h > 0:
+            raise ValueError(f"horizons_ms must be positive numbers of ms, got {h!r}.")
+        steps = h / (FRAME_S * 1000)
+        if abs(steps - round(steps)) > 1e-9:
+            raise ValueError(
+                f"horizon {h} ms is not a whole number of 10 ms tactile frames (100 Hz)."
+            )
+        out.append(int(round(steps)))
+    if not out:
+        raise ValueError("horizons_ms must hold at least one horizon.")
+    return out
+
+
+def _check_count(name, value):
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}.")
+    return int(value)
+
+
+def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_side=5,
+                            material="water", training="held", n_primer=100,
+                            forecaster=None, simulation_params=None, diagnose=False,
+                            quick=False, random_state=0, verbose=0):
+    """Table IV of the paper: early / on-time / late closings per forecast horizon.
+
+    1. Record ``n_train`` training trials (:func:`record_slip_training`, 5 s programs,
+       alternating first directions) and fit one ESN forecaster of the palm's 3 channels
+       on windows of them (:func:`fit_slip_forecaster`), with the longest horizon.
+    2. Draw ``n_test_per_side`` test seeds per first direction (thumb, ring), disjoint from
+       the training seeds. Every controller runs the same test trials (a paired design):
+       the "no prediction" reference (the rule on the measured frame) and, for each
+       horizon, a :class:`SlipController` checking the rule on the measured frame and the
+       forecast of the next ``H`` frames (one stream of the same ESN, ``stream(H)``).
+    3. Each trial is classified by :func:`run_slip_trial` (early: closed while the bottle
+       had moved under 1 mm from where it settled, not slipped; on time: closed once it
+       had moved 1 mm or more, not slipped; late: it slipped; no_close: never closed and
+       never slipped).
+
+    Each test seed is also run once without any closing to get its free slip time; a
+    row's ``lead_s`` is that slip time minus the close command time (how long before the
+    slip the rule fired). With ``diagnose=True`` the study also finds, per test trial, the
+    latest frame at which a close command still catches the bottle
+    (:func:`latest_catching_step`), i.e. the lead a controller needs.
+
+    Parameters
+    ----------
+    horizons_ms : sequence of int, default=(10, 30, 50)
+        Forecast horizons, whole multiples of the 10 ms frame period.
+    n_train : int, default=20
+        Training recordings.
+    n_test_per_side : int, default=5
+        Test trials per first direction.
+    material : str, default="water"
+    training : {"held", "open"}, default="held"
+        Training recordings (see :func:`record_slip_training`). With ``"held"``, the study
+        refuses recordings in which the palm carries under ``SLIP_FORCE_N`` in median: a
+        forecaster trained on an empty palm forecasts an empty palm, and the rule would
+        close the hand at the first frame of every trial.
+    n_primer : int, default=100
+        Primer length (frames); also the washout before the controller uses forecasts.
+    forecaster : ESNRegressor, default=None
+        Unfitted template; ``None``: :func:`default_forecaster`.
+    simulation_params : dict, default=None
+        Further ``OpenPalmSlipSimulation`` arguments for training and test trials.
+    diagnose : bool, default=False
+        Also compute the latest catching frame of each test trial (about 10 more
+        simulations per trial).
+    quick : bool, default=False
+        A CI-sized run: at most 6 training trials and 1 test trial per side.
+    random_state : int, RandomState instance or None, default=0
+        Draws the seeds and the reservoir.
+    verbose : int, default=0
+        Print one line per controller.
+
+    Returns
+    -------
+    results : dict
+        Plain data (JSON-serialisable):
+
+        - ``"slip"``: one row per horizon ``{"horizon_ms", "early", "on_time", "late",
+          "no_close", "by_side": {"thumb": {...}, "ring": {...}}, "lead_s": {"n", "mean",
+          "min", "max"}}``, totals over both sides (the rows of ``results.json``);
+        - ``"no_prediction"``: the same row for the reference (``horizon_ms`` 0);
+        - ``"trials"``: the record of every test trial under every controller;
+        - ``"free_slip_time_s"``: ``{"thumb": [...], "ring": [...]}`` per test seed;
+        - ``"required_lead_s"`` (``diagnose=True``): free slip time minus the latest
+          catching close time, per side;
+        - ``"config"``: the parameters, the seeds and ``training_finger_force_max_n``.
+
+    Examples
+    --------
+    >>> from sktactile.experiments._slip import slip_anticipation_study
+    >>> res = slip_anticipation_study(
+    ...     horizons_ms=(50,), n_train=2, n_test_per_side=1, training="open")
+    >>> [sorted(row) for row in res["slip"]][0][:6]
+    ['by_side', 'early', 'horizon_ms', 'late', 'lead_s', 'no_close']
+    >>> row = res["slip"][0]
+    >>> row["early"] + row["on_time"] + row["late"] + row["no_close"]
+    2
+    """
+    steps = _check_horizons(horizons_ms)
+    n_train = _check_count("n_train", n_train)
+    n_test_per_side = _check_count("n_test_per_side", n_test_per_side)
+    n_primer = _check_count("n_primer", n_primer)
+    if training not in _TRAINING:
+        raise ValueError(f"training must be one of {_TRAINING}, got {training!r}.")
+    if quick:
+        n_train, n_test_per_side = min(n_train, 6), min(n_test_per_side, 1)
+    rng = check_random_state(random_state)
+    n_seeds = n_train + 2 * n_test_per_side
+    seeds = rng.randint(0, 2**31 - 1, size=n_seeds)
+    while np.unique(seeds).size < n_seeds:  # keep training and test trials distinct
+        seeds = rng.randint(0, 2**31 - 1, size=n_seeds)
+    train_seeds = [int(s) for s in seeds[:n_train]]
+    test_seeds = {"thumb": [int(s) for s in seeds[n_train : n_train + n_test_per_side]],
+                  "ring": [int(s) for s in seeds[n_train + n_test_per_side :]]}
+    esn_seed = int(rng.randint(0, 2**31 - 1))
+
+    recordings, finger_max = record_slip_training(
+        n_train, material=material, training=training, simulation_params=simulation_params,
+        seeds=train_seeds,
+    )
+    median_force = float(np.median(np.concatenate([r[:, 2] for r in recordings])))
+    if training == "held" and median_force < SLIP_FORCE_N:
+        raise ValueError(
+            f"The held training recordings carry no palm load (median palm force "
+            f"{median_force:.2f} N, under the {SLIP_FORCE_N} N slip threshold): the "
+            f"simulation's hold_bottle weld keeps the bottle off the skin. A forecaster "
+            f"trained on them forecasts an empty palm and would close the hand at once in "
+            f"every trial. Fix the held recordings, or pass training='open'."
+        )
+    est = fit_slip_forecaster(recordings, horizon=max(steps), n_primer=n_primer,
+                              forecaster=forecaster, random_state=esn_seed)
+    kw = {"material": material, "simulation_params": simulation_params}
+    free = {(d, s): run_slip_trial(None, first_direction=d, seed=s, **kw)
+            for d in _DIRECTIONS for s in test_seeds[d]}
+
+    def run_all(controller):
+        return [run_slip_trial(controller, first_direction=d, seed=s, **kw)
+                for d in _DIRECTIONS for s in test_seeds[d]]
+
+    trials = []
+    reference = run_all(SlipController(n_primer=n_primer))
+    trials += reference
+    no_prediction = _summary(reference, 0, free)
+    if verbose:
+        print(f"[slip] no prediction: {_fmt_row(no_prediction)}")
+    rows = []
+    for h_ms, h in zip(horizons_ms, steps, strict=True):
+        recs = run_all(SlipController(est, horizon=h, n_primer=n_primer))
+        trials += recs
+        rows.append(_summary(recs, h * FRAME_S * 1000, free))
+        if verbose:
+            print(f"[slip] {h_ms:g} ms: {_fmt_row(rows[-1])}")
+    results = {
+        "slip": rows,
+        "no_prediction": no_prediction,
+        "trials": trials,
+        "free_slip_time_s": {d: [free[(d, s)]["slip_time_s"] for s in test_seeds[d]]
+                             for d in _DIRECTIONS},
+        "config": {
+            "horizons_ms": [int(h * FRAME_S * 1000) for h in steps],
+            "n_train": n_train, "n_test_per_side": n_test_per_side, "material": material,
+            "training": training, "n_primer": n_primer,
+            "force_threshold_n": SLIP_FORCE_N, "edge_threshold_mm": SLIP_EDGE_MM,
+            "moving_threshold_mm": MOVING_MM, "train_seeds": train_seeds,
+            "test_seeds": test_seeds, "training_finger_force_max_n": finger_max,
+            "training_median_palm_force_n": median_force,
+            "simulation_params": dict(simulation_params or {}),
+        },
+    }
+    if diagnose:
+        req = {}
+        for d in _DIRECTIONS:
+            req[d] = []
+            for s in test_seeds[d]:
+                f = free[(d, s)]
+                if f["slip_time_s"] is None:
+                    req[d].append(None)
+                    continue
+                last = latest_catching_step(
+                    first_direction=d, seed=s, max_step=round(f["slip_time_s"] / FRAME_S), **kw
+                )
+                req[d].append(None if last is None
+                              else round(f["slip_time_s"] - last * FRAME_S, 4))
+        results["required_lead_s"] = req
+        if verbose:
+            print(f"[slip] lead needed to catch the bottle (s): {req}")
+    return results
+
+
+def _fmt_row(row):
+    sides = "; ".join(
+        f"{d}: {c['early']}/{c['on_time']}/{c['late']}" for d, c in row["by_side"].items()
+    )
+    lead = row["lead_s"]["mean"]
+    lead = "n/a" if lead is None else f"{lead:.3f} s"
+    return (f"early {row['early']}, on time {row['on_time']}, late {row['late']}, "
+            f"no close {row['no_close']} ({sides}); mean lead before free slip {lead}")
+
+
+# ---------------------------------------------------------------------------- plot
+def plot_slip_trial(record, *, axes=None):
+    """Palm force and CoP edge distance of one trial, their forecast minimum, the closing.
+
+    Parameters
+    ----------
+    record : dict
+        A :func:`run_slip_trial` record made with ``return_trace=True``.
+    axes : sequence of 2 matplotlib Axes, default=None
+        Where to draw force (top) and edge distance (bottom); ``None``: a new figure.
+
+    Returns
+    -------
+    axes : ndarray of 2 matplotlib Axes
+        Each holds, in order, the measured line and the forecast-minimum line; the
+        thresholds and event markers follow.
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> from sktactile.experiments._slip import SlipController, plot_slip_trial, run_slip_trial
+    >>> rec = run_slip_trial(SlipController(), seed=0, return_trace=True)
+    >>> axes = plot_slip_trial(rec)
+    >>> [ax.get_ylabel() for ax in axes]
+    ['palm force (N)', 'CoP to palm edge (mm)']
+    """
+    from sktactile.utils import import_optional_dependency
+
+    trace = record.get("trace") if isinstance(record, dict) else None
+    if trace is None:
+        raise ValueError("record has no trace: run run_slip_trial(..., return_trace=True).")
+    if axes is None:
+        import_optional_dependency("matplotlib", purpose="plot_slip_trial")
+        plt = import_optional_dependency("matplotlib.pyplot", purpose="plot_slip_trial")
+        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
+    axes = np.asarray(axes, dtype=object).ravel()
+    if axes.size != 2:
+        raise ValueError(f"axes must hold 2 Axes (force, edge distance), got {axes.size}.")
+    t = trace["time_s"]
+    panels = (
+        (trace["palm"][:, 2], trace["forecast_min_force_n"], trace["force_threshold_n"],
+         "palm force (N)"),
+        (trace["edge_mm"], trace["forecast_min_edge_mm"], trace["edge_threshold_mm"],
+         "CoP to palm edge (mm)"),
+    )
+    h = record["horizon_ms"]
+    for ax, (measured, fmin, thr, label) in zip(axes, panels, strict=True):
+        ax.plot(t, measured, color="k", label="measured")
+        ax.plot(t, fmin, color="C3", label=f"forecast min ({h} ms)" if h else "forecast min")
+        ax.axhline(thr, color="0.5", ls=":", label="slip rule")
+        if record["close_time_s"] is not None:
+            ax.axvline(record["close_time_s"], color="C2", label="close command")
+        if record["moving_time_s"] is not None:
+            ax.axvline(record["moving_time_s"], color="C1", ls="--", label="bottle moving")
+        if record["slip_time_s"] is not None:
+            ax.axvline(record["slip_time_s"], color="C0", ls="--", label="slipped")
+        ax.set_ylabel(label)
+    axes[0].set_title(f"{record['first_direction']} first, seed {record['seed']}: "
+                      f"{record['outcome'].replace('_', ' ')}")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[1].set_xlabel("time (s)")
+    return axes

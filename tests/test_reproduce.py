@@ -1,0 +1,75 @@
+"""The reproduction command: a smoke-sized run writes a complete results.json."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from sktactile.experiments import reproduce  # noqa: E402
+from sktactile.experiments import _studies as S  # noqa: E402
+
+ERROR_KEYS = {"cop_error_mm", "cop_error_std", "force_error_n", "force_error_std"}
+
+
+@pytest.fixture(scope="module")
+def smoke_results(tmp_path_factory):
+    out = tmp_path_factory.mktemp("results")
+    home = tmp_path_factory.mktemp("data")
+    results = reproduce(str(out), mode="smoke", verbose=False, data_home=str(home),
+                        studies=["table3", "materials", "frequency", "audio"])
+    return out, home, results
+
+
+def test_results_json_schema(smoke_results):
+    out, _, results = smoke_results
+    on_disk = json.loads((out / "results.json").read_text())
+    assert on_disk == results
+    models = {row["model"] for row in results["table3"]}
+    assert {"linear_10ms", "esn_30", "mlp_1", "mlp_30"} <= models
+    for row in results["table3"]:
+        assert ERROR_KEYS <= set(row) and isinstance(row["n_weights"], int)
+        assert row["cop_error_mm"] > 0 and row["force_error_n"] > 0
+    # weights are counted from the fitted models
+    rows = {row["model"]: row for row in results["table3"]}
+    assert rows["linear_10ms"]["n_weights"] == 2
+    assert rows["esn_30"]["n_weights"] == (1 + 30 + 39) * 39
+    assert rows["mlp_1"]["n_weights"] == (150 * 39 + 1) + 2 * 300 * 39
+    assert set(results["materials"]) == set(S.MATERIALS)
+    for per in results["materials"].values():
+        assert set(per) == {"specific", "generalized", "subset"}
+        for kind in per.values():
+            assert {"cop_error_mm", "force_error_n"} <= set(kind)
+    assert {"tactile_only", "audio_tactile", "per_material"} <= set(results["audio"])
+    assert set(results["audio"]["per_material"]) == set(S.MATERIALS)
+    freq = results["frequency"]
+    assert set(freq["per_period"]) == {f"{p:g}" for p in S.CONFIGS["smoke"]["periods"]}
+    assert [freq["per_period"][k]["subset"]["seen"] for k in ("2.5", "3", "3.5")] == [
+        True, False, True]
+    assert results["config"]["mode"] == "smoke" and results["versions"]["numpy"]
+    assert (out / "fig9_materials.png").stat().st_size > 1000
+
+
+def test_reported_esn_error_recomputes(smoke_results):
+    # the reported ESN row is the palm error of the 30-unit ESN on the test trials
+    _, home, results = smoke_results
+    cfg = S.CONFIGS["smoke"]
+    channels, _ = S.load_channels("water", cfg, data_home=str(home))
+    train, test = S.split_windows(channels, cfg)
+    esn = S.make_esn(results["config"]["esn_params"]).fit(train.X, train.y)
+    expected = S.palm_errors(test.y, esn.predict(test.X))
+    row = next(r for r in results["table3"] if r["model"] == "esn_30")
+    for key, value in expected.items():
+        assert row[key] == pytest.approx(value, rel=1e-9)
+    assert np.isfinite(list(expected.values())).all()
+
+
+def test_cli_rejects_unknown_study():
+    proc = subprocess.run(
+        [sys.executable, "-m", "sktactile", "reproduce", "--smoke", "--studies", "nope"],
+        capture_output=True, text=True,
+    )
+    assert proc.returncode == 2 and "invalid choice: 'nope'" in proc.stderr
