@@ -28,7 +28,12 @@ def main():
                         help="skip the default 480 s dataset")
     args = parser.parse_args()
     n_jobs = os.cpu_count() or 1
-    print(f"cores: {n_jobs}")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"cores: {n_jobs}, load average before the run: {load:.1f} (timings assume an idle "
+          "machine)")
+    # start joblib's worker processes and compile the scene once, outside the timings
+    make_bottle_rotation("water", n_trials=n_jobs, n_rotations=1, period=0.2, random_state=0,
+                         n_jobs=n_jobs)
 
     print("\nreal-time factor, one core (1 trial x 2 rotations of 3 s = 6 s simulated):")
     for m in MATERIALS:

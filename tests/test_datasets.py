@@ -18,6 +18,8 @@ from sktactile.datasets import (  # noqa: E402
     make_bottle_rotation,
 )
 from sktactile.datasets._bottle_rotation import GENERATOR_VERSION  # noqa: E402
+from sktactile.datasets._contents import get_content  # noqa: E402
+from sktactile.datasets._simulation import simulate_rotation_trial  # noqa: E402
 from sktactile.datasets._skin import _line_profile, quantise  # noqa: E402
 from sktactile.preprocessing import TekscanLayout, TekscanSectioner  # noqa: E402
 
@@ -226,11 +228,36 @@ def test_heavier_content_more_force(references):
     assert references["rigid"][:, 2].mean() > references["empty"][:, 2].mean() + 3.0
 
 
-def test_content_motion_moves_palm_cop(references):
-    swing = {m: np.ptp(ch[:, 0]) for m, ch in references.items()}
-    # the water sliding along the bottle moves the palm's CoP much more than tilting a
-    # rigid fill of the same mass does
-    assert swing["water"] > 1.5 * swing["rigid"], swing
+@pytest.fixture(scope="module")
+def same_grasp():
+    # water and a rigid fill of the same mass (700 g) in the same re-grasp (same trial seed:
+    # same placement, torque, friction): what differs is the water's own motion
+    out = {}
+    for m in ("rigid", "water"):
+        o = simulate_rotation_trial(m, 5, n_rotations=1, period=3.0, amplitude_deg=60.0)
+        out[m] = {"ch": _channels(o["tactile"][None])[0, 50:], "x": o["content_x_mm"][50:],
+                  "angle": o["wrist_angle"][50:]}
+    return out
+
+
+def test_content_motion_moves_palm_cop(same_grasp):
+    rigid, water = same_grasp["rigid"], same_grasp["water"]
+    assert np.ptp(rigid["x"]) == 0.0
+    assert np.ptp(water["x"]) > 60.0  # the water runs along the bottle (+-45 mm travel)
+    diff = water["ch"][:, 0] - rigid["ch"][:, 0]  # palm CoP x beyond the rigid fill (mm)
+    # statics: the moving mass displaced by x along the palm adds a moment
+    # m g cos(angle) x, which moves the palm CoP by that moment over the palm force if the
+    # palm carries all of it (the fingers carry the rest)
+    m = get_content("water").moving_mass_kg
+    full_palm = m * 9.81 * np.cos(np.deg2rad(water["angle"])) * water["x"] / rigid["ch"][:, 2]
+    assert np.corrcoef(diff, full_palm)[0, 1] > 0.9
+    slope = np.polyfit(full_palm, diff, 1)[0]
+    assert 0.5 < slope <= 1.0, slope
+    # and the sensor resolves it clearly: more than three taxel pitches peak to peak
+    assert np.ptp(diff) > 3 * LAYOUT.pitch_mm, np.ptp(diff)
+
+
+def test_empty_cop_follows_rotation(references):
     # empty bottle: the CoP follows only the rotation, a first harmonic of the wrist phase
     # explains it; the content's own motion (water) adds what the rotation does not explain
     t = (np.arange(300) + 1)[50:] / 100.0
@@ -246,8 +273,16 @@ def test_content_motion_moves_palm_cop(references):
 
 
 def test_cop_smooth(references):
-    # no frame-to-frame jumps of the palm CoP larger than 5 mm for a rigid fill
-    assert np.abs(np.diff(references["rigid"][:, 0])).max() < 5.0
+    # the rigid and empty fills move only with the wrist (a ~35 mm swing in 3 s: ~0.4 mm
+    # per 10 ms frame at the CoP's fastest): no frame-to-frame jumps or chatter from
+    # contacts switching on the palm's skin strips (before the foam-like skin contact:
+    # +-2 mm in a ~3-frame pattern, jumps of 6 mm); the second difference (change of the
+    # CoP's velocity from frame to frame, quantisation noise included) stays below 1 mm
+    for m in ("rigid", "empty"):
+        x = references[m][:, 0]
+        assert np.abs(np.diff(x)).max() < 1.5, m
+        assert np.abs(np.diff(x, 2)).max() < 1.0, m
+        assert np.abs(np.diff(references[m][:, 2])).max() < 0.3, m  # palm force (N)
 
 
 # ------------------------------------------------------------------ slip scene

@@ -2,7 +2,7 @@
 the forecasting task learnable but not trivial.
 
 The unmarked tests use short sets (4 trials x 1 rotation per material for the classifiers,
-the quick water set of 2 trials x 2 rotations for the ESN); the slow one 4 trials x 4
+5 water trials x 2 rotations for the ESN); the slow one 4 trials x 4
 rotations (``-m slow``).
 """
 
@@ -17,6 +17,7 @@ from sklearn.pipeline import make_pipeline  # noqa: E402
 from sklearn.preprocessing import StandardScaler  # noqa: E402
 
 from sktactile.datasets import MATERIALS, make_bottle_rotation  # noqa: E402
+from sktactile.metrics import cop_error, force_error  # noqa: E402
 from sktactile.preprocessing import TekscanSectioner  # noqa: E402
 
 ROT = 300  # frames per rotation (3 s at 100 Hz)
@@ -75,6 +76,7 @@ def quick_features():
 @pytest.mark.parametrize("kind, threshold", [("touch", 0.9), ("sound", 0.9), ("shape", 0.8)])
 def test_contents_told_apart(quick_features, kind, threshold):
     acc = _accuracy(quick_features, kind)
+    print(f"{kind}: leave-one-trial-out accuracy {acc:.2f}")
     assert acc >= threshold, f"{kind}: {acc:.2f}"
 
 
@@ -91,26 +93,73 @@ def _windows(ch, n_primer=150, horizon=300, stride=10):
     return w[:, :n_primer], w[:, n_primer:]
 
 
-def test_esn_beats_repeat_last():
-    esn = pytest.importorskip("sktactile.esn", reason="sktactile.esn is not available yet")
-    # the quick set's water: train on trial 0, test on trial 1
-    data = make_bottle_rotation("water", n_trials=2, n_rotations=2, random_state=7, n_jobs=2)
+def _skill(estimator, X, y):
+    """Scorer: minus the mean of the CoP and force error ratios to repeat-last (1: no skill)."""
+    pred = estimator.predict(X)
+    last = np.repeat(X[:, -1:], y.shape[1], axis=1)
+    return -0.5 * (cop_error(y, pred) / cop_error(y, last)
+                   + force_error(y, pred) / force_error(y, last))
+
+
+@pytest.fixture(scope="module")
+def esn_data():
+    # water, 5 re-grasps x 2 rotations: trials 0-3 train (and select), trial 4 tests
+    data = make_bottle_rotation("water", n_trials=5, n_rotations=2, random_state=7, n_jobs=2)
     ch = TekscanSectioner().fit_transform(data.tactile)[..., :3]  # palm cop_x, cop_y, force
-    X_train, y_train = _windows(ch[0])
-    X_test, y_test = _windows(ch[1])
-    model = esn.ESNRegressor(n_reservoir=30, spectral_radius=0.5, leak_rate=1.0, alpha=1.0,
-                             horizon=300, random_state=0).fit(X_train, y_train)
+    train = [_windows(ch[i]) for i in range(4)]
+    return {"X": np.concatenate([w[0] for w in train]),
+            "y": np.concatenate([w[1] for w in train]),
+            "groups": np.repeat(np.arange(4), [len(w[0]) for w in train]),
+            "test": _windows(ch[4])}
+
+
+# The fixed default below was chosen by GroupKFold cross-validation over the training trials
+# of two *other* data sets (random_state 3 and 11, grid leak_rate 0.02/0.05, input_scaling
+# 0.1/0.3, alpha 1/10/100): both chose it. A slow leak (0.02: a memory of ~0.5 s) lets the
+# 30 units hold the phase of the 3 s rotation; a small input scaling and a firm ridge keep
+# the 300-step open-loop rollout stable. The test trials of this data set play no part.
+ESN_DEFAULT = {"n_reservoir": 30, "spectral_radius": 0.9, "leak_rate": 0.02,
+               "input_scaling": 0.1, "alpha": 1.0, "noise": 1e-2}
+
+
+def _check_esn_beats_repeat_last(model, esn_data):
+    X_test, y_test = esn_data["test"]
     pred = model.predict(X_test)
-    scale = ch[0].std(0)
-    err_esn = np.mean(((pred - y_test) / scale) ** 2)
-    err_last = np.mean(((X_test[:, -1:, :] - y_test) / scale) ** 2)
-    # learnable: clearly better than holding the last value over the 3 s horizon
-    assert err_esn < 0.85 * err_last, (err_esn, err_last)
+    last = np.repeat(X_test[:, -1:], y_test.shape[1], axis=1)
+    ratios = (cop_error(y_test, pred) / cop_error(y_test, last),
+              force_error(y_test, pred) / force_error(y_test, last))
+    print(f"ESN / repeat-last on the held-out trial: CoP {ratios[0]:.2f}, force {ratios[1]:.2f}")
+    # learnable: clearly better than holding the last value over the 3 s horizon, in the
+    # palm's CoP (mm) and in its force (N), on a trial seen neither in training nor selection
+    assert max(ratios) < 0.85, ratios
+    return ratios
+
+
+def test_esn_beats_repeat_last(esn_data):
+    esn = pytest.importorskip("sktactile.esn", reason="sktactile.esn is not available yet")
+    model = esn.ESNRegressor(**ESN_DEFAULT, horizon=300, random_state=0)
+    _check_esn_beats_repeat_last(model.fit(esn_data["X"], esn_data["y"]), esn_data)
+
+
+@pytest.mark.slow
+def test_esn_selected_on_training_trials_beats_repeat_last(esn_data):
+    esn = pytest.importorskip("sktactile.esn", reason="sktactile.esn is not available yet")
+    from sklearn.model_selection import GridSearchCV, GroupKFold
+
+    # the selection itself, on this data set's training trials only (leave one trial out)
+    search = GridSearchCV(
+        esn.ESNRegressor(n_reservoir=30, spectral_radius=0.9, noise=1e-2, horizon=300,
+                         random_state=0),
+        {"leak_rate": [0.02, 0.05], "input_scaling": [0.1, 0.3], "alpha": [1.0, 10.0, 100.0]},
+        scoring=_skill, cv=GroupKFold(n_splits=4),
+    ).fit(esn_data["X"], esn_data["y"], groups=esn_data["groups"])
+    print("selected:", search.best_params_, f"cv skill {-search.best_score_:.2f}")
+    _check_esn_beats_repeat_last(search.best_estimator_, esn_data)
 
 
 @pytest.mark.slow
 def test_contents_told_apart_paper_trials():
     feats = {m: _features(d) for m, d in _generate(4, 4).items()}
-    assert _accuracy(feats, "touch") >= 0.9
-    assert _accuracy(feats, "sound") >= 0.9
-    assert _accuracy(feats, "shape") >= 0.8
+    acc = {kind: _accuracy(feats, kind) for kind in ("touch", "sound", "shape")}
+    print("4 trials x 4 rotations:", acc)
+    assert acc["touch"] >= 0.9 and acc["sound"] >= 0.9 and acc["shape"] >= 0.8, acc

@@ -9,8 +9,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from sktactile.experiments import reproduce  # noqa: E402
 from sktactile.experiments import _studies as S  # noqa: E402
+from sktactile.experiments import reproduce  # noqa: E402
 
 ERROR_KEYS = {"cop_error_mm", "cop_error_std", "force_error_n", "force_error_std"}
 

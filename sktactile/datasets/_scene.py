@@ -32,9 +32,14 @@ BOTTLE_MASS = 0.15
 BOTTLE_INNER_HALF = BOTTLE_HALF_LENGTH + BOTTLE_RADIUS - 0.012
 
 HAND_HEIGHT = 0.30
-# soft skin (Tekscan on foam): smooth load sharing between contacts
+# Soft skin (Tekscan on a foam pad), a compliant foundation: the constraint impedance rises
+# from 0 at first touch to 0.95 at 2 mm of indentation, so a contact's force grows
+# continuously with its indentation (about 1 mm under the grasp). With a high impedance at
+# zero indentation (MuJoCo's default dmin 0.9) a contact carries its full share of the load
+# the step it appears: each palm strip entering or leaving the line contact under the
+# bottle then made the palm CoP jump by 2-6 mm, in a ~30 ms pattern as the bottle rocked.
 SKIN_SOLREF = "0.01 1"
-SKIN_SOLIMP = "0.9 0.95 0.002"
+SKIN_SOLIMP = "0 0.95 0.002"
 N_PALM_STRIPS = 16
 PALM_STRIP_RADIUS = 0.004
 

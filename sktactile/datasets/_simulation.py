@@ -140,7 +140,9 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
     """Simulate one trial; returns tactile (uint8), wrist angle (deg) and audio events.
 
     ``content`` (a ``ContentModel``) overrides ``material`` (used for reference fills of a
-    chosen mass).
+    chosen mass). ``content_x_mm`` is the ground truth of the content's own motion: the
+    mean displacement of its moving bodies along the bottle axis (mm) at each frame (zeros
+    for the reference fills); it is not part of the dataset's Bunch.
     """
     rng = np.random.default_rng(seed)
     content = get_content(material) if content is None else content
@@ -153,6 +155,8 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
     n_steps = n_frames * STEPS_PER_FRAME
     tactile = np.empty((n_frames, trial.layout.n_taxels), dtype=np.uint8)
     wrist = np.empty(n_frames)
+    content_x = np.zeros(n_frames)
+    content_qpos = trial.model.jnt_qposadr[trial.content_jnt]
     ev = np.empty((n_steps, 4))
     d = trial.data
     for i in range(n_steps):
@@ -165,9 +169,12 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
             k = i // STEPS_PER_FRAME
             tactile[k] = trial.tactile()
             wrist[k] = np.rad2deg(d.qpos[trial.wrist_qpos])
+            if content_qpos.size:
+                content_x[k] = 1000 * d.qpos[content_qpos].mean()
     return {
         "tactile": tactile,
         "wrist_angle": wrist,
+        "content_x_mm": content_x,
         "events": ev,
         "params": {
             "grasp_torque_nm": trial.grasp_torque_nm,

@@ -281,7 +281,7 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
                     raise ValueError(
                         f"The futures y of shape {y_arr.shape} do not match the primers X of "
                         f"shape {(T, C) if was_2d else (n, T, C)}: expected "
-                        f"{'(n_future, %d)' % C if was_2d else '(%d, n_future, %d)' % (n, C)}."
+                        f"{f'(n_future, {C})' if was_2d else f'({n}, n_future, {C})'}."
                     )
                 S = np.concatenate([X3, Y3], axis=1)
             if S.shape[1] < 2:

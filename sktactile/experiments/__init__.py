@@ -5,7 +5,6 @@ from sktactile.experiments._baselines import (
     LSTMForecaster,
     MLPForecaster,
 )
-
 from sktactile.experiments._reproduce import reproduce
 
 __all__ = ["LSTMForecaster", "LinearExtrapolationForecaster", "MLPForecaster", "reproduce"]

@@ -25,14 +25,14 @@ CONFIGS = {
     },
     "quick": {
         "n_trials": 4, "n_rotations": 4, "stride": 10,
-        "tune": {"n_particles": 8, "n_iter": 4},
+        "tune": {"n_particles": 12, "n_iter": 8},
         "mlp_max_iter": 150, "lstm_epochs": 8, "lstm_units": (30, 200),
         "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 2, "freq_rotations": 3,
         "freq_train": (2.0, 3.0, 4.0),
     },
     "full": {
         "n_trials": 4, "n_rotations": 10, "stride": 3,
-        "tune": {"n_particles": 16, "n_iter": 12},
+        "tune": {"n_particles": 20, "n_iter": 15},
         "mlp_max_iter": 400, "lstm_epochs": 30, "lstm_units": (30, 200),
         "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 4, "freq_rotations": 6,
         "freq_train": (2.0, 3.0, 4.0),
@@ -292,21 +292,18 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
         n_train = max(1, channels.shape[0] // 2)
 
-        def windows(sl, after):
-            return make_audio_tactile_windows(
+        n_after = offline_steps[-1]
+        train, test = (
+            make_audio_tactile_windows(
                 channels[sl], bunch.audio[sl], audio_rate=bunch.audio_rate,
                 tactile_rate=bunch.tactile_rate, n_primer=N_PRIMER, horizon=HORIZON,
-                stride=cfg["stride"], audio_after=after)
-
-        after = offline_steps[-1]
-        train, test = windows(slice(0, n_train), after), windows(slice(n_train, None), after)
-
-        def audio_model():
-            return make_pipeline(
-                MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
-                               n_mels=32),
-                AudioESNForecaster(n_reservoir=100, horizon=10, channels=(0, 1, 2),
-                                   random_state=random_state))
+                stride=cfg["stride"], audio_after=n_after)
+            for sl in (slice(0, n_train), slice(n_train, None))
+        )
+        mel = MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
+                             n_mels=32)
+        audio_model = make_pipeline(mel, AudioESNForecaster(
+            n_reservoir=100, horizon=10, channels=(0, 1, 2), random_state=random_state))
 
         tactile = make_esn(esn_params, random_state).fit(train.X.tactile, train.y)
         t0 = time.perf_counter()
@@ -316,7 +313,7 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         for name, kw in (("audio_tactile", {}),
                          ("audio_tactile_offline", {"audio_steps": offline_steps,
                                                     "offline": True})):
-            fusion = WeightedFusion(make_esn(esn_params, random_state), audio_model(),
+            fusion = WeightedFusion(make_esn(esn_params, random_state), audio_model,
                                     random_state=random_state, **kw).fit(train.X, train.y)
             t0 = time.perf_counter()
             pred = fusion.predict(test.X)

@@ -5,35 +5,41 @@ small instance of each public estimator and which common checks cannot hold for 
 a written reason.  ``tests/test_common.py`` reads these tables.
 """
 
+
+
+def _pso_search_cv():
+    # A search needs an estimator and a space; a tiny Ridge search keeps the checks fast.
+    from sklearn.linear_model import Ridge
+
+    from sktactile.model_selection import PSOSearchCV
+
+    space = {"alpha": (1e-3, 1e3, "log")}
+    return [PSOSearchCV(Ridge(), space, n_particles=3, n_iter=2, cv=2, error_score="raise",
+                        random_state=0)]
+
+
+def _mel_spectrogram():
+    # sample_rate is required (no default); 30 Hz with 0.1 s windows gives 3-sample windows
+    # that fit the checks' tiny "clips"; flatten=True gives the 2-D output the checks expect.
+    from sktactile.preprocessing import MelSpectrogram
+
+    return [MelSpectrogram(sample_rate=30, window_length=0.1, n_mels=1, flatten=True)]
+
+
+def _tekscan_sectioner():
+    # The default layout fixes the input width at 1050 taxels; the checks feed 1-10 features,
+    # so the sectioner builds a one-section strip layout of whatever width it is fitted on.
+    from sktactile.preprocessing import TekscanLayout, TekscanSectioner
+
+    return [TekscanSectioner(layout=TekscanLayout.strip)]
+
+
 # Estimator name -> callable returning a list of instances to check.
 # Estimators absent from this table are checked with their default parameters.
 INIT_PARAMS = {
-    # A search needs an estimator and a space; a tiny Ridge search keeps the checks fast.
-    "PSOSearchCV": lambda: [
-        __import__("sktactile.model_selection", fromlist=["PSOSearchCV"]).PSOSearchCV(
-            __import__("sklearn.linear_model", fromlist=["Ridge"]).Ridge(),
-            {"alpha": (1e-3, 1e3, "log")},
-            n_particles=3,
-            n_iter=2,
-            cv=2,
-            error_score="raise",
-            random_state=0,
-        )
-    ],
-    # sample_rate is required (no default); 30 Hz with 0.1 s windows gives 3-sample windows
-    # that fit the checks' tiny "clips"; flatten=True gives the 2-D output the checks expect.
-    "MelSpectrogram": lambda: [
-        __import__("sktactile.preprocessing", fromlist=["MelSpectrogram"]).MelSpectrogram(
-            sample_rate=30, window_length=0.1, n_mels=1, flatten=True
-        )
-    ],
-    # The default layout fixes the input width at 1050 taxels; the checks feed 1-10 features,
-    # so the sectioner builds a one-section strip layout of whatever width it is fitted on.
-    "TekscanSectioner": lambda: [
-        __import__("sktactile.preprocessing", fromlist=["TekscanSectioner"]).TekscanSectioner(
-            layout=__import__("sktactile.preprocessing", fromlist=["TekscanLayout"]).TekscanLayout.strip
-        )
-    ],
+    "PSOSearchCV": _pso_search_cv,
+    "MelSpectrogram": _mel_spectrogram,
+    "TekscanSectioner": _tekscan_sectioner,
 }
 
 _ORDER_DEPENDENT = (
@@ -42,13 +48,13 @@ _ORDER_DEPENDENT = (
     "corresponding rows of the prediction on the whole sequence"
 )
 
-# Estimator name -> {check name: reason}
 _MEL_TWO_SAMPLES = (
     "the check fits on 'clips' of 2 samples; a Mel band needs a window of at least 3 samples "
     "to hold a spectral bin inside it (librosa warns on empty filters), and a clip shorter "
     "than one window is rejected by design"
 )
 
+# Estimator name -> {check name: reason}
 EXPECTED_FAILED_CHECKS = {
     "PSOSearchCV": {
         # as declared for GridSearchCV / RandomizedSearchCV in scikit-learn itself
