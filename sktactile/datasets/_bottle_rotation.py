@@ -14,7 +14,7 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 from sktactile.datasets._base import CacheError, get_data_home, load_cache, load_descr, save_cache
 from sktactile.datasets._contents import MATERIALS, REFERENCE_FILLS, get_content
 
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"  # 3: foam-like skin contact (smooth CoP); 2: palm layout 20 x 24
 AUDIO_RATE = 16000
 QUICK = {"n_trials": 2, "n_rotations": 2}
 DEFAULT = {"n_trials": 4, "n_rotations": 10}
