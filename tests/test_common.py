@@ -16,3 +16,21 @@ def test_estimators_are_discovered():
 @parametrize_with_checks(ESTIMATORS, expected_failed_checks=_expected_failed_checks)
 def test_sklearn_compatible_estimator(estimator, check):
     check(estimator)
+
+
+def test_import_stays_light():
+    # importing every subpackage loads none of the optional heavy dependencies
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, sktactile\n"
+        "for m in ('esn', 'fusion', 'preprocessing', 'model_selection', 'metrics', 'datasets',"
+        " 'io', 'experiments', 'utils'):\n"
+        "    __import__('sktactile.' + m)\n"
+        "from sktactile.utils import all_estimators; all_estimators()\n"
+        "heavy = ['mujoco', 'librosa', 'optuna', 'matplotlib', 'numba', 'torch']\n"
+        "print(','.join(h for h in heavy if h in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == ""
