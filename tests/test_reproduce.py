@@ -20,7 +20,7 @@ def smoke_results(tmp_path_factory):
     out = tmp_path_factory.mktemp("results")
     home = tmp_path_factory.mktemp("data")
     results = reproduce(str(out), mode="smoke", verbose=False, data_home=str(home),
-                        studies=["table3", "materials", "frequency", "audio"])
+                        studies=["table3", "materials", "frequency", "audio", "slip"])
     return out, home, results
 
 
@@ -49,6 +49,10 @@ def test_results_json_schema(smoke_results):
     assert set(freq["per_period"]) == {f"{p:g}" for p in S.CONFIGS["smoke"]["periods"]}
     assert [freq["per_period"][k]["subset"]["seen"] for k in ("2.5", "3", "3.5")] == [
         True, False, True]
+    assert [row["horizon_ms"] for row in results["slip"]] == [10, 30, 50]
+    for row in results["slip"]:
+        counts = [row["early"], row["on_time"], row["late"], row["no_close"]]
+        assert all(isinstance(c, int) for c in counts) and sum(counts) == 2  # 1 trial a side
     assert results["config"]["mode"] == "smoke" and results["versions"]["numpy"]
     assert (out / "fig9_materials.png").stat().st_size > 1000
 

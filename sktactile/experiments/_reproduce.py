@@ -116,7 +116,9 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
         results["audio"] = S.audio_study(cfg, esn_params, **kw)
     if "slip" in studies:
         S.log(verbose, "Table IV: slip anticipation in closed loop (open palm)")
-        results["slip"] = S.slip_study(cfg, **kw)
+        slip = S.slip_study(cfg, **kw)
+        results["slip"] = slip["slip"]
+        results["slip_details"] = {k: v for k, v in slip.items() if k not in ("slip", "trials")}
 
     results["elapsed_s"] = round(time.perf_counter() - t0, 1)
     results = _to_jsonable(results)

@@ -498,9 +498,8 @@ def record_slip_training(n_trials=20, *, material="water", training="held",
     layout = _layout_or_default(None)
     sectioner = _sectioner(layout)
     palm_idx = _palm_index(layout)
-    finger_force = np.ones(3 * layout.n_sections, bool)
-    finger_force[:] = False
-    finger_force[2::3] = True
+    finger_force = np.zeros(3 * layout.n_sections, bool)
+    finger_force[2::3] = True  # the force channel of every section but the palm
     finger_force[palm_idx] = False
     params = dict(simulation_params or {})
     out, finger_max = [], 0.0
@@ -586,7 +585,7 @@ def _counts(records):
 
 
 def _summary(records, horizon_ms, free):
-    row = {"horizon_ms": int(horizon_ms), **_counts(records)}
+    row = {"horizon_ms": int(round(horizon_ms)), **_counts(records)}
     row["by_side"] = {d: _counts([r for r in records if r["first_direction"] == d])
                       for d in _DIRECTIONS}
     leads = []
@@ -626,7 +625,7 @@ def _check_count(name, value):
 
 
 def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_side=5,
-                            material="water", training="held", n_primer=100,
+                            material="water", training="open", n_primer=100,
                             forecaster=None, simulation_params=None, diagnose=False,
                             quick=False, random_state=0, verbose=0):
     """Table IV of the paper: early / on-time / late closings per forecast horizon.
@@ -659,8 +658,12 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
     n_test_per_side : int, default=5
         Test trials per first direction.
     material : str, default="water"
-    training : {"held", "open"}, default="held"
-        Training recordings (see :func:`record_slip_training`). With ``"held"``, the study
+    training : {"held", "open"}, default="open"
+        Training recordings (see :func:`record_slip_training`). ``"held"`` is the paper's
+        protocol (bottle fixed to the palm), but the simulation's weld currently holds the
+        bottle where it was spawned, above the skin, so held recordings carry no palm load;
+        ``"open"`` (open-palm recordings cut before the slip) is the default until the
+        generator settles the bottle before welding it. With ``"held"``, the study
         refuses recordings in which the palm carries under ``SLIP_FORCE_N`` in median: a
         forecaster trained on an empty palm forecasts an empty palm, and the rule would
         close the hand at the first frame of every trial.
@@ -697,7 +700,7 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
 
     Examples
     --------
-    >>> from sktactile.experiments._slip import slip_anticipation_study
+    >>> from sktactile.experiments import slip_anticipation_study
     >>> res = slip_anticipation_study(
     ...     horizons_ms=(50,), n_train=2, n_test_per_side=1, training="open")
     >>> [sorted(row) for row in res["slip"]][0][:6]
@@ -733,7 +736,8 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         raise ValueError(
             f"The held training recordings carry no palm load (median palm force "
             f"{median_force:.2f} N, under the {SLIP_FORCE_N} N slip threshold): the "
-            f"simulation's hold_bottle weld keeps the bottle off the skin. A forecaster "
+            f"simulation's hold_bottle weld probably holds the bottle where it was placed, "
+            f"above the skin, instead of where it settles on it. A forecaster "
             f"trained on them forecasts an empty palm and would close the hand at once in "
             f"every trial. Fix the held recordings, or pass training='open'."
         )
@@ -767,7 +771,7 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         "free_slip_time_s": {d: [free[(d, s)]["slip_time_s"] for s in test_seeds[d]]
                              for d in _DIRECTIONS},
         "config": {
-            "horizons_ms": [int(h * FRAME_S * 1000) for h in steps],
+            "horizons_ms": [int(round(h * FRAME_S * 1000)) for h in steps],
             "n_train": n_train, "n_test_per_side": n_test_per_side, "material": material,
             "training": training, "n_primer": n_primer,
             "force_threshold_n": SLIP_FORCE_N, "edge_threshold_mm": SLIP_EDGE_MM,

@@ -22,20 +22,21 @@ CONFIGS = {
         "n_trials": 2, "n_rotations": 2, "stride": 30, "tune": None,
         "mlp_max_iter": 20, "lstm_epochs": 1, "lstm_units": (4,),
         "periods": (2.5, 3.0, 3.5), "freq_trials": 2, "freq_rotations": 2, "freq_train": (2.5, 3.5),
+        "slip_extra_horizons_ms": (),
     },
     "quick": {
         "n_trials": 4, "n_rotations": 4, "stride": 10,
         "tune": {"n_particles": 12, "n_iter": 8},
         "mlp_max_iter": 150, "lstm_epochs": 8, "lstm_units": (30, 200),
         "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 2, "freq_rotations": 3,
-        "freq_train": (2.0, 3.0, 4.0),
+        "freq_train": (2.0, 3.0, 4.0), "slip_extra_horizons_ms": (200, 500),
     },
     "full": {
         "n_trials": 4, "n_rotations": 10, "stride": 3,
         "tune": {"n_particles": 20, "n_iter": 15},
         "mlp_max_iter": 400, "lstm_epochs": 30, "lstm_units": (30, 200),
         "periods": (2.0, 2.5, 3.0, 3.5, 4.0), "freq_trials": 4, "freq_rotations": 6,
-        "freq_train": (2.0, 3.0, 4.0),
+        "freq_train": (2.0, 3.0, 4.0), "slip_extra_horizons_ms": (100, 200, 300, 400, 500),
     },
 }
 
@@ -334,8 +335,15 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
 
 
 def slip_study(cfg, *, random_state=0, verbose=False, data_home=None):
-    """Table IV: slip anticipation in closed loop (see ``sktactile.experiments._slip``)."""
+    """Table IV: slip anticipation in closed loop (see :func:`slip_anticipation_study`).
+
+    Besides the paper's 10, 30 and 50 ms horizons, ``cfg["slip_extra_horizons_ms"]`` are
+    run on the same trials, to show at which horizon anticipation starts to catch the
+    bottle in this simulation. Returns the study's dict; its ``"slip"`` rows are the
+    table.
+    """
     from sktactile.experiments._slip import slip_anticipation_study
 
-    quick = cfg["tune"] is None or cfg is CONFIGS["quick"]
-    return slip_anticipation_study(quick=quick, random_state=random_state, verbose=verbose)
+    horizons = (10, 30, 50) + tuple(cfg["slip_extra_horizons_ms"])
+    return slip_anticipation_study(horizons_ms=horizons, quick=cfg["tune"] is None,
+                                   random_state=random_state, verbose=int(verbose))
