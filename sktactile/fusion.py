@@ -359,6 +359,14 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         Allow ``audio_steps > 0`` (offline evaluation as in the paper's Fig. 11, where the
         recorded audio of the whole trial is at hand). Such a model cannot run live.
 
+    cv : int, cross-validation generator or None, default=None
+        How the audio forecasts that ``weights="fit"`` fits the weights on are made, as
+        ``cv`` of :class:`sklearn.ensemble.StackingRegressor`. None: the fitted audio
+        forecaster's in-sample forecasts of the training windows (an audio model that
+        fits its training data closely then earns too much weight). An int or a splitter
+        (``KFold`` without shuffling keeps neighbouring windows of a trial together):
+        out-of-fold forecasts of clones fitted on the other folds.
+
     random_state : int, RandomState instance or None, default=None
         Seed of the default sub-estimators (given estimators are cloned unchanged).
 
@@ -451,6 +459,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         "dims": ["array-like"],
         "audio_steps": ["array-like"],
         "offline": ["boolean"],
+        "cv": [None, "cv_object"],
         "random_state": ["random_state"],
     }
 
@@ -463,6 +472,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         dims=(0, 1, 2),
         audio_steps=(0,),
         offline=False,
+        cv=None,
         random_state=None,
     ):
         self.tactile_estimator = tactile_estimator
@@ -471,6 +481,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         self.dims = dims
         self.audio_steps = audio_steps
         self.offline = offline
+        self.cv = cv
         self.random_state = random_state
 
     def __sklearn_tags__(self):
@@ -641,6 +652,8 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                     f"Fitting the weights needs y with at least {Ha} future steps (the audio "
                     f"forecast's); got {y.shape[1]}."
                 )
+            if self.cv is not None:
+                A = self._out_of_fold_audio(audio_est, X.clips(0), y)
             self.weights_ = self._fit_weights(tactile, y, A[:, :, self.audio_columns_])
         elif self.weights is None:
             self.weights_ = np.zeros((Ha, dims.size))
@@ -655,6 +668,18 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                 raise ValueError(f"weights must lie in [0, 1]; got {w.ravel().tolist()}.")
             self.weights_ = w.reshape(Ha, dims.size).copy()
         return self
+
+    def _out_of_fold_audio(self, audio_est, clips, y):
+        """Audio forecasts of each training window by a clone not fitted on its fold."""
+        from sklearn.model_selection import check_cv
+
+        A = None
+        for train, test in check_cv(self.cv).split(clips, y):
+            part = np.asarray(clone(audio_est).fit(clips[train], y[train]).predict(clips[test]))
+            if A is None:
+                A = np.empty((clips.shape[0],) + part.shape[1:])
+            A[test] = part
+        return A
 
     def _fit_weights(self, tactile, y, A):
         """Greedy least squares per step and dim through the blended rollout."""

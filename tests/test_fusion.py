@@ -351,3 +351,26 @@ def test_stream_equals_predict(data, fitted):
     assert fresh.reset().n_seen == 0
     with pytest.raises(ValueError, match=r"frame must be a finite array of shape \(3,\)"):
         fresh.update(np.zeros(4), np.zeros(20))
+
+
+def test_out_of_fold_weights(data):
+    from sklearn.base import clone
+    from sklearn.model_selection import KFold
+
+    _, _, train, _ = data
+    fusion = make_fusion(cv=KFold(3)).fit(train.X, train.y)
+    # the weights are fitted on forecasts of clones that never saw the window
+    A = fusion._out_of_fold_audio(fusion.audio_estimator, train.X.clips(0), train.y)
+    for tr, te in KFold(3).split(train.y):
+        other = clone(fusion.audio_estimator).fit(train.X.clips(0)[tr], train.y[tr])
+        np.testing.assert_allclose(A[te], other.predict(train.X.clips(0)[te]))
+    T = fusion.tactile_estimator_.predict(train.X.tactile)[:, 0]
+    Y = train.y[:, 0]
+    expected = np.clip(np.sum((Y - T) * (A[:, 0] - T), axis=0)
+                       / np.sum((A[:, 0] - T) ** 2, axis=0), 0, 1)
+    np.testing.assert_allclose(fusion.weights_[0], expected, rtol=1e-6, atol=1e-9)
+    # the forecasting model itself is the same one as without cv
+    in_sample = make_fusion().fit(train.X, train.y)
+    np.testing.assert_array_equal(
+        fusion.audio_estimator_.predict(train.X.clips(0)),
+        in_sample.audio_estimator_.predict(train.X.clips(0)))

@@ -278,8 +278,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     origin, from the 1.5 s of audio recorded with the primer, blended into the first 10
     steps. ``audio_tactile_offline`` takes an audio forecast every 50 steps of the
     rollout, from the recorded audio of the trial, as the paper's Fig. 11 marks; it is an
-    offline evaluation (it reads audio from after the prediction origin).
+    offline evaluation (it reads audio from after the prediction origin). The blend
+    weights are fitted on out-of-fold audio forecasts of the training trials.
     """
+    from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
 
     from sktactile.esn import AudioESNForecaster
@@ -292,7 +294,7 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     for m in MATERIALS:
         channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
         n_train = max(1, channels.shape[0] // 2)
-
+        n_folds = max(2, n_train)
         n_after = offline_steps[-1]
         train, test = (
             make_audio_tactile_windows(
@@ -314,8 +316,11 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         for name, kw in (("audio_tactile", {}),
                          ("audio_tactile_offline", {"audio_steps": offline_steps,
                                                     "offline": True})):
+            # weights fitted on out-of-fold audio forecasts: KFold without shuffling on
+            # windows ordered by trial keeps each trial's windows together
             fusion = WeightedFusion(make_esn(esn_params, random_state), audio_model,
-                                    random_state=random_state, **kw).fit(train.X, train.y)
+                                    cv=KFold(n_folds), random_state=random_state,
+                                    **kw).fit(train.X, train.y)
             t0 = time.perf_counter()
             pred = fusion.predict(test.X)
             row[name] = {**palm_errors(test.y, pred),
