@@ -19,6 +19,7 @@ _submodules = [
     "io",
     "metrics",
     "model_selection",
+    "plotting",
     "preprocessing",
     "utils",
 ]
