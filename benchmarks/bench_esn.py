@@ -15,6 +15,8 @@ Figures printed:
 3. Mackey-Glass (tau=17, 500 units, leak 0.5, spectral radius 0.99, input scaling 0.5,
    connectivity 0.1, alpha 1e-8, warm-up 100, 10,000 training steps, 500 generated):
    NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds.
+   sktactile standardises the input itself; reservoirpy gets the series rescaled to
+   [-1, 1] as in its tutorials.
 """
 
 import argparse
@@ -175,12 +177,16 @@ def main():
         pred = mg.predict(train)
         ours.append(np.sqrt(np.mean((pred[:84] - test[:84]) ** 2)) / std)
         if rpy is not None:
+            # reservoirpy's own Mackey-Glass tutorials rescale the series to [-1, 1] (it has
+            # no input standardisation; on the raw series its generation diverges)
             Reservoir, Ridge = rpy
+            lo, hi = float(series.min()), float(series.max())
+            norm = 2 * (train - lo) / (hi - lo) - 1
             model = Reservoir(
                 500, lr=0.5, sr=0.99, input_scaling=0.5, rc_connectivity=0.1, seed=seed
             ) >> Ridge(ridge=1e-8)
-            model.fit(train[:-1], train[1:], warmup=100)
-            gen = reservoirpy_forecast(model, train[None], 500)[0]
+            model.fit(norm[:-1], norm[1:], warmup=100)
+            gen = (reservoirpy_forecast(model, norm[None], 500)[0] + 1) / 2 * (hi - lo) + lo
             theirs.append(np.sqrt(np.mean((gen[:84] - test[:84]) ** 2)) / std)
     print("\n== 3. Mackey-Glass, NRMSE over 84 generated steps, median of 5 seeds ==")
     print(

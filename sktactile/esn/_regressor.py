@@ -409,29 +409,37 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X3, was_2d = self._validate_X(X, reset=False)
-        U = np.ascontiguousarray((X3 - self.center_) / self.scale_)
         if self.horizon is not None:
-            out = self._forecast(U, self.horizon) * self.scale_ + self.center_
+            out = self._forecast(X3, self.horizon)
         else:
-            out = self._regress(U)
+            out = self._regress(np.ascontiguousarray((X3 - self.center_) / self.scale_))
             if self.readout_.ndim == 1:
                 out = out[..., 0]
         return out[0] if was_2d else out
 
-    def _forecast(self, U, horizon):
+    def _forecast(self, X3, horizon):
+        """Forecast ``horizon`` steps after each sequence of X3, in the input's units."""
         W, W_in, b, leak = self._weights()
         F, f = R.closed_loop_matrix(W, W_in, b, self.readout_, self.skip_connections)
-        n = U.shape[0]
+        n, _, C = X3.shape
+        out = np.empty((n, horizon, C))
         kernels = R.numba_kernels()
         if kernels is not None and n <= R._NUMBA_MAX_BATCH:
-            out = np.empty((n, horizon, U.shape[2]))
+            U = np.ascontiguousarray((X3 - self.center_) / self.scale_)
             kernels["forecast_batch"](U, W, W_in, b, leak, F, f, out)
+            out *= self.scale_
+            out += self.center_
             return out
-        out = np.empty((n, horizon, U.shape[2]))
+        # Large batches: the standardisation is folded into the input weights, so the
+        # primers are read once, and the rollout writes forecasts in the input's units.
+        W_in_raw = W_in / self.scale_
+        b_raw = b - W_in_raw @ self.center_
         for s in range(0, n, R._BATCH):
-            Uc = U[s : s + R._BATCH]
-            x = R.run_states_numpy(Uc, W, W_in, b, leak, last_only=True)
-            out[s : s + R._BATCH] = R.rollout_numpy(x, Uc[:, -1], F, f, leak, horizon)
+            Xc = X3[s : s + R._BATCH]
+            x = R.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
+            u = (Xc[:, -1] - self.center_) / self.scale_
+            R.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + R._BATCH],
+                            scale=self.scale_, center=self.center_)
         return out
 
     def _regress(self, U):

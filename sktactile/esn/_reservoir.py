@@ -181,20 +181,22 @@ def closed_loop_matrix(W, W_in, b, readout, skip):
     return F, f
 
 
-def rollout_numpy(x, u, F, f, leak, horizon):
+def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=None):
     """Open-loop rollout of ``horizon`` steps for a batch of primed states.
 
     ``x`` (n, N) are the states after the last primer input ``u`` (n, C); ``F, f`` come
     from :func:`closed_loop_matrix`. Each step reads out ``y`` and feeds it back as the
-    next input. Returns ``(n, horizon, C)``.
+    next input. Returns ``(n, horizon, C)`` (written into ``out`` when given), mapped to
+    ``y * scale + center`` when ``scale`` and ``center`` are given.
 
     The rollout state ``S = [x, u, 1]`` is one buffer, so each step is two BLAS products
-    (readout straight into the output, pre-activations into a contiguous buffer) and
-    four in-place element-wise passes.
+    (readout into the fed-back input, pre-activations into a contiguous buffer) and a few
+    in-place element-wise passes.
     """
     n, N = x.shape
     C = u.shape[1]
-    out = np.empty((horizon, n, C))
+    if out is None:
+        out = np.empty((n, horizon, C))
     Fb = np.vstack([F, f])
     Fy = np.ascontiguousarray(Fb[:, :C])
     Fp = np.ascontiguousarray(Fb[:, C:])
@@ -204,10 +206,11 @@ def rollout_numpy(x, u, F, f, leak, horizon):
     S[:, -1] = 1.0
     xs, us = S[:, :N], S[:, N : N + C]
     pre = np.empty((n, N))
+    steps = np.empty((horizon, n, C))  # time-major: each step writes one contiguous block
     keep = 1.0 - leak
     with limit_blas_threads(1):
         for h in range(horizon):
-            y = out[h]
+            y = steps[h]
             np.matmul(S, Fy, out=y)
             if h + 1 < horizon:
                 np.matmul(S, Fp, out=pre)
@@ -216,7 +219,12 @@ def rollout_numpy(x, u, F, f, leak, horizon):
                 pre *= leak
                 xs *= keep
                 xs += pre
-    return out.transpose(1, 0, 2)
+    if scale is None:
+        out[...] = steps.transpose(1, 0, 2)
+    else:
+        np.multiply(steps.transpose(1, 0, 2), scale, out=out)
+        out += center
+    return out
 
 
 # ----------------------------------------------------------------------------- numba kernels

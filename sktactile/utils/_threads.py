@@ -1,8 +1,9 @@
 """Thread control for small, latency-bound matrix products."""
 
 import contextlib
+import functools
 
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 
 @contextlib.contextmanager
@@ -19,5 +20,11 @@ def limit_blas_threads(n_threads=1):
     n_threads : int, default=1
         Threads allowed to the BLAS library inside the block.
     """
-    with threadpool_limits(limits=n_threads, user_api="blas"):
+    # Inspecting the loaded libraries costs milliseconds: do it once per process.
+    with _controller().limit(limits=n_threads, user_api="blas"):
         yield
+
+
+@functools.cache
+def _controller():
+    return ThreadpoolController()
