@@ -332,3 +332,13 @@ def test_slip_sim_deterministic():
     for _ in range(30):
         fa, fb = a.step(), b.step()
     assert np.array_equal(fa, fb)
+
+
+def test_held_bottle_rests_on_the_palm():
+    # the training recordings of the slip study: welded where it settled, loading the palm
+    sim = OpenPalmSlipSimulation("water", hold_bottle=True, random_state=0)
+    frames = [sim.reset()] + [sim.step() for _ in range(300)]
+    palm = TekscanSectioner().fit_transform(np.array(frames))[:, :3]
+    assert palm[:, 2].min() > 5.0  # newtons: a ~0.85 kg bottle lying on the palm
+    assert not sim.slipped
+    assert 2.0 < np.ptp(palm[:, 0]) < 20.0  # the content moves the CoP, the bottle stays

@@ -146,12 +146,33 @@ class OpenPalmSlipSimulation:
         self.slipped = False
         self.time_s = 0.0
         self._x0 = None
-        # let the bottle settle on the open palm
+        # let the bottle settle on the open palm; a held bottle is welded where it settled
+        # (welding it at its spawn pose would hold it above the skin, carrying no load)
+        if self.hold_bottle:
+            trial.data.eq_active[0] = 0
         for _ in range(250):
             self._physics_step(0.0)
+        if self.hold_bottle:
+            self._weld_in_place()
         self.time_s = 0.0
         self._x0 = self.bottle_position_mm()
         return trial.tactile()
+
+    def _weld_in_place(self):
+        """Set the weld's relative pose (bottle in the hand's frame) to the current one."""
+        import mujoco
+
+        t = self._trial
+        m, d = t.model, t.data
+        hand = m.body("hand").id
+        R = d.xmat[hand].reshape(3, 3)
+        q_inv = np.zeros(4)
+        mujoco.mju_negQuat(q_inv, d.xquat[hand])
+        q_rel = np.zeros(4)
+        mujoco.mju_mulQuat(q_rel, q_inv, d.xquat[t.bottle_body])
+        m.eq_data[0, 3:6] = R.T @ (d.xpos[t.bottle_body] - d.xpos[hand])
+        m.eq_data[0, 6:10] = q_rel
+        d.eq_active[0] = 1
 
     def _physics_step(self, wrist_deg, wrist_velocity_deg=0.0):
         from sktactile.datasets._simulation import TIMESTEP

@@ -660,10 +660,11 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
     material : str, default="water"
     training : {"held", "open"}, default="open"
         Training recordings (see :func:`record_slip_training`). ``"held"`` is the paper's
-        protocol (bottle fixed to the palm), but the simulation's weld currently holds the
-        bottle where it was spawned, above the skin, so held recordings carry no palm load;
-        ``"open"`` (open-palm recordings cut before the slip) is the default until the
-        generator settles the bottle before welding it. With ``"held"``, the study
+        protocol (the bottle welded to the palm where it settled: about 8 N on the palm
+        and a few mm of CoP motion); a forecaster trained on it never sees the CoP near
+        the palm's edge, so its forecasts never cross the rule before the measured frame
+        does (measured: the same closing times as without prediction). ``"open"``
+        (open-palm recordings cut before the slip) is the default. With ``"held"``, the study
         refuses recordings in which the palm carries under ``SLIP_FORCE_N`` in median: a
         forecaster trained on an empty palm forecasts an empty palm, and the rule would
         close the hand at the first frame of every trial.
