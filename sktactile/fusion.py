@@ -13,7 +13,6 @@ Two pieces:
   fed back into the tactile reservoir.
 """
 
-import numbers
 from numbers import Integral
 
 import numpy as np
@@ -25,19 +24,9 @@ from sklearn.utils._param_validation import HasMethods, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn import _reservoir as R
+from sktactile.preprocessing._windows import _check_rate
 
 __all__ = ["AudioTactileWindows", "FusionStream", "WeightedFusion", "make_audio_tactile_windows"]
-
-
-def _positive_rate(value, name):
-    if (
-        not isinstance(value, numbers.Real)
-        or isinstance(value, bool)
-        or not np.isfinite(value)
-        or value <= 0
-    ):
-        raise ValueError(f"{name} must be a positive number (Hz), got {value!r}.")
-    return float(value)
 
 
 # ----------------------------------------------------------------------------- container
@@ -112,8 +101,8 @@ class AudioTactileWindows:
                 f"The modalities are misaligned: {tactile.shape[0]} tactile windows but "
                 f"{audio.shape[0]} audio clips; give one clip per window."
             )
-        self.audio_rate = _positive_rate(audio_rate, "audio_rate")
-        self.tactile_rate = _positive_rate(tactile_rate, "tactile_rate")
+        self.audio_rate = _check_rate(audio_rate, "audio_rate")
+        self.tactile_rate = _check_rate(tactile_rate, "tactile_rate")
         n_samples = audio.shape[1]
         if audio_origin is None:
             audio_origin = n_samples

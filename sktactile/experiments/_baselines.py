@@ -31,16 +31,20 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
 class _ForecasterMixin(RegressorMixin):
     """Shared validation, scoring and tags of the window forecasters."""
 
+    # whether fit needs the futures y (the MLP emits them; the others learn from X alone)
+    _requires_y = False
+
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.input_tags.three_d_array = True
         tags.target_tags.multi_output = True
+        tags.target_tags.required = self._requires_y
         return tags
 
-    def _check_fit_windows(self, X, y, *, require_y):
+    def _check_fit_windows(self, X, y):
         X3, was_2d = _sequences(X)
         if y is None:
-            if require_y:
+            if self._requires_y:
                 raise ValueError(
                     f"{type(self).__name__} requires y to be passed, but the target y is None: "
                     "give the futures that follow each primer."
@@ -118,15 +122,10 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
         self.window_steps = window_steps
         self.horizon = horizon
 
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.required = False
-        return tags
-
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Record the channel count (nothing to learn); ``y`` is accepted and ignored."""
-        X3, _, _ = self._check_fit_windows(X, y, require_y=False)
+        X3, _, _ = self._check_fit_windows(X, y)
         self.n_features_in_ = X3.shape[2]
         self.n_weights_ = 2
         return self
@@ -180,6 +179,8 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         Weights and biases of the network.
     """
 
+    _requires_y = True
+
     _parameter_constraints: dict = {
         "hidden_layer_sizes": ["array-like"],
         "horizon": [Interval(Integral, 1, None, closed="left")],
@@ -217,7 +218,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.neural_network import MLPRegressor
 
-        X3, Y3, _ = self._check_fit_windows(X, y, require_y=True)
+        X3, Y3, _ = self._check_fit_windows(X, y)
         if Y3.shape[1] != self.horizon:
             raise ValueError(
                 f"The futures have {Y3.shape[1]} steps but horizon={self.horizon}: the MLP "
@@ -333,15 +334,10 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         self.n_warmup = n_warmup
         self.random_state = random_state
 
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.required = False
-        return tags
-
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
         """Fit one-step-ahead on each primer (followed by its future when ``y`` is given)."""
-        X3, Y3, _ = self._check_fit_windows(X, y, require_y=False)
+        X3, Y3, _ = self._check_fit_windows(X, y)
         S = X3 if Y3 is None else np.concatenate([X3, Y3], axis=1)
         if S.shape[1] - 1 <= self.n_warmup:
             raise ValueError(
