@@ -10,6 +10,7 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from sktactile.esn import _reservoir as R
+from sktactile.utils._validation import check_3d_input
 
 
 class AudioESNForecaster(RegressorMixin, BaseEstimator):
@@ -196,21 +197,11 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         """Validate Mel frames; return a 3-D float array (n_windows, n_frames, n_mels)."""
         ndim = getattr(X if hasattr(X, "ndim") else np.asarray(X), "ndim", 2)
         if ndim == 3:
-            X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X")
-            if X3.shape[1] < 1 or X3.shape[2] < 1:
-                raise ValueError(
-                    f"X has shape {X3.shape}: Mel frame sequences need at least one frame "
-                    "and one band."
-                )
-            if reset:
-                self.n_features_in_ = X3.shape[2]
-                if hasattr(self, "feature_names_in_"):
-                    del self.feature_names_in_
-            elif X3.shape[2] != self.n_features_in_:
-                raise ValueError(
-                    f"X has {X3.shape[2]} features, but {type(self).__name__} is expecting "
-                    f"{self.n_features_in_} features as input (Mel bands)."
-                )
+            X3 = check_3d_input(
+                self, X, reset=reset,
+                empty_message="Mel frame sequences need at least one frame and one band",
+                features_note=" (Mel bands)",
+            )
         elif ndim > 3:
             raise ValueError(
                 f"X must be 3-D Mel frames (n_windows, n_frames, n_mels) or 2-D "

@@ -10,6 +10,7 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from sktactile.esn import _reservoir as R
+from sktactile.utils._validation import check_3d_input
 
 
 def _as_sequences(arr, name):
@@ -229,20 +230,10 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         """Validate X as one (2-D) or several (3-D) sequences; return (X3, was_2d)."""
         arr = X if hasattr(X, "ndim") else np.asarray(X)
         if getattr(arr, "ndim", 2) == 3:
-            X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X")
-            if X3.shape[1] < 1 or X3.shape[2] < 1:
-                raise ValueError(
-                    f"X has shape {X3.shape}: sequences need at least one step and one channel."
-                )
-            if reset:
-                self.n_features_in_ = X3.shape[2]
-                if hasattr(self, "feature_names_in_"):
-                    del self.feature_names_in_
-            elif X3.shape[2] != self.n_features_in_:
-                raise ValueError(
-                    f"X has {X3.shape[2]} features, but {type(self).__name__} is expecting "
-                    f"{self.n_features_in_} features as input."
-                )
+            X3 = check_3d_input(
+                self, X, reset=reset,
+                empty_message="sequences need at least one step and one channel",
+            )
             return X3, False
         if getattr(arr, "ndim", 2) > 3:
             _as_sequences(arr, "X")  # raises with the shape
