@@ -93,6 +93,7 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
                                     "mean and std over test windows and the 300 steps"},
                "versions": _versions()}
 
+    S.start_clock()
     S.log(verbose, f"reproduce ({mode}): tuning the tactile ESN on the water training windows")
     water, _ = S.load_channels("water", cfg, random_state=random_state, data_home=data_home)
     train, _ = S.split_windows(water, cfg)

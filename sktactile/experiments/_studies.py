@@ -49,11 +49,19 @@ DEFAULT_ESN_PARAMS = {
 }
 
 
-def log(verbose, msg, t0=[None]):  # noqa: B006 - a start time shared by the calls
-    if t0[0] is None:
-        t0[0] = time.perf_counter()
+_START = time.perf_counter()
+
+
+def start_clock():
+    """Restart the clock that :func:`log` prints (each reproduction starts at 0 s)."""
+    global _START
+    _START = time.perf_counter()
+
+
+def log(verbose, msg):
+    """Print ``msg`` with the seconds since :func:`start_clock` when ``verbose``."""
     if verbose:
-        print(f"[{time.perf_counter() - t0[0]:7.1f} s] {msg}", flush=True)
+        print(f"[{time.perf_counter() - _START:7.1f} s] {msg}", flush=True)
 
 
 def load_channels(material, cfg, *, period=3.0, n_trials=None, n_rotations=None,
