@@ -348,6 +348,13 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         Allow ``audio_steps > 0`` (offline evaluation as in the paper's Fig. 11, where the
         recorded audio of the whole trial is at hand). Such a model cannot run live.
 
+    audio_target : {"absolute", "delta"}, default="absolute"
+        What the audio forecaster learns: the tactile future itself (the paper), or its
+        change from the last primer frame (``y - X.tactile[:, -1]``), added back to that
+        frame at prediction. Sound cannot tell a trial's grasp offset, which shifts the
+        absolute CoP, so ``"delta"`` generalises across re-grasps. Needs
+        ``audio_steps=(0,)`` (the frame at a later origin is not observed in a forecast).
+
     cv : int, cross-validation generator or None, default=None
         How the audio forecasts that ``weights="fit"`` fits the weights on are made, as
         ``cv`` of :class:`sklearn.ensemble.StackingRegressor`. None: the fitted audio
@@ -448,6 +455,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         "dims": ["array-like"],
         "audio_steps": ["array-like"],
         "offline": ["boolean"],
+        "audio_target": [StrOptions({"absolute", "delta"})],
         "cv": [None, "cv_object"],
         "random_state": ["random_state"],
     }
@@ -461,6 +469,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         dims=(0, 1, 2),
         audio_steps=(0,),
         offline=False,
+        audio_target="absolute",
         cv=None,
         random_state=None,
     ):
@@ -470,6 +479,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         self.dims = dims
         self.audio_steps = audio_steps
         self.offline = offline
+        self.audio_target = audio_target
         self.cv = cv
         self.random_state = random_state
 
@@ -519,6 +529,11 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                 f"audio_steps={self.audio_steps!r} takes audio forecasts after the prediction "
                 "origin, which read audio recorded after the time the model predicts from; "
                 "set offline=True to evaluate so (offline only), or use audio_steps=(0,)."
+            )
+        if self.audio_target == "delta" and steps.max() > 0:
+            raise ValueError(
+                f'audio_target="delta" forecasts the change from the frame at the prediction '
+                f"origin and needs audio_steps=(0,); got audio_steps={self.audio_steps!r}."
             )
         return steps
 
@@ -625,7 +640,9 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
             raise ValueError(
                 f"audio_steps={self.audio_steps!r} lie beyond the tactile horizon={H}."
             )
-        audio_est.fit(X.clips(0), y)
+        # the audio forecaster's targets: the future, or its change from the last frame
+        y_audio = y - tactile[:, -1:, :] if self.audio_target == "delta" else y
+        audio_est.fit(X.clips(0), y_audio)
         self.tactile_estimator_ = tactile_est
         self.audio_estimator_ = audio_est
         self.estimators_ = [tactile_est, audio_est]
@@ -642,8 +659,9 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                     f"forecast's); got {y.shape[1]}."
                 )
             if self.cv is not None:
-                A = self._out_of_fold_audio(audio_est, X.clips(0), y)
-            self.weights_ = self._fit_weights(tactile, y, A[:, :, self.audio_columns_])
+                A = self._out_of_fold_audio(audio_est, X.clips(0), y_audio)
+            A_dims = A[:, :, self.audio_columns_] + self._audio_offset(tactile)
+            self.weights_ = self._fit_weights(tactile, y, A_dims)
         elif self.weights is None:
             self.weights_ = np.zeros((Ha, dims.size))
         else:
@@ -657,6 +675,12 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                 raise ValueError(f"weights must lie in [0, 1]; got {w.ravel().tolist()}.")
             self.weights_ = w.reshape(Ha, dims.size).copy()
         return self
+
+    def _audio_offset(self, tactile):
+        """What is added to the audio forecast of the blended dims: (n, 1, n_dims)."""
+        if self.audio_target == "delta":
+            return tactile[:, -1:, self.dims_]
+        return np.zeros((1, 1, self.dims_.size))
 
     def _out_of_fold_audio(self, audio_est, clips, y):
         """Audio forecasts of each training window by a clone not fitted on its fold."""
@@ -727,7 +751,8 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
                     f"The audio forecaster returned {A.shape[1]} steps, {Ha} at fit time."
                 )
             m = min(Ha, Hb - k)
-            A_s = (A[:, :m][:, :, cols] - est.center_[dims]) / est.scale_[dims]
+            A_d = A[:, :m][:, :, cols] + self._audio_offset(X.tactile)
+            A_s = (A_d - est.center_[dims]) / est.scale_[dims]
             for j, d in enumerate(dims):
                 targets[:, k : k + m, d] = A_s[:, :, j]
                 weights[k : k + m, d] = self.weights_[:m, j]
@@ -958,6 +983,7 @@ class FusionStream:
             raise ValueError(
                 f"audio must be a finite 1-D array of the new samples; got shape {a.shape}."
             )
+        frame_raw = u
         u = (u - self._center) / self._scale
         kernels = R.numba_kernels()
         blend = R.blend_kernels()
@@ -972,9 +998,10 @@ class FusionStream:
             f = self._fusion
             A = self._audio_forecast()
             dims = f.dims_
-            self._targets[:, dims] = (A[:, f.audio_columns_] - self._center[dims]) / self._scale[
-                dims
-            ]
+            A_d = A[:, f.audio_columns_]
+            if f.audio_target == "delta":
+                A_d = A_d + frame_raw[dims]
+            self._targets[:, dims] = (A_d - self._center[dims]) / self._scale[dims]
             weights = self._weights
         else:
             weights = np.zeros_like(self._weights)

@@ -374,3 +374,40 @@ def test_out_of_fold_weights(data):
     np.testing.assert_array_equal(
         fusion.audio_estimator_.predict(train.X.clips(0)),
         in_sample.audio_estimator_.predict(train.X.clips(0)))
+
+
+def test_delta_audio_target_survives_per_trial_offsets():
+    # each trial's channel 0 is shifted by a constant the sound cannot hear (a re-grasp)
+    rng = np.random.RandomState(3)
+    trials, audio = synthetic(6, 500, rng)
+    trials[:, :, 0] += rng.uniform(-3, 3, size=6)[:, None]
+    kw = dict(audio_rate=RATE, n_primer=100, horizon=40, stride=10)
+    train = make_audio_tactile_windows(trials[:4], audio[:4], **kw)
+    test = make_audio_tactile_windows(trials[4:], audio[4:], **kw)
+    errors = {}
+    for target in ("absolute", "delta"):
+        fusion = make_fusion(audio_target=target).fit(train.X, train.y)
+        A = fusion.audio_estimator_.predict(test.X.clips(0))[:, :, 0]
+        if target == "delta":  # the audio model learnt the change from the last frame
+            A = A + test.X.tactile[:, -1:, 0]
+        errors[target] = np.abs(A - test.y[:, :10, 0]).mean()
+        fused = fusion.predict(test.X)
+        assert fused.shape == test.y.shape
+    assert errors["delta"] < 0.5 * errors["absolute"]
+    with pytest.raises(ValueError, match='audio_target="delta" .* needs audio_steps'):
+        make_fusion(audio_target="delta", audio_steps=(0, 5), offline=True).fit(train.X, train.y)
+
+
+def test_delta_stream_equals_predict(data):
+    trials, audio, train, _ = data
+    fusion = make_fusion(audio_target="delta").fit(train.X, train.y)
+    spt = RATE // 100
+    trial, track = trials[5], audio[5]
+    stream = fusion.stream()
+    for t in range(100):
+        out = stream.update(trial[t], track[t * spt : (t + 1) * spt])
+    X = AudioTactileWindows(trial[None, :100], track[None, : 100 * spt], audio_rate=RATE)
+    np.testing.assert_allclose(out, fusion.predict(X)[0], rtol=1e-6, atol=1e-6)
+    # the blended steps differ from the tactile forecast (the audio is used)
+    tactile = fusion.tactile_estimator_.predict(X.tactile)[0]
+    assert np.abs(out[:10, 0] - tactile[:10, 0]).max() > 1e-3

@@ -286,8 +286,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     origin, from the 1.5 s of audio recorded with the primer, blended into the first 10
     steps. ``audio_tactile_offline`` takes an audio forecast every 50 steps of the
     rollout, from the recorded audio of the trial, as the paper's Fig. 11 marks; it is an
-    offline evaluation (it reads audio from after the prediction origin). The blend
-    weights are fitted on out-of-fold audio forecasts of the training trials.
+    offline evaluation (it reads audio from after the prediction origin).
+    ``audio_tactile_delta`` is causal with the audio forecaster predicting the change from
+    the last primer frame (``audio_target="delta"``). The blend weights are fitted on
+    out-of-fold audio forecasts of the training trials.
     """
     from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
@@ -298,7 +300,8 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
 
     offline_steps = tuple(range(0, HORIZON - 10 + 1, 50))
     per_material = {}
-    sums = {k: [] for k in ("tactile_only", "audio_tactile", "audio_tactile_offline")}
+    sums = {k: [] for k in ("tactile_only", "audio_tactile", "audio_tactile_delta",
+                            "audio_tactile_offline")}
     for m in MATERIALS:
         channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
         n_train = max(1, channels.shape[0] // 2)
@@ -322,6 +325,7 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         t_tactile = (time.perf_counter() - t0) / len(test.y)
         row = {"tactile_only": palm_errors(test.y, p_tactile)}
         for name, kw in (("audio_tactile", {}),
+                         ("audio_tactile_delta", {"audio_target": "delta"}),
                          ("audio_tactile_offline", {"audio_steps": offline_steps,
                                                     "offline": True})):
             # weights fitted on out-of-fold audio forecasts: KFold without shuffling on
@@ -332,13 +336,15 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
             t0 = time.perf_counter()
             pred = fusion.predict(test.X)
             row[name] = {**palm_errors(test.y, pred),
-                         "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y)}
+                         "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y),
+                         "weights_mean": float(fusion.weights_.mean())}
         row["tactile_only"]["ms_per_window"] = 1e3 * t_tactile
         per_material[m] = row
         for k in sums:
             sums[k].append(row[k])
         log(verbose, f"  {m:<8} palm CoP mm: tactile {row['tactile_only']['cop_error_mm']:6.2f},"
-            f" fused {row['audio_tactile']['cop_error_mm']:6.2f}, fused offline "
+            f" fused {row['audio_tactile']['cop_error_mm']:6.2f}, fused delta "
+            f"{row['audio_tactile_delta']['cop_error_mm']:6.2f}, fused offline "
             f"{row['audio_tactile_offline']['cop_error_mm']:6.2f}")
     out = {k: {key: float(np.mean([r[key] for r in v])) for key in ("cop_error_mm",
                                                                      "force_error_n")}

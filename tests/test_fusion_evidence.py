@@ -1,0 +1,23 @@
+"""Evidence of issue 6 on the simulated dataset: audio lowers the palm CoP error."""
+
+import pytest
+
+pytest.importorskip("mujoco")
+pytest.importorskip("librosa")
+
+from sktactile.experiments import _studies as S  # noqa: E402
+
+
+@pytest.mark.slow
+def test_audio_lowers_palm_cop_error_for_every_content(tmp_path):
+    # the quick reproduction's data and tuning: PSO on the water training trials only
+    cfg = S.CONFIGS["quick"]
+    water, _ = S.load_channels("water", cfg, data_home=str(tmp_path))
+    train, _ = S.split_windows(water, cfg)
+    params, _ = S.tune_esn(train, cfg)
+    out = S.audio_study(cfg, params, data_home=str(tmp_path))
+    for material, row in out["per_material"].items():
+        tactile = row["tactile_only"]["cop_error_mm"]
+        fused = row["audio_tactile_delta"]["cop_error_mm"]
+        assert fused < tactile, (material, fused, tactile)
+        assert row["audio_tactile_delta"]["weights_mean"] > 0.1  # the audio is used
