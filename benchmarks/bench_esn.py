@@ -26,15 +26,7 @@ import numpy as np
 
 from sktactile.datasets._synthetic import make_mackey_glass, make_quasi_periodic
 from sktactile.esn import ESNRegressor
-
-
-def windows_from(trials, n_primer, horizon, stride):
-    X, y = [], []
-    for tr in trials:
-        for s in range(0, tr.shape[0] - n_primer - horizon + 1, stride):
-            X.append(tr[s : s + n_primer])
-            y.append(tr[s + n_primer : s + n_primer + horizon])
-    return np.asarray(X), np.asarray(y)
+from sktactile.preprocessing import make_windows
 
 
 def naive_numpy_forecast(esn, X, horizon):
@@ -90,7 +82,8 @@ def main():
     # ---------------------------------------------------------------- 1. throughput
     n_primer, horizon, n_windows = 150, 300, 4000
     trials = make_quasi_periodic(10, 6200, random_state=0)
-    X_all, y_all = windows_from(trials, n_primer, horizon, stride=14)
+    w = make_windows(trials, n_primer=n_primer, horizon=horizon, stride=14)
+    X_all, y_all = w.X, w.y
     X, y = X_all[:n_windows], y_all[:n_windows]
     assert X.shape == (n_windows, n_primer, 39), X.shape
     esn = ESNRegressor(

@@ -79,12 +79,16 @@ def load_channels(material, cfg, *, period=3.0, n_trials=None, n_rotations=None,
     return channels, bunch
 
 
+def n_train_trials(n_trials):
+    """The paper's 50/50 split by trial: the first half trains, the rest tests."""
+    return max(1, n_trials // 2)
+
+
 def split_windows(channels, cfg):
     """The paper's 50/50 split by trial, then primer/future windows on each side."""
     from sktactile.preprocessing import make_windows
 
-    n = channels.shape[0]
-    n_train = max(1, n // 2)
+    n_train = n_train_trials(channels.shape[0])
     train = make_windows(channels[:n_train], n_primer=N_PRIMER, horizon=HORIZON,
                          stride=cfg["stride"])
     test = make_windows(channels[n_train:], n_primer=N_PRIMER, horizon=HORIZON,
@@ -167,7 +171,7 @@ def table3_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=No
 
     run("linear_10ms", LinearExtrapolationForecaster(1, horizon=HORIZON))
     # the 3000 ms line needs 301 past samples: same trials, primers of 301 steps
-    n_train = max(1, channels.shape[0] // 2)
+    n_train = n_train_trials(channels.shape[0])
     if channels.shape[1] >= 301 + HORIZON:
         long_te = make_windows(channels[n_train:], n_primer=301, horizon=HORIZON,
                                stride=cfg["stride"])
@@ -304,7 +308,7 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
                             "audio_tactile_offline")}
     for m in MATERIALS:
         channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
-        n_train = max(1, channels.shape[0] // 2)
+        n_train = n_train_trials(channels.shape[0])
         n_folds = max(2, n_train)
         n_after = offline_steps[-1]
         train, test = (
