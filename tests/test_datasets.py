@@ -257,6 +257,27 @@ def test_content_motion_moves_palm_cop(same_grasp):
     assert np.ptp(diff) > 3 * LAYOUT.pitch_mm, np.ptp(diff)
 
 
+def test_content_moment_budget_closes():
+    # where the water's moment m g cos(angle) x goes (beyond a rigid fill of the same mass,
+    # same re-grasp), from the simulator's own contact forces: the palm's pressure carries
+    # most of it (its CoP moves), the fingers carry the rest by friction along their
+    # contacts (shear, which a pressure skin cannot see); the fingers' normal forces carry
+    # none, as constant-torque fingers press with a set force; and the parts add up
+    runs = {m: simulate_rotation_trial(m, 5, n_rotations=1, period=3.0, amplitude_deg=60.0,
+                                       contact_moments=True) for m in ("rigid", "water")}
+    water = runs["water"]
+    moment = (get_content("water").moving_mass_kg * 9.81
+              * np.cos(np.deg2rad(water["wrist_angle"])) * water["content_x_mm"] / 1000)[50:]
+    extra = (water["contact_moments"] - runs["rigid"]["contact_moments"])[50:]
+    palm_n, finger_n, palm_s, finger_s = (np.polyfit(moment, extra[:, j], 1)[0]
+                                          for j in range(4))
+    assert 0.6 < palm_n < 0.95, palm_n
+    assert 0.1 < finger_s < 0.4, finger_s
+    assert abs(finger_n) < 0.1 and abs(palm_s) < 0.1, (finger_n, palm_s)
+    assert 0.9 < palm_n + finger_n + palm_s + finger_s < 1.15
+    assert np.corrcoef(moment, extra.sum(1))[0, 1] > 0.95
+
+
 def test_empty_cop_follows_rotation(references):
     # empty bottle: the CoP follows only the rotation, a first harmonic of the wrist phase
     # explains it; the content's own motion (water) adds what the rotation does not explain

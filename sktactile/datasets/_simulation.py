@@ -92,6 +92,7 @@ class _Trial:
         self._limit_type = int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
         self.is_content_jnt = np.zeros(m.njnt, bool)
         self.is_content_jnt[self.content_jnt] = True
+        self._hand_body = None
 
     def step(self, wrist_angle, grip=1.0, wrist_velocity=0.0):
         """One physics step: wrist servo to an angle (rad) and velocity (rad/s), grip."""
@@ -129,6 +130,40 @@ class _Trial:
     def tactile(self):
         return quantise(self.skin.forces(self.model, self.data))
 
+    def contact_moments(self):
+        """Moments about the hand's ``y`` axis (N m) that the hand's contacts carry.
+
+        The moment of the contact forces the skin exerts on the bottle about the palm
+        centre's ``y`` axis (the axis the content's shift along the bottle tips it about),
+        sign flipped (what the hand *carries*), split four ways: ``(palm normal, fingers
+        normal, palm shear, fingers shear)``. The normal parts are what a pressure sensor
+        sees (the palm's CoP, the fingers' forces); the shear (friction) parts are not.
+        """
+        import mujoco
+
+        m, d = self.model, self.data
+        if self._hand_body is None:
+            self._hand_body = _ids(m, "mjOBJ_BODY", ["hand"])[0]
+        rot = d.xmat[self._hand_body].reshape(3, 3)
+        origin = d.xpos[self._hand_body]
+        out = np.zeros(4)
+        f6 = np.zeros(6)
+        sec = self.skin.geom_section
+        for k in range(d.ncon):
+            c = d.contact[k]
+            s1, s2 = sec[c.geom1], sec[c.geom2]
+            if (s1 >= 0) == (s2 >= 0):
+                continue  # no skin, or skin on skin
+            mujoco.mj_contactForce(m, d, k, f6)
+            frame = c.frame.reshape(3, 3)  # rows: normal (geom1 -> geom2), tangents
+            sign = 1.0 if s1 >= 0 else -1.0  # force on the bottle from the skin
+            p = rot.T @ (c.pos - origin)
+            finger = int(max(s1, s2) > 0)
+            for part, f in ((0, f6[0] * frame[0]), (2, f6[1] * frame[1] + f6[2] * frame[2])):
+                fx, _, fz = rot.T @ (sign * f)
+                out[part + finger] -= p[2] * fx - p[0] * fz
+        return out
+
 
 def rotation_program(t, period, amplitude_rad):
     """Wrist angle (rad) of the sinusoidal rotation at time ``t`` (s) from the start."""
@@ -136,13 +171,15 @@ def rotation_program(t, period, amplitude_rad):
 
 
 def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_deg,
-                            grasp_torque_nm=1.5, content=None):
+                            grasp_torque_nm=1.5, content=None, contact_moments=False):
     """Simulate one trial; returns tactile (uint8), wrist angle (deg) and audio events.
 
     ``content`` (a ``ContentModel``) overrides ``material`` (used for reference fills of a
     chosen mass). ``content_x_mm`` is the ground truth of the content's own motion: the
     mean displacement of its moving bodies along the bottle axis (mm) at each frame (zeros
-    for the reference fills); it is not part of the dataset's Bunch.
+    for the reference fills); it is not part of the dataset's Bunch. ``contact_moments=True``
+    adds ``"contact_moments"``, ``(n_frames, 4)``: :meth:`_Trial.contact_moments` at each
+    frame (palm normal, fingers normal, palm shear, fingers shear; N m).
     """
     rng = np.random.default_rng(seed)
     content = get_content(material) if content is None else content
@@ -156,6 +193,7 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
     tactile = np.empty((n_frames, trial.layout.n_taxels), dtype=np.uint8)
     wrist = np.empty(n_frames)
     content_x = np.zeros(n_frames)
+    moments = np.zeros((n_frames, 4)) if contact_moments else None
     content_qpos = trial.model.jnt_qposadr[trial.content_jnt]
     ev = np.empty((n_steps, 4))
     d = trial.data
@@ -171,7 +209,9 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
             wrist[k] = np.rad2deg(d.qpos[trial.wrist_qpos])
             if content_qpos.size:
                 content_x[k] = 1000 * d.qpos[content_qpos].mean()
-    return {
+            if contact_moments:
+                moments[k] = trial.contact_moments()
+    out = {
         "tactile": tactile,
         "wrist_angle": wrist,
         "content_x_mm": content_x,
@@ -183,3 +223,6 @@ def simulate_rotation_trial(material, seed, *, n_rotations, period, amplitude_de
         },
         "sound": trial.content.sound,
     }
+    if contact_moments:
+        out["contact_moments"] = moments
+    return out
