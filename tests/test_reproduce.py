@@ -77,3 +77,27 @@ def test_cli_rejects_unknown_study():
         capture_output=True, text=True,
     )
     assert proc.returncode == 2 and "invalid choice: 'nope'" in proc.stderr
+
+
+def test_tune_audio(smoke_results):
+    from sktactile.esn import AudioESNForecaster
+    from sktactile.fusion import make_audio_tactile_windows
+    from sktactile.preprocessing import MelSpectrogram
+
+    _, home, _ = smoke_results
+    cfg = S.CONFIGS["smoke"]
+    channels, bunch = S.load_channels("water", cfg, data_home=str(home))
+    train = make_audio_tactile_windows(channels, bunch.audio, audio_rate=bunch.audio_rate,
+                                       n_primer=150, horizon=300, stride=30)
+    mel = MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
+                         n_mels=32)
+    default = S.tune_audio(train, mel, cfg)  # no tuning budget: the defaults
+    assert isinstance(default, AudioESNForecaster)
+    assert default.get_params() == AudioESNForecaster(
+        n_reservoir=100, horizon=10, channels=(0, 1, 2), random_state=0).get_params()
+    budget = dict(cfg, tune={"n_particles": 3, "n_iter": 2})
+    tuned = [S.tune_audio(train, mel, budget, audio_target="delta") for _ in range(2)]
+    assert tuned[0].get_params() == tuned[1].get_params()  # deterministic
+    p = tuned[0].get_params()
+    assert 1e-6 <= p["alpha"] <= 1e4 and len(p["input_scaling"]) == 4
+    assert 0.01 <= p["spectral_radius"] <= 1.0 and p["alpha"] != default.alpha

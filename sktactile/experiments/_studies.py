@@ -144,6 +144,40 @@ def tune_esn(train, cfg, *, random_state=0, verbose=False):
     return best, history
 
 
+def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose=False):
+    """Audio ESN hyperparameters by PSOSearchCV on the training windows (GroupKFold by trial).
+
+    The space is the ESN part of the paper's Table II (spectral radius, leakage, the input
+    scalings of the 4 Mel band groups) plus the readout's ridge ``alpha``; the Mel
+    transform is fixed (``mel``: computed once, not per particle). The score is the audio
+    forecaster's R² of its 10-step forecast of the palm channels; ``audio_target="delta"``
+    scores the change from the last primer frame (what :class:`WeightedFusion` fits it on
+    then). Without a tuning budget in ``cfg`` the estimator defaults are kept.
+    """
+    from sklearn.model_selection import GroupKFold
+
+    from sktactile.esn import AudioESNForecaster
+    from sktactile.model_selection import PSOSearchCV, audio_esn_space
+
+    base = AudioESNForecaster(n_reservoir=100, horizon=10, channels=(0, 1, 2),
+                              random_state=random_state)
+    if cfg["tune"] is None:
+        return base
+    space = {k: v for k, v in audio_esn_space(n_fusion_weights=0, esn_prefix="").items()
+             if not k.startswith("mel__")}
+    space["alpha"] = (1e-6, 1e4, "log")
+    frames = mel.fit_transform(train.X.clips(0))
+    y = train.y - train.X.tactile[:, -1:, :] if audio_target == "delta" else train.y
+    search = PSOSearchCV(base, space, n_particles=cfg["tune"]["n_particles"],
+                         n_iter=cfg["tune"]["n_iter"], cv=GroupKFold(n_splits=2),
+                         refit=False, random_state=random_state, error_score=np.nan)
+    search.fit(frames, y[:, :10], groups=train.groups)
+    best = search.best_params_
+    log(verbose, f"  audio PSO best R2 {search.best_score_:.3f} with "
+        + ", ".join(f"{k}={np.round(v, 4).tolist()}" for k, v in best.items()))
+    return base.set_params(**best)
+
+
 def table3_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
     """Table III: baselines and the 30-unit ESN on the water data."""
     from sktactile.experiments._baselines import (
@@ -292,13 +326,13 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     rollout, from the recorded audio of the trial, as the paper's Fig. 11 marks; it is an
     offline evaluation (it reads audio from after the prediction origin).
     ``audio_tactile_delta`` is causal with the audio forecaster predicting the change from
-    the last primer frame (``audio_target="delta"``). The blend weights are fitted on
-    out-of-fold audio forecasts of the training trials.
+    the last primer frame (``audio_target="delta"``). The audio ESN is tuned by
+    :func:`tune_audio` on the training trials for each target; the blend weights are fitted
+    on out-of-fold audio forecasts of the training trials.
     """
     from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
 
-    from sktactile.esn import AudioESNForecaster
     from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
     from sktactile.preprocessing import MelSpectrogram
 
@@ -320,21 +354,26 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         )
         mel = MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
                              n_mels=32)
-        audio_model = make_pipeline(mel, AudioESNForecaster(
-            n_reservoir=100, horizon=10, channels=(0, 1, 2), random_state=random_state))
-
+        # the audio ESN tuned by PSO on the training trials (the paper's Table II), once
+        # for each target it learns
+        audio_models = {
+            target: make_pipeline(mel, tune_audio(train, mel, cfg, audio_target=target,
+                                                  random_state=random_state, verbose=verbose))
+            for target in ("absolute", "delta")
+        }
         tactile = make_esn(esn_params, random_state).fit(train.X.tactile, train.y)
         t0 = time.perf_counter()
         p_tactile = tactile.predict(test.X.tactile)
         t_tactile = (time.perf_counter() - t0) / len(test.y)
         row = {"tactile_only": palm_errors(test.y, p_tactile)}
-        for name, kw in (("audio_tactile", {}),
+        for name, kw in (("audio_tactile", {"audio_target": "absolute"}),
                          ("audio_tactile_delta", {"audio_target": "delta"}),
                          ("audio_tactile_offline", {"audio_steps": offline_steps,
-                                                    "offline": True})):
+                                                    "offline": True, "audio_target": "absolute"})):
             # weights fitted on out-of-fold audio forecasts: KFold without shuffling on
             # windows ordered by trial keeps each trial's windows together
-            fusion = WeightedFusion(make_esn(esn_params, random_state), audio_model,
+            fusion = WeightedFusion(make_esn(esn_params, random_state),
+                                    audio_models[kw["audio_target"]],
                                     cv=KFold(n_folds), random_state=random_state,
                                     **kw).fit(train.X, train.y)
             t0 = time.perf_counter()
