@@ -92,7 +92,7 @@ class _Trial:
         self._limit_type = int(mujoco.mjtConstraint.mjCNSTR_LIMIT_JOINT)
         self.is_content_jnt = np.zeros(m.njnt, bool)
         self.is_content_jnt[self.content_jnt] = True
-        self._hand_body = None
+        self.hand_body = _ids(m, "mjOBJ_BODY", ["hand"])[0]
 
     def step(self, wrist_angle, grip=1.0, wrist_velocity=0.0):
         """One physics step: wrist servo to an angle (rad) and velocity (rad/s), grip."""
@@ -142,10 +142,8 @@ class _Trial:
         import mujoco
 
         m, d = self.model, self.data
-        if self._hand_body is None:
-            self._hand_body = _ids(m, "mjOBJ_BODY", ["hand"])[0]
-        rot = d.xmat[self._hand_body].reshape(3, 3)
-        origin = d.xpos[self._hand_body]
+        rot = d.xmat[self.hand_body].reshape(3, 3)
+        origin = d.xpos[self.hand_body]
         out = np.zeros(4)
         f6 = np.zeros(6)
         sec = self.skin.geom_section

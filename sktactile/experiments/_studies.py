@@ -113,6 +113,13 @@ def make_esn(params, random_state=0):
     return ESNRegressor(**kw)
 
 
+def _trial_cv(groups):
+    """Two folds by trial (GroupKFold) for the tuning searches; KFold with one trial."""
+    from sklearn.model_selection import GroupKFold, KFold
+
+    return GroupKFold(n_splits=2) if np.unique(groups).size >= 2 else KFold(2)
+
+
 def tune_esn(train, cfg, *, random_state=0, verbose=False):
     """Hyperparameters by PSOSearchCV on the training windows (GroupKFold by trial).
 
@@ -122,19 +129,16 @@ def tune_esn(train, cfg, *, random_state=0, verbose=False):
     """
     if cfg["tune"] is None:
         return dict(DEFAULT_ESN_PARAMS), None
-    from sklearn.model_selection import GroupKFold, KFold
-
     from sktactile.metrics import get_scorer
     from sktactile.model_selection import PSOSearchCV, tactile_esn_space
 
     space = {**tactile_esn_space(), "alpha": (1e-2, 1e4, "log")}
     space.pop("connectivity")  # fixed at 0.1 for the paper's 30-unit ESN
-    n_groups = np.unique(train.groups).size
-    cv = GroupKFold(n_splits=min(2, n_groups)) if n_groups >= 2 else KFold(2)
     search = PSOSearchCV(
         make_esn({}, random_state), space, n_particles=cfg["tune"]["n_particles"],
         n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections="palm"),
-        cv=cv, refit=False, random_state=random_state, error_score=np.nan,
+        cv=_trial_cv(train.groups), refit=False, random_state=random_state,
+        error_score=np.nan,
     )
     search.fit(train.X, train.y, groups=train.groups)
     best = {k: float(v) for k, v in search.best_params_.items()}
@@ -154,8 +158,6 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     scores the change from the last primer frame (what :class:`WeightedFusion` fits it on
     then). Without a tuning budget in ``cfg`` the estimator defaults are kept.
     """
-    from sklearn.model_selection import GroupKFold
-
     from sktactile.esn import AudioESNForecaster
     from sktactile.model_selection import PSOSearchCV, audio_esn_space
 
@@ -169,9 +171,9 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     frames = mel.fit_transform(train.X.clips(0))
     y = train.y - train.X.tactile[:, -1:, :] if audio_target == "delta" else train.y
     search = PSOSearchCV(base, space, n_particles=cfg["tune"]["n_particles"],
-                         n_iter=cfg["tune"]["n_iter"], cv=GroupKFold(n_splits=2),
+                         n_iter=cfg["tune"]["n_iter"], cv=_trial_cv(train.groups),
                          refit=False, random_state=random_state, error_score=np.nan)
-    search.fit(frames, y[:, :10], groups=train.groups)
+    search.fit(frames, y[:, : base.horizon], groups=train.groups)
     best = search.best_params_
     log(verbose, f"  audio PSO best R2 {search.best_score_:.3f} with "
         + ", ".join(f"{k}={np.round(v, 4).tolist()}" for k, v in best.items()))
