@@ -45,6 +45,17 @@ def test_results_json_schema(smoke_results):
             assert {"cop_error_mm", "force_error_n"} <= set(kind)
     assert {"tactile_only", "audio_tactile", "per_material"} <= set(results["audio"])
     assert set(results["audio"]["per_material"]) == set(S.MATERIALS)
+    for row in results["audio"]["per_material"].values():
+        for name in ("audio_tactile", "audio_tactile_delta", "audio_tactile_offline"):
+            paired = row[name]["cop_vs_tactile"]
+            # the paired mean is the difference of the reported means (same windows)
+            np.testing.assert_allclose(
+                paired["mean"],
+                row[name]["cop_error_mm"] - row["tactile_only"]["cop_error_mm"], atol=1e-9)
+            lo, hi = paired["ci95"]
+            # smoke data: the windows (450 steps) of the 1 test trial (600 steps) all start
+            # in its first rotation, one block
+            assert lo <= hi and paired["n_blocks"] == 1
     freq = results["frequency"]
     assert set(freq["per_period"]) == {f"{p:g}" for p in S.CONFIGS["smoke"]["periods"]}
     assert [freq["per_period"][k]["subset"]["seen"] for k in ("2.5", "3", "3.5")] == [
@@ -101,3 +112,20 @@ def test_tune_audio(smoke_results):
     p = tuned[0].get_params()
     assert 1e-6 <= p["alpha"] <= 1e4 and len(p["input_scaling"]) == 4
     assert 0.01 <= p["spectral_radius"] <= 1.0 and p["alpha"] != default.alpha
+
+
+def test_paired_difference():
+    # two blocks of two windows: block means -1 and +2, the mean over windows 0.5
+    a = np.array([1.0, 1.0, 5.0, 3.0])
+    b = np.array([2.0, 2.0, 2.0, 2.0])
+    out = S.paired_difference(a, b, np.array([7, 7, 9, 9]), n_boot=500)
+    assert out["mean"] == 0.5 and out["blocks_lower"] == 1 and out["n_blocks"] == 2
+    # resampling two blocks: means of (-1, -1), (-1, 2), (2, 2) -> the interval's ends
+    assert out["ci95"] == [-1.0, 2.0]
+    rng = np.random.default_rng(0)
+    same = S.paired_difference(rng.normal(size=400), rng.normal(size=400),
+                               np.repeat(np.arange(40), 10))
+    assert same["ci95"][0] < 0 < same["ci95"][1]  # no difference: the interval holds 0
+    shifted = S.paired_difference(rng.normal(size=400) - 1, rng.normal(size=400),
+                                  np.repeat(np.arange(40), 10))
+    assert shifted["ci95"][1] < 0 and shifted["blocks_lower"] >= 35

@@ -106,6 +106,31 @@ def palm_errors(y_true, y_pred):
     }
 
 
+def palm_errors_per_window(y_true, y_pred):
+    """The palm's CoP (mm) and force (N) errors of each window, averaged over its steps."""
+    return {key: fn(y_true, y_pred, sections="palm", reduce="none")[:, :, 0].mean(axis=1)
+            for key, fn in (("cop", cop_error), ("force", force_error))}
+
+
+def paired_difference(err_a, err_b, blocks, *, n_boot=2000, random_state=0):
+    """Mean of ``err_a - err_b`` (per window) with a block-bootstrap 95 % interval.
+
+    The windows of one block (a trial's rotation) overlap and are not independent, so the
+    interval resamples whole blocks. Returns ``{"mean", "ci95", "blocks_lower",
+    "n_blocks"}``: ``blocks_lower`` counts the blocks where ``a`` is lower on average.
+    """
+    d = np.asarray(err_a, dtype=float) - np.asarray(err_b, dtype=float)
+    if d.ndim != 1 or np.shape(blocks) != d.shape:
+        raise ValueError(f"paired errors and blocks must be 1-D of one length; got "
+                         f"{d.shape} and {np.shape(blocks)}.")
+    ids, inv = np.unique(blocks, return_inverse=True)
+    means = np.bincount(inv, weights=d) / np.bincount(inv)
+    rng = np.random.default_rng(random_state)
+    boots = means[rng.integers(0, ids.size, (n_boot, ids.size))].mean(axis=1)
+    return {"mean": float(d.mean()), "ci95": [float(v) for v in np.percentile(boots, [2.5, 97.5])],
+            "blocks_lower": int((means < 0).sum()), "n_blocks": int(ids.size)}
+
+
 def make_esn(params, random_state=0):
     """The paper's tactile ESN: 30 units, connectivity 0.1, 300-step open-loop forecast."""
     kw = {"n_reservoir": 30, "connectivity": 0.1, "n_warmup": 50, "horizon": HORIZON,
@@ -321,7 +346,7 @@ def frequency_study(cfg, esn_params, *, random_state=0, verbose=False, data_home
 def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
     """Figs. 11-12: audio-tactile fusion vs the tactile-only ESN, per content.
 
-    Two fused models are reported. ``audio_tactile`` is causal (the default of
+    Three fused models are reported. ``audio_tactile`` is causal (the default of
     :class:`~sktactile.fusion.WeightedFusion`): one audio forecast at the prediction
     origin, from the 1.5 s of audio recorded with the primer, blended into the first 10
     steps. ``audio_tactile_offline`` takes an audio forecast every 50 steps of the
@@ -330,7 +355,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     ``audio_tactile_delta`` is causal with the audio forecaster predicting the change from
     the last primer frame (``audio_target="delta"``). The audio ESN is tuned by
     :func:`tune_audio` on the training trials for each target; the blend weights are fitted
-    on out-of-fold audio forecasts of the training trials.
+    on out-of-fold audio forecasts of the training trials. Each fused model's row also
+    holds ``cop_vs_tactile`` and ``force_vs_tactile``: its error minus the tactile
+    forecast's, paired per test window, with a 95 % interval from a bootstrap over the
+    test trials' rotations (:func:`paired_difference`).
     """
     from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
@@ -368,6 +396,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         p_tactile = tactile.predict(test.X.tactile)
         t_tactile = (time.perf_counter() - t0) / len(test.y)
         row = {"tactile_only": palm_errors(test.y, p_tactile)}
+        # paired per window against the tactile forecast, in blocks of one trial's rotation
+        rotation = int(round(bunch.params["period"] * bunch.tactile_rate))
+        blocks = test.trial * (channels.shape[1] // rotation + 1) + test.start // rotation
+        tactile_err = palm_errors_per_window(test.y, p_tactile)
         for name, kw in (("audio_tactile", {"audio_target": "absolute"}),
                          ("audio_tactile_delta", {"audio_target": "delta"}),
                          ("audio_tactile_offline", {"audio_steps": offline_steps,
@@ -382,7 +414,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
             pred = fusion.predict(test.X)
             row[name] = {**palm_errors(test.y, pred),
                          "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y),
-                         "weights_mean": float(fusion.weights_.mean())}
+                         "weights_mean": float(fusion.weights_.mean()),
+                         **{f"{key}_vs_tactile": paired_difference(
+                             err, tactile_err[key], blocks, random_state=random_state)
+                            for key, err in palm_errors_per_window(test.y, pred).items()}}
         row["tactile_only"]["ms_per_window"] = 1e3 * t_tactile
         per_material[m] = row
         for k in sums:
