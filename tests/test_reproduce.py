@@ -46,7 +46,8 @@ def test_results_json_schema(smoke_results):
     assert {"tactile_only", "audio_tactile", "per_material"} <= set(results["audio"])
     assert set(results["audio"]["per_material"]) == set(S.MATERIALS)
     for row in results["audio"]["per_material"].values():
-        for name in ("audio_tactile", "audio_tactile_delta", "audio_tactile_offline"):
+        for name in ("audio_tactile", "audio_tactile_delta", "audio_tactile_offline",
+                     "delta_noise_control"):
             paired = row[name]["cop_vs_tactile"]
             # the paired mean is the difference of the reported means (same windows)
             np.testing.assert_allclose(

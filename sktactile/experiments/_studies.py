@@ -358,7 +358,10 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     on out-of-fold audio forecasts of the training trials. Each fused model's row also
     holds ``cop_vs_tactile`` and ``force_vs_tactile``: its error minus the tactile
     forecast's, paired per test window, with a 95 % interval from a bootstrap over the
-    test trials' rotations (:func:`paired_difference`).
+    test trials' rotations (:func:`paired_difference`). ``delta_noise_control`` is the
+    delta model fitted and evaluated with white noise of the recording's level in place of
+    the sound (its audio ESN tuned on that noise): what the delta target and the blend give
+    without anything to hear, so that the sound's own share of a gain shows.
     """
     from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
@@ -369,27 +372,32 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     offline_steps = tuple(range(0, HORIZON - 10 + 1, 50))
     per_material = {}
     sums = {k: [] for k in ("tactile_only", "audio_tactile", "audio_tactile_delta",
-                            "audio_tactile_offline")}
+                            "audio_tactile_offline", "delta_noise_control")}
     for m in MATERIALS:
         channels, bunch = load_channels(m, cfg, random_state=random_state, data_home=data_home)
         n_train = n_train_trials(channels.shape[0])
         n_folds = max(2, n_train)
         n_after = offline_steps[-1]
-        train, test = (
+        # the control hears white noise at the recording's level instead of the sound
+        noise = np.random.default_rng(random_state).normal(
+            scale=float(bunch.audio.std()), size=bunch.audio.shape).astype(bunch.audio.dtype)
+        data = {src: tuple(
             make_audio_tactile_windows(
-                channels[sl], bunch.audio[sl], audio_rate=bunch.audio_rate,
+                channels[sl], audio[sl], audio_rate=bunch.audio_rate,
                 tactile_rate=bunch.tactile_rate, n_primer=N_PRIMER, horizon=HORIZON,
                 stride=cfg["stride"], audio_after=n_after)
             for sl in (slice(0, n_train), slice(n_train, None))
-        )
+        ) for src, audio in (("sound", bunch.audio), ("noise", noise))}
+        train, test = data["sound"]
         mel = MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
                              n_mels=32)
         # the audio ESN tuned by PSO on the training trials (the paper's Table II), once
-        # for each target it learns
+        # for each target it learns and audio it hears
         audio_models = {
-            target: make_pipeline(mel, tune_audio(train, mel, cfg, audio_target=target,
-                                                  random_state=random_state, verbose=verbose))
-            for target in ("absolute", "delta")
+            (src, target): make_pipeline(mel, tune_audio(
+                data[src][0], mel, cfg, audio_target=target, random_state=random_state,
+                verbose=verbose))
+            for src, target in (("sound", "absolute"), ("sound", "delta"), ("noise", "delta"))
         }
         tactile = make_esn(esn_params, random_state).fit(train.X.tactile, train.y)
         t0 = time.perf_counter()
@@ -400,18 +408,22 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         rotation = int(round(bunch.params["period"] * bunch.tactile_rate))
         blocks = test.trial * (channels.shape[1] // rotation + 1) + test.start // rotation
         tactile_err = palm_errors_per_window(test.y, p_tactile)
-        for name, kw in (("audio_tactile", {"audio_target": "absolute"}),
-                         ("audio_tactile_delta", {"audio_target": "delta"}),
-                         ("audio_tactile_offline", {"audio_steps": offline_steps,
-                                                    "offline": True, "audio_target": "absolute"})):
+        for name, src, kw in (
+            ("audio_tactile", "sound", {"audio_target": "absolute"}),
+            ("audio_tactile_delta", "sound", {"audio_target": "delta"}),
+            ("audio_tactile_offline", "sound", {"audio_steps": offline_steps, "offline": True,
+                                                "audio_target": "absolute"}),
+            ("delta_noise_control", "noise", {"audio_target": "delta"}),
+        ):
             # weights fitted on out-of-fold audio forecasts: KFold without shuffling on
             # windows ordered by trial keeps each trial's windows together
+            fit_on, predict_on = data[src]
             fusion = WeightedFusion(make_esn(esn_params, random_state),
-                                    audio_models[kw["audio_target"]],
+                                    audio_models[src, kw["audio_target"]],
                                     cv=KFold(n_folds), random_state=random_state,
-                                    **kw).fit(train.X, train.y)
+                                    **kw).fit(fit_on.X, fit_on.y)
             t0 = time.perf_counter()
-            pred = fusion.predict(test.X)
+            pred = fusion.predict(predict_on.X)
             row[name] = {**palm_errors(test.y, pred),
                          "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y),
                          "weights_mean": float(fusion.weights_.mean()),
@@ -425,7 +437,8 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
         log(verbose, f"  {m:<8} palm CoP mm: tactile {row['tactile_only']['cop_error_mm']:6.2f},"
             f" fused {row['audio_tactile']['cop_error_mm']:6.2f}, fused delta "
             f"{row['audio_tactile_delta']['cop_error_mm']:6.2f}, fused offline "
-            f"{row['audio_tactile_offline']['cop_error_mm']:6.2f}")
+            f"{row['audio_tactile_offline']['cop_error_mm']:6.2f}, noise control "
+            f"{row['delta_noise_control']['cop_error_mm']:6.2f}")
     out = {k: {key: float(np.mean([r[key] for r in v])) for key in ("cop_error_mm",
                                                                      "force_error_n")}
            for k, v in sums.items()}
