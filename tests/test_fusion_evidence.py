@@ -9,7 +9,7 @@ from sktactile.experiments import _studies as S  # noqa: E402
 
 
 @pytest.mark.slow
-def test_audio_lowers_palm_cop_error_for_every_content(tmp_path):
+def test_audio_lowers_palm_errors_for_every_content(tmp_path):
     # the quick reproduction's data and tuning: PSO on the water training trials only
     cfg = S.CONFIGS["quick"]
     water, _ = S.load_channels("water", cfg, data_home=str(tmp_path))
@@ -17,7 +17,13 @@ def test_audio_lowers_palm_cop_error_for_every_content(tmp_path):
     params, _ = S.tune_esn(train, cfg)
     out = S.audio_study(cfg, params, data_home=str(tmp_path))
     for material, row in out["per_material"].items():
+        print(material, {k: (round(v["cop_error_mm"], 3), round(v["force_error_n"], 3))
+                         for k, v in row.items()})
         tactile = row["tactile_only"]["cop_error_mm"]
         fused = row["audio_tactile_delta"]["cop_error_mm"]
         assert fused < tactile, (material, fused, tactile)
         assert row["audio_tactile_delta"]["weights_mean"] > 0.1  # the audio is used
+        # what the sound itself adds: the same model hearing white noise (the control)
+        # gets the CoP gain of the delta blend too, but not the force gain
+        control = row["delta_noise_control"]["force_error_n"]
+        assert row["audio_tactile_delta"]["force_error_n"] < control, material

@@ -46,6 +46,7 @@ def test_results_json_schema(smoke_results):
     assert {"tactile_only", "audio_tactile", "per_material"} <= set(results["audio"])
     assert set(results["audio"]["per_material"]) == set(S.MATERIALS)
     for row in results["audio"]["per_material"].values():
+        assert set(row["first_audio_steps"]) == {"repeat_last", "tactile_only", "audio"}
         for name in ("audio_tactile", "audio_tactile_delta", "audio_tactile_offline",
                      "delta_noise_control"):
             paired = row[name]["cop_vs_tactile"]

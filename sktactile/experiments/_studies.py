@@ -362,6 +362,8 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
     delta model fitted and evaluated with white noise of the recording's level in place of
     the sound (its audio ESN tuned on that noise): what the delta target and the blend give
     without anything to hear, so that the sound's own share of a gain shows.
+    ``first_audio_steps`` compares, over the steps one audio forecast covers, repeating the
+    last primer frame, the tactile rollout and the delta model's audio forecast.
     """
     from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
@@ -424,6 +426,18 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
                                     **kw).fit(fit_on.X, fit_on.y)
             t0 = time.perf_counter()
             pred = fusion.predict(predict_on.X)
+            if name == "audio_tactile_delta":
+                # the first steps alone: repeating the last frame, the tactile rollout, and
+                # the audio forecast (on the blended channels, the rest repeated)
+                n_a = fusion.n_audio_steps_
+                last = np.repeat(test.X.tactile[:, -1:], n_a, axis=1)
+                heard = last.copy()
+                heard[:, :, fusion.dims_] += fusion.audio_estimator_.predict(
+                    test.X.clips(0))[:, :, fusion.audio_columns_]
+                row["first_audio_steps"] = {
+                    k: palm_errors(test.y[:, :n_a], p)
+                    for k, p in (("repeat_last", last), ("tactile_only", p_tactile[:, :n_a]),
+                                 ("audio", heard))}
             row[name] = {**palm_errors(test.y, pred),
                          "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y),
                          "weights_mean": float(fusion.weights_.mean()),
