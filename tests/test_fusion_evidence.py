@@ -1,4 +1,9 @@
-"""Evidence of issue 6 on the simulated dataset: audio lowers the palm CoP error."""
+"""Evidence of issue 6 on the simulated dataset (quick reproduction data).
+
+The delta-target fusion lowers the palm CoP error against the tactile ESN for every
+content, and the sound itself lowers the force error beyond a control hearing noise.
+(The CoP gain is matched by that control: see ``docs/results.rst``.)
+"""
 
 import pytest
 
@@ -17,8 +22,6 @@ def test_audio_lowers_palm_errors_for_every_content(tmp_path):
     params, _ = S.tune_esn(train, cfg)
     out = S.audio_study(cfg, params, data_home=str(tmp_path))
     for material, row in out["per_material"].items():
-        print(material, {k: (round(v["cop_error_mm"], 3), round(v["force_error_n"], 3))
-                         for k, v in row.items()})
         tactile = row["tactile_only"]["cop_error_mm"]
         fused = row["audio_tactile_delta"]["cop_error_mm"]
         assert fused < tactile, (material, fused, tactile)
