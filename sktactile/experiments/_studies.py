@@ -426,6 +426,13 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
                                     **kw).fit(fit_on.X, fit_on.y)
             t0 = time.perf_counter()
             pred = fusion.predict(predict_on.X)
+            elapsed = time.perf_counter() - t0
+            row[name] = {**palm_errors(test.y, pred),
+                         "ms_per_window": 1e3 * elapsed / len(test.y),
+                         "weights_mean": float(fusion.weights_.mean()),
+                         **{f"{key}_vs_tactile": paired_difference(
+                             err, tactile_err[key], blocks, random_state=random_state)
+                            for key, err in palm_errors_per_window(test.y, pred).items()}}
             if name == "audio_tactile_delta":
                 # the first steps alone: repeating the last frame, the tactile rollout, and
                 # the audio forecast (on the blended channels, the rest repeated)
@@ -438,12 +445,6 @@ def audio_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=Non
                     k: palm_errors(test.y[:, :n_a], p)
                     for k, p in (("repeat_last", last), ("tactile_only", p_tactile[:, :n_a]),
                                  ("audio", heard))}
-            row[name] = {**palm_errors(test.y, pred),
-                         "ms_per_window": 1e3 * (time.perf_counter() - t0) / len(test.y),
-                         "weights_mean": float(fusion.weights_.mean()),
-                         **{f"{key}_vs_tactile": paired_difference(
-                             err, tactile_err[key], blocks, random_state=random_state)
-                            for key, err in palm_errors_per_window(test.y, pred).items()}}
         row["tactile_only"]["ms_per_window"] = 1e3 * t_tactile
         per_material[m] = row
         for k in sums:
