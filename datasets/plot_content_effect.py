@@ -33,7 +33,8 @@ def moments(ch):
     """Moments about the palm centre (N m) of the palm's and the fingers' pressures."""
     from sktactile.preprocessing import TekscanLayout
 
-    palm = TekscanLayout.allegro().positions_mm[TekscanLayout.allegro().section_index == 0]
+    layout = TekscanLayout.allegro()
+    palm = layout.positions_mm[layout.section_index == 0]
     x0 = (palm[:, 0].max() + palm[:, 0].min()) / 2  # the palm's centre in its section frame
     forces = ch[:, 2::3]
     return forces[:, 0] * (ch[:, 0] - x0) / 1000, _fingers(ch) @ FINGER_X_M
@@ -63,7 +64,7 @@ def main():
     ax[0].plot(t, runs["rigid"]["wrist_angle"], color="k")
     for m in MATERIALS:
         ch = runs[m]["ch"]
-        fingers = ch[:, 5::3].sum(1)
+        fingers = _fingers(ch).sum(1)
         ax[1].plot(t, ch[:, 0], label=m)
         ax[3].plot(t, ch[:, 2], label=m)
         ax[4].plot(t, fingers, label=m)
