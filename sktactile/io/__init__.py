@@ -1,10 +1,30 @@
-"""Readers and writers of tactile recordings (Tekscan ASCII exports)."""
+"""Readers and writers of tactile recordings: Tekscan ASCII exports, audio, whole trials."""
 
+from sktactile.io._audio import read_audio, write_audio
+from sktactile.io._recording import (
+    RecordingAlignmentWarning,
+    load_recording,
+    load_recordings,
+)
 from sktactile.io._tekscan import (
+    TekscanFrameWarning,
     layout_from_recording,
     read_tekscan,
+    tekscan_to_newtons,
     tekscan_to_taxels,
     write_tekscan,
 )
 
-__all__ = ["layout_from_recording", "read_tekscan", "tekscan_to_taxels", "write_tekscan"]
+__all__ = [
+    "RecordingAlignmentWarning",
+    "TekscanFrameWarning",
+    "layout_from_recording",
+    "load_recording",
+    "load_recordings",
+    "read_audio",
+    "read_tekscan",
+    "tekscan_to_newtons",
+    "tekscan_to_taxels",
+    "write_audio",
+    "write_tekscan",
+]
