@@ -496,11 +496,12 @@ def _values(path, rows_text, rows_line, cols):
         if (values is not None and values.shape == (len(rows_text), cols)
                 and not np.isinf(values).any()):
             return values
-    for row, j in zip(rows_text, rows_line, strict=True):  # the first bad value, by line
-        cells = row.split(",")
-        for v in cells:
+    out = np.empty((len(rows_text), cols))
+    for r, (row, j) in enumerate(zip(rows_text, rows_line, strict=True)):  # line by line
+        for c, v in enumerate(row.split(",")):
             v = v.strip()
             if v == "B":
+                out[r, c] = math.nan
                 continue
             try:
                 x = float(v)
@@ -508,7 +509,8 @@ def _values(path, rows_text, rows_line, cols):
                 raise _error(path, j + 1, f"{v!r} is neither a number nor 'B'.") from None
             if not math.isfinite(x):
                 raise _error(path, j + 1, "values must be finite numbers or 'B'.")
-    raise AssertionError("unreachable: the fast parse failed on valid rows")  # pragma: no cover
+            out[r, c] = x
+    return out
 
 
 def _frame_gaps(path, numbers, frame_line, timestamps, spf, parsed, n_lines):
