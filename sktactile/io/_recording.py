@@ -15,7 +15,7 @@ from sktactile.io._tekscan import (
     tekscan_to_newtons,
 )
 
-TACTILE_SUFFIXES = (".asf", ".csv", ".txt")
+TACTILE_SUFFIXES = (".asf", ".csv")
 AUDIO_SUFFIXES = (".wav", ".flac")
 _DRIFT_WARN_PPM = 1000.0  # 0.1 %: a tactile clock this far from its nominal rate is reported
 
@@ -374,7 +374,7 @@ def load_recordings(
 ):
     """Load a folder of trials: every Tekscan export, with the audio file of the same name.
 
-    Each export (``*.asf``, ``*.csv``, ``*.txt``, sorted by name) is loaded with
+    Each export (``*.asf``, ``*.csv``, sorted by name) is loaded with
     :func:`load_recording`, paired with the ``.wav`` or ``.flac`` file of the same stem
     when there is one (all trials or none). Without ``layout``, a mask ``mask.npy`` in
     the folder (section labels on the grid, ``-1``: none) and ``section_names.txt`` (one
