@@ -26,6 +26,22 @@ def _build_parser():
     rep.add_argument("--studies", nargs="+", default=None,
                      choices=["table3", "materials", "frequency", "audio", "slip"])
     rep.add_argument("--no-plot", action="store_true", help="do not save figures")
+    own = rep.add_argument_group(
+        "your recordings", "run the forecasting comparison (and the audio study where there is "
+        "audio) on a folder of Tekscan exports and audio files of the same names")
+    own.add_argument("--data", metavar="DIR", default=None,
+                     help="folder of recordings (mask.npy and section_names.txt optional)")
+    own.add_argument("--newtons-per-count", type=float, default=None,
+                     help="calibration of raw-count exports (N per count)")
+    own.add_argument("--audio-offset", default="files",
+                     help="seconds from the audio's start to the first tactile frame, or "
+                          "'files' (start times in the files; default)")
+    own.add_argument("--audio-rate", type=float, default=None,
+                     help="resample the audio to this rate (Hz)")
+    own.add_argument("--frame-gaps", choices=["raise", "interpolate", "keep"], default="raise",
+                     help="what to do with dropped frames")
+    own.add_argument("--n-primer", type=int, default=None, help="primer length (frames)")
+    own.add_argument("--horizon", type=int, default=None, help="forecast length (frames)")
     return parser
 
 
@@ -40,8 +56,22 @@ def main(argv=None):
         from sktactile.experiments import reproduce
 
         mode = "smoke" if args.smoke else "quick" if args.quick else "full"
-        reproduce(args.output, mode=mode, random_state=args.random_state,
-                  studies=args.studies, plot=not args.no_plot)
+        options = None
+        if args.data is not None:
+            offset = args.audio_offset if args.audio_offset == "files" else float(
+                args.audio_offset)
+            options = {"newtons_per_count": args.newtons_per_count, "audio_offset": offset,
+                       "audio_rate": args.audio_rate, "frame_gaps": args.frame_gaps,
+                       "n_primer": args.n_primer, "horizon": args.horizon}
+        try:
+            reproduce(args.output, mode=mode, random_state=args.random_state,
+                      studies=args.studies, plot=not args.no_plot, data=args.data,
+                      data_options=options)
+        except ValueError as exc:
+            if args.data is None:
+                raise
+            print(f"sktactile reproduce --data: {exc}", file=sys.stderr)
+            return 2
     return 0
 
 

@@ -49,8 +49,11 @@ def _to_jsonable(obj):
 
 
 def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbose=True,
-              data_home=None, plot=True, studies=None):
+              data_home=None, plot=True, studies=None, data=None, data_options=None):
     """Run the paper's studies on simulated data and write ``output/results.json``.
+
+    With ``data``, the studies run on your recordings instead (see
+    :func:`sktactile.experiments._recordings.reproduce_recordings`).
 
     Parameters
     ----------
@@ -70,12 +73,29 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
         Save PNG figures (needs matplotlib).
     studies : list of str, default=None
         Subset of ``["table3", "materials", "frequency", "audio", "slip"]``; all by default.
+    data : str, default=None
+        A folder of recordings (:func:`sktactile.io.load_recordings`): run the forecasting
+        comparison and, where the trials have audio, the audio study on them, per section
+        of their layout (``studies`` does not apply).
+    data_options : dict, default=None
+        With ``data``: ``n_primer``, ``horizon`` and the options of
+        :func:`~sktactile.io.load_recordings` (``newtons_per_count``, ``audio_offset``,
+        ``audio_rate``, ``frame_gaps``, ...).
 
     Returns
     -------
     results : dict
         What is written to ``results.json``.
     """
+    if data is not None:
+        if studies is not None:
+            raise ValueError("studies selects the simulated studies; on recordings (data=...) "
+                             "the forecasting comparison runs, and the audio study where the "
+                             "trials have audio.")
+        from sktactile.experiments._recordings import reproduce_recordings
+
+        return reproduce_recordings(data, output, mode=mode, random_state=random_state,
+                                    verbose=verbose, plot=plot, **(data_options or {}))
     if mode not in S.CONFIGS:
         raise ValueError(f"mode must be one of {sorted(S.CONFIGS)}; got {mode!r}.")
     all_studies = ("table3", "materials", "frequency", "audio", "slip")

@@ -1,0 +1,321 @@
+"""The studies on the user's own recordings (``python -m sktactile reproduce --data DIR``).
+
+The forecasting comparison (the tactile ESN, tuned by PSO when the run size tunes, against
+the baselines) and, where the recordings have audio, the audio-tactile fusion study run on
+a folder of trials loaded by :func:`sktactile.io.load_recordings`. Errors are reported per
+section of the recordings' layout (not only the palm, which a custom layout may not have),
+overall and by forecast step. The building blocks are those of the simulated studies
+(``sktactile.experiments._studies``); only the data loading and the per-section reporting
+are new here.
+"""
+
+import os
+import time
+
+import numpy as np
+
+from sktactile.experiments import _studies as S
+from sktactile.metrics import cop_error, force_error
+
+
+def _section_errors(y_true, y_pred, layout):
+    """Per-section mean/std CoP (mm) and force (N) errors and their curves by step."""
+    cop = cop_error(y_true, y_pred, layout=layout, reduce="none")  # (n, H, n_sections)
+    force = force_error(y_true, y_pred, layout=layout, reduce="none")
+    out = {}
+    for k, name in enumerate(layout.section_names):
+        out[name] = {
+            "cop_error_mm": float(cop[..., k].mean()), "cop_error_std": float(cop[..., k].std()),
+            "force_error_n": float(force[..., k].mean()),
+            "force_error_std": float(force[..., k].std()),
+            "cop_by_step_mm": cop[..., k].mean(axis=0).tolist(),
+            "force_by_step_n": force[..., k].mean(axis=0).tolist(),
+        }
+    return out
+
+
+def _summary(per_section):
+    return {key: float(np.mean([v[key] for v in per_section.values()]))
+            for key in ("cop_error_mm", "force_error_n")}
+
+
+def tune_esn_sections(train, cfg, *, horizon, random_state=0, verbose=False):
+    """:func:`~sktactile.experiments._studies.tune_esn` scored on every section.
+
+    The simulated study scores the palm; a custom layout names its own sections, so the
+    search scores the CoP error over all of them (the same space and folds otherwise).
+    """
+    if cfg["tune"] is None:
+        return dict(S.DEFAULT_ESN_PARAMS), None
+    from sktactile.metrics import get_scorer
+    from sktactile.model_selection import PSOSearchCV, tactile_esn_space
+
+    space = {**tactile_esn_space(), "alpha": (1e-2, 1e4, "log")}
+    space.pop("connectivity")
+    search = PSOSearchCV(
+        S.make_esn({"horizon": horizon}, random_state), space,
+        n_particles=cfg["tune"]["n_particles"], n_iter=cfg["tune"]["n_iter"],
+        scoring=get_scorer("neg_cop_error"), cv=S._trial_cv(train.groups), refit=False,
+        random_state=random_state, error_score=np.nan,
+    )
+    search.fit(train.X, train.y, groups=train.groups)
+    best = {k: float(v) for k, v in search.best_params_.items()}
+    S.log(verbose, f"  PSO best CoP error {-search.best_score_:.2f} mm with {best}")
+    history = [float(v) for v in np.maximum.accumulate(
+        np.nan_to_num(search.cv_results_["mean_test_score"], nan=-np.inf))]
+    return best, history
+
+
+def _baselines(cfg, horizon, random_state):
+    # the public names (sktactile.experiments keeps them wherever the baselines live)
+    from sktactile.experiments import LinearExtrapolationForecaster, MLPForecaster
+
+    models = {"linear_10ms": LinearExtrapolationForecaster(1, horizon=horizon),
+              "mlp_30": MLPForecaster((30,), horizon=horizon, max_iter=cfg["mlp_max_iter"],
+                                      random_state=random_state)}
+    try:
+        import torch  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        from sktactile.experiments import LSTMForecaster
+
+        models["lstm_30"] = LSTMForecaster(30, horizon=horizon, n_epochs=cfg["lstm_epochs"],
+                                           random_state=random_state)
+    return models
+
+
+def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_state=0,
+                     verbose=False):
+    """Forecasting comparison and, with audio, the fusion study on loaded recordings.
+
+    Parameters
+    ----------
+    data : Bunch
+        From :func:`sktactile.io.load_recordings` (newtons per sensel), 2 trials or more:
+        the first half of the trials trains, the rest tests (the paper's split by trial).
+    mode : {"quick", "full", "smoke"}, default="quick"
+        Run size (window stride, tuning budget, baseline iterations).
+    n_primer, horizon : int, default=None
+        Primer and forecast lengths in frames (``None``: the paper's 150 and 300).
+    random_state : int, default=0
+    verbose : bool, default=False
+
+    Returns
+    -------
+    results : dict
+        ``forecasting``: per model, the test errors of every section (mean, std, by
+        step) and their mean over sections; ``audio`` (with audio): the tactile ESN and the
+        fused model (``audio_target="delta"``), per section, with the fused model's CoP
+        error on the first section paired against the tactile forecast (95 % interval from
+        a bootstrap over test trials).
+    """
+    from sktactile.preprocessing import TekscanSectioner, make_windows
+
+    cfg = S.CONFIGS[mode]
+    n_primer = S.N_PRIMER if n_primer is None else int(n_primer)
+    horizon = S.HORIZON if horizon is None else int(horizon)
+    layout = data.layout
+    names = [f["tactile"] for f in data.filenames]
+    if len(names) < 2:
+        raise ValueError(f"{names[0]}: one trial only; the studies train on half of the trials "
+                         "and test on the others (at least 2 trials).")
+    sectioner = TekscanSectioner(layout, newtons_per_count=data.newtons_per_count)
+    channels = [sectioner.fit_transform(t) for t in data.tactile]
+    for name, ch in zip(names, channels, strict=True):
+        if ch.shape[0] < n_primer + horizon:
+            raise ValueError(
+                f"{name}: {ch.shape[0]} frames, shorter than one window of n_primer + horizon "
+                f"= {n_primer} + {horizon} frames; record longer trials or lower them "
+                "(--n-primer, --horizon)."
+            )
+    n_train = S.n_train_trials(len(channels))
+    rate = data.tactile_rate
+    kw = {"n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"],
+          "tactile_rate": rate}
+    train = make_windows(channels[:n_train], **kw)
+    test = make_windows(channels[n_train:], **kw)
+    S.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
+          f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
+    esn_params, history = tune_esn_sections(train, cfg, horizon=horizon,
+                                            random_state=random_state, verbose=verbose)
+    results = {"esn_params": esn_params,
+               "esn_params_source": "PSOSearchCV" if history else "untuned defaults",
+               "tuning_history": history, "n_train_windows": int(len(train.X)),
+               "n_test_windows": int(len(test.X)), "forecasting": {}}
+    last = np.repeat(test.X[:, -1:], horizon, axis=1)
+    models = {"esn_30": S.make_esn({**esn_params, "horizon": horizon}, random_state),
+              **_baselines(cfg, horizon, random_state)}
+    rows = {"repeat_last": _section_errors(test.y, last, layout)}
+    for name, model in models.items():
+        t0 = time.perf_counter()
+        pred = model.fit(train.X, train.y).predict(test.X)
+        rows[name] = _section_errors(test.y, pred, layout)
+        rows[name]["fit_predict_s"] = round(time.perf_counter() - t0, 2)
+    for name, per in rows.items():
+        sections = {k: v for k, v in per.items() if isinstance(v, dict)}
+        results["forecasting"][name] = {**_summary(sections), "sections": sections,
+                                        **{k: v for k, v in per.items()
+                                           if not isinstance(v, dict)}}
+        r = results["forecasting"][name]
+        S.log(verbose, f"  {name:<12} CoP {r['cop_error_mm']:6.2f} mm, force "
+              f"{r['force_error_n']:6.2f} N (mean over sections)")
+    if data.audio is not None:
+        results["audio"] = _audio_study(data, channels, n_train, cfg, esn_params, n_primer,
+                                        horizon, random_state, verbose)
+    return results
+
+
+def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, random_state,
+                 verbose):
+    from sklearn.model_selection import KFold
+    from sklearn.pipeline import make_pipeline
+
+    from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
+    from sktactile.preprocessing import MelSpectrogram
+
+    S.log(verbose, "  audio: the tactile ESN against the audio-tactile fusion (delta target)")
+    audio = list(data.audio)
+    kw = {"audio_rate": data.audio_rate, "tactile_rate": data.tactile_rate,
+          "n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"]}
+    train = make_audio_tactile_windows(channels[:n_train], audio[:n_train], **kw)
+    test = make_audio_tactile_windows(channels[n_train:], audio[n_train:], **kw)
+    mel = MelSpectrogram(sample_rate=data.audio_rate, window_length=0.1, overlap=0.5, n_mels=32)
+    audio_model = make_pipeline(mel, S.tune_audio(train, mel, cfg, audio_target="delta",
+                                                  random_state=random_state, verbose=verbose))
+    tactile = S.make_esn({**esn_params, "horizon": horizon}, random_state)
+    p_tactile = tactile.fit(train.X.tactile, train.y).predict(test.X.tactile)
+    rollout = S.make_esn({**esn_params, "horizon": horizon}, random_state)
+    if "strategy" in rollout.get_params():  # the blend is fed back into a recursive rollout
+        rollout.set_params(strategy="recursive")
+    fusion = WeightedFusion(rollout, audio_model, cv=KFold(max(2, n_train)), audio_target="delta",
+                            random_state=random_state).fit(train.X, train.y)
+    pred = fusion.predict(test.X)
+    layout = data.layout
+    out = {}
+    for name, p in (("tactile_only", p_tactile), ("audio_tactile_delta", pred)):
+        sections = _section_errors(test.y, p, layout)
+        out[name] = {**_summary(sections), "sections": sections}
+    first = layout.section_names[0]
+    err = {name: cop_error(test.y, p, sections=first, layout=layout,
+                           reduce="none")[..., 0].mean(axis=1)
+           for name, p in (("tactile", p_tactile), ("fused", pred))}
+    out["audio_tactile_delta"]["cop_vs_tactile"] = S.paired_difference(
+        err["fused"], err["tactile"], test.trial, random_state=random_state)
+    out["audio_tactile_delta"]["paired_section"] = first
+    out["audio_tactile_delta"]["weights_mean"] = float(fusion.weights_.mean())
+    S.log(verbose, f"  tactile CoP {out['tactile_only']['cop_error_mm']:6.2f} mm, fused "
+          f"{out['audio_tactile_delta']['cop_error_mm']:6.2f} mm (mean over sections)")
+    return out
+
+
+def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", random_state=0,
+                         verbose=True, plot=True, n_primer=None, horizon=None, **load_kw):
+    """Run the studies on the recordings in ``data_dir``; write ``results.json`` and figures.
+
+    Parameters
+    ----------
+    data_dir : str
+        Folder of trials for :func:`sktactile.io.load_recordings` (exports, audio files of
+        the same names, optionally ``mask.npy`` and ``section_names.txt``).
+    output : str, default="sktactile-results"
+        Folder for ``results.json`` and the figures (``error_by_horizon.png``,
+        ``section_errors.png``).
+    mode : {"quick", "full", "smoke"}, default="quick"
+    random_state : int, default=0
+    verbose : bool, default=True
+    plot : bool, default=True
+    n_primer, horizon : int, default=None
+        Window lengths in frames (the paper's 150 and 300 by default).
+    **load_kw
+        Passed to :func:`~sktactile.io.load_recordings` (``newtons_per_count``,
+        ``audio_offset``, ``audio_rate``, ``frame_gaps``, ...).
+
+    Returns
+    -------
+    results : dict
+        What is written to ``results.json``: ``config``, ``versions``, ``data`` (the trials,
+        their files, units and alignment), ``forecasting`` and, with audio, ``audio``.
+    """
+    from sktactile.experiments._reproduce import _to_jsonable, _versions
+    from sktactile.experiments._reproduce import _write_json as write_json
+    from sktactile.io import load_recordings
+
+    if mode not in S.CONFIGS:
+        raise ValueError(f"mode must be one of {sorted(S.CONFIGS)}; got {mode!r}.")
+    S.start_clock()
+    t0 = time.perf_counter()
+    S.log(verbose, f"reproduce ({mode}) on the recordings in {data_dir}")
+    data = load_recordings(data_dir, **load_kw)
+    os.makedirs(output, exist_ok=True)
+    results = {
+        "config": {"mode": mode, "random_state": random_state, "source": "recordings",
+                   "data_dir": os.fspath(data_dir),
+                   "n_primer": S.N_PRIMER if n_primer is None else int(n_primer),
+                   "horizon": S.HORIZON if horizon is None else int(horizon),
+                   "errors": "per section of the recordings' layout: CoP (mm, Euclidean) and "
+                             "force (N, absolute), mean and std over test windows and steps"},
+        "versions": _versions(),
+        "data": {"trials": data.trial_names, "lengths": data.lengths.tolist(),
+                 "tactile_rate_hz": data.tactile_rate, "audio_rate_hz": data.audio_rate,
+                 "sections": list(data.layout.section_names),
+                 "n_taxels": int(data.layout.n_taxels), "files": data.filenames,
+                 "units": [m["units"] for m in data.metadata],
+                 "alignment": [m["alignment"] for m in data.metadata]},
+    }
+    results.update(recordings_study(data, mode=mode, n_primer=n_primer, horizon=horizon,
+                                    random_state=random_state, verbose=verbose))
+    results["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    results = _to_jsonable(results)
+    path = os.path.join(output, "results.json")
+    write_json(path, results)
+    S.log(verbose, f"wrote {path}")
+    if plot:
+        for fig_path in _figures(results, output, data.tactile_rate):
+            S.log(verbose, f"wrote {fig_path}")
+    return results
+
+
+def _figures(results, output, rate):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no figures (pip install 'sktactile[plot]').")
+        return []
+    rows = results["forecasting"]
+    sections = results["data"]["sections"]
+    shown = sections[:6]
+    fig, axes = plt.subplots(2, len(shown), figsize=(3.2 * len(shown) + 1, 5), sharex=True,
+                             squeeze=False)
+    for j, sec in enumerate(shown):
+        for i, (key, unit) in enumerate((("cop_by_step_mm", "mm"), ("force_by_step_n", "N"))):
+            ax = axes[i, j]
+            for name, row in rows.items():
+                curve = np.asarray(row["sections"][sec][key], dtype=float)
+                ax.plot(np.arange(1, curve.size + 1) / rate, curve, label=name)
+            ax.set(title=sec if i == 0 else None, xlabel="lead time (s)" if i == 1 else None,
+                   ylabel=f"{'CoP' if i == 0 else 'force'} error ({unit})" if j == 0 else None)
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    paths = [os.path.join(output, "error_by_horizon.png")]
+    fig.savefig(paths[-1], dpi=90)
+    plt.close(fig)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.5))
+    names = list(rows)
+    width = 0.8 / len(names)
+    for i, (key, unit) in enumerate((("cop_error_mm", "mm"), ("force_error_n", "N"))):
+        for k, name in enumerate(names):
+            vals = [rows[name]["sections"][s][key] for s in sections]
+            axes[i].bar(np.arange(len(sections)) + width * (k - (len(names) - 1) / 2), vals,
+                        width=width, label=name)
+        axes[i].set_xticks(range(len(sections)), sections, rotation=30, ha="right")
+        axes[i].set_ylabel(f"{'CoP' if i == 0 else 'force'} error ({unit})")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    paths.append(os.path.join(output, "section_errors.png"))
+    fig.savefig(paths[-1], dpi=90)
+    plt.close(fig)
+    return paths
