@@ -67,7 +67,13 @@ def _check_pair(y_true, y_pred, sections, layout):
         for s in sections:
             if isinstance(s, str):
                 if s not in names:
-                    raise ValueError(f"Unknown section {s!r}; the sections are {list(names)}.")
+                    hint = "" if layout is not None else (
+                        " These are the default names (the Allegro layout's for 13 sections, "
+                        "'section0', ... otherwise): to use your sections' names, pass the "
+                        "layout that made the channels, e.g. layout=data.layout or "
+                        "layout=sectioner.layout_.")
+                    raise ValueError(
+                        f"Unknown section {s!r}; the sections are {list(names)}.{hint}")
                 idx.append(names.index(s))
             elif isinstance(s, numbers.Integral) and 0 <= s < n_sections:
                 idx.append(int(s))

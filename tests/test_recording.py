@@ -196,3 +196,16 @@ def test_import_stays_light():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_metrics_on_a_custom_layout_say_to_pass_it(tmp_path):
+    from sktactile.metrics import cop_error
+
+    _trial(tmp_path, "t", audio=False)
+    data = load_recording(tmp_path / "t.asf")
+    channels = TekscanSectioner(data.layout, newtons_per_count=1.0).fit_transform(data.tactile)
+    y, p = channels[:, 1:], channels[:, :-1]
+    with pytest.raises(ValueError, match=r"Unknown section 'sensor'; the sections are "
+                                         r"\['section0'\]\. .*pass the layout .*layout="):
+        cop_error(y, p, sections="sensor")
+    assert cop_error(y, p, sections="sensor", layout=data.layout) == cop_error(y, p)
