@@ -636,7 +636,13 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
         called in ``fit`` with the number of taxels of ``X`` and must return a layout of that
         size (e.g. :meth:`TekscanLayout.strip` for a single strip of taxels).
     newtons_per_count : float, default=0.007
-        Force of one count (N).
+        Force (N) of one unit of ``X`` on one taxel: 0.007 for the paper's raw counts
+        (0-255); your sensor's calibration for other raw counts; ``1.0`` when ``X`` already
+        holds newtons per taxel, as :func:`sktactile.io.load_recording` returns and
+        ``tekscan_to_taxels(rec, layout, units="newtons")`` gives for pressure exports
+        (kPa, psi, ... times the sensel area). Pressure values are not counts:
+        :func:`sktactile.io.tekscan_to_taxels` refuses a pressure export unless told its
+        ``units``, so that it never meets this raw-count default silently.
     noise_threshold : float, default=0
         Counts below this value are treated as zero (Tekscan's noise threshold).
     empty : {"center", "nan", "hold"}, default="center"
