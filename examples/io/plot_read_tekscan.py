@@ -107,6 +107,8 @@ plot_forecast(sec.X[test][0], sec.y[test][0], forecast[0], channel="palm_cop_x",
 # and a layout built from a mask on the recorded grid is all the library needs to know
 # about your hand: from the taxel vectors on, recordings and simulated data go through
 # the same pipeline. Check two things on real exports: ``rec.units`` should be ``RAW``
-# for the default 0.007 N per count (otherwise set the sectioner's
-# ``newtons_per_count``), and ``np.diff(rec.time)`` should be constant, since the ESN
-# counts frames, not seconds (:ref:`tekscan_recordings`).
+# for the default 0.007 N per count (a pressure export, e.g. kPa, is converted to newtons
+# with ``tekscan_to_taxels(rec, layout, units="newtons")`` and sectioned with
+# ``newtons_per_count=1.0``; without ``units=`` it is refused), and ``rec.frame_gaps``
+# should be empty, since the ESN counts frames, not seconds (:ref:`tekscan_recordings`;
+# the next example, "Your own recordings", loads exports with their audio files).

@@ -25,8 +25,6 @@ class RecordingAlignmentWarning(UserWarning):
 
 
 _DESCR = """\
-.. _user_recordings:
-
 Your recordings
 ---------------
 
