@@ -41,7 +41,8 @@ def make_model(audio_rate, n_tactile=100, n_audio=100):
         # untuned settings that stay bounded on the quick set (skip connections and a small
         # alpha diverge there: see the closing note of issue 6); PSO would tune these
         ESNRegressor(n_reservoir=n_tactile, horizon=HORIZON, leak_rate=0.3, input_scaling=0.3,
-                     alpha=1e-2, skip_connections=False, n_warmup=50, random_state=0),
+                     alpha=1e-2, skip_connections=False, n_warmup=50, strategy="recursive",
+                     target="absolute", random_state=0),
         Pipeline(
             [
                 ("mel", MelSpectrogram(sample_rate=audio_rate, window_length=0.1, overlap=0.5)),

@@ -12,8 +12,10 @@ import importlib
 __version__ = "0.1.0.dev0"
 
 _submodules = [
+    "baselines",
     "datasets",
     "esn",
+    "exceptions",
     "experiments",
     "fusion",
     "io",

@@ -314,7 +314,9 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
     tactile_estimator : estimator, default=None
         Open-loop tactile forecaster with a ``horizon``; an :class:`ESNRegressor` (the
         blended rollout runs on its fitted reservoir). None:
-        ``ESNRegressor(n_reservoir=100, horizon=300, random_state=random_state)``.
+        ``ESNRegressor(n_reservoir=100, horizon=300, strategy="recursive",
+        random_state=random_state)``. Checked before anything is fitted: it must be an
+        ``ESNRegressor`` with a ``horizon`` and ``strategy="recursive"``.
 
     audio_estimator : estimator, default=None
         Maps the audio clips ``X.clips(k)`` ``(n_windows, n_clip)`` to a tactile forecast
@@ -438,7 +440,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
     >>> w = make_audio_tactile_windows(trials, audio, audio_rate=2000, n_primer=100,
     ...                                horizon=50, stride=20)
     >>> fusion = WeightedFusion(
-    ...     ESNRegressor(n_reservoir=40, horizon=50, random_state=0),
+    ...     ESNRegressor(n_reservoir=40, horizon=50, strategy="recursive", random_state=0),
     ...     make_pipeline(MelSpectrogram(sample_rate=2000, n_mels=8),
     ...                   AudioESNForecaster(n_reservoir=20, horizon=5, random_state=0)),
     ...     dims=[0, 1])
@@ -545,7 +547,19 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         tactile = self.tactile_estimator
         if tactile is None:
             tactile = ESNRegressor(
-                n_reservoir=100, horizon=300, random_state=rng.randint(np.iinfo(np.int32).max)
+                n_reservoir=100, horizon=300, strategy="recursive",
+                random_state=rng.randint(np.iinfo(np.int32).max),
+            )
+        elif not (
+            isinstance(tactile, ESNRegressor)
+            and tactile.horizon is not None
+            and tactile.strategy == "recursive"
+            and tactile.known_future is None
+        ):
+            raise ValueError(
+                "tactile_estimator must be an ESNRegressor forecaster with a horizon and "
+                "strategy='recursive' (the blend is fed back into its rollout) and no "
+                f"known_future; got {tactile!r}."
             )
         audio = self.audio_estimator
         if audio is None:
@@ -629,13 +643,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         steps = self._check_steps()
         tactile_est, audio_est = self._sub_estimators(X)
         tactile_est.fit(tactile, y)
-        H = getattr(tactile_est, "horizon", None)
-        if H is None or not hasattr(tactile_est, "readout_"):
-            raise ValueError(
-                "tactile_estimator must be an ESNRegressor forecaster with a horizon (the "
-                "blend is fed back into its reservoir); got "
-                f"{type(tactile_est).__name__} with horizon={H!r}."
-            )
+        H = tactile_est.horizon
         if steps.max() >= H:
             raise ValueError(
                 f"audio_steps={self.audio_steps!r} lie beyond the tactile horizon={H}."
@@ -719,7 +727,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
             preds = []
             for c, (x, u) in zip(chunks, states, strict=True):
                 yh = readout[0] + x @ readout[1 : 1 + N]
-                if est.skip_connections:
+                if readout.shape[0] > 1 + N:  # skip connections (or the delta identity)
                     yh = yh + u @ readout[1 + N :]
                 gap = A_s[c, h] - yh[:, dims]
                 num[h] += np.sum((Y_s[c, h] - yh[:, dims]) * gap, axis=0)
@@ -779,7 +787,7 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         targets, weights = self._blend_plan(X, n, H)
         U = np.ascontiguousarray((tactile - est.center_) / est.scale_)
         W, W_in, b, leak = est.W_, est.W_in_, est.bias_, est.leak_rates_
-        F, f = R.closed_loop_matrix(W, W_in, b, est.readout_, est.skip_connections)
+        F, f = R.closed_loop_matrix(W, W_in, b, est._readout_2d())
         out = np.empty((n, H, U.shape[2]))
         kernels = R.blend_kernels()
         if kernels is not None and n <= R._NUMBA_MAX_BATCH:
@@ -921,9 +929,7 @@ class FusionStream:
         self._fusion = fusion
         self._W, self._W_in, self._b = est.W_, est.W_in_, est.bias_
         self._leak = est.leak_rates_
-        self._F, self._f = R.closed_loop_matrix(
-            est.W_, est.W_in_, est.bias_, est._readout_2d(), est.skip_connections
-        )
+        self._F, self._f = R.closed_loop_matrix(est.W_, est.W_in_, est.bias_, est._readout_2d())
         self._center, self._scale = est.center_, est.scale_
         self._n_features = est.n_features_in_
         self.horizon = est.horizon

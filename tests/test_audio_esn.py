@@ -54,9 +54,9 @@ def test_shapes_follow_y(rng):
 
 def test_channels_select_and_score_slice(rng):
     X, y = heard_future(rng)
-    full = AudioESNForecaster(n_reservoir=30, random_state=0).fit(X, y)
-    sub = AudioESNForecaster(n_reservoir=30, channels=[1], random_state=0).fit(X, y)
-    # the readout of each output column is an independent ridge problem: same numbers
+    full = AudioESNForecaster(n_reservoir=30, alpha=1e-6, random_state=0).fit(X, y)
+    sub = AudioESNForecaster(n_reservoir=30, alpha=1e-6, channels=[1], random_state=0).fit(X, y)
+    # with one alpha the readout of each output column is an independent ridge problem
     np.testing.assert_allclose(sub.predict(X)[..., 0], full.predict(X)[..., 1], atol=1e-8)
     # score takes y as fit does and slices a longer 3-D y to (horizon, channels)
     longer = np.concatenate([y, y], axis=1)

@@ -52,6 +52,7 @@ def test_fitted_weights_follow_parameters(windows, seed):
         leak_rate=0.5,
         time_constants=[1.0, 0.5, 0.25, 0.1],
         horizon=5,
+        strategy="recursive",
         random_state=seed,
     ).fit(X, y)
     assert_allclose(np.max(np.abs(np.linalg.eigvals(esn.W_))), 0.7, rtol=1e-10)
@@ -109,12 +110,13 @@ def test_ridge_solve_falls_back_on_singular_system(rng):
 
 def test_numba_and_numpy_kernels_agree(windows, seed):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy="recursive", target="absolute",
+                       random_state=seed).fit(X, y)
     U = (X - esn.center_) / esn.scale_
     W, W_in, b, leak = esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_
     x = R.run_states_numpy(U, W, W_in, b, leak, last_only=True)
     assert_array_equal(x, R.run_states_numpy(U, W, W_in, b, leak)[:, -1])
-    F, f = R.closed_loop_matrix(W, W_in, b, esn.readout_, True)
+    F, f = R.closed_loop_matrix(W, W_in, b, esn.readout_)
     ref = R.rollout_numpy(x, U[:, -1], F, f, leak, 40)
     out = np.empty_like(ref)
     R.numba_kernels()["forecast_batch"](np.ascontiguousarray(U), W, W_in, b, leak, F, f, out)
@@ -128,14 +130,16 @@ def test_numba_and_numpy_kernels_agree(windows, seed):
 
 
 # ------------------------------------------------------------------ behaviour
-def test_forecast_shapes_2d_and_3d(windows, seed):
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_forecast_shapes_2d_and_3d(windows, seed, strategy):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=25, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=25, strategy=strategy, random_state=seed).fit(X, y[:, :25])
     assert esn.predict(X).shape == (X.shape[0], 25, X.shape[2])
     assert esn.predict(X[0]).shape == (25, X.shape[2])
     assert_allclose(esn.predict(X[0]), esn.predict(X[:1])[0])
     # fit on one 2-D sequence learns one-step-ahead on it
-    esn2 = ESNRegressor(30, horizon=10, random_state=seed).fit(X[0])
+    esn2 = ESNRegressor(30, horizon=10, strategy=strategy, alpha=1.0,
+                        random_state=seed).fit(X[0])
     assert esn2.predict(X[0]).shape == (10, X.shape[2])
 
 
@@ -161,7 +165,8 @@ def test_regression_uses_memory(rng, seed):
     assert no_reservoir.fit(u[:3000], y[:3000]).score(u[3000:], y[3000:]) < 0.3
 
 
-def test_forecast_beats_repeat_last_on_held_out_trials(seed):
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_forecast_beats_repeat_last_on_held_out_trials(seed, strategy):
     trials = make_quasi_periodic(6, 900, n_channels=4, rate=50, period=1.0, random_state=seed)
     X_tr, y_tr, _ = _windows(trials[:4], 75, 100, 10)
     X_te, y_te, _ = _windows(trials[4:], 75, 100, 10)
@@ -172,6 +177,7 @@ def test_forecast_beats_repeat_last_on_held_out_trials(seed):
         n_warmup=20,
         alpha=1e-3,
         horizon=100,
+        strategy=strategy,
         random_state=seed,
     ).fit(X_tr, y_tr)
     err = np.sqrt(np.mean((esn.predict(X_te) - y_te) ** 2))
@@ -190,6 +196,8 @@ def test_mackey_glass_generation_is_accurate(seed):
         alpha=1e-8,
         n_warmup=100,
         horizon=50,
+        strategy="recursive",
+        target="absolute",
         random_state=seed,
     )
     pred = esn.fit(x[:3000]).predict(x[:3000])
@@ -230,14 +238,15 @@ def test_round_trip_predicts_identically(windows, seed, dump, tmp_path):
     )
 
 
-def test_stream_gives_what_predict_gives(windows, seed):
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_stream_gives_what_predict_gives(windows, seed, strategy):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed).fit(X, y)
     stream = esn.stream()
     for frame in X[0]:
         forecast = stream.update(frame)
     assert stream.n_seen == X.shape[1]
-    assert_array_equal(forecast, esn.predict(X[:1])[0])
+    assert_allclose(forecast, esn.predict(X[:1])[0], rtol=1e-12, atol=1e-12)
     # large batches take the BLAS path: equal to rounding
     big = np.repeat(X, 40 // X.shape[0] + 2, axis=0)
     assert_allclose(esn.predict(big)[0], forecast, rtol=1e-9, atol=1e-9)
@@ -245,17 +254,18 @@ def test_stream_gives_what_predict_gives(windows, seed):
     stream.reset()
     for frame in X[1]:
         forecast = stream.update(frame)
-    assert_array_equal(forecast, esn.predict(X[1:2])[0])
+    assert_allclose(forecast, esn.predict(X[1:2])[0], rtol=1e-12, atol=1e-12)
 
 
-def test_stream_other_horizon_and_regression(windows, seed, rng):
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_stream_other_horizon_and_regression(windows, seed, rng, strategy):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed).fit(X, y)
     s = esn.stream(horizon=5)
     for frame in X[0]:
         f5 = s.update(frame)
     assert f5.shape == (5, X.shape[2])
-    assert_array_equal(f5, esn.predict(X[:1])[0, :5])
+    assert_allclose(f5, esn.predict(X[:1])[0, :5], rtol=1e-12, atol=1e-12)
     U = rng.normal(size=(80, 2))
     reg = ESNRegressor(20, random_state=seed).fit(U, U[:, 0])
     s = reg.stream()
@@ -343,7 +353,7 @@ def test_channel_count_and_futures_must_match(windows, seed):
 def test_warmup_longer_than_data(windows):
     X, y, _ = windows
     with pytest.raises(ValueError, match="n_warmup=500 must be smaller .* 99"):
-        ESNRegressor(10, n_warmup=500, horizon=5).fit(X, y)
+        ESNRegressor(10, n_warmup=500, horizon=5, strategy="recursive").fit(X, y)
 
 
 @pytest.mark.parametrize(
@@ -378,7 +388,7 @@ def test_blas_threads_limited_in_hot_loop(monkeypatch, windows, seed):
         return real_tanh(*args, **kwargs)
 
     X, y, _ = windows
-    esn = ESNRegressor(10, horizon=3, random_state=seed).fit(X, y)
+    esn = ESNRegressor(10, horizon=3, strategy="recursive", random_state=seed).fit(X, y)
     monkeypatch.setattr(R.np, "tanh", spy_tanh)
     esn.predict(np.repeat(X, 10, axis=0))  # large batch: numpy path
     assert seen and all(n == 1 for threads in seen for n in threads)

@@ -41,7 +41,8 @@ def synthetic(n_trials, n_steps, rng):
 
 def make_fusion(**params):
     return WeightedFusion(
-        ESNRegressor(n_reservoir=40, horizon=40, alpha=1e-4, random_state=0),
+        ESNRegressor(n_reservoir=40, horizon=40, strategy="recursive",
+                     random_state=0),
         Pipeline(
             [
                 ("mel", MelSpectrogram(sample_rate=RATE, n_mels=8)),
@@ -66,6 +67,11 @@ def data():
 def fitted(data):
     _, _, train, _ = data
     return make_fusion().fit(train.X, train.y)
+
+
+def fitted_data(data):
+    _, _, train, _ = data
+    return train.X, train.y
 
 
 def naive_fused(fusion, X):
@@ -143,8 +149,9 @@ def test_make_windows_aligns_audio_with_primer_end():
 # ----------------------------------------------------------------------------- blend kernels
 def test_blend_kernels_agree_and_zero_weight_is_plain_rollout(rng):
     N, C, H, n = 12, 3, 15, 4
-    esn = ESNRegressor(n_reservoir=N, horizon=H, random_state=0).fit(rng.randn(n, 30, C))
-    F, f = R.closed_loop_matrix(esn.W_, esn.W_in_, esn.bias_, esn.readout_, True)
+    esn = ESNRegressor(n_reservoir=N, horizon=H, strategy="recursive",
+                       random_state=0).fit(rng.randn(n, 30, C))
+    F, f = R.closed_loop_matrix(esn.W_, esn.W_in_, esn.bias_, esn.readout_)
     U = rng.randn(n, 30, C)
     x = R.run_states_numpy(U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_, last_only=True)
     targets, weights = rng.randn(n, 5, C), rng.uniform(size=(5, C))
@@ -216,9 +223,11 @@ def test_fusion_beats_tactile_on_held_out_trials(data, fitted):
     err_f = np.abs(fused - test.y)[:, :10, 0].mean()
     err_t = np.abs(tactile - test.y)[:, :10, 0].mean()
     assert err_f < 0.7 * err_t
-    # the unblended channel 1 changes only through the feedback from step 1 on
-    np.testing.assert_allclose(fused[:, 0, 1], tactile[:, 0, 1], atol=1e-10)
-    assert np.abs(fused[:, 1:, 1] - tactile[:, 1:, 1]).max() > 1e-3
+    # a channel with weight 0 changes only through the feedback from step 1 on
+    only0 = clone(fitted).set_params(dims=[0]).fit(*fitted_data(data))
+    fused0, tactile0 = only0.predict(test.X), only0.tactile_estimator_.predict(test.X.tactile)
+    np.testing.assert_allclose(fused0[:, 0, 1], tactile0[:, 0, 1], atol=1e-10)
+    assert np.abs(fused0[:, 1:, 1] - tactile0[:, 1:, 1]).max() > 1e-3
 
 
 def test_causal_by_default_offline_needs_option(data):

@@ -66,7 +66,7 @@ def test_results_per_section_and_figures(study):
         np.testing.assert_allclose(
             row["cop_error_mm"], np.mean([s["cop_error_mm"] for s in row["sections"].values()]))
     # the blob keeps swinging: the ESN beats holding the last frame on the CoP
-    assert (results["forecasting"]["esn_30"]["cop_error_mm"]
+    assert (results["forecasting"]["esn_30_direct"]["cop_error_mm"]
             < results["forecasting"]["repeat_last"]["cop_error_mm"])
     audio = results["audio"]
     assert {"tactile_only", "audio_tactile_delta"} <= set(audio)

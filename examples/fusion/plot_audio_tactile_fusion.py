@@ -54,7 +54,8 @@ print(w.X, "futures", w.y.shape)
 # both (as clones), then the 10 x 3 blend weights, step by step through the blended
 # rollout.
 tactile = ESNRegressor(200, spectral_radius=0.9, leak_rate=0.1, input_scaling=0.05,
-                       alpha=10.0, noise=0.05, n_warmup=50, horizon=300, random_state=0)
+                       alpha=10.0, noise=0.05, n_warmup=50, horizon=300, strategy="recursive",
+                       target="absolute", random_state=0)
 audio = make_pipeline(
     MelSpectrogram(sample_rate=data.audio_rate, window_length=0.1, overlap=0.5, n_mels=32),
     AudioESNForecaster(100, leak_rate=0.3, alpha=1.0, horizon=10, channels=(0, 1, 2),

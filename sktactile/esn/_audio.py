@@ -1,19 +1,18 @@
 """AudioESNForecaster: an echo state network over Mel frames, one-shot tactile forecast."""
 
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
-from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
-from sklearn.metrics import r2_score
-from sklearn.utils import check_array, check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from sktactile.esn import _reservoir as R
+from sktactile.esn._base import SequenceRegressorMixin, _BaseESN
+from sktactile.esn._reservoir import contiguous_blocks as _contiguous
+from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._validation import check_3d_input
 
 
-class AudioESNForecaster(RegressorMixin, BaseEstimator):
+class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
     """Echo state network over Mel-spectrogram frames forecasting tactile steps in one shot.
 
     The Mel frames of each window (e.g. 1.5 s of audio in 0.1 s windows, 32 bands, from
@@ -47,8 +46,17 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
     connectivity : float, default=0.1
         Fraction of non-zero recurrent weights, in ``(0, 1]``.
 
-    alpha : float, default=1e-6
-        Ridge regularisation of the readout (the bias is not penalised).
+    alpha : float or "auto", default="auto"
+        Ridge regularisation of the readout (the bias is not penalised); ``"auto"``
+        chooses it from ``alphas`` by the held-out error over ``cv`` contiguous blocks of
+        windows, as :class:`~sktactile.esn.ESNRegressor` does (stored in ``alpha_``).
+
+    alphas : array-like, default=None
+        Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+
+    cv : int, default=5
+        Number of contiguous blocks of training windows held out in turn by
+        ``alpha="auto"``.
 
     horizon : int, default=10
         Tactile steps forecast at once, used when ``y`` is 3-D (a future).
@@ -142,18 +150,10 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
     """
 
     _parameter_constraints: dict = {
-        "n_reservoir": [Interval(Integral, 1, None, closed="left")],
-        "spectral_radius": [Interval(Real, 0, None, closed="left")],
-        "input_scaling": [Interval(Real, 0, None, closed="left"), "array-like"],
-        "bias_scaling": [Interval(Real, 0, None, closed="left")],
-        "leak_rate": [Interval(Real, 0, 1, closed="right")],
-        "connectivity": [Interval(Real, 0, 1, closed="right")],
-        "alpha": [Interval(Real, 0, None, closed="left")],
+        **_BaseESN._parameter_constraints,
         "horizon": [Interval(Integral, 1, None, closed="left")],
         "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
         "channels": [None, "array-like"],
-        "standardize": ["boolean"],
-        "random_state": ["random_state"],
     }
 
     def __init__(
@@ -165,7 +165,9 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         bias_scaling=1.0,
         leak_rate=1.0,
         connectivity=0.1,
-        alpha=1e-6,
+        alpha="auto",
+        alphas=None,
+        cv=5,
         horizon=10,
         n_readout_frames=1,
         channels=None,
@@ -179,6 +181,8 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         self.leak_rate = leak_rate
         self.connectivity = connectivity
         self.alpha = alpha
+        self.alphas = alphas
+        self.cv = cv
         self.horizon = horizon
         self.n_readout_frames = n_readout_frames
         self.channels = channels
@@ -287,37 +291,22 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         X3 = self._validate_X(X, reset=True)
         n, T, B = X3.shape
         Y, channels, out_shape = self._validate_y(y, n)
-        scaling = R.input_scaling_vector(self.input_scaling, B)
-        if np.any(scaling < 0) or not np.all(np.isfinite(scaling)):
-            raise ValueError(f"input_scaling must be finite and >= 0; got {self.input_scaling!r}.")
-
-        rng = check_random_state(self.random_state)
-        N = self.n_reservoir
-        self.W_ = R.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
-        self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, B)) * scaling
-        self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
-        self.leak_rates_ = R.unit_leak_rates(N, self.leak_rate, None)
-        if self.standardize:
-            flat = X3.reshape(-1, B)
-            self.center_ = flat.mean(axis=0)
-            scale = flat.std(axis=0)
-            self.scale_ = np.where(
-                scale > 1e-12 * max(1.0, np.abs(self.center_).max()), scale, 1.0
-            )
-        else:
-            self.center_ = np.zeros(B)
-            self.scale_ = np.ones(B)
+        self._draw_reservoir(B, self._rng())
+        self._fit_standardizer(X3.reshape(-1, B))
         self.n_readout_frames_ = min(self.n_readout_frames, T)
         Z = self._features(X3)
-        G, ZtY = R.accumulate_gram(Z, Y)
-        self.readout_ = R.ridge_solve(G, ZtY, self.alpha)
+        blocks = [
+            (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
+            for b in _contiguous(n, self.cv if isinstance(self.alpha, str) else 1)
+        ]
+        self.readout_ = self._solve_readout(blocks, "training windows")
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
         return self
 
     def _features(self, X3):
         """Readout features [1, final state, last frames] of standardized windows."""
-        U = np.ascontiguousarray((X3 - self.center_) / self.scale_)
+        U = self._standardize(X3)
         n, T, B = U.shape
         x = self._final_states(U)
         k = self.n_readout_frames_
@@ -327,22 +316,6 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         if k:
             Z[:, 1 + x.shape[1] :] = U[:, T - k :].reshape(n, k * B)
         return Z
-
-    def _final_states(self, U):
-        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
-        n = U.shape[0]
-        kernels = R.numba_kernels()
-        if kernels is not None and n <= R._NUMBA_MAX_BATCH:
-            x = np.zeros((n, W.shape[0]))
-            for i in range(n):
-                kernels["prime"](U[i], x[i], W, W_in, b, leak)
-            return x
-        out = np.empty((n, W.shape[0]))
-        for s in range(0, n, R._BATCH):
-            out[s : s + R._BATCH] = R.run_states_numpy(
-                U[s : s + R._BATCH], W, W_in, b, leak, last_only=True
-            )
-        return out
 
     # ------------------------------------------------------------------ predict
     def predict(self, X):
@@ -364,29 +337,8 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
         Yp = self._features(X3) @ self.readout_
         return Yp.reshape((X3.shape[0],) + self._out_shape)
 
-    def score(self, X, y, sample_weight=None):
-        """Coefficient of determination R² over all steps and channels.
-
-        3-D targets ``(n_windows, horizon, n_channels)`` are flattened to
-        ``(n_windows * horizon, n_channels)`` and scored with
-        :func:`sklearn.metrics.r2_score` (uniform average over channels); the ``y`` of a
-        3-D fit may hold a longer future, of which the first ``horizon`` steps of the
-        ``channels`` are scored.
-
-        Parameters
-        ----------
-        X : array-like
-            Mel frames, as in :meth:`predict`.
-        y : array-like
-            True targets, as in :meth:`fit`.
-        sample_weight : array-like of shape (n_windows,), default=None
-            Weight of each window (repeated over its steps).
-
-        Returns
-        -------
-        score : float
-        """
-        y_pred = self.predict(X)
+    def _score_target(self, y, y_pred):
+        """The first ``horizon`` steps of the ``channels`` of a 3-D ``y`` (or ``y`` itself)."""
         y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
         if y_pred.ndim == 3 and y_true.ndim == 3:
             channels = self.channels_ if self.channels_ is not None else slice(None)
@@ -395,9 +347,4 @@ class AudioESNForecaster(RegressorMixin, BaseEstimator):
             raise ValueError(
                 f"y has shape {y_true.shape} but the prediction for X has shape {y_pred.shape}."
             )
-        if y_true.ndim == 3:
-            n, T, C = y_true.shape
-            if sample_weight is not None:
-                sample_weight = np.repeat(np.asarray(sample_weight, dtype=float), T)
-            y_true, y_pred = y_true.reshape(n * T, C), y_pred.reshape(n * T, C)
-        return r2_score(y_true, y_pred, sample_weight=sample_weight)
+        return y_true

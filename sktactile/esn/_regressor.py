@@ -1,16 +1,41 @@
 """ESNRegressor: a leaky-integrator echo state network with a ridge readout."""
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
-from sklearn.metrics import r2_score
-from sklearn.utils import check_array, check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from sktactile.esn import _reservoir as R
+from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._base import SequenceRegressorMixin, _BaseESN
+from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
+
+# A forecast farther than this many training standard deviations from the training mean
+# is reported as diverged (ForecastDivergenceWarning).
+_DIVERGENCE_STD = 10.0
+# Elements of the targets block accumulated at once by the direct readout.
+_DIRECT_CHUNK = 4_000_000
+# Steps of the plan of known future channels read by a direct readout (equally spaced over
+# the horizon): enough to follow a motion over a few seconds, few enough to keep the
+# readout small.
+_PLAN_POINTS = 30
+
+
+def plan_features(plan, degree):
+    """Readout features of the plan of known future channels (standardised).
+
+    ``plan`` (m, H, n_known) is sampled at ``min(H, 30)`` equally spaced steps and
+    expanded into its powers ``1 .. degree`` (so a readout can learn a smooth nonlinear
+    response to the planned motion, e.g. to the sine of a planned angle); returns
+    ``(m, n_points * n_known * degree)``.
+    """
+    m, H, _ = plan.shape
+    idx = np.linspace(0, H - 1, min(H, _PLAN_POINTS)).round().astype(int)
+    p = plan[:, idx].reshape(m, -1)
+    return np.concatenate([p**d for d in range(1, degree + 1)], axis=1)
 
 
 def _as_sequences(arr, name):
@@ -26,7 +51,38 @@ def _as_sequences(arr, name):
     )
 
 
-class ESNRegressor(RegressorMixin, BaseEstimator):
+class _BlockSums:
+    """Gram sums of readout rows, kept per contiguous block of rows (for ``alpha="auto"``)."""
+
+    def __init__(self, n_rows, n_blocks):
+        self.edges = np.linspace(0, n_rows, max(1, min(n_blocks, n_rows)) + 1).round()
+        self.edges = self.edges.astype(int)
+        self.blocks = [None] * (len(self.edges) - 1)
+        self.row = 0
+
+    def add(self, Z, Y):
+        """Add the rows ``Z`` (features) and ``Y`` (targets) that follow the last ones."""
+        r0, r1 = self.row, self.row + Z.shape[0]
+        for k in range(len(self.blocks)):
+            a, b = max(r0, self.edges[k]), min(r1, self.edges[k + 1])
+            if b <= a:
+                continue
+            z, y = Z[a - r0 : b - r0], Y[a - r0 : b - r0]
+            G, ZtY = reservoir.accumulate_gram(z, y)
+            yty = float(np.einsum("ij,ij->", y, y))
+            if self.blocks[k] is None:
+                self.blocks[k] = [G, ZtY, yty]
+            else:
+                self.blocks[k][0] += G
+                self.blocks[k][1] += ZtY
+                self.blocks[k][2] += yty
+        self.row = r1
+
+    def sums(self):
+        return [tuple(b) for b in self.blocks if b is not None]
+
+
+class ESNRegressor(SequenceRegressorMixin, _BaseESN):
     """Echo state network regressor and open-loop forecaster.
 
     A leaky-integrator echo state network (Lukoševičius, 2012): a fixed random sparse
@@ -34,9 +90,18 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     regression on the reservoir states (and, with skip connections, on the inputs).
 
     With ``horizon=None`` it is a sequence regressor: ``y`` holds one target per time
-    step of ``X``. With ``horizon=H`` it is a forecaster: it learns one-step-ahead
-    prediction and :meth:`predict` primes the reservoir on each sequence of ``X``, then
-    rolls out ``H`` steps, feeding each prediction back as the next input.
+    step of ``X``. With ``horizon=H`` it is a forecaster of the ``H`` steps that follow
+    each sequence of ``X``, by one of two strategies:
+
+    - ``strategy="direct"`` (default): one ridge readout from the reservoir state at the
+      end of the primer and the last ``n_readout_frames`` frames to all ``H`` future
+      steps at once. No prediction is fed back, so the forecast cannot diverge.
+    - ``strategy="recursive"`` (the paper's): one-step-ahead prediction, rolled out by
+      feeding each prediction back as the next input.
+
+    With ``target="delta"`` (default) the readout learns the change from the last
+    measured frame, so that a readout shrunk by the ridge falls back to repeating the
+    last frame and the forecast starts where the measurement ends.
 
     Read more in the :ref:`User Guide <esn>`.
 
@@ -73,10 +138,24 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         while the training states are collected (never at prediction).
 
     skip_connections : bool, default=True
-        Feed the inputs to the readout beside the states.
+        Feed the inputs to the readout beside the states (the recursive strategy and
+        sequence regression; the direct strategy reads ``n_readout_frames`` frames).
 
-    alpha : float, default=1e-6
-        Ridge regularisation of the readout (the bias is not penalised).
+    alpha : float or "auto", default="auto"
+        Ridge regularisation of the readout (the bias is not penalised). ``"auto"``
+        chooses it from ``alphas`` by the held-out error over ``cv`` contiguous blocks
+        of the training data (as :class:`~sklearn.linear_model.RidgeCV`): the error of
+        the forecast itself for ``strategy="direct"`` and, when futures ``y`` are given,
+        for ``strategy="recursive"`` (held-out windows rolled out in open loop); the
+        one-step error otherwise. The states and Gram matrices are computed once;
+        each alpha costs one solve. The choice is stored in ``alpha_``.
+
+    alphas : array-like, default=None
+        Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+
+    cv : int, default=5
+        Number of contiguous blocks of training sequences (or of training steps, for
+        one sequence) held out in turn by ``alpha="auto"``.
 
     n_warmup : int, default=0
         Steps at the start of each training sequence whose states are discarded before
@@ -85,6 +164,31 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     horizon : int, default=None
         None: sequence regression, ``y`` aligned with the steps of ``X``. An int ``H``:
         open-loop forecasting of ``H`` steps.
+
+    strategy : {"direct", "recursive"}, default="direct"
+        How ``H`` steps are forecast (see above); only with ``horizon``.
+
+    target : {"delta", "absolute"}, default="delta"
+        What the forecasting readout learns: the change from the last measured frame
+        (``"delta"``) or the values themselves (``"absolute"``, the paper's).
+
+    n_readout_frames : int, default=4
+        Frames at the end of the primer fed to the direct readout beside the final
+        state (0: the state only).
+
+    known_future : array-like of int, default=None
+        Channels of ``X`` whose future is known when the forecast is made (a robot's
+        planned motion, e.g. the commanded wrist angle). ``X`` then holds the primer
+        followed by ``horizon`` steps of the plan: only the ``known_future`` channels
+        are read there (the others may be NaN); ``y`` and the forecast hold the other
+        channels only. The direct readout reads the plan; the recursive rollout feeds
+        the plan instead of its own prediction of those channels.
+
+    known_future_degree : int, default=3
+        The direct readout reads the plan at 30 equally spaced steps of the horizon
+        (all steps for a shorter horizon) with its powers ``1 .. known_future_degree``,
+        so that it can learn a smooth nonlinear response to the planned motion (such
+        as the sine of a planned angle); 1 reads the plan linearly.
 
     standardize : bool, default=True
         Centre and scale each input channel with the training mean and standard
@@ -108,15 +212,36 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     leak_rates_ : ndarray of shape (n_reservoir,)
         Leaking rate of each unit.
 
-    readout_ : ndarray of shape (1 + n_reservoir [+ n_features_in_], n_outputs_)
-        Ridge readout; rows are the bias, the states and (with skip connections) the
-        inputs.
+    readout_ : ndarray
+        Ridge readout. Sequence regression and the recursive strategy: shape
+        ``(1 + n_reservoir [+ n_features_in_], n_outputs_)``, rows the bias, the states
+        and (with skip connections) the inputs; with ``target="delta"`` the identity
+        that adds the last frame is included. Direct strategy: rows the bias, the final
+        state, the last frames (oldest first) and the plan features of the
+        ``known_future`` channels; columns the ``horizon * n_outputs_`` targets, step-major, in
+        standardised units.
+
+    alpha_ : float
+        Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``).
+
+    alpha_errors_ : ndarray of shape (n_alphas,)
+        Held-out squared error (standardised units) of each alpha of the grid; only
+        with ``alpha="auto"``.
 
     center_ : ndarray of shape (n_features_in_,)
         Input channel means (zeros when ``standardize=False``).
 
     scale_ : ndarray of shape (n_features_in_,)
         Input channel scales (ones when ``standardize=False``).
+
+    known_future_ : ndarray of int
+        Channels read from the plan (empty without ``known_future``).
+
+    output_channels_ : ndarray of int
+        Channels of ``X`` that are forecast (forecasting mode).
+
+    n_readout_frames_ : int
+        Frames fed to the direct readout.
 
     n_features_in_ : int
         Number of input channels.
@@ -130,7 +255,8 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     See Also
     --------
     sktactile.esn.AudioESNForecaster : ESN over Mel frames predicting tactile steps.
-    sklearn.linear_model.Ridge : The readout's linear model.
+    sktactile.baselines.LaggedRidgeForecaster : The strongest simple baseline.
+    sklearn.linear_model.RidgeCV : The readout's linear model and its alpha choice.
 
     Notes
     -----
@@ -139,10 +265,19 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     ``(n_sequences, n_steps, n_channels)`` is a batch of sequences (windows), and
     cross-validation splits along its first axis.
 
-    In forecasting mode ``fit(X)`` learns one-step-ahead prediction on each sequence of
-    ``X``; ``fit(X, y)`` on each sequence of ``X`` followed by its future in ``y`` of
-    shape ``(n_sequences, n_future, n_channels)``. ``predict(X)`` returns
-    ``(n_sequences, horizon, n_channels)``.
+    In forecasting mode ``fit(X, y)`` learns from each sequence of ``X`` followed by its
+    future in ``y`` of shape ``(n_sequences, n_future, n_channels)``; ``fit(X)`` from
+    the sequences of ``X`` alone (every step that has ``horizon`` steps after it, for
+    the direct strategy; one-step-ahead prediction, for the recursive one).
+    ``predict(X)`` returns ``(n_sequences, horizon, n_channels)``.
+
+    Choosing a strategy: the direct strategy is the default because it won on every
+    series of ``benchmarks/bench_forecast_quality.py`` (simulated palm CoP and real
+    recorded series) and cannot diverge; the recursive strategy is the paper's, is
+    needed by :class:`~sktactile.fusion.WeightedFusion` (the audio blend is fed back
+    into its rollout) and forecasts any number of steps from one fitted model. A
+    recursive rollout that leaves the training range by more than 10 standard
+    deviations raises a :class:`~sktactile.exceptions.ForecastDivergenceWarning`.
 
     Small batches (up to 32 sequences) and :meth:`stream` run compiled Numba kernels;
     larger batches run one BLAS product per step for the whole batch. BLAS is limited
@@ -161,7 +296,7 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     >>> signal = np.c_[np.sin(t), np.cos(0.5 * t)]
     >>> windows = np.stack([signal[i : i + 200] for i in range(0, 1700, 50)])
     >>> primers, futures = windows[:, :150], windows[:, 150:]
-    >>> esn = ESNRegressor(n_reservoir=50, n_warmup=10, horizon=50, random_state=0)
+    >>> esn = ESNRegressor(n_reservoir=50, horizon=50, random_state=0)
     >>> esn.fit(primers, futures).predict(primers).shape
     (34, 50, 2)
     >>> bool(esn.score(primers, futures) > 0.99)
@@ -169,20 +304,17 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
     """
 
     _parameter_constraints: dict = {
-        "n_reservoir": [Interval(Integral, 1, None, closed="left")],
-        "spectral_radius": [Interval(Real, 0, None, closed="left")],
-        "input_scaling": [Interval(Real, 0, None, closed="left"), "array-like"],
-        "bias_scaling": [Interval(Real, 0, None, closed="left")],
-        "leak_rate": [Interval(Real, 0, 1, closed="right")],
+        **_BaseESN._parameter_constraints,
         "time_constants": [None, "array-like"],
-        "connectivity": [Interval(Real, 0, 1, closed="right")],
         "noise": [Interval(Real, 0, None, closed="left")],
         "skip_connections": ["boolean"],
-        "alpha": [Interval(Real, 0, None, closed="left")],
         "n_warmup": [Interval(Integral, 0, None, closed="left")],
         "horizon": [None, Interval(Integral, 1, None, closed="left")],
-        "standardize": ["boolean"],
-        "random_state": ["random_state"],
+        "strategy": [StrOptions({"direct", "recursive"})],
+        "target": [StrOptions({"delta", "absolute"})],
+        "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
+        "known_future": [None, "array-like"],
+        "known_future_degree": [Interval(Integral, 1, None, closed="left")],
     }
 
     def __init__(
@@ -197,9 +329,16 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         connectivity=0.1,
         noise=0.0,
         skip_connections=True,
-        alpha=1e-6,
+        alpha="auto",
+        alphas=None,
+        cv=5,
         n_warmup=0,
         horizon=None,
+        strategy="direct",
+        target="delta",
+        n_readout_frames=4,
+        known_future=None,
+        known_future_degree=3,
         standardize=True,
         random_state=None,
     ):
@@ -213,36 +352,99 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         self.noise = noise
         self.skip_connections = skip_connections
         self.alpha = alpha
+        self.alphas = alphas
+        self.cv = cv
         self.n_warmup = n_warmup
         self.horizon = horizon
+        self.strategy = strategy
+        self.target = target
+        self.n_readout_frames = n_readout_frames
+        self.known_future = known_future
+        self.known_future_degree = known_future_degree
         self.standardize = standardize
         self.random_state = random_state
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.input_tags.three_d_array = True
+        tags.input_tags.allow_nan = self.known_future is not None
         tags.target_tags.required = self.horizon is None
         tags.target_tags.multi_output = True
         return tags
+
+    @property
+    def _direct(self):
+        return self.horizon is not None and self.strategy == "direct"
 
     # ------------------------------------------------------------------ validation
     def _validate_X(self, X, *, reset):
         """Validate X as one (2-D) or several (3-D) sequences; return (X3, was_2d)."""
         arr = X if hasattr(X, "ndim") else np.asarray(X)
-        if getattr(arr, "ndim", 2) == 3:
+        ndim = getattr(arr, "ndim", 2)
+        finite = self.known_future is None
+        if ndim == 3:
             X3 = check_3d_input(
-                self, X, reset=reset,
+                self, X, reset=reset, ensure_all_finite=finite,
                 empty_message="sequences need at least one step and one channel",
             )
             return X3, False
-        if getattr(arr, "ndim", 2) > 3:
+        if ndim > 3:
             _as_sequences(arr, "X")  # raises with the shape
-        X2 = validate_data(self, X, reset=reset, dtype=np.float64)
+        X2 = validate_data(self, X, reset=reset, dtype=np.float64, ensure_all_finite=finite)
         return X2[None], True
 
+    def _check_known(self, C):
+        """(known channels, forecast channels) of C input channels."""
+        if self.known_future is None:
+            return np.empty(0, dtype=np.intp), np.arange(C)
+        if self.horizon is None:
+            raise ValueError(
+                "known_future names channels whose future is known during a forecast; it "
+                "needs horizon (forecasting mode), got horizon=None."
+            )
+        known = np.atleast_1d(np.asarray(self.known_future))
+        if (
+            known.ndim != 1 or known.size == 0
+            or not np.issubdtype(known.dtype, np.integer)
+            or known.min() < 0 or known.max() >= C
+            or np.unique(known).size != known.size
+        ):
+            raise ValueError(
+                f"known_future must be distinct channel indices in [0, {C}); got "
+                f"{self.known_future!r}."
+            )
+        if known.size == C:
+            raise ValueError(
+                f"known_future names all {C} channels: at least one channel must be left "
+                "to forecast."
+            )
+        known = np.sort(known).astype(np.intp)
+        return known, np.setdiff1d(np.arange(C), known).astype(np.intp)
+
+    def _split_plan(self, X3, known, *, where):
+        """Primer (n, P, C) and plan (n, H, n_known) of X3 with known_future."""
+        H = self.horizon
+        if X3.shape[1] <= H:
+            raise ValueError(
+                f"With known_future, X holds the primer followed by horizon={H} steps of the "
+                f"plan; got {X3.shape[1]} steps {where}, so no primer is left."
+            )
+        primer, plan = X3[:, :-H], X3[:, -H:][:, :, known]
+        if not np.all(np.isfinite(primer)):
+            raise ValueError(f"The primers of X {where} contain NaN or infinity.")
+        if not np.all(np.isfinite(plan)):
+            raise ValueError(
+                f"The plan of the known_future channels {known.tolist()} (the last "
+                f"horizon={H} steps of X) {where} contains NaN or infinity."
+            )
+        return primer, plan
+
     def _validate_fit_data(self, X, y):
+        """Return (X3, was_2d, inputs, targets, y_1d) or, forecasting, the full sequences."""
         X3, was_2d = self._validate_X(X, reset=True)
         n, T, C = X3.shape
+        known, outputs = self._check_known(C)
+        self.known_future_, self.output_channels_ = known, outputs
         if self.horizon is None:
             if y is None:
                 raise ValueError(
@@ -260,11 +462,24 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
                     f"with the steps of X of shape {X3.shape[1:] if was_2d else X3.shape}; "
                     f"got {y_arr.shape}."
                 )
-            y_1d = y_arr.ndim == len(expected)
-            Y3 = y_arr.reshape(n, T, -1)
-            inputs, targets = X3, Y3
+            return X3, None, y_arr.reshape(n, T, -1), y_arr.ndim == len(expected)
+        # forecasting: the full training sequences S (primer, then future) and where the
+        # primers end (P)
+        if known.size:
+            if y is None:
+                if not np.all(np.isfinite(X3)):
+                    raise ValueError(
+                        "fit(X) without y learns from X itself, which must then be finite "
+                        "everywhere; give the futures of the forecast channels as y, or "
+                        "X without NaN."
+                    )
+                S, P = X3, None
+            else:
+                primer, plan = self._split_plan(X3, known, where="in fit")
+                S = self._join_future(primer, plan, y, known, outputs, was_2d)
+                P = primer.shape[1]
         else:
-            S = X3
+            S, P = X3, None
             if y is not None:
                 y_arr = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
                 Y3, y_2d = _as_sequences(y_arr, "y")
@@ -274,22 +489,30 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
                         f"shape {(T, C) if was_2d else (n, T, C)}: expected "
                         f"{f'(n_future, {C})' if was_2d else f'({n}, n_future, {C})'}."
                     )
-                S = np.concatenate([X3, Y3], axis=1)
-            if S.shape[1] < 2:
-                raise ValueError(
-                    f"Forecasting needs sequences of at least 2 steps to learn one-step-ahead "
-                    f"prediction; got {S.shape[1]} step (n_samples = {S.shape[1]})."
-                )
-            inputs, targets = S[:, :-1], S[:, 1:]
-            y_1d = False
-        n_steps = inputs.shape[1]
-        if self.n_warmup >= n_steps:
+                S, P = np.concatenate([X3, Y3], axis=1), T
+        if S.shape[1] < 2:
             raise ValueError(
-                f"n_warmup={self.n_warmup} must be smaller than the number of training steps "
-                f"of each sequence, which is {n_steps} (n_samples = {n_steps}); lower "
-                "n_warmup or give longer sequences."
+                f"Forecasting needs sequences of at least 2 steps to learn one-step-ahead "
+                f"prediction; got {S.shape[1]} step (n_samples = {S.shape[1]})."
             )
-        return X3, inputs, targets, y_1d
+        return S, P, None, False
+
+    def _join_future(self, primer, plan, y, known, outputs, was_2d):
+        n, P, C = primer.shape
+        H = self.horizon
+        y_arr = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
+        Y3, y_2d = _as_sequences(y_arr, "y")
+        if y_2d != was_2d or Y3.shape != (n, H, outputs.size):
+            expected = (H, outputs.size) if was_2d else (n, H, outputs.size)
+            raise ValueError(
+                f"With known_future={known.tolist()}, y holds the futures of the "
+                f"{outputs.size} forecast channels: expected shape {expected}, got "
+                f"{y_arr.shape}."
+            )
+        future = np.empty((n, H, C))
+        future[:, :, known] = plan
+        future[:, :, outputs] = Y3
+        return np.concatenate([primer, future], axis=1)
 
     def _check_time_constants(self):
         if self.time_constants is None:
@@ -312,54 +535,58 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         Parameters
         ----------
         X : array-like of shape (n_steps, n_features) or (n_sequences, n_steps, n_features)
-            Input sequences (primers, in forecasting mode).
+            Input sequences (primers, in forecasting mode; with ``known_future``, each
+            primer followed by ``horizon`` steps of the plan).
 
         y : array-like, default=None
             ``horizon=None``: targets aligned with the steps of ``X``, shape
             ``(n_steps,)``/``(n_steps, n_outputs)`` or ``(n_sequences, n_steps[, n_outputs])``.
             ``horizon=H``: optional futures that follow each sequence of ``X``, shape
-            ``(n_future, n_features)`` or ``(n_sequences, n_future, n_features)``.
+            ``(n_future, n_features)`` or ``(n_sequences, n_future, n_features)``
+            (with ``known_future``: ``(n_sequences, H, n_forecast_channels)``).
 
         Returns
         -------
         self : object
             Fitted estimator.
         """
-        X3, inputs, targets, y_1d = self._validate_fit_data(X, y)
-        C = X3.shape[2]
+        S, P, targets, y_1d = self._validate_fit_data(X, y)
+        C = S.shape[2]
         tc = self._check_time_constants()
-        scaling = R.input_scaling_vector(self.input_scaling, C)
-        if np.any(scaling < 0) or not np.all(np.isfinite(scaling)):
-            raise ValueError(f"input_scaling must be finite and >= 0; got {self.input_scaling!r}.")
-
-        rng = check_random_state(self.random_state)
-        N = self.n_reservoir
-        self.W_ = R.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
-        self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, C)) * scaling
-        self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
-        self.leak_rates_ = R.unit_leak_rates(N, self.leak_rate, tc)
-
-        if self.standardize:
-            flat = (np.concatenate([inputs[:, :1], targets], axis=1) if self.horizon else X3)
-            flat = flat.reshape(-1, C)
-            self.center_ = flat.mean(axis=0)
-            scale = flat.std(axis=0)
-            self.scale_ = np.where(scale > 1e-12 * max(1.0, np.abs(self.center_).max()), scale, 1.0)
+        rng = self._rng()
+        self._draw_reservoir(C, rng, tc)
+        if self.horizon is None:
+            self._fit_standardizer(S.reshape(-1, C))
+            readout = self._fit_regression(self._standardize(S), targets, rng)
+            self.readout_ = readout[:, 0] if y_1d else readout
+            self.n_outputs_ = targets.shape[2]
+            return self
+        self._fit_standardizer(S.reshape(-1, C))
+        U = self._standardize(S)
+        self.n_outputs_ = self.output_channels_.size
+        if self._direct:
+            self._fit_direct(U, P, rng)
         else:
-            self.center_ = np.zeros(C)
-            self.scale_ = np.ones(C)
+            self._fit_recursive(U, P, rng)
+        return self
 
-        U = (inputs - self.center_) / self.scale_
-        Y = (targets - self.center_) / self.scale_ if self.horizon is not None else targets
-        n, T, _ = U.shape
-        K = Y.shape[2]
+    def _teacher_forced_rows(self, U, targets, rng, sums):
+        """Add the rows ``[1, x(t), u(t)] -> target(t)`` of every sequence to ``sums``."""
+        n, T, C = U.shape
+        N = self.n_reservoir
         w = self.n_warmup
-        G = ZtY = None
-        per_chunk = max(1, R._CHUNK_ROWS // T)
+        if w >= T:
+            raise ValueError(
+                f"n_warmup={self.n_warmup} must be smaller than the number of training steps "
+                f"of each sequence, which is {T} (n_samples = {T}); lower n_warmup or give "
+                "longer sequences."
+            )
+        K = targets.shape[2]
         D = 1 + N + (C if self.skip_connections else 0)
+        per_chunk = max(1, reservoir._CHUNK_ROWS // T)
         for start in range(0, n, per_chunk):
             Uc = U[start : start + per_chunk]
-            states = R.run_states_numpy(
+            states = reservoir.run_states_numpy(
                 Uc, self.W_, self.W_in_, self.bias_, self.leak_rates_,
                 noise=self.noise, rng=rng,
             )
@@ -369,17 +596,215 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
             Z[:, 1 : 1 + N] = states[:, w:].reshape(m, N)
             if self.skip_connections:
                 Z[:, 1 + N :] = Uc[:, w:].reshape(m, C)
-            G, ZtY = R.accumulate_gram(Z, Y[start : start + per_chunk, w:].reshape(m, K), G, ZtY)
-        readout = R.ridge_solve(G, ZtY, self.alpha)
-        # Like Ridge.coef_, the readout is 1-D when y was 1-D, and predict follows it.
-        self.readout_ = readout[:, 0] if y_1d else readout
-        self.n_outputs_ = K
-        return self
+            sums.add(Z, targets[start : start + per_chunk, w:].reshape(m, K))
+
+    def _fit_regression(self, U, targets, rng):
+        n, T, _ = U.shape
+        sums = _BlockSums(n * max(T - self.n_warmup, 0), self._n_blocks())
+        self._teacher_forced_rows(U, targets, rng, sums)
+        return self._solve_readout(sums.sums(), "training steps")
+
+    def _n_blocks(self):
+        return self.cv if isinstance(self.alpha, str) else 1
+
+    # ---------------------------------------------------------------- recursive
+    def _fit_recursive(self, U, P, rng):
+        n, L, C = U.shape
+        inputs, nxt = U[:, :-1], U[:, 1:]
+        targets = nxt - inputs if self.target == "delta" else nxt
+        rows_per_sequence = max(L - 1 - self.n_warmup, 0)
+        if isinstance(self.alpha, str) and P is not None and n >= 2:
+            # held-out error of the open-loop forecast: blocks of whole sequences
+            edges = _BlockSums(n, self.cv).edges
+            seq_blocks = []
+            for a, b in zip(edges[:-1], edges[1:], strict=True):
+                part = _BlockSums((b - a) * rows_per_sequence, 1)
+                self._teacher_forced_rows(inputs[a:b], targets[a:b], rng, part)
+                seq_blocks.append((slice(a, b), part.sums()[0]))
+            readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
+        else:
+            sums = _BlockSums(n * rows_per_sequence, self._n_blocks())
+            self._teacher_forced_rows(inputs, targets, rng, sums)
+            readout = self._solve_readout(sums.sums(), "training steps")
+        self.readout_ = self._with_identity(readout)
+        self._check_closed_loop(U, P)
+
+    def _with_identity(self, readout):
+        """Add the last frame to a delta readout (rows for the inputs are made if needed)."""
+        if self.target != "delta":
+            return readout
+        N = self.n_reservoir
+        C = self.n_features_in_
+        if readout.shape[0] == 1 + N:
+            readout = np.vstack([readout, np.zeros((C, readout.shape[1]))])
+        readout = readout.copy()
+        readout[1 + N :] += np.eye(C)
+        return readout
+
+    def _recursive_alpha_by_forecast(self, U, P, seq_blocks):
+        """Choose alpha by the open-loop error on held-out blocks of whole sequences."""
+        grid = self._alpha_grid()
+        if len(seq_blocks) < 2:
+            raise ValueError(
+                'alpha="auto" holds out blocks of training sequences to choose the ridge '
+                f"strength, but there is only {len(seq_blocks)}; give more sequences or set "
+                "alpha to a number."
+            )
+        G_all = sum(b[1][0] for b in seq_blocks)
+        Z_all = sum(b[1][1] for b in seq_blocks)
+        H = min(self.horizon, U.shape[1] - P)
+        outputs = self.output_channels_
+        errors = np.zeros(grid.size)
+        for rows, (G_k, Z_k, _) in seq_blocks:
+            primer, truth = U[rows, :P], U[rows, P : P + H][:, :, outputs]
+            plan = U[rows, P : P + H][:, :, self.known_future_]
+            for i, a in enumerate(grid):
+                readout = self._with_identity(reservoir.ridge_solve(G_all - G_k, Z_all - Z_k, a))
+                with np.errstate(over="ignore", invalid="ignore"):
+                    pred = self._rollout(primer, H, readout, plan)[:, :, outputs]
+                    err = float(np.sum((pred - truth) ** 2))
+                errors[i] += err if np.isfinite(err) else np.inf
+        best = int(np.argmin(errors))
+        self.alpha_ = float(grid[best])
+        self.alpha_errors_ = errors
+        return reservoir.ridge_solve(G_all, Z_all, self.alpha_)
+
+    def _check_closed_loop(self, U, P):
+        """Warn at fit when the rollout from training primers diverges."""
+        m = min(U.shape[0], reservoir._NUMBA_MAX_BATCH)
+        start = P if P is not None else max(1, U.shape[1] // 2)
+        plan = None
+        if self.known_future_.size:
+            H = min(self.horizon, U.shape[1] - start)
+            plan = U[:m, start : start + H][:, :, self.known_future_]
+        else:
+            H = self.horizon
+        if H < 1:
+            return
+        with np.errstate(over="ignore", invalid="ignore"):
+            pred = self._rollout(U[:m, :start], H, self.readout_, plan)
+        self._warn_if_diverged(pred, "on its training primers")
+
+    def _rollout(self, U, horizon, readout, plan=None):
+        """Standardised recursive forecast (n, horizon, C) after each primer of U."""
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        F, f = reservoir.closed_loop_matrix(W, W_in, b, readout)
+        n, _, C = U.shape
+        targets = weights = None
+        if plan is not None and plan.shape[-1]:
+            targets = np.zeros((n, horizon, C))
+            targets[:, :, self.known_future_] = plan[:, :horizon]
+            weights = np.zeros((horizon, C))
+            weights[:, self.known_future_] = 1.0
+        out = np.empty((n, horizon, C))
+        kernels = reservoir.numba_kernels()
+        U = np.ascontiguousarray(U)
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
+            if targets is None:
+                kernels["forecast_batch"](U, W, W_in, b, leak, F, f, out)
+            else:
+                reservoir.blend_kernels()["blend_forecast_batch"](
+                    U, W, W_in, b, leak, F, f, targets, weights, out
+                )
+            return out
+        for s in range(0, n, reservoir._BATCH):
+            Uc = U[s : s + reservoir._BATCH]
+            x = reservoir.run_states_numpy(Uc, W, W_in, b, leak, last_only=True)
+            if targets is None:
+                reservoir.rollout_numpy(x, Uc[:, -1], F, f, leak, horizon,
+                                        out=out[s : s + reservoir._BATCH])
+            else:
+                out[s : s + reservoir._BATCH] = reservoir.rollout_blend_numpy(
+                    x, Uc[:, -1], F, f, leak, horizon, targets[s : s + reservoir._BATCH],
+                    weights, W_in,
+                )
+        return out
+
+    def _warn_if_diverged(self, pred_std, where):
+        peak = float(np.max(np.abs(pred_std))) if pred_std.size else 0.0
+        if not np.isfinite(peak) or peak > _DIVERGENCE_STD:
+            warnings.warn(
+                f"The recursive forecast {where} reaches {peak:.3g} training standard "
+                f"deviations from the training mean (more than {_DIVERGENCE_STD:g}): the "
+                "closed loop is unstable. Use alpha='auto' or a larger alpha, a smaller "
+                "spectral_radius or input_scaling, target='delta', or strategy='direct' "
+                "(no feedback loop).",
+                ForecastDivergenceWarning,
+                stacklevel=3,
+            )
+
+    # ---------------------------------------------------------------- direct
+    def _direct_start(self, P, L):
+        """First and last step t at which a direct sample is cut from a sequence of L."""
+        k = self.n_readout_frames
+        H = self.horizon
+        first = P if P is not None else max(self.n_warmup, k, 1)
+        if first < k:
+            raise ValueError(
+                f"n_readout_frames={k} frames are read at the end of each primer, but the "
+                f"primers have {first} steps; lower n_readout_frames."
+            )
+        if first + H > L:
+            raise ValueError(
+                f"The direct strategy learns from steps followed by horizon={H} steps; the "
+                f"training sequences have {L} steps, {first} of which come before the first "
+                "forecast (the primer, or n_warmup and n_readout_frames without y): give "
+                "futures y of at least horizon steps, or longer sequences."
+            )
+        return first, L - H
+
+    def _direct_features(self, x, U, t, plan):
+        """Rows [1, x, last k frames, plan] for states x (m, N) after frame t-1 of U."""
+        m = x.shape[0]
+        k = self.n_readout_frames_
+        C = U.shape[2]
+        parts = [np.ones((m, 1)), x]
+        if k:
+            parts.append(U[:, t - k : t].reshape(m, k * C))
+        if plan is not None and plan.size:
+            parts.append(plan_features(plan, self.known_future_degree))
+        return np.concatenate(parts, axis=1)
+
+    def _direct_targets(self, U, t):
+        outputs = self.output_channels_
+        fut = U[:, t : t + self.horizon][:, :, outputs]
+        if self.target == "delta":
+            fut = fut - U[:, t - 1 : t, outputs]
+        return fut.reshape(fut.shape[0], -1)
+
+    def _fit_direct(self, U, P, rng):
+        n, L, C = U.shape
+        H = self.horizon
+        self.n_readout_frames_ = self.n_readout_frames
+        first, last = self._direct_start(P, L)
+        steps = np.arange(first, last + 1)
+        known = self.known_future_
+        sums = _BlockSums(n * steps.size, self._n_blocks())
+        per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        for s in range(0, n, per_chunk):
+            Uc = U[s : s + per_chunk]
+            if steps.size == 1:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
+                )[:, None]
+            else:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
+                )[:, steps - 1]
+            # rows ordered sequence-major, so blocks of rows are blocks of sequences
+            Z = []
+            Y = []
+            for j, t in enumerate(steps):
+                plan = Uc[:, t : t + H][:, :, known] if known.size else None
+                Z.append(self._direct_features(states[:, j], Uc, t, plan))
+                Y.append(self._direct_targets(Uc, t))
+            Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
+            Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
+            sums.add(Z, Y)
+        self.readout_ = self._solve_readout(sums.sums(), "training windows")
 
     # ------------------------------------------------------------------ predict
-    def _weights(self):
-        return (self.W_, self.W_in_, self.bias_, self.leak_rates_)
-
     def _readout_2d(self):
         return self.readout_.reshape(self.readout_.shape[0], -1)
 
@@ -389,95 +814,99 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         Parameters
         ----------
         X : array-like of shape (n_steps, n_features) or (n_sequences, n_steps, n_features)
-            Input sequences; in forecasting mode, the primers.
+            Input sequences; in forecasting mode, the primers (with ``known_future``,
+            each followed by ``horizon`` steps of the plan).
 
         Returns
         -------
         y_pred : ndarray
             ``horizon=None``: shaped like the ``y`` of fit for these sequences.
-            ``horizon=H``: ``(H, n_features)`` for 2-D ``X``, ``(n_sequences, H,
-            n_features)`` for 3-D ``X``.
+            ``horizon=H``: ``(H, n_outputs_)`` for 2-D ``X``, ``(n_sequences, H,
+            n_outputs_)`` for 3-D ``X``.
         """
         check_is_fitted(self)
         X3, was_2d = self._validate_X(X, reset=False)
         if self.horizon is not None:
-            out = self._forecast(X3, self.horizon)
+            out = self._forecast(X3)
         else:
-            out = self._regress(np.ascontiguousarray((X3 - self.center_) / self.scale_))
+            out = self._regress(self._standardize(X3))
             if self.readout_.ndim == 1:
                 out = out[..., 0]
         return out[0] if was_2d else out
 
-    def _forecast(self, X3, horizon):
+    def _forecast(self, X3):
         """Forecast ``horizon`` steps after each sequence of X3, in the input's units."""
-        W, W_in, b, leak = self._weights()
-        F, f = R.closed_loop_matrix(W, W_in, b, self.readout_, self.skip_connections)
+        H = self.horizon
+        known, outputs = self.known_future_, self.output_channels_
+        plan = None
+        if known.size:
+            X3, plan_raw = self._split_plan(X3, known, where="in predict")
+            plan = (plan_raw - self.center_[known]) / self.scale_[known]
+        if self._direct:
+            k = self.n_readout_frames_
+            if X3.shape[1] < k:
+                raise ValueError(
+                    f"The direct readout reads the last n_readout_frames={k} frames of each "
+                    f"primer; got primers of {X3.shape[1]} steps."
+                )
+            U = self._standardize(X3)
+            x = self._final_states(U)
+            Z = self._direct_features(x, U, U.shape[1], plan)
+            out = (Z @ self.readout_).reshape(U.shape[0], H, outputs.size)
+            if self.target == "delta":
+                out += U[:, -1:, outputs]
+            return out * self.scale_[outputs] + self.center_[outputs]
+        if plan is None and X3.shape[0] > reservoir._NUMBA_MAX_BATCH:
+            out = self._forecast_large_batch(X3, H)
+            self._warn_if_diverged((out - self.center_) / self.scale_, "in predict")
+            return out
+        pred = self._rollout(self._standardize(X3), H, self.readout_, plan)
+        self._warn_if_diverged(pred, "in predict")
+        out = pred[:, :, outputs]
+        return out * self.scale_[outputs] + self.center_[outputs]
+
+    def _forecast_large_batch(self, X3, horizon):
+        # The standardisation is folded into the input weights, so the primers are read
+        # once, and the rollout writes forecasts in the input's units.
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        F, f = reservoir.closed_loop_matrix(W, W_in, b, self.readout_)
         n, _, C = X3.shape
         out = np.empty((n, horizon, C))
-        kernels = R.numba_kernels()
-        if kernels is not None and n <= R._NUMBA_MAX_BATCH:
-            U = np.ascontiguousarray((X3 - self.center_) / self.scale_)
-            kernels["forecast_batch"](U, W, W_in, b, leak, F, f, out)
-            out *= self.scale_
-            out += self.center_
-            return out
-        # Large batches: the standardisation is folded into the input weights, so the
-        # primers are read once, and the rollout writes forecasts in the input's units.
         W_in_raw = W_in / self.scale_
         b_raw = b - W_in_raw @ self.center_
-        for s in range(0, n, R._BATCH):
-            Xc = X3[s : s + R._BATCH]
-            x = R.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
+        for s in range(0, n, reservoir._BATCH):
+            Xc = X3[s : s + reservoir._BATCH]
+            x = reservoir.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
             u = (Xc[:, -1] - self.center_) / self.scale_
-            R.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + R._BATCH],
-                            scale=self.scale_, center=self.center_)
+            reservoir.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + reservoir._BATCH],
+                                    scale=self.scale_, center=self.center_)
         return out
 
     def _regress(self, U):
-        W, W_in, b, leak = self._weights()
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         n, T, C = U.shape
         K = self.n_outputs_
         out = np.empty((n, T, K))
-        kernels = R.numba_kernels()
-        if kernels is not None and n <= R._NUMBA_MAX_BATCH:
+        kernels = reservoir.numba_kernels()
+        readout = self._readout_2d()
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
             kernels["regress_batch"](
-                U, W, W_in, b, leak, np.ascontiguousarray(self._readout_2d().T),
+                U, W, W_in, b, leak, np.ascontiguousarray(readout.T),
                 self.skip_connections, out,
             )
             return out
         N = self.n_reservoir
-        per_chunk = max(1, R._CHUNK_ROWS // T)
+        per_chunk = max(1, reservoir._CHUNK_ROWS // T)
         for s in range(0, n, per_chunk):
             Uc = U[s : s + per_chunk]
-            states = R.run_states_numpy(Uc, W, W_in, b, leak)
-            readout = self._readout_2d()
+            states = reservoir.run_states_numpy(Uc, W, W_in, b, leak)
             y = states @ readout[1 : 1 + N]
             if self.skip_connections:
                 y += Uc @ readout[1 + N :]
             out[s : s + per_chunk] = y + readout[0]
         return out
 
-    def score(self, X, y, sample_weight=None):
-        """Coefficient of determination R² of the prediction, over all steps and channels.
-
-        3-D targets ``(n_sequences, n_steps, n_channels)`` are flattened to
-        ``(n_sequences * n_steps, n_channels)`` and scored with
-        :func:`sklearn.metrics.r2_score` (uniform average over channels).
-
-        Parameters
-        ----------
-        X : array-like
-            Input sequences, as in :meth:`predict`.
-        y : array-like
-            True targets or futures, shaped like ``predict(X)``.
-        sample_weight : array-like of shape (n_sequences,), default=None
-            Weight of each sequence (repeated over its steps).
-
-        Returns
-        -------
-        score : float
-        """
-        y_pred = self.predict(X)
+    def _score_target(self, y, y_pred):
         y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
         if y_true.shape != y_pred.shape:
             raise ValueError(
@@ -485,12 +914,7 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
                 f"{y_pred.shape}; in forecasting mode y must hold exactly horizon="
                 f"{self.horizon} steps per sequence."
             )
-        if y_true.ndim == 3:
-            n, T, C = y_true.shape
-            if sample_weight is not None:
-                sample_weight = np.repeat(np.asarray(sample_weight, dtype=float), T)
-            y_true, y_pred = y_true.reshape(n * T, C), y_pred.reshape(n * T, C)
-        return r2_score(y_true, y_pred, sample_weight=sample_weight)
+        return y_true
 
     # ------------------------------------------------------------------ streaming
     def stream(self, horizon=None):
@@ -499,22 +923,30 @@ class ESNRegressor(RegressorMixin, BaseEstimator):
         Parameters
         ----------
         horizon : int, default=None
-            Steps to forecast at each update; defaults to the fitted ``horizon``.
+            Steps to forecast at each update; defaults to the fitted ``horizon`` (the
+            direct strategy forecasts at most the fitted ``horizon``).
 
         Returns
         -------
         stream : ESNStream
             ``stream.update(frame)`` advances the reservoir by one measured frame of shape
-            ``(n_features,)`` and returns the forecast ``(horizon, n_features)`` from
+            ``(n_features,)`` and returns the forecast ``(horizon, n_outputs_)`` from
             there (``horizon=None`` estimators return the prediction ``(n_outputs,)``
-            for this frame); ``stream.reset()`` starts over. After the frames of a
-            primer, the forecast equals ``predict`` on that primer.
+            for this frame); with ``known_future``, ``stream.update(frame, plan)`` takes
+            the plan ``(horizon, n_known)`` of the steps after the frame.
+            ``stream.reset()`` starts over. After the frames of a primer, the forecast
+            equals ``predict`` on that primer.
         """
         check_is_fitted(self)
         if horizon is None:
             horizon = self.horizon
         elif not isinstance(horizon, Integral) or horizon < 1:
             raise ValueError(f"horizon must be a positive integer; got {horizon!r}.")
+        if self._direct and horizon > self.horizon:
+            raise ValueError(
+                f"The direct strategy forecasts the horizon={self.horizon} steps it was "
+                f"fitted for; got stream(horizon={horizon})."
+            )
         return ESNStream(self, horizon)
 
 
@@ -530,6 +962,7 @@ class ESNStream:
     """
 
     def __init__(self, estimator, horizon):
+        self._est = estimator
         self._W = estimator.W_
         self._W_in = estimator.W_in_
         self._b = estimator.bias_
@@ -537,15 +970,20 @@ class ESNStream:
         self._readout = estimator._readout_2d()
         self._W_outT = np.ascontiguousarray(self._readout.T)
         self._skip = bool(estimator.skip_connections)
-        if estimator.horizon is not None:
-            self._F, self._f = R.closed_loop_matrix(
-                self._W, self._W_in, self._b, self._readout, self._skip
+        self._direct = estimator._direct
+        self._recursive = estimator.horizon is not None and not self._direct
+        if self._recursive:
+            self._F, self._f = reservoir.closed_loop_matrix(
+                self._W, self._W_in, self._b, self._readout
             )
-        self._skip = bool(estimator.skip_connections)
         self._center = estimator.center_
         self._scale = estimator.scale_
         self._n_features = estimator.n_features_in_
         self._y_1d = estimator.readout_.ndim == 1
+        self._k = getattr(estimator, "n_readout_frames_", 0)
+        self._known = getattr(estimator, "known_future_", np.empty(0, dtype=np.intp))
+        self._outputs = getattr(estimator, "output_channels_", None)
+        self._kernels = reservoir.numba_kernels()
         self.horizon = horizon
         self.reset()
 
@@ -553,7 +991,7 @@ class ESNStream:
         """Forget every frame: zero state."""
         self._x = np.zeros(self._W.shape[0])
         self._tmp = np.empty_like(self._x)
-        self._u = None
+        self._frames = np.zeros((max(self._k, 1), self._n_features))
         self.n_seen = 0
         return self
 
@@ -561,16 +999,42 @@ class ESNStream:
     def state(self):
         return self._x.copy()
 
-    def update(self, frame):
+    def _check_plan(self, plan):
+        if not self._known.size:
+            if plan is not None:
+                raise ValueError("plan is only taken by estimators fitted with known_future.")
+            return None
+        H = self._est.horizon if self._direct else self.horizon
+        if plan is None:
+            raise ValueError(
+                f"This estimator reads the plan of the known_future channels "
+                f"{self._known.tolist()}: call update(frame, plan) with plan of shape "
+                f"({H}, {self._known.size})."
+            )
+        plan = np.asarray(plan, dtype=np.float64)
+        if plan.ndim == 1 and self._known.size == 1:
+            plan = plan[:, None]
+        if plan.shape != (H, self._known.size) or not np.all(np.isfinite(plan)):
+            raise ValueError(
+                f"plan must be a finite array of shape ({H}, {self._known.size}); got "
+                f"{plan.shape}."
+            )
+        return (plan - self._center[self._known]) / self._scale[self._known]
+
+    def update(self, frame, plan=None):
         """Advance by one measured frame and return the forecast from there.
 
         Parameters
         ----------
         frame : array-like of shape (n_features,)
+            The newest measured frame.
+        plan : array-like of shape (horizon, n_known), default=None
+            The known future of the ``known_future`` channels after this frame (only
+            for estimators fitted with ``known_future``).
 
         Returns
         -------
-        forecast : ndarray of shape (horizon, n_features), or (n_outputs,) without horizon
+        forecast : ndarray of shape (horizon, n_outputs_), or (n_outputs,) without horizon
         """
         u = np.asarray(frame, dtype=np.float64)
         if u.shape != (self._n_features,):
@@ -579,31 +1043,43 @@ class ESNStream:
             )
         if not np.all(np.isfinite(u)):
             raise ValueError("frame contains NaN or infinity.")
+        plan_std = self._check_plan(plan)
         u = (u - self._center) / self._scale
-        kernels = R.numba_kernels()
-        if kernels is not None:
-            kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
-            self._x[:] = self._tmp
-        else:  # pragma: no cover - numba is a core dependency
-            self._x = R.run_states_numpy(
-                u[None, None], self._W, self._W_in, self._b, self._leak, x0=self._x[None]
-            )[0, -1]
-        self._u = u
+        kernels = self._kernels
+        kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
+        self._x[:] = self._tmp
+        self._frames[:-1] = self._frames[1:]
+        self._frames[-1] = u
         self.n_seen += 1
-        if self.horizon is None:
+        if self._est.horizon is None:
             y = np.empty(self._W_outT.shape[0])
-            if kernels is not None:
-                kernels["readout"](self._x, u, self._W_outT, self._skip, y)
-            else:  # pragma: no cover
-                y = self._readout[0] + self._x @ self._readout[1 : 1 + self._x.size]
-                if self._skip:
-                    y += u @ self._readout[1 + self._x.size :]
+            kernels["readout"](self._x, u, self._W_outT, self._skip, y)
             return y[0] if self._y_1d else y
-        out = np.empty((self.horizon, self._n_features))
-        if kernels is not None:
-            kernels["rollout"](self._x, u, self._F, self._f, self._leak, out)
-        else:  # pragma: no cover
-            out = R.rollout_numpy(
-                self._x[None], u[None], self._F, self._f, self._leak, self.horizon
-            )[0]
-        return out * self._scale + self._center
+        outputs = self._outputs
+        if self._direct:
+            parts = [np.ones(1), self._x]
+            if self._k:
+                parts.append(self._frames[-self._k :].ravel())
+            if plan_std is not None:
+                parts.append(plan_features(plan_std[None], self._est.known_future_degree)[0])
+            H = self._est.horizon
+            out = (np.concatenate(parts) @ self._readout).reshape(H, outputs.size)
+            if self._est.target == "delta":
+                out += u[outputs]
+            out = out[: self.horizon]
+        else:
+            C = self._n_features
+            full = np.empty((self.horizon, C))
+            if plan_std is None:
+                kernels["rollout"](self._x, u, self._F, self._f, self._leak, full)
+            else:
+                targets = np.zeros((self.horizon, C))
+                targets[:, self._known] = plan_std
+                weights = np.zeros((self.horizon, C))
+                weights[:, self._known] = 1.0
+                reservoir.blend_kernels()["blend_rollout"](
+                    self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, full
+                )
+            self._est._warn_if_diverged(full, "in stream")
+            out = full[:, outputs]
+        return out * self._scale[outputs] + self._center[outputs]

@@ -157,8 +157,11 @@ def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_onl
     return x if last_only else states.transpose(1, 0, 2)
 
 
-def closed_loop_matrix(W, W_in, b, readout, skip):
+def closed_loop_matrix(W, W_in, b, readout):
     """Fold readout and reservoir into one map for the open-loop rollout.
+
+    ``readout`` (1 + N [+ C], C) has rows for the bias, the state and, when it has more
+    than ``1 + N`` rows, the last input (skip connections).
 
     With the rollout state ``s = [x; u]`` (state and last input), one product
     ``s @ F + f`` gives both the readout ``y = W_out [1; x; u]`` and the next
@@ -171,7 +174,7 @@ def closed_loop_matrix(W, W_in, b, readout, skip):
     N, C = W_in.shape
     b_o = readout[0]
     Wo_x = readout[1 : 1 + N]
-    Wo_u = readout[1 + N :] if skip else np.zeros((C, readout.shape[1]))
+    Wo_u = readout[1 + N :] if readout.shape[0] > 1 + N else np.zeros((C, readout.shape[1]))
     F = np.empty((N + C, C + N))
     F[:N, :C] = Wo_x
     F[:N, C:] = W.T + Wo_x @ W_in.T
@@ -357,3 +360,79 @@ def blend_kernels():
     """
     mod = _kernels_module()
     return None if mod is None else {name: getattr(mod, name) for name in _BLEND_NAMES}
+
+
+# ----------------------------------------------------------------------------- alpha choice
+def default_alphas():
+    """The grid of ridge strengths searched by ``alpha="auto"``: 1e-4 ... 1e6."""
+    return np.logspace(-4, 6, 21)
+
+
+def ridge_cv_errors(folds, alphas):
+    """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
+
+    ``folds`` holds, per block of training rows, ``(G_k, ZtY_k, yty_k)``: the Gram matrix
+    ``Z_k^T Z_k`` of the features ``Z = [1, F]`` (first column the bias, unpenalised), the
+    cross products ``Z_k^T Y_k`` and ``sum(Y_k**2)``. For each block ``k`` the readout is
+    solved on all the other blocks (``G - G_k``) and its squared error on block ``k`` is
+    computed from block ``k``'s sums alone: no row is touched again, and each alpha costs
+    a few operations on ``D x D`` arrays after one eigendecomposition per block.
+
+    With the bias unpenalised, the readout of the training rows is
+    ``W_F = V diag(1 / (e + alpha)) V^T B`` (``V, e`` the eigenvectors and eigenvalues of
+    the centred Gram matrix of ``F``, ``B`` the centred cross products) and
+    ``b = ybar - mbar W_F``; the held-out error
+    ``|Y_k - Z_k W|^2 = yty_k - 2 tr(W^T Z_k^T Y_k) + tr(W^T G_k W)`` is expanded in the
+    eigenbasis.
+
+    Returns
+    -------
+    errors : ndarray of shape (n_alphas,)
+        Sum over blocks of the held-out squared error.
+    """
+    alphas = np.asarray(alphas, dtype=float)
+    G_all = sum(f[0] for f in folds)
+    Z_all = sum(f[1] for f in folds)
+    errors = np.zeros(alphas.size)
+    with limit_blas_threads(None):
+        for G_k, Z_k, yty_k in folds:
+            G = G_all - G_k
+            Zy = Z_all - Z_k
+            n = G[0, 0]
+            if n <= 0:
+                raise ValueError("every training fold needs at least one row")
+            s, FtF = G[1:, 0], G[1:, 1:]
+            z0, FtY = Zy[0], Zy[1:]
+            mbar, ybar = s / n, z0 / n
+            S = FtF - np.outer(s, s) / n
+            B = FtY - np.outer(s, z0) / n
+            e, V = np.linalg.eigh((S + S.T) / 2)
+            e = np.clip(e, 0.0, None)
+            Q = V.T @ B
+            QQ = Q @ Q.T
+            c = V.T @ mbar
+            qy = Q @ ybar
+            n_k, s_k, H_k = G_k[0, 0], G_k[1:, 0], G_k[1:, 1:]
+            z0_k, FtY_k = Z_k[0], Z_k[1:]
+            u = np.einsum("ij,ij->i", Q, V.T @ FtY_k)
+            qz0 = Q @ z0_k
+            t_k = V.T @ s_k
+            Hv = V.T @ H_k @ V
+            yz = float(ybar @ z0_k)
+            yy = float(ybar @ ybar)
+            for i, a in enumerate(alphas):
+                r = 1.0 / (e + a) if a > 0 else np.where(e > 1e-12 * e.max(), 1.0 / e, 0.0)
+                cr = c * r
+                QQcr = QQ @ cr
+                cross = yz - cr @ qz0 + r @ u
+                bb = yy - 2.0 * cr @ qy + cr @ QQcr
+                bs = np.sum(r * t_k * (qy - QQcr))
+                quad = np.sum((r[:, None] * QQ * r[None, :]) * Hv)
+                errors[i] += yty_k - 2.0 * cross + n_k * bb + 2.0 * bs + quad
+    return errors
+
+
+def contiguous_blocks(n_rows, n_blocks):
+    """Split ``range(n_rows)`` into ``min(n_blocks, n_rows)`` contiguous slices."""
+    edges = np.linspace(0, n_rows, min(n_blocks, n_rows) + 1).round().astype(int)
+    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]

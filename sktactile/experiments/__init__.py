@@ -1,6 +1,11 @@
-"""The paper's studies, their baselines and the slip controller; the CLI calls these."""
+"""The paper's studies and the slip controller; the CLI calls these.
 
-from sktactile.experiments._baselines import (
+The baselines live in :mod:`sktactile.baselines`; ``LinearExtrapolationForecaster``,
+``MLPForecaster`` and ``LSTMForecaster`` are still importable from here.
+"""
+
+# the baselines moved to sktactile.baselines; their old names keep working here
+from sktactile.baselines import (  # noqa: F401
     LinearExtrapolationForecaster,
     LSTMForecaster,
     MLPForecaster,
@@ -15,9 +20,6 @@ from sktactile.experiments._slip import (
 )
 
 __all__ = [
-    "LSTMForecaster",
-    "LinearExtrapolationForecaster",
-    "MLPForecaster",
     "SlipController",
     "plot_slip_trial",
     "reproduce",

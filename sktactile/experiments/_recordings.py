@@ -39,38 +39,15 @@ def _summary(per_section):
             for key in ("cop_error_mm", "force_error_n")}
 
 
-def tune_esn_sections(train, cfg, *, horizon, random_state=0, verbose=False):
-    """:func:`~sktactile.experiments._studies.tune_esn` scored on every section.
-
-    The simulated study scores the palm; a custom layout names its own sections, so the
-    search scores the CoP error over all of them (the same space and folds otherwise).
-    """
-    if cfg["tune"] is None:
-        return dict(S.DEFAULT_ESN_PARAMS), None
-    from sktactile.metrics import get_scorer
-    from sktactile.model_selection import PSOSearchCV, tactile_esn_space
-
-    space = {**tactile_esn_space(), "alpha": (1e-2, 1e4, "log")}
-    space.pop("connectivity")
-    search = PSOSearchCV(
-        S.make_esn({"horizon": horizon}, random_state), space,
-        n_particles=cfg["tune"]["n_particles"], n_iter=cfg["tune"]["n_iter"],
-        scoring=get_scorer("neg_cop_error"), cv=S._trial_cv(train.groups), refit=False,
-        random_state=random_state, error_score=np.nan,
-    )
-    search.fit(train.X, train.y, groups=train.groups)
-    best = {k: float(v) for k, v in search.best_params_.items()}
-    S.log(verbose, f"  PSO best CoP error {-search.best_score_:.2f} mm with {best}")
-    history = [float(v) for v in np.maximum.accumulate(
-        np.nan_to_num(search.cv_results_["mean_test_score"], nan=-np.inf))]
-    return best, history
-
-
 def _baselines(cfg, horizon, random_state):
-    # the public names (sktactile.experiments keeps them wherever the baselines live)
-    from sktactile.experiments import LinearExtrapolationForecaster, MLPForecaster
+    from sktactile.baselines import (
+        LaggedRidgeForecaster,
+        LinearExtrapolationForecaster,
+        MLPForecaster,
+    )
 
-    models = {"linear_10ms": LinearExtrapolationForecaster(1, horizon=horizon),
+    models = {"lagged_ridge": LaggedRidgeForecaster(horizon=horizon),
+              "linear_10ms": LinearExtrapolationForecaster(1, horizon=horizon),
               "mlp_30": MLPForecaster((30,), horizon=horizon, max_iter=cfg["mlp_max_iter"],
                                       random_state=random_state)}
     try:
@@ -78,7 +55,7 @@ def _baselines(cfg, horizon, random_state):
     except ImportError:
         pass
     else:
-        from sktactile.experiments import LSTMForecaster
+        from sktactile.baselines import LSTMForecaster
 
         models["lstm_30"] = LSTMForecaster(30, horizon=horizon, n_epochs=cfg["lstm_epochs"],
                                            random_state=random_state)
@@ -137,14 +114,19 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     test = make_windows(channels[n_train:], **kw)
     S.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
           f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
-    esn_params, history = tune_esn_sections(train, cfg, horizon=horizon,
-                                            random_state=random_state, verbose=verbose)
-    results = {"esn_params": esn_params,
+    # scored on every section: a custom layout names its own sections
+    esn_params, history = S.tune_esn(train, cfg, sections=None, horizon=horizon,
+                                     random_state=random_state, verbose=verbose)
+    direct_params, _ = S.tune_esn(train, cfg, strategy="direct", sections=None,
+                                  horizon=horizon, random_state=random_state, verbose=verbose)
+    results = {"esn_params": esn_params, "esn_direct_params": direct_params,
                "esn_params_source": "PSOSearchCV" if history else "untuned defaults",
                "tuning_history": history, "n_train_windows": int(len(train.X)),
                "n_test_windows": int(len(test.X)), "forecasting": {}}
     last = np.repeat(test.X[:, -1:], horizon, axis=1)
     models = {"esn_30": S.make_esn({**esn_params, "horizon": horizon}, random_state),
+              "esn_30_direct": S.make_esn({**direct_params, "horizon": horizon}, random_state,
+                                          strategy="direct"),
               **_baselines(cfg, horizon, random_state)}
     rows = {"repeat_last": _section_errors(test.y, last, layout)}
     for name, model in models.items():
@@ -185,9 +167,8 @@ def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, ra
                                                   random_state=random_state, verbose=verbose))
     tactile = S.make_esn({**esn_params, "horizon": horizon}, random_state)
     p_tactile = tactile.fit(train.X.tactile, train.y).predict(test.X.tactile)
+    # the paper's recursive ESN: the blend is fed back into its rollout
     rollout = S.make_esn({**esn_params, "horizon": horizon}, random_state)
-    if "strategy" in rollout.get_params():  # the blend is fed back into a recursive rollout
-        rollout.set_params(strategy="recursive")
     fusion = WeightedFusion(rollout, audio_model, cv=KFold(max(2, n_train)), audio_target="delta",
                             random_state=random_state).fit(train.X, train.y)
     pred = fusion.predict(test.X)

@@ -115,7 +115,8 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
 
     S.start_clock()
     S.log(verbose, f"reproduce ({mode}): tuning the tactile ESN on the water training windows")
-    water, _ = S.load_channels("water", cfg, random_state=random_state, data_home=data_home)
+    water, water_bunch = S.load_channels("water", cfg, random_state=random_state,
+                                         data_home=data_home)
     train, _ = S.split_windows(water, cfg)
     esn_params, history = S.tune_esn(train, cfg, random_state=random_state, verbose=verbose)
     results["config"]["esn_params"] = esn_params
@@ -123,8 +124,17 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
     results["tuning_history"] = history
 
     if "table3" in studies:
+        S.log(verbose, "tuning the direct ESN (touch only, and touch + planned wrist motion)")
+        direct_params, _ = S.tune_esn(train, cfg, strategy="direct",
+                                      random_state=random_state, verbose=verbose)
+        plan_train, _ = S.plan_windows(water, np.asarray(water_bunch.wrist_angle), cfg)
+        plan_params, _ = S.tune_esn(plan_train, cfg, strategy="direct", known_future=[39],
+                                    random_state=random_state, verbose=verbose)
+        results["config"]["esn_direct_params"] = direct_params
+        results["config"]["esn_direct_plan_params"] = plan_params
         S.log(verbose, "Table III: baselines and the 30-unit ESN (water)")
-        results["table3"] = S.table3_study(cfg, esn_params, **kw)
+        results["table3"] = S.table3_study(cfg, esn_params, direct_params=direct_params,
+                                           plan_params=plan_params, **kw)
     curves = None
     if "materials" in studies:
         S.log(verbose, "Figs. 7-9: material-specific, generalized and subset models")

@@ -131,11 +131,38 @@ def paired_difference(err_a, err_b, blocks, *, n_boot=2000, random_state=0):
             "blocks_lower": int((means < 0).sum()), "n_blocks": int(ids.size)}
 
 
-def make_esn(params, random_state=0):
-    """The paper's tactile ESN: 30 units, connectivity 0.1, 300-step open-loop forecast."""
-    kw = {"n_reservoir": 30, "connectivity": 0.1, "n_warmup": 50, "horizon": HORIZON,
-          "random_state": random_state, **params}
+def make_esn(params, random_state=0, *, strategy="recursive", **extra):
+    """The tactile ESN: 30 units, connectivity 0.1, 300-step open-loop forecast.
+
+    ``strategy="recursive"`` (default) is the paper's model (recursive one-step rollout
+    of the values, ``target="absolute"``); ``strategy="direct"`` the library's default
+    forecaster (direct readout of the change from the last frame, ``alpha="auto"``).
+    """
+    if strategy == "recursive":
+        kw = {"n_warmup": 50, "strategy": "recursive", "target": "absolute"}
+    else:
+        kw = {"strategy": "direct"}
+    kw = {"n_reservoir": 30, "connectivity": 0.1, "horizon": HORIZON,
+          "random_state": random_state, **kw, **extra, **params}
     return ESNRegressor(**kw)
+
+
+def plan_windows(channels, wrist_angle, cfg):
+    """Train/test windows whose primers carry the planned wrist angle (channel 39).
+
+    ``X`` holds the 150-step primer of the 39 sectioner channels and the angle, then the
+    300 steps of the plan (the angle; NaN for the touch channels, which are not known);
+    ``y`` the 39 channels' futures. For ``ESNRegressor(known_future=[39])``.
+    """
+    full = np.concatenate([channels, wrist_angle[..., None]], axis=-1)
+    out = []
+    for w in split_windows(full, cfg):
+        future = np.full(w.y.shape, np.nan)
+        future[..., 39] = w.y[..., 39]
+        w.X = np.concatenate([w.X, future], axis=1)
+        w.y = w.y[..., :39]
+        out.append(w)
+    return tuple(out)
 
 
 def _trial_cv(groups):
@@ -145,29 +172,42 @@ def _trial_cv(groups):
     return GroupKFold(n_splits=2) if np.unique(groups).size >= 2 else KFold(2)
 
 
-def tune_esn(train, cfg, *, random_state=0, verbose=False):
+def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=0,
+             verbose=False, **extra):
     """Hyperparameters by PSOSearchCV on the training windows (GroupKFold by trial).
 
-    The space is the paper's Table I (spectral radius, input scaling, noise, leakage,
-    connectivity) plus the ridge ``alpha``, which open-loop stability depends on.
-    Without a tuning budget in ``cfg`` the untuned :data:`DEFAULT_ESN_PARAMS` are used.
+    The space is :func:`~sktactile.model_selection.tactile_esn_space` (the paper's
+    Table I: spectral radius, input scaling, noise, leakage; and the ridge ``alpha``,
+    which open-loop stability depends on); the connectivity is fixed at 0.1. For
+    ``strategy="direct"`` the readout chooses its ``alpha`` itself (``"auto"``), so
+    ``alpha`` is not searched. The score is the CoP error of ``sections`` (None: every
+    section). ``extra`` goes to :func:`make_esn` (``known_future``, ``horizon``).
+    Without a tuning budget in ``cfg`` the untuned :data:`DEFAULT_ESN_PARAMS` are used
+    (without ``alpha`` for the direct strategy).
     """
     if cfg["tune"] is None:
-        return dict(DEFAULT_ESN_PARAMS), None
+        params = dict(DEFAULT_ESN_PARAMS)
+        if strategy == "direct":
+            params.pop("alpha")
+        return params, None
     from sktactile.metrics import get_scorer
     from sktactile.model_selection import PSOSearchCV, tactile_esn_space
 
-    space = {**tactile_esn_space(), "alpha": (1e-2, 1e4, "log")}
+    space = tactile_esn_space()
     space.pop("connectivity")  # fixed at 0.1 for the paper's 30-unit ESN
+    if strategy == "direct":
+        space.pop("alpha")
     search = PSOSearchCV(
-        make_esn({}, random_state), space, n_particles=cfg["tune"]["n_particles"],
-        n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections="palm"),
+        make_esn({}, random_state, strategy=strategy, **extra), space,
+        n_particles=cfg["tune"]["n_particles"],
+        n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections=sections),
         cv=_trial_cv(train.groups), refit=False, random_state=random_state,
         error_score=np.nan,
     )
     search.fit(train.X, train.y, groups=train.groups)
     best = {k: float(v) for k, v in search.best_params_.items()}
-    log(verbose, f"  PSO best palm CoP error {-search.best_score_:.2f} mm with {best}")
+    log(verbose, f"  PSO best {sections or 'mean'} CoP error {-search.best_score_:.2f} mm "
+        f"({strategy}) with {best}")
     history = [float(v) for v in np.maximum.accumulate(
         np.nan_to_num(search.cv_results_["mean_test_score"], nan=-np.inf))]
     return best, history
@@ -205,16 +245,27 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     return base.set_params(**best)
 
 
-def table3_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=None):
-    """Table III: baselines and the 30-unit ESN on the water data."""
-    from sktactile.experiments._baselines import (
+def table3_study(cfg, esn_params, *, direct_params=None, plan_params=None, random_state=0,
+                 verbose=False, data_home=None):
+    """Table III: baselines and the 30-unit ESN on the water data.
+
+    Besides the paper's rows (linear predictors, the recursive ESN, MLPs, LSTMs): the
+    strongest simple baselines (repeat-last, the lagged ridge), the library's default
+    direct ESN (``direct_params``), and, as "touch + planned motion", the direct ESN and
+    the lagged ridge that also read the planned wrist angle over the forecast
+    (``known_future``; ``plan_params``).
+    """
+    from sktactile.baselines import (
+        LaggedRidgeForecaster,
         LinearExtrapolationForecaster,
         LSTMForecaster,
         MLPForecaster,
+        RepeatLastForecaster,
     )
     from sktactile.preprocessing import make_windows
 
-    channels, _ = load_channels("water", cfg, random_state=random_state, data_home=data_home)
+    channels, bunch = load_channels("water", cfg, random_state=random_state,
+                                    data_home=data_home)
     train, test = split_windows(channels, cfg)
     rows = []
 
@@ -239,7 +290,16 @@ def table3_study(cfg, esn_params, *, random_state=0, verbose=False, data_home=No
         run("linear_3000ms", LinearExtrapolationForecaster(300, horizon=HORIZON), te=long_te)
     else:
         log(verbose, "  linear_3000ms skipped: trials shorter than 301 + 300 steps")
+    run("repeat_last", RepeatLastForecaster(horizon=HORIZON))
+    run("lagged_ridge", LaggedRidgeForecaster(horizon=HORIZON))
     run("esn_30", make_esn(esn_params, random_state))
+    run("esn_30_direct", make_esn(direct_params or {}, random_state, strategy="direct"))
+    plan_train, plan_test = plan_windows(channels, np.asarray(bunch.wrist_angle), cfg)
+    run("lagged_ridge_plan", LaggedRidgeForecaster(horizon=HORIZON, known_future=[39]),
+        tr=plan_train, te=plan_test)
+    run("esn_30_direct_plan", make_esn(plan_params or {}, random_state, strategy="direct",
+                                       known_future=[39]),
+        tr=plan_train, te=plan_test)
     for h in (1, 30):
         run(f"mlp_{h}", MLPForecaster((h,), horizon=HORIZON, max_iter=cfg["mlp_max_iter"],
                                       random_state=random_state))

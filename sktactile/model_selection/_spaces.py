@@ -21,7 +21,13 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
     leak_rate         0 - 1                        ``(0.01, 1.0)``
     time_constants    0 - 1 (per group)            ``(0.01, 1.0)`` per group
     connectivity      (no range given)             ``(0.01, 1.0, "log")``
+    alpha             (not tuned in the paper)     ``(1e-4, 1e4, "log")``
     ================  ===========================  ==========================
+
+    The ridge ``alpha`` is searched too: the open-loop stability of the recursive
+    strategy depends on it (a small ``alpha`` can make the closed loop diverge). With
+    ``ESNRegressor(alpha="auto")`` the readout chooses it from the data at each fit;
+    drop the key from the space then (``space.pop("alpha")``).
 
     The paper's lower bound 0 for the leakage and the time constants is replaced by 0.01:
     an ESN with leak rate or time constant 0 never updates its state. The paper lists the
@@ -62,6 +68,7 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
         "noise": (0.0, 0.3),
         "leak_rate": (_EPS_LEAK, 1.0),
         "connectivity": (0.01, 1.0, "log"),
+        "alpha": (1e-4, 1e4, "log"),
     }
     for k in range(n_time_constant_groups):
         space[f"time_constants[{k}]"] = (_EPS_TIME_CONSTANT, 1.0)

@@ -4,7 +4,8 @@ import numpy as np
 from sklearn.utils import check_array
 
 
-def check_3d_input(estimator, X, *, reset, empty_message, features_note=""):
+def check_3d_input(estimator, X, *, reset, empty_message, features_note="",
+                   ensure_all_finite=True):
     """Validate a 3-D batch ``(n_sequences, n_steps, n_features)`` for ``estimator``.
 
     Like :func:`sklearn.utils.validation.validate_data` for 2-D input: converts to
@@ -22,12 +23,15 @@ def check_3d_input(estimator, X, *, reset, empty_message, features_note=""):
         Says what an empty step or feature axis lacks (the error names the shape).
     features_note : str, default=""
         Appended to the feature-count error, e.g. ``" (Mel bands)"``.
+    ensure_all_finite : bool, default=True
+        Reject NaN and infinity (False: the caller checks the parts it reads).
 
     Returns
     -------
     X3 : ndarray of float64, shape (n_sequences, n_steps, n_features)
     """
-    X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X")
+    X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X",
+                     ensure_all_finite=ensure_all_finite)
     if X3.shape[1] < 1 or X3.shape[2] < 1:
         raise ValueError(f"X has shape {X3.shape}: {empty_message}.")
     if reset:

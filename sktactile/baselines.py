@@ -1,5 +1,8 @@
-"""Baseline forecasters of the paper's Table III, with the ESN's window conventions.
+"""Baseline forecasters, with the ESN's window conventions (as :mod:`sklearn.dummy`).
 
+The baselines a user should try first (:class:`RepeatLastForecaster`,
+:class:`LaggedRidgeForecaster`) and the comparison models of the paper's Table III
+(:class:`LinearExtrapolationForecaster`, :class:`MLPForecaster`, :class:`LSTMForecaster`).
 Every baseline takes primers ``X`` of shape ``(n_windows, n_primer, n_channels)`` (or one
 2-D primer) and returns ``(n_windows, horizon, n_channels)`` forecasts, like
 :class:`sktactile.esn.ESNRegressor` with a ``horizon``. Each reports ``n_weights_``, the
@@ -9,13 +12,23 @@ number of parameters fitted to data.
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.base import BaseEstimator, RegressorMixin, _fit_context
-from sklearn.metrics import r2_score
+from sklearn.base import BaseEstimator
 from sklearn.utils import check_array, check_random_state
-from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
+from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._base import SequenceRegressorMixin
+from sktactile.esn._regressor import plan_features
 from sktactile.utils import import_optional_dependency
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
+
+__all__ = [
+    "LSTMForecaster",
+    "LaggedRidgeForecaster",
+    "LinearExtrapolationForecaster",
+    "MLPForecaster",
+    "RepeatLastForecaster",
+]
 
 
 def _sequences(X, name="X", ndim_ok=(2, 3)):
@@ -28,7 +41,7 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
     return (arr[None], True) if arr.ndim == 2 else (arr, False)
 
 
-class _ForecasterMixin(RegressorMixin):
+class _ForecasterMixin(SequenceRegressorMixin):
     """Shared validation, scoring and tags of the window forecasters."""
 
     # whether fit needs the futures y (the MLP emits them; the others learn from X alone)
@@ -69,16 +82,310 @@ class _ForecasterMixin(RegressorMixin):
             )
         return X3, was_2d
 
-    def score(self, X, y, sample_weight=None):
-        """R² of the forecast over all steps and channels (as ``ESNRegressor.score``)."""
-        pred = self.predict(X)
-        true = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
-        if true.shape != pred.shape:
-            raise ValueError(f"y has shape {true.shape}, the forecast {pred.shape}.")
-        C = true.shape[-1]
-        if sample_weight is not None and true.ndim == 3:
-            sample_weight = np.repeat(np.asarray(sample_weight, float), true.shape[1])
-        return r2_score(true.reshape(-1, C), pred.reshape(-1, C), sample_weight=sample_weight)
+
+class RepeatLastForecaster(_ForecasterMixin, BaseEstimator):
+    """Repeat the last frame of each primer over the horizon (persistence).
+
+    The first baseline of any forecast: a model that does not beat it has learnt
+    nothing about the future. Nothing is fitted (``n_weights_`` is 0).
+
+    Parameters
+    ----------
+    horizon : int, default=300
+        Steps to forecast.
+
+    Attributes
+    ----------
+    n_features_in_ : int
+        Number of channels.
+    n_weights_ : int
+        Parameters fitted to data (0).
+
+    See Also
+    --------
+    LaggedRidgeForecaster : The strongest simple learnt baseline.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.baselines import RepeatLastForecaster
+    >>> X = np.arange(6.0).reshape(1, 3, 2)
+    >>> RepeatLastForecaster(horizon=2).fit(X).predict(X)
+    array([[[4., 5.],
+            [4., 5.]]])
+    """
+
+    _parameter_constraints: dict = {"horizon": [Interval(Integral, 1, None, closed="left")]}
+
+    def __init__(self, horizon=300):
+        self.horizon = horizon
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Record the channel count (nothing to learn).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+        y : array-like, default=None
+            Futures; checked against ``X`` and otherwise unused.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        X3, _, _ = self._check_fit_windows(X, y)
+        self.n_features_in_ = X3.shape[2]
+        self.n_weights_ = 0
+        return self
+
+    def predict(self, X):
+        """Repeat the last frame of each primer ``horizon`` times.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
+            Forecasts.
+        """
+        X3, was_2d = self._check_predict_windows(X)
+        out = np.repeat(X3[:, -1:], self.horizon, axis=1)
+        return out[0] if was_2d else out
+
+
+class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
+    """Ridge regression from the last frames of each primer to all future steps at once.
+
+    The strongest simple baseline of the forecasting benchmark: the last ``k`` frames
+    (standardised per channel, flattened) are mapped by one ridge regression to the
+    change of every channel over the ``horizon`` steps from the last frame (a "direct"
+    multi-step forecast). The number of frames ``k`` (``lags``) and the ridge strength
+    (``alphas``) are chosen together by the held-out squared error over ``cv``
+    contiguous blocks of the training windows, from Gram matrices (each candidate is one
+    solve), as :class:`sklearn.linear_model.RidgeCV` does for ``alpha``.
+
+    Parameters
+    ----------
+    lags : int or array-like of int, default=(1, 2, 4, 8, 16)
+        Candidate numbers of last frames; one int fixes it.
+    alphas : array-like, default=None
+        Candidate ridge strengths; None: ``numpy.logspace(-4, 6, 21)``.
+    cv : int, default=5
+        Contiguous blocks of training windows held out in turn.
+    horizon : int, default=300
+        Steps to forecast.
+    target : {"delta", "absolute"}, default="delta"
+        Learn the change from the last frame, or the values.
+    known_future : array-like of int, default=None
+        Channels whose future is known (a planned motion), as in
+        :class:`~sktactile.esn.ESNRegressor`: ``X`` holds the primer followed by
+        ``horizon`` steps of the plan, and the plan is fed to the ridge beside the lags;
+        ``y`` and the forecast hold the other channels.
+    known_future_degree : int, default=3
+        Powers of the plan fed to the ridge (the plan features of
+        :class:`~sktactile.esn.ESNRegressor`'s direct readout).
+
+    Attributes
+    ----------
+    n_lags_ : int
+        Frames used.
+    alpha_ : float
+        Ridge strength used.
+    cv_errors_ : ndarray of shape (n_lags, n_alphas)
+        Held-out squared error (standardised units) of each candidate.
+    coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs)
+        Readout: bias, lags (oldest first), plan features; columns step-major,
+        standardised.
+    center_, scale_ : ndarray of shape (n_features_in_,)
+        Channel means and standard deviations of the training data.
+    known_future_, output_channels_ : ndarray of int
+        Channels read from the plan, and channels forecast.
+    n_features_in_ : int
+        Number of channels.
+    n_weights_ : int
+        Parameters fitted to data (``coef_.size``).
+
+    See Also
+    --------
+    RepeatLastForecaster : Persistence.
+    sktactile.esn.ESNRegressor : Its direct strategy adds reservoir states to these lags.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.baselines import LaggedRidgeForecaster
+    >>> t = np.arange(3000) * 0.1
+    >>> s = np.c_[np.sin(t), np.cos(t)]
+    >>> W = np.stack([s[i : i + 60] for i in range(0, 2900, 7)])
+    >>> model = LaggedRidgeForecaster(horizon=20).fit(W[:, :40], W[:, 40:])
+    >>> model.n_lags_ >= 2, bool(model.score(W[:, :40], W[:, 40:]) > 0.99)
+    (True, True)
+    """
+
+    _parameter_constraints: dict = {
+        "lags": [Interval(Integral, 1, None, closed="left"), "array-like"],
+        "alphas": [None, "array-like"],
+        "cv": [Interval(Integral, 2, None, closed="left")],
+        "horizon": [Interval(Integral, 1, None, closed="left")],
+        "target": [StrOptions({"delta", "absolute"})],
+        "known_future": [None, "array-like"],
+        "known_future_degree": [Interval(Integral, 1, None, closed="left")],
+    }
+
+    def __init__(self, lags=(1, 2, 4, 8, 16), *, alphas=None, cv=5, horizon=300,
+                 target="delta", known_future=None, known_future_degree=3):
+        self.lags = lags
+        self.alphas = alphas
+        self.cv = cv
+        self.horizon = horizon
+        self.target = target
+        self.known_future = known_future
+        self.known_future_degree = known_future_degree
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.allow_nan = self.known_future is not None
+        return tags
+
+    def _plan_split(self, X3, where):
+        from sktactile.esn import ESNRegressor
+
+        # the same plan rules as the ESN (one implementation)
+        helper = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
+        return helper._split_plan(X3, self.known_future_, where=where)
+
+    def _features(self, U, t, k, plan):
+        m = U.shape[0]
+        parts = [np.ones((m, 1)), U[:, t - k : t].reshape(m, -1)]
+        if plan is not None:
+            parts.append(plan_features(plan, self.known_future_degree))
+        return np.concatenate(parts, axis=1)
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Choose the lags and alpha, then fit the ridge.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures; None: windows are cut from each sequence of ``X`` at every step
+            with ``horizon`` steps after it.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        from sktactile.esn import ESNRegressor
+        from sktactile.esn._regressor import _BlockSums
+
+        # validation and the primer/future join are the ESN's (one set of rules)
+        proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
+        S, P, _, _ = proto._validate_fit_data(X, y)
+        self.n_features_in_ = proto.n_features_in_
+        self.known_future_, self.output_channels_ = proto.known_future_, proto.output_channels_
+        lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
+        if lags.min() < 1:
+            raise ValueError(f"lags must be positive integers; got {self.lags!r}.")
+        n, L, C = S.shape
+        H = self.horizon
+        first = P if P is not None else int(lags.max())
+        lags = lags[lags <= first]
+        if lags.size == 0 or first + H > L:
+            raise ValueError(
+                f"LaggedRidgeForecaster needs primers of at least {int(np.min(self.lags))} "
+                f"steps followed by horizon={H} steps; got sequences of {L} steps with "
+                f"{first} before the first forecast."
+            )
+        self.center_ = S.reshape(-1, C).mean(axis=0)
+        sd = S.reshape(-1, C).std(axis=0)
+        self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
+        U = (S - self.center_) / self.scale_
+        out, known = self.output_channels_, self.known_future_
+        steps = np.arange(first, L - H + 1)
+        grid = (reservoir.default_alphas() if self.alphas is None
+                else np.asarray(self.alphas, dtype=float).ravel())
+        errors = np.full((lags.size, grid.size), np.inf)
+        candidates = []
+        for i, k in enumerate(lags):
+            sums = _BlockSums(n * steps.size, self.cv)
+            Z, Y = [], []
+            for t in steps:
+                plan = U[:, t : t + H][:, :, known] if known.size else None
+                Z.append(self._features(U, t, k, plan))
+                fut = U[:, t : t + H][:, :, out]
+                if self.target == "delta":
+                    fut = fut - U[:, t - 1 : t, out]
+                Y.append(fut.reshape(n, -1))
+            Z = np.stack(Z, axis=1).reshape(n * steps.size, -1)
+            Y = np.stack(Y, axis=1).reshape(n * steps.size, -1)
+            sums.add(Z, Y)
+            blocks = sums.sums()
+            if len(blocks) >= 2:
+                errors[i] = reservoir.ridge_cv_errors(blocks, grid)
+            candidates.append(blocks)
+        if np.all(~np.isfinite(errors)):
+            raise ValueError(
+                "LaggedRidgeForecaster chooses lags and alpha on held-out windows and needs at "
+                f"least 2 training windows; got {n * steps.size}."
+            )
+        i, j = np.unravel_index(int(np.argmin(errors)), errors.shape)
+        blocks = candidates[i]
+        self.n_lags_ = int(lags[i])
+        self.alpha_ = float(grid[j])
+        self.cv_errors_ = errors
+        self.coef_ = reservoir.ridge_solve(
+            sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
+        )
+        self.n_weights_ = int(self.coef_.size)
+        return self
+
+    def predict(self, X):
+        """Forecast ``horizon`` steps after each primer.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
+            Forecasts of the ``output_channels_``.
+        """
+        check_is_fitted(self)
+        arr = check_array(X, allow_nd=True, dtype=np.float64, input_name="X",
+                          ensure_all_finite=self.known_future is None)
+        X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
+        if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
+            raise ValueError(
+                f"X must be (n_windows, n_steps, {self.n_features_in_}) or (n_steps, "
+                f"{self.n_features_in_}); got shape {arr.shape}."
+            )
+        plan = None
+        known, out = self.known_future_, self.output_channels_
+        if known.size:
+            X3, plan = self._plan_split(X3, "in predict")
+            plan = (plan - self.center_[known]) / self.scale_[known]
+        k = self.n_lags_
+        if X3.shape[1] < k:
+            raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
+        U = (X3 - self.center_) / self.scale_
+        pred = (self._features(U, U.shape[1], k, plan) @ self.coef_).reshape(
+            U.shape[0], self.horizon, out.size
+        )
+        if self.target == "delta":
+            pred += U[:, -1:, out]
+        pred = pred * self.scale_[out] + self.center_[out]
+        return pred[0] if was_2d else pred
 
 
 class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
@@ -107,7 +414,7 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
     Examples
     --------
     >>> import numpy as np
-    >>> from sktactile.experiments import LinearExtrapolationForecaster
+    >>> from sktactile.baselines import LinearExtrapolationForecaster
     >>> ramp = np.arange(10.0).reshape(1, 10, 1)
     >>> LinearExtrapolationForecaster(horizon=3).fit(ramp).predict(ramp).ravel()
     array([10., 11., 12.])

@@ -1,0 +1,168 @@
+"""The private base of the ESN family: parameters, reservoir draw, standardisation, readout.
+
+Like ``_BaseRidge`` for scikit-learn's ridge family, :class:`_BaseESN` holds what every
+echo state network estimator shares (``ESNRegressor``, ``AudioESNForecaster``): the
+reservoir parameters and their constraints, the draw of the fixed weights, the channel
+standardisation, the final states of a batch of sequences (Numba for small batches, BLAS
+for large ones), the ridge readout with ``alpha="auto"`` (chosen by held-out error from
+per-fold Gram matrices) and the R² ``score``. Subclasses add only what differs.
+"""
+
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.utils import check_random_state
+
+from sktactile.esn import _reservoir as reservoir
+from sktactile.utils._scoring import sequence_r2_score
+from sktactile.utils._sklearn_compat import Interval, StrOptions
+
+
+class _BaseESN(BaseEstimator):
+    """Shared machinery of the echo state network estimators (not public)."""
+
+    _parameter_constraints: dict = {
+        "n_reservoir": [Interval(Integral, 1, None, closed="left")],
+        "spectral_radius": [Interval(Real, 0, None, closed="left")],
+        "input_scaling": [Interval(Real, 0, None, closed="left"), "array-like"],
+        "bias_scaling": [Interval(Real, 0, None, closed="left")],
+        "leak_rate": [Interval(Real, 0, 1, closed="right")],
+        "connectivity": [Interval(Real, 0, 1, closed="right")],
+        "alpha": [Interval(Real, 0, None, closed="left"), StrOptions({"auto"})],
+        "alphas": [None, "array-like"],
+        "cv": [Interval(Integral, 2, None, closed="left")],
+        "standardize": ["boolean"],
+        "random_state": ["random_state"],
+    }
+
+    # ------------------------------------------------------------------ setup
+    def _draw_reservoir(self, n_features, rng, time_constants=None):
+        """Draw ``W_``, ``W_in_``, ``bias_`` and ``leak_rates_`` for ``n_features`` inputs."""
+        scaling = reservoir.input_scaling_vector(self.input_scaling, n_features)
+        if np.any(scaling < 0) or not np.all(np.isfinite(scaling)):
+            raise ValueError(f"input_scaling must be finite and >= 0; got {self.input_scaling!r}.")
+        N = self.n_reservoir
+        self.W_ = reservoir.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
+        self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, n_features)) * scaling
+        self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
+        self.leak_rates_ = reservoir.unit_leak_rates(N, self.leak_rate, time_constants)
+
+    def _fit_standardizer(self, flat):
+        """Set ``center_`` and ``scale_`` from the rows of ``flat`` (n_rows, n_features)."""
+        n_features = flat.shape[1]
+        if not self.standardize:
+            self.center_ = np.zeros(n_features)
+            self.scale_ = np.ones(n_features)
+            return
+        self.center_ = flat.mean(axis=0)
+        scale = flat.std(axis=0)
+        tiny = 1e-12 * max(1.0, float(np.abs(self.center_).max()))
+        self.scale_ = np.where(scale > tiny, scale, 1.0)
+
+    def _standardize(self, X):
+        return np.ascontiguousarray((X - self.center_) / self.scale_)
+
+    def _rng(self):
+        return check_random_state(self.random_state)
+
+    # ------------------------------------------------------------------ states
+    def _final_states(self, U):
+        """Reservoir states after each standardised sequence of U (n, T, C), from zero."""
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        n = U.shape[0]
+        kernels = reservoir.numba_kernels()
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
+            x = np.zeros((n, W.shape[0]))
+            for i in range(n):
+                kernels["prime"](U[i], x[i], W, W_in, b, leak)
+            return x
+        out = np.empty((n, W.shape[0]))
+        for s in range(0, n, reservoir._BATCH):
+            out[s : s + reservoir._BATCH] = reservoir.run_states_numpy(
+                U[s : s + reservoir._BATCH], W, W_in, b, leak, last_only=True
+            )
+        return out
+
+    # ------------------------------------------------------------------ readout
+    def _alpha_grid(self):
+        if self.alphas is None:
+            return reservoir.default_alphas()
+        grid = np.asarray(self.alphas, dtype=float).ravel()
+        if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
+            raise ValueError(
+                f"alphas must be a non-empty array of finite values >= 0; got {self.alphas!r}."
+            )
+        return grid
+
+    def _solve_readout(self, blocks, rows_name):
+        """Ridge readout from per-block sums ``[(G_k, ZtY_k, yty_k), ...]``.
+
+        With a numeric ``alpha`` the blocks are summed and solved once. With
+        ``alpha="auto"`` each alpha of the grid is scored by its held-out squared error
+        over the blocks (:func:`~sktactile.esn._reservoir.ridge_cv_errors`), the best is
+        stored in ``alpha_`` (and the errors in ``alpha_errors_``), then solved on all
+        rows. With fewer than two blocks there is nothing to hold out: the error says so.
+        """
+        G = sum(b[0] for b in blocks)
+        ZtY = sum(b[1] for b in blocks)
+        if isinstance(self.alpha, str):
+            if len(blocks) < 2:
+                raise ValueError(
+                    f'alpha="auto" holds out blocks of {rows_name} to choose the ridge '
+                    f"strength, but the training data have only {len(blocks)} such block "
+                    f"(n_samples = {len(blocks)}); give more training data or set alpha to "
+                    "a number."
+                )
+            grid = self._alpha_grid()
+            errors = reservoir.ridge_cv_errors(blocks, grid)
+            self.alpha_ = float(grid[int(np.argmin(errors))])
+            self.alpha_errors_ = errors
+        else:
+            self.alpha_ = float(self.alpha)
+        return reservoir.ridge_solve(G, ZtY, self.alpha_)
+
+
+class SequenceRegressorMixin(RegressorMixin):
+    """``RegressorMixin`` whose ``score`` is the R² over the steps and channels of 3-D output.
+
+    Shared by every sequence regressor (the ESN family, the baselines, the fusion):
+    ``predict`` may return ``(n_sequences, n_steps, n_channels)``, which
+    :class:`sklearn.base.RegressorMixin` cannot score.
+    """
+
+    def score(self, X, y, sample_weight=None):
+        """Coefficient of determination R² of the prediction, over all steps and channels.
+
+        3-D targets ``(n_sequences, n_steps, n_channels)`` are flattened to
+        ``(n_sequences * n_steps, n_channels)`` and scored with
+        :func:`sklearn.metrics.r2_score` (uniform average over channels).
+
+        Parameters
+        ----------
+        X : array-like
+            Input sequences, as in :meth:`predict`.
+        y : array-like
+            True targets or futures, shaped like ``predict(X)``.
+        sample_weight : array-like of shape (n_sequences,), default=None
+            Weight of each sequence (repeated over its steps).
+
+        Returns
+        -------
+        score : float
+            R² of ``predict(X)`` against ``y``.
+        """
+        y_pred = self.predict(X)
+        return sequence_r2_score(self._score_target(y, y_pred), y_pred, sample_weight)
+
+    def _score_target(self, y, y_pred):
+        """The part of ``y`` that ``predict`` forecasts (subclasses select steps/channels)."""
+        from sklearn.utils import check_array
+
+        y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y_true.shape != y_pred.shape:
+            raise ValueError(
+                f"y has shape {y_true.shape} but the prediction for X has shape "
+                f"{y_pred.shape}."
+            )
+        return y_true

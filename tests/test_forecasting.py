@@ -1,0 +1,318 @@
+"""Forecasting quality machinery: strategies, alpha choice, divergence guard, known futures."""
+
+import warnings
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.model_selection import GroupKFold, cross_val_score
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+
+from sktactile.baselines import LaggedRidgeForecaster, RepeatLastForecaster
+from sktactile.datasets._synthetic import make_quasi_periodic
+from sktactile.esn import ESNRegressor
+from sktactile.esn import _reservoir as R
+from sktactile.esn._regressor import _BlockSums
+from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.model_selection import PSOSearchCV
+
+
+def _cut(trials, n_primer, horizon, stride):
+    X, y, g = [], [], []
+    for i, tr in enumerate(trials):
+        for s in range(0, tr.shape[0] - n_primer - horizon + 1, stride):
+            X.append(tr[s : s + n_primer])
+            y.append(tr[s + n_primer : s + n_primer + horizon])
+            g.append(i)
+    return np.asarray(X), np.asarray(y), np.asarray(g)
+
+
+def _smooth_series(n_trials, n_steps, rng):
+    """A slow random process, half of it plus an oscillation, and a force-like square."""
+    kernel = np.hanning(41)
+    kernel /= kernel.sum()
+    out = []
+    for _ in range(n_trials):
+        s = 6 * np.convolve(rng.randn(n_steps + 200), kernel, mode="same")[100 : 100 + n_steps]
+        k = np.arange(n_steps)
+        out.append(np.c_[s, 0.5 * s + np.sin(0.05 * k), 1 + 0.3 * s**2])
+    return np.stack(out)
+
+
+@pytest.fixture(scope="module")
+def smooth():
+    trials = _smooth_series(6, 500, np.random.RandomState(0))
+    return _cut(trials, 100, 40, 10)
+
+
+@pytest.fixture(scope="module")
+def periodic():
+    trials = make_quasi_periodic(4, 600, n_channels=4, rate=50, period=1.0, random_state=0)
+    return _cut(trials, 60, 30, 10)
+
+
+# ------------------------------------------------------------------ alpha choice
+def test_ridge_cv_errors_equal_brute_force(rng):
+    n, D, M = 150, 8, 5
+    F = rng.randn(n, D) * rng.uniform(0.1, 3, D) + 2
+    Z = np.c_[np.ones(n), F]
+    Y = F @ rng.randn(D, M) + rng.randn(n, M) + 5
+    blocks = R.contiguous_blocks(n, 4)
+    folds = [(Z[b].T @ Z[b], Z[b].T @ Y[b], float((Y[b] ** 2).sum())) for b in blocks]
+    alphas = np.logspace(-3, 3, 7)
+    brute = []
+    for a in alphas:
+        total = 0.0
+        for b in blocks:
+            keep = np.ones(n, bool)
+            keep[b] = False
+            W = R.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
+            total += np.sum((Y[b] - Z[b] @ W) ** 2)
+        brute.append(total)
+    assert_allclose(R.ridge_cv_errors(folds, alphas), brute, rtol=1e-9)
+
+
+def _brute_force_alpha_errors(make, X, y, alphas, n_blocks):
+    edges = _BlockSums(X.shape[0], n_blocks).edges
+    errors = []
+    for a in alphas:
+        total = 0.0
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            keep = np.ones(X.shape[0], bool)
+            keep[lo:hi] = False
+            est = make(a).fit(X[keep], y[keep])
+            total += np.sum((est.predict(X[lo:hi]) - y[lo:hi]) ** 2)
+        errors.append(total)
+    return np.array(errors)
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_auto_alpha_matches_brute_force_search(periodic, strategy):
+    X, y, _ = periodic
+    alphas = np.logspace(-4, 4, 9)
+    common = dict(n_reservoir=30, horizon=30, strategy=strategy, standardize=False,
+                  random_state=0)
+    auto = ESNRegressor(alpha="auto", alphas=alphas, cv=4, **common).fit(X, y)
+    with warnings.catch_warnings():
+        # some small alphas diverge in the brute-force refits; that is what they are scored on
+        warnings.simplefilter("ignore", ForecastDivergenceWarning)
+        brute = _brute_force_alpha_errors(
+            lambda a: ESNRegressor(alpha=a, **common), X, y, alphas, 4
+        )
+    assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
+    assert auto.alpha_ == alphas[np.argmin(brute)]
+    fixed = ESNRegressor(alpha=auto.alpha_, **common).fit(X, y)
+    assert_allclose(auto.predict(X), fixed.predict(X), rtol=1e-10, atol=1e-10)
+
+
+def test_auto_alpha_needs_two_blocks():
+    X = np.random.RandomState(0).randn(1, 40, 2)
+    with pytest.raises(ValueError, match='alpha="auto" holds out blocks'):
+        ESNRegressor(10, horizon=5, n_readout_frames=0).fit(X[:, :35], X[:, 35:])
+
+
+# ------------------------------------------------------------------ divergence guard
+def test_recursive_rollout_that_diverges_warns_and_defaults_stay_bounded(smooth):
+    X, y, _ = smooth
+    diverging = ESNRegressor(40, alpha=1e-4, horizon=40, strategy="recursive",
+                             target="absolute", random_state=0)
+    with pytest.warns(ForecastDivergenceWarning, match="training primers.*alpha='auto'"):
+        diverging.fit(X, y)
+    with pytest.warns(ForecastDivergenceWarning, match="in predict"):
+        pred = diverging.predict(X)
+    assert np.abs((pred - diverging.center_) / diverging.scale_).max() > 10
+    # the defaults (direct; and recursive with alpha="auto") stay in the training range
+    both = np.concatenate([X, y], axis=1)
+    lo, hi = both.min(axis=(0, 1)), both.max(axis=(0, 1))
+    span = hi - lo
+    for params in ({}, {"strategy": "recursive"}):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", ForecastDivergenceWarning)
+            est = ESNRegressor(horizon=40, random_state=0, **params).fit(X, y)
+            pred = est.predict(X)
+        assert np.all(pred >= lo - 0.5 * span) and np.all(pred <= hi + 0.5 * span)
+        assert np.abs((pred - est.center_) / est.scale_).max() < 10
+
+
+def test_stream_warns_on_divergence(smooth):
+    X, y, _ = smooth
+    with pytest.warns(ForecastDivergenceWarning):
+        est = ESNRegressor(40, alpha=1e-4, horizon=40, strategy="recursive",
+                           target="absolute", random_state=0).fit(X, y)
+    stream = est.stream()
+    with pytest.warns(ForecastDivergenceWarning, match="in stream"):
+        for frame in X[0]:
+            stream.update(frame)
+
+
+# ------------------------------------------------------------------ no jump at the start
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_first_step_no_worse_than_repeating_the_last_frame(periodic, strategy):
+    X, y, g = periodic
+    train, test = g < 3, g == 3
+    est = ESNRegressor(50, horizon=30, strategy=strategy, random_state=0)
+    pred = est.fit(X[train], y[train]).predict(X[test])
+    first = np.abs(pred[:, 0] - y[test][:, 0]).mean()
+    repeat = np.abs(X[test][:, -1] - y[test][:, 0]).mean()
+    assert first <= repeat
+    # the whole forecast beats repeating the last frame by far on this periodic signal
+    rmse = np.sqrt(np.mean((pred - y[test]) ** 2))
+    assert rmse < 0.5 * np.sqrt(np.mean((X[test][:, -1:] - y[test]) ** 2))
+
+
+def test_delta_target_shrinks_to_repeat_last(periodic):
+    X, y, _ = periodic
+    for strategy in ("direct", "recursive"):
+        est = ESNRegressor(20, alpha=1e12, horizon=30, strategy=strategy, random_state=0)
+        pred = est.fit(X, y).predict(X)
+        # an infinitely regularised delta readout predicts the mean change, ~0 here
+        assert np.abs(pred - X[:, -1:]).max() < 0.05 * np.ptp(X)
+
+
+# ------------------------------------------------------------------ known future inputs
+def _planned(n_trials, n_steps, rng):
+    """A planned angle (known) and a response to its sine, with a lag, plus noise."""
+    out = []
+    for _ in range(n_trials):
+        t = np.arange(n_steps) / 50.0
+        phase = rng.uniform(0, 2 * np.pi)
+        angle = 1.0 * np.sin(2 * np.pi * t / 3.0 + phase) * (1 + 0.3 * np.sin(0.7 * t))
+        resp = np.sin(np.r_[np.zeros(5), angle[:-5]]) * 3 + 0.05 * rng.randn(n_steps)
+        out.append(np.c_[resp, 0.5 * resp**2, angle])
+    return np.stack(out)
+
+
+def _with_plan(X, y, known):
+    """X followed by the plan of the known channels (NaN elsewhere), y of the others."""
+    future = np.full_like(y, np.nan)
+    future[:, :, known] = y[:, :, known]
+    others = np.setdiff1d(np.arange(X.shape[2]), known)
+    return np.concatenate([X, future], axis=1), y[:, :, others]
+
+
+@pytest.fixture(scope="module")
+def planned():
+    trials = _planned(6, 700, np.random.RandomState(0))
+    X, y, g = _cut(trials, 50, 100, 10)
+    return X, y, g
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_known_future_improves_the_forecast(planned, strategy):
+    X, y, g = planned
+    train, test = g < 4, g >= 4
+    Xp, yp = _with_plan(X, y, [2])
+    blind = ESNRegressor(60, horizon=100, strategy=strategy, random_state=0)
+    blind.fit(X[train], y[train])
+    err_blind = np.sqrt(np.mean((blind.predict(X[test])[:, :, :2] - y[test][:, :, :2]) ** 2))
+    seeing = ESNRegressor(60, horizon=100, strategy=strategy, known_future=[2], random_state=0)
+    seeing.fit(Xp[train], yp[train])
+    pred = seeing.predict(Xp[test])
+    assert pred.shape == (test.sum(), 100, 2)
+    assert_array_equal(seeing.output_channels_, [0, 1])
+    err_seeing = np.sqrt(np.mean((pred - yp[test]) ** 2))
+    assert err_seeing < 0.5 * err_blind
+    # the plan is read, the unknown future is not: NaN or the truth give the same forecast
+    truth = np.concatenate([X[test], y[test]], axis=1)
+    assert_allclose(seeing.predict(truth), pred, rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_known_future_stream_equals_predict(planned, strategy):
+    X, y, _ = planned
+    Xp, yp = _with_plan(X, y, [2])
+    est = ESNRegressor(30, horizon=100, strategy=strategy, known_future=[2],
+                       random_state=0).fit(Xp, yp)
+    stream = est.stream()
+    for t, frame in enumerate(X[3]):
+        plan = np.r_[X[3, t + 1 :, 2], y[3, :, 2]][:100]
+        out = stream.update(frame, plan[:, None])
+    assert_allclose(out, est.predict(Xp[3:4])[0], rtol=1e-10, atol=1e-10)
+    with pytest.raises(ValueError, match=r"update\(frame, plan\)"):
+        est.stream().update(X[0, 0])
+
+
+def test_known_future_errors(planned):
+    X, y, _ = planned
+    Xp, yp = _with_plan(X, y, [2])
+    with pytest.raises(ValueError, match="needs horizon"):
+        ESNRegressor(10, known_future=[0]).fit(X, y[:, :50])
+    with pytest.raises(ValueError, match="at least one channel must be left"):
+        ESNRegressor(10, horizon=100, known_future=[0, 1, 2]).fit(Xp, yp)
+    with pytest.raises(ValueError, match=r"distinct channel indices in \[0, 3\)"):
+        ESNRegressor(10, horizon=100, known_future=[5]).fit(Xp, yp)
+    with pytest.raises(ValueError, match="futures of the 2 forecast channels"):
+        ESNRegressor(10, horizon=100, known_future=[2]).fit(Xp, y)
+    bad = Xp.copy()
+    bad[0, -1, 2] = np.nan
+    with pytest.raises(ValueError, match=r"plan of the known_future channels \[2\]"):
+        ESNRegressor(10, horizon=100, known_future=[2]).fit(bad, yp)
+    est = ESNRegressor(10, horizon=100, known_future=[2]).fit(Xp, yp)
+    with pytest.raises(ValueError, match="no primer is left"):
+        est.predict(Xp[:, -100:])
+
+
+def test_known_future_in_pipeline_cross_validation_and_pso(planned):
+    X, y, g = planned
+    Xp, yp = _with_plan(X, y, [2])
+    est = ESNRegressor(30, horizon=100, known_future=[2], random_state=0)
+    scores = cross_val_score(make_pipeline(FunctionTransformer(), est), Xp, yp, groups=g,
+                             cv=GroupKFold(n_splits=3))
+    assert np.all(scores > 0.8)
+    search = PSOSearchCV(est, {"leak_rate": (0.1, 1.0), "alpha": (1e-2, 1e3, "log")},
+                         n_particles=3, n_iter=2, cv=GroupKFold(n_splits=2), random_state=0)
+    search.fit(Xp, yp, groups=g)
+    assert search.best_estimator_.predict(Xp[:2]).shape == (2, 100, 2)
+
+
+# ------------------------------------------------------------------ baselines
+def test_repeat_last_and_lagged_ridge(periodic):
+    X, y, g = periodic
+    train, test = g < 3, g == 3
+    rep = RepeatLastForecaster(horizon=30).fit(X[train])
+    assert_array_equal(rep.predict(X[test]), np.repeat(X[test][:, -1:], 30, axis=1))
+    ridge = LaggedRidgeForecaster(horizon=30, lags=(1, 2, 8), cv=4).fit(X[train], y[train])
+    assert ridge.cv_errors_.shape == (3, 21)
+    i, j = np.unravel_index(np.argmin(ridge.cv_errors_), ridge.cv_errors_.shape)
+    assert ridge.n_lags_ == (1, 2, 8)[i] and ridge.alpha_ == R.default_alphas()[j]
+    # a periodic signal needs more than one frame to tell its phase
+    assert ridge.n_lags_ > 1
+    assert ridge.score(X[test], y[test]) > rep.score(X[test], y[test]) + 0.5
+
+
+def test_lagged_ridge_choice_against_brute_force(periodic):
+    X, y, _ = periodic
+    alphas = np.logspace(-2, 2, 5)
+    ridge = LaggedRidgeForecaster(horizon=30, lags=(2, 4), alphas=alphas, cv=3).fit(X, y)
+    edges = _BlockSums(X.shape[0], 3).edges
+    for i, k in enumerate((2, 4)):
+        brute = []
+        for a in alphas:
+            total = 0.0
+            for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+                keep = np.ones(X.shape[0], bool)
+                keep[lo:hi] = False
+                # refit by hand in the standardised units of the full fit, which is what
+                # the closed form scores
+                Zk = np.c_[np.ones(keep.sum()),
+                           ((X[keep][:, -k:] - ridge.center_) / ridge.scale_).reshape(keep.sum(), -1)]
+                Yk = ((y[keep] - X[keep][:, -1:]) / ridge.scale_).reshape(keep.sum(), -1)
+                W = R.ridge_solve(Zk.T @ Zk, Zk.T @ Yk, a)
+                Zh = np.c_[np.ones(hi - lo),
+                           ((X[lo:hi, -k:] - ridge.center_) / ridge.scale_).reshape(hi - lo, -1)]
+                Yh = ((y[lo:hi] - X[lo:hi, -1:]) / ridge.scale_).reshape(hi - lo, -1)
+                total += np.sum((Yh - Zh @ W) ** 2)
+            brute.append(total)
+        assert_allclose(ridge.cv_errors_[i], brute, rtol=1e-8)
+
+
+def test_lagged_ridge_known_future(planned):
+    X, y, g = planned
+    train, test = g < 4, g >= 4
+    Xp, yp = _with_plan(X, y, [2])
+    blind = LaggedRidgeForecaster(horizon=100).fit(X[train], y[train])
+    seeing = LaggedRidgeForecaster(horizon=100, known_future=[2]).fit(Xp[train], yp[train])
+    err_b = np.sqrt(np.mean((blind.predict(X[test])[:, :, :2] - y[test][:, :, :2]) ** 2))
+    err_s = np.sqrt(np.mean((seeing.predict(Xp[test]) - yp[test]) ** 2))
+    assert err_s < 0.5 * err_b
