@@ -7,11 +7,13 @@ extrapolates to 4000; ``--skip-reservoirpy`` if it is not installed:
 Figures printed:
 
 1. 4000 windows of 39 quasi-periodic channels at 100 Hz, ``n_reservoir=30``,
-   ``connectivity=0.1``: 150-step primer + 300-step open-loop forecast. Seconds for all
+   ``connectivity=0.1``: 150-step primer + 300-step open-loop forecast by the recursive
+   strategy (``strategy="recursive"``, the paper's rollout). Seconds for all
    windows with sktactile's ``predict``, a naive batched NumPy loop and reservoirpy
    (reset, run the primer, then ``step`` 299 times per window); ratios.
 2. Latency: one window ``(1, 150, 39)`` through ``predict``; one ``stream().update``
-   with a 300-step forecast (medians).
+   with a 300-step forecast (medians). 2b. The same figures for the default direct
+   strategy (the throughput and latency goals stated for it by its own figures).
 3. Mackey-Glass (tau=17, 500 units, leak 0.5, spectral radius 0.99, input scaling 0.5,
    connectivity 0.1, alpha 1e-8, warm-up 100, 10,000 training steps, 500 generated):
    NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds.
@@ -95,6 +97,8 @@ def main():
         alpha=1e-4,
         n_warmup=20,
         horizon=horizon,
+        strategy="recursive",  # the paper's rollout, the one reservoirpy and the loop run
+        target="absolute",
         random_state=0,
     ).fit(X[:2000], y[:2000])
     esn.predict(X[:2])  # compile the kernels once
@@ -150,6 +154,30 @@ def main():
         "(goal <= 0.5 ms)"
     )
 
+    # the default direct strategy: one readout product after the primer, no rollout
+    direct = ESNRegressor(30, connectivity=0.1, spectral_radius=0.9, leak_rate=0.5,
+                          input_scaling=0.3, horizon=horizon, random_state=0)
+    direct.fit(X[:2000], y[:2000])
+    direct.predict(X[:2])
+    t_direct = median_time(lambda: direct.predict(X), 3)
+    t_direct_one = median_time(lambda: direct.predict(one), 300)
+    dstream = direct.stream()
+    for frame in X[0]:
+        dstream.update(frame)
+    times = []
+    for frame in frames:
+        t0 = time.perf_counter()
+        dstream.update(frame)
+        times.append(time.perf_counter() - t0)
+    print("\n== 2b. the direct strategy (default), same windows and units ==")
+    print(f"predict, 4000 windows                          : {t_direct:8.3f} s "
+          f"(recursive {t_sk:.3f} s, ratio {t_sk / t_direct:.2f}x)")
+    if rpy is not None:
+        print(f"  against reservoirpy's step loop              : ratio {t_rpy / t_direct:.1f}x")
+    print(f"predict, one window                            : {t_direct_one * 1e3:6.3f} ms")
+    print(f"stream().update(frame), 300-step forecast      : "
+          f"{float(np.median(times)) * 1e3:6.3f} ms")
+
     # ---------------------------------------------------------------- 3. Mackey-Glass
     series = make_mackey_glass(10_500, n_discard=200)
     train, test = series[:10_000], series[10_000:10_500]
@@ -165,6 +193,8 @@ def main():
             alpha=1e-8,
             n_warmup=100,
             horizon=500,
+            strategy="recursive",
+            target="absolute",
             random_state=seed,
         ).fit(train)
         pred = mg.predict(train)

@@ -1,9 +1,10 @@
 """The main job: forecast the palm's touch signals 3 s ahead on the simulated bottle data.
 
-On the built-in quick dataset (the MuJoCo bottle-rotation scene, water, 2 trials x 2
-rotations; simulated once, then cached under ``get_data_home()``), fit the tactile ESN on
-one trial, forecast every held-out window of the other trial 300 steps ahead, print the
-palm's CoP and force errors against the linear and repeat-last baselines, and save a figure.
+On a small built-in dataset (the MuJoCo bottle-rotation scene, water, 4 trials x 3
+rotations; simulated once, in seconds, then cached under ``get_data_home()``), fit the
+tactile ESN on two trials, forecast every held-out window of the other two 300 steps ahead, print the
+palm's CoP and force errors against the strongest simple baselines (repeat-last, the
+lagged ridge) and the paper's linear predictor, and save a figure.
 """
 
 import os
@@ -18,26 +19,32 @@ def _log(msg, t0):
 
 def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water"):
     """Run the forecasting demo and return its errors as a dict."""
+    from sktactile.baselines import (
+        LaggedRidgeForecaster,
+        LinearExtrapolationForecaster,
+        RepeatLastForecaster,
+    )
     from sktactile.datasets import fetch_bottle_rotation
-    from sktactile.experiments import LinearExtrapolationForecaster
-    from sktactile.experiments._studies import DEFAULT_ESN_PARAMS, make_esn, palm_errors
+    from sktactile.experiments._studies import make_esn, palm_errors
     from sktactile.preprocessing import TekscanSectioner, make_windows
 
     t0 = time.perf_counter()
-    _log(f"loading the quick simulated dataset ({material}; simulated with MuJoCo on first use)",
-         t0)
-    bunch = fetch_bottle_rotation(material, quick=True, random_state=random_state,
-                                  verbose=True)
+    _log(f"loading the simulated dataset ({material}, 4 trials x 3 rotations; simulated "
+         "with MuJoCo on first use)", t0)
+    bunch = fetch_bottle_rotation(material, n_trials=4, n_rotations=3,
+                                  random_state=random_state, verbose=True)
     channels = TekscanSectioner().fit_transform(bunch.tactile)  # (trials, frames, 39)
     _log(f"{bunch.tactile.shape[0]} trials of {bunch.tactile.shape[1]} frames x 1050 taxels "
          "-> 39 channels (CoP x/y in mm and force in N of 13 hand sections)", t0)
-    train = make_windows(channels[:1], n_primer=150, horizon=300, stride=5)
-    test = make_windows(channels[1:], n_primer=150, horizon=300, stride=5)
+    train = make_windows(channels[:2], n_primer=150, horizon=300, stride=5)
+    test = make_windows(channels[2:], n_primer=150, horizon=300, stride=5)
     _log(f"{len(train.X)} training and {len(test.X)} held-out windows: 1.5 s primer, "
          "3 s forecast", t0)
 
-    esn = make_esn(DEFAULT_ESN_PARAMS, random_state).fit(train.X, train.y)
-    _log(f"fitted the 30-unit ESN ({esn.readout_.size} readout weights)", t0)
+    # the library's default forecaster: direct strategy, ridge alpha chosen from the data
+    esn = make_esn({}, random_state, strategy="direct").fit(train.X, train.y)
+    _log(f"fitted the 30-unit ESN (direct strategy, alpha {esn.alpha_:g} chosen by "
+         f"cross-validation, {esn.readout_.size} readout weights)", t0)
     esn.predict(test.X[:1])  # compiles the Numba kernels on first use (cached on disk)
     t1 = time.perf_counter()
     pred = esn.predict(test.X)
@@ -45,17 +52,24 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
     _log(f"forecast {len(test.X)} windows 300 steps ahead ({per_window * 1e3:.2f} ms each)", t0)
 
     linear = LinearExtrapolationForecaster(1, horizon=300).fit(train.X).predict(test.X)
-    last = np.repeat(test.X[:, -1:], 300, axis=1)
+    last = RepeatLastForecaster(horizon=300).fit(train.X).predict(test.X)
+    ridge = LaggedRidgeForecaster(horizon=300).fit(train.X, train.y).predict(test.X)
     results = {
         "esn_30": palm_errors(test.y, pred),
-        "linear_10ms": palm_errors(test.y, linear),
+        "lagged_ridge": palm_errors(test.y, ridge),
         "repeat_last": palm_errors(test.y, last),
+        "linear_10ms": palm_errors(test.y, linear),
     }
+    first = {name: palm_errors(test.y[:, :1], p[:, :1])["cop_error_mm"]
+             for name, p in (("esn_30", pred), ("repeat_last", last))}
     print("\nPalm errors over the 300 forecast steps (mean +- std over windows and steps):")
     print(f"  {'model':<12} {'CoP (mm)':>16} {'force (N)':>16}")
     for name, r in results.items():
         print(f"  {name:<12} {r['cop_error_mm']:8.2f} +- {r['cop_error_std']:5.2f} "
               f"{r['force_error_n']:8.2f} +- {r['force_error_std']:5.2f}")
+    print(f"ESN / repeat-last on the palm CoP: "
+          f"{results['esn_30']['cop_error_mm'] / results['repeat_last']['cop_error_mm']:.2f}; "
+          f"first step: ESN {first['esn_30']:.2f} mm, repeat-last {first['repeat_last']:.2f} mm")
     if plot:
         try:
             import matplotlib
@@ -73,7 +87,7 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
             for c, ax in enumerate(axes):
                 ax.plot(t, np.r_[test.X[k, :, c], test.y[k, :, c]], "k", label="simulated")
                 ax.plot(t[150:], pred[k, :, c], "C3", label="ESN forecast")
-                ax.plot(t[150:], linear[k, :, c], "C0--", lw=0.8, label="linear (10 ms)")
+                ax.plot(t[150:], ridge[k, :, c], "C0--", lw=0.8, label="lagged ridge")
                 ax.axvline(0, color="0.5", lw=0.8)
                 lo, hi = np.percentile(np.r_[test.X[k, :, c], test.y[k, :, c]], [0, 100])
                 pad = 0.3 * (hi - lo + 1e-9)

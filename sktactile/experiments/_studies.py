@@ -8,10 +8,12 @@ and the 300 forecast steps, with their standard deviation over windows and steps
 """
 
 import time
+import warnings
 
 import numpy as np
 
 from sktactile.esn import ESNRegressor
+from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.metrics import cop_error, force_error
 
 MATERIALS = ("water", "slurry", "rice", "gummies")
@@ -204,7 +206,10 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
         cv=_trial_cv(train.groups), refit=False, random_state=random_state,
         error_score=np.nan,
     )
-    search.fit(train.X, train.y, groups=train.groups)
+    with warnings.catch_warnings():
+        # candidates whose closed loop diverges are scored as they are (and lose)
+        warnings.simplefilter("ignore", ForecastDivergenceWarning)
+        search.fit(train.X, train.y, groups=train.groups)
     best = {k: float(v) for k, v in search.best_params_.items()}
     log(verbose, f"  PSO best {sections or 'mean'} CoP error {-search.best_score_:.2f} mm "
         f"({strategy}) with {best}")

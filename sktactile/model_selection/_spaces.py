@@ -9,7 +9,7 @@ _EPS_TIME_CONSTANT = 0.01
 _EPS_SCALING = 1e-4
 
 
-def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
+def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=""):
     """Search space of the tactile ESN (the paper's Table I).
 
     ================  ===========================  ==========================
@@ -25,9 +25,11 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
     ================  ===========================  ==========================
 
     The ridge ``alpha`` is searched too: the open-loop stability of the recursive
-    strategy depends on it (a small ``alpha`` can make the closed loop diverge). With
-    ``ESNRegressor(alpha="auto")`` the readout chooses it from the data at each fit;
-    drop the key from the space then (``space.pop("alpha")``).
+    strategy depends on it (a small ``alpha`` can make the closed loop diverge).
+    ``strategy="direct"`` gives the space of the direct strategy (the default of
+    :class:`~sktactile.esn.ESNRegressor`): no ``alpha`` (its readout chooses it from the
+    data at each fit, ``alpha="auto"``) and ``n_readout_frames`` in ``(1, 16)``, the
+    number of last frames its readout reads beside the final state.
 
     The paper's lower bound 0 for the leakage and the time constants is replaced by 0.01:
     an ESN with leak rate or time constant 0 never updates its state. The paper lists the
@@ -41,6 +43,8 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
         ``time_constants`` parameter is not searched; with ``k > 0`` the keys
         ``time_constants[0]`` ... ``time_constants[k-1]`` are added and passed to the
         estimator as one tuple of ``k`` values in ``(0, 1]``.
+    strategy : {"recursive", "direct"}, default="recursive"
+        The forecasting strategy of the estimator searched (see above).
     prefix : str, default=""
         Prepended to every key, e.g. ``"esn__"`` for a Pipeline step named ``esn``.
 
@@ -52,6 +56,10 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
     Examples
     --------
     >>> from sktactile.model_selection import tactile_esn_space
+    >>> sorted(tactile_esn_space(strategy="direct"))[:3]
+    ['connectivity', 'input_scaling', 'leak_rate']
+    >>> tactile_esn_space(strategy="direct")["n_readout_frames"]
+    (1, 16)
     >>> space = tactile_esn_space(n_time_constant_groups=2)
     >>> space["input_scaling"]
     (0.0001, 10.0, 'log')
@@ -62,6 +70,8 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
         raise ValueError(
             f"n_time_constant_groups must be an integer >= 0, got {n_time_constant_groups!r}."
         )
+    if strategy not in ("recursive", "direct"):
+        raise ValueError(f"strategy must be 'recursive' or 'direct', got {strategy!r}.")
     space = {
         "spectral_radius": (0.01, 1.0),
         "input_scaling": (_EPS_SCALING, 10.0, "log"),
@@ -70,6 +80,9 @@ def tactile_esn_space(*, n_time_constant_groups=0, prefix=""):
         "connectivity": (0.01, 1.0, "log"),
         "alpha": (1e-4, 1e4, "log"),
     }
+    if strategy == "direct":
+        del space["alpha"]
+        space["n_readout_frames"] = (1, 16)
     for k in range(n_time_constant_groups):
         space[f"time_constants[{k}]"] = (_EPS_TIME_CONSTANT, 1.0)
     return {prefix + key: value for key, value in space.items()}

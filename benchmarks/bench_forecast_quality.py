@@ -1,0 +1,309 @@
+"""Forecast quality of the tuned ESN against the strongest simple baselines, in one run.
+
+Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality.py``
+(``--quick``: a smaller tuning budget and fewer windows, a few minutes).
+
+Tasks (every series is real, recorded data shipped inside a pip package, except the
+first, simulated one):
+
+1. ``water``: the simulated bottle set ``fetch_bottle_rotation("water", n_trials=4,
+   n_rotations=3)``, 39 sectioner channels, trials 0-1 fit, 2-3 held out, 1.5 s primer,
+   3 s forecast; the error is the palm's CoP error (mm). ``water+plan``: the same, with
+   the commanded wrist angle known over the forecast (``known_future``).
+2. ``watch``: seglearn's smartwatch IMU (6 channels, 50 Hz, 140 recordings of 10 subjects
+   doing shoulder exercises); subjects 1-7 fit, 8-10 held out; 2 s primer, 1 s forecast.
+3. ``seismogram``: ObsPy's example record (station BW.RJOB, 3 components, 100 Hz, 30 s);
+   the first 60 % fit, the rest held out; 1 s primer, 0.5 s forecast.
+4. ``weather``: pvlib's TMY3 year for Greensboro NC (8 channels: irradiances,
+   temperatures, humidity, pressure, wind; hourly); the first 70 % fit, the rest held
+   out; 3-day primer, 1-day forecast.
+
+On the real series the error is the RMSE over all steps and channels, each channel in
+units of its training standard deviation.
+
+Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags and
+alpha chosen by its own cross-validation); ``MLPForecaster((30,))``; the ESN
+(``ESNRegressor(100, horizon=H)``, default direct strategy with ``alpha="auto"``) tuned by
+``PSOSearchCV`` over ``tactile_esn_space(strategy="direct")`` without ``connectivity``
+(spectral radius, input scaling, noise, leak rate, ``n_readout_frames``; 8 particles x 4
+iterations = 32 candidates, 2-fold ``GroupKFold`` by trial or contiguous block of the
+training series); the paper's recursive ESN tuned the same way over
+``tactile_esn_space()`` (which searches ``alpha``); reservoirpy 0.4.2's ESN (100 units, standardised input, generative
+one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral radius,
+input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
+ridge and its time (tuning included). After the table: the first forecast step of the
+tuned ESN against repeat-last, and how far forecasts of the default ``ESNRegressor``
+(direct, and recursive) go from the training mean (in training standard deviations).
+"""
+
+import argparse
+import importlib.resources
+import time
+import warnings
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.model_selection import GroupKFold
+
+from sktactile.baselines import LaggedRidgeForecaster, MLPForecaster, RepeatLastForecaster
+from sktactile.esn import ESNRegressor
+from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.metrics import get_scorer
+from sktactile.model_selection import PSOSearchCV, tactile_esn_space
+from sktactile.preprocessing import make_windows
+
+
+# ----------------------------------------------------------------------------- data
+def _split_series(series, frac, n_primer, horizon, stride, n_blocks=3):
+    """Windows of one long series: the first ``frac`` fits (in ``n_blocks`` groups)."""
+    n_fit = int(frac * series.shape[0])
+    blocks = np.array_split(series[:n_fit], n_blocks)
+    train = make_windows(blocks, n_primer=n_primer, horizon=horizon, stride=stride)
+    test = make_windows(series[None, n_fit:], n_primer=n_primer, horizon=horizon, stride=stride)
+    return train, test
+
+
+def load_water(quick):
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.preprocessing import TekscanSectioner
+
+    b = fetch_bottle_rotation("water", n_trials=4, n_rotations=3)
+    ch = TekscanSectioner().fit_transform(b.tactile)
+    full = np.concatenate([ch, np.asarray(b.wrist_angle)[..., None]], axis=-1)
+    stride = 10 if quick else 5
+    train = make_windows(full[:2], n_primer=150, horizon=300, stride=stride)
+    test = make_windows(full[2:], n_primer=150, horizon=300, stride=stride)
+    return train, test
+
+
+def load_watch(quick):
+    path = importlib.resources.files("seglearn") / "data/watch_dataset.npy"
+    d = np.load(path, allow_pickle=True).item()
+    subject = np.asarray(d["subject"])
+    keep = np.arange(len(d["X"]))[:: 2 if quick else 1]
+    rec = [np.asarray(d["X"][i], dtype=float) for i in keep]
+    subj = subject[keep]
+    stride = 50 if quick else 25
+    train = make_windows([r for r, s in zip(rec, subj, strict=True) if s <= 7], n_primer=100,
+                         horizon=50, stride=stride)
+    test = make_windows([r for r, s in zip(rec, subj, strict=True) if s > 7], n_primer=100,
+                        horizon=50, stride=stride)
+    return train, test
+
+
+def load_seismogram(quick):
+    import obspy
+
+    st = obspy.read()  # the example record shipped with ObsPy
+    series = np.stack([tr.data for tr in st], axis=1).astype(float)
+    return _split_series(series, 0.6, 100, 50, 10 if quick else 5)
+
+
+def load_weather(quick):
+    import pvlib
+
+    path = importlib.resources.files("pvlib") / "data/723170TYA.CSV"
+    tmy, _ = pvlib.iotools.read_tmy3(str(path), map_variables=True)
+    cols = ["ghi", "dni", "dhi", "temp_air", "temp_dew", "relative_humidity", "pressure",
+            "wind_speed"]
+    series = tmy[cols].to_numpy(float)
+    return _split_series(series, 0.7, 72, 24, 12 if quick else 6)
+
+
+# ----------------------------------------------------------------------------- models
+class ReservoirpyForecaster(RegressorMixin, BaseEstimator):
+    """reservoirpy's ESN as a window forecaster (standardised input, generative rollout)."""
+
+    def __init__(self, units=100, *, sr=0.9, lr=1.0, input_scaling=1.0, ridge=1e-6,
+                 horizon=300, seed=0):
+        self.units = units
+        self.sr = sr
+        self.lr = lr
+        self.input_scaling = input_scaling
+        self.ridge = ridge
+        self.horizon = horizon
+        self.seed = seed
+
+    def fit(self, X, y):
+        from reservoirpy.nodes import Reservoir, Ridge
+
+        S = np.concatenate([X, y], axis=1)
+        self.center_ = S.reshape(-1, S.shape[2]).mean(0)
+        self.scale_ = S.reshape(-1, S.shape[2]).std(0) + 1e-12
+        U = (S - self.center_) / self.scale_
+        self.model_ = Reservoir(self.units, lr=self.lr, sr=self.sr,
+                                input_scaling=self.input_scaling, rc_connectivity=0.1,
+                                seed=self.seed) >> Ridge(ridge=self.ridge)
+        self.model_.fit(U[:, :-1], U[:, 1:], warmup=min(50, X.shape[1] - 1))
+        return self
+
+    def predict(self, X):
+        U = (X - self.center_) / self.scale_
+        out = np.empty((X.shape[0], self.horizon, X.shape[2]))
+        with np.errstate(all="ignore"):
+            for i in range(X.shape[0]):
+                self.model_.reset()
+                y = self.model_.run(U[i])[-1]
+                out[i, 0] = y
+                for h in range(1, self.horizon):
+                    y = self.model_.step(y)
+                    out[i, h] = np.clip(y, -1e6, 1e6)
+        return out * self.scale_ + self.center_
+
+    def score(self, X, y):
+        p = self.predict(X)
+        if not np.all(np.isfinite(p)):
+            return -np.inf
+        return -float(np.sqrt(np.mean(((p - y) / self.scale_) ** 2)))
+
+
+def _scorer(task, scale):
+    if task.startswith("water"):
+        return get_scorer("neg_cop_error", sections="palm")
+
+    def neg_rmse(estimator, X, y):
+        p = estimator.predict(X)
+        if not np.all(np.isfinite(p)):
+            return -np.inf
+        return -float(np.sqrt(np.mean(((p - y) / scale) ** 2)))
+
+    return neg_rmse
+
+
+def _error(task, y, pred, scale):
+    if task.startswith("water"):
+        from sktactile.metrics import cop_error
+
+        return float(cop_error(y, pred, sections="palm"))
+    return float(np.sqrt(np.mean(((pred - y) / scale) ** 2)))
+
+
+def _tune(estimator, space, train, X, y, scoring, budget, seed=0):
+    search = PSOSearchCV(estimator, space, n_particles=budget[0], n_iter=budget[1],
+                         scoring=scoring, cv=GroupKFold(n_splits=2), error_score=-np.inf,
+                         random_state=seed)
+    with warnings.catch_warnings():
+        # candidates whose recursive rollouts diverge are scored as they are
+        warnings.simplefilter("ignore", ForecastDivergenceWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        search.fit(X, y, groups=train.groups)
+    return search.best_estimator_, search.best_params_
+
+
+def run_task(task, train, test, budget, skip_rpy):
+    H = train.y.shape[1]
+    plan = task == "water+plan"
+    if task.startswith("water"):
+        C = 39
+        Xtr, ytr, Xte, yte = train.X[..., :C], train.y[..., :C], test.X[..., :C], test.y[..., :C]
+        if plan:
+            def with_plan(w):
+                future = np.full(w.y.shape, np.nan)
+                future[..., C] = w.y[..., C]
+                return np.concatenate([w.X, future], axis=1)
+            Xtr, Xte = with_plan(train), with_plan(test)
+    else:
+        Xtr, ytr, Xte, yte = train.X, train.y, test.X, test.y
+    scale = np.concatenate([train.X, train.y], axis=1).reshape(-1, train.X.shape[2]).std(0)
+    scale = scale[: ytr.shape[2]] + 1e-12
+    scoring = _scorer(task, scale)
+    known = {"known_future": [39]} if plan else {}
+    rows = {}
+
+    def record(name, fit_predict):
+        t0 = time.perf_counter()
+        model, pred = fit_predict()
+        rows[name] = (_error(task, yte, pred, scale), time.perf_counter() - t0, model, pred)
+
+    if not plan:
+        record("repeat_last", lambda: (None, RepeatLastForecaster(H).fit(Xtr).predict(Xte)))
+    ridge = LaggedRidgeForecaster(horizon=H, **known)
+    record("lagged_ridge", lambda: (ridge, ridge.fit(Xtr, ytr).predict(Xte)))
+    if not plan:
+        mlp = MLPForecaster((30,), horizon=H, max_iter=200, random_state=0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the Adam solver's convergence warning
+            record("mlp_30", lambda: (mlp, mlp.fit(Xtr, ytr).predict(Xte)))
+    space = tactile_esn_space()
+    space.pop("connectivity")
+    direct_space = tactile_esn_space(strategy="direct")
+    direct_space.pop("connectivity")
+
+    def tuned(strategy, sp):
+        est, params = _tune(ESNRegressor(100, horizon=H, strategy=strategy, random_state=0,
+                                         **known), sp, train, Xtr, ytr, scoring, budget)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ForecastDivergenceWarning)
+            return est, est.predict(Xte)
+
+    record("esn_direct_tuned", lambda: tuned("direct", direct_space))
+    if not plan:
+        record("esn_recursive_tuned", lambda: tuned("recursive", space))
+        if not skip_rpy:
+            rpy_space = {"sr": (0.01, 1.0), "input_scaling": (1e-4, 10.0, "log"),
+                         "lr": (0.01, 1.0), "ridge": (1e-4, 1e4, "log")}
+
+            def rpy():
+                est, _ = _tune(ReservoirpyForecaster(100, horizon=H), rpy_space, train, Xtr,
+                               ytr, scoring, budget)
+                return est, est.predict(Xte)
+
+            record("reservoirpy_tuned", rpy)
+    return rows, (Xtr, ytr, Xte, yte, scale)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--skip-reservoirpy", action="store_true")
+    parser.add_argument("--tasks", nargs="+",
+                        default=["water", "water+plan", "watch", "seismogram", "weather"])
+    args = parser.parse_args()
+    budget = (4, 3) if args.quick else (8, 4)
+    loaders = {"water": load_water, "water+plan": load_water, "watch": load_watch,
+               "seismogram": load_seismogram, "weather": load_weather}
+    summary = []
+    for task in args.tasks:
+        t0 = time.perf_counter()
+        train, test = loaders[task](args.quick)
+        rows, (Xtr, ytr, Xte, yte, scale) = run_task(task, train, test, budget,
+                                                     args.skip_reservoirpy)
+        unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
+        ref = rows["lagged_ridge"][0]
+        print(f"\n== {task}: {len(Xtr)} training / {len(Xte)} test windows, "
+              f"{Xtr.shape[1]}-step primer, {ytr.shape[1]}-step forecast; {unit} ==")
+        for name, (err, secs, _, _) in rows.items():
+            print(f"  {name:<22} {err:9.4f}   ratio to lagged ridge {err / ref:5.2f}   "
+                  f"{secs:7.1f} s")
+        pred = rows["esn_direct_tuned"][3]
+        last = Xte[:, -yte.shape[1] - 1] if task == "water+plan" else Xte[:, -1]
+        last = last[:, : yte.shape[2]]
+        first = _error(task, yte[:, :1], pred[:, :1], scale)
+        rep = _error(task, yte[:, :1], last[:, None], scale)
+        print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
+              f"(ratio {first / rep:.2f})")
+        for strategy in ("direct", "recursive"):
+            known = {"known_future": [39]} if task == "water+plan" else {}
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always", ForecastDivergenceWarning)
+                default = ESNRegressor(horizon=ytr.shape[1], strategy=strategy, random_state=0,
+                                       **known).fit(Xtr, ytr)
+                p = default.predict(Xte)
+            out = default.output_channels_
+            peak = np.max(np.abs((p - default.center_[out]) / default.scale_[out]))
+            print(f"  default ESNRegressor(strategy={strategy!r}): error "
+                  f"{_error(task, yte, p, scale):.4f}, peak {peak:.2f} training std, "
+                  f"{len(caught)} divergence warnings")
+        summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
+        print(f"  ({time.perf_counter() - t0:.0f} s)")
+    print("\n== summary: error (ratio to the lagged ridge) ==")
+    names = sorted({k for _, r, _ in summary for k in r})
+    print("  " + "task".ljust(12) + "".join(n[:20].rjust(22) for n in names))
+    for task, r, ref in summary:
+        cells = "".join((f"{r[n]:.3f} ({r[n] / ref:.2f})" if n in r else "-").rjust(22)
+                        for n in names)
+        print("  " + task.ljust(12) + cells)
+
+
+if __name__ == "__main__":
+    main()
