@@ -4,6 +4,18 @@ import argparse
 import sys
 
 
+def _audio_offset(text):
+    """``--audio-offset``: ``files`` or a number of seconds (a clear error otherwise)."""
+    if text == "files":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'files' or a number of seconds, got {text!r}"
+        ) from None
+
+
 def _build_parser():
     parser = argparse.ArgumentParser(
         prog="sktactile", description="Long-horizon tactile force prediction with ESNs."
@@ -33,7 +45,7 @@ def _build_parser():
                      help="folder of recordings (mask.npy and section_names.txt optional)")
     own.add_argument("--newtons-per-count", type=float, default=None,
                      help="calibration of raw-count exports (N per count)")
-    own.add_argument("--audio-offset", default="files",
+    own.add_argument("--audio-offset", default="files", type=_audio_offset,
                      help="seconds from the audio's start to the first tactile frame, or "
                           "'files' (start times in the files; default)")
     own.add_argument("--audio-rate", type=float, default=None,
@@ -58,9 +70,8 @@ def main(argv=None):
         mode = "smoke" if args.smoke else "quick" if args.quick else "full"
         options = None
         if args.data is not None:
-            offset = args.audio_offset if args.audio_offset == "files" else float(
-                args.audio_offset)
-            options = {"newtons_per_count": args.newtons_per_count, "audio_offset": offset,
+            options = {"newtons_per_count": args.newtons_per_count,
+                       "audio_offset": args.audio_offset,
                        "audio_rate": args.audio_rate, "frame_gaps": args.frame_gaps,
                        "n_primer": args.n_primer, "horizon": args.horizon}
         try:

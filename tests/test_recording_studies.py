@@ -117,3 +117,12 @@ def test_cli_bad_input_names_the_file(tmp_path, capsys, case, message):
 def test_studies_option_is_refused_with_data(tmp_path):
     with pytest.raises(ValueError, match="studies selects the simulated studies"):
         reproduce(str(tmp_path), data=str(tmp_path), studies=["table3"])
+
+
+def test_cli_rejects_a_bad_audio_offset(tmp_path, capsys):
+    from sktactile.__main__ import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--data", str(tmp_path), "--audio-offset", "abc"])
+    assert exc.value.code == 2
+    assert "expected 'files' or a number of seconds, got 'abc'" in capsys.readouterr().err
