@@ -16,15 +16,14 @@ Two pieces:
 from numbers import Integral
 
 import numpy as np
-from sklearn.base import BaseEstimator, MetaEstimatorMixin, RegressorMixin, _fit_context, clone
-from sklearn.metrics import r2_score
+from sklearn.base import BaseEstimator, MetaEstimatorMixin, clone
 from sklearn.pipeline import Pipeline
 from sklearn.utils import Bunch, check_array, check_random_state
-from sklearn.utils._param_validation import HasMethods, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
-from sktactile.esn import _reservoir as R
+from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
+from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 
 __all__ = ["AudioTactileWindows", "FusionStream", "WeightedFusion", "make_audio_tactile_windows"]
 
@@ -294,7 +293,7 @@ def _int_indices(value, name, *, low=0, high=None, allow_empty=False):
     return arr.astype(np.intp)
 
 
-class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
+class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
     """Tactile ESN rollout with audio forecasts blended in and fed back (audio-tactile ESN).
 
     A meta-estimator over a tactile open-loop forecaster (an
@@ -703,44 +702,33 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         return A
 
     def _fit_weights(self, tactile, y, A):
-        """Greedy least squares per step and dim through the blended rollout."""
+        """Greedy least squares per step and dim through the blended rollout.
+
+        Step by step, the weight of step ``h`` is the least-squares blend of the tactile
+        ESN's readout at ``h`` (with the steps before it already blended and fed back) and
+        the audio forecast, clipped to ``[0, 1]``; the rollouts are the ESN family's own
+        (:meth:`ESNRegressor._rollout_from`, from the primed states).
+        """
         est = self.tactile_estimator_
         center, scale = est.center_, est.scale_
         dims = self.dims_
-        W, W_in, b, leak = est.W_, est.W_in_, est.bias_, est.leak_rates_
-        readout = est._readout_2d()
-        N = W.shape[0]
         Ha = A.shape[1]
-        U = (tactile - center) / scale
-        A_s = (A - center[dims]) / scale[dims]
+        U = est._standardize(tactile)
+        x = est._final_states(U)
         Y_s = (y[:, :Ha][:, :, dims] - center[dims]) / scale[dims]
-        weights = np.zeros((Ha, dims.size))
-        num = np.zeros((Ha, dims.size))
-        den = np.zeros((Ha, dims.size))
-        # accumulate per chunk of windows: the state recursion is batched
-        chunks = [slice(s, s + R._BATCH) for s in range(0, U.shape[0], R._BATCH)]
-        states = [
-            (R.run_states_numpy(U[c], W, W_in, b, leak, last_only=True), U[c, -1].copy())
-            for c in chunks
-        ]
+        targets = np.zeros((U.shape[0], Ha, U.shape[2]))
+        targets[:, :, dims] = (A - center[dims]) / scale[dims]
+        blend = np.zeros((Ha, U.shape[2]))
         for h in range(Ha):
-            preds = []
-            for c, (x, u) in zip(chunks, states, strict=True):
-                yh = readout[0] + x @ readout[1 : 1 + N]
-                if readout.shape[0] > 1 + N:  # skip connections (or the delta identity)
-                    yh = yh + u @ readout[1 + N :]
-                gap = A_s[c, h] - yh[:, dims]
-                num[h] += np.sum((Y_s[c, h] - yh[:, dims]) * gap, axis=0)
-                den[h] += np.sum(gap * gap, axis=0)
-                preds.append(yh)
-            ok = den[h] > 1e-12 * max(1.0, float(den[h].max()))
-            weights[h] = np.clip(np.where(ok, num[h] / np.where(ok, den[h], 1.0), 0.0), 0, 1)
-            for k, (c, yh) in enumerate(zip(chunks, preds, strict=True)):
-                x, _ = states[k]
-                yh[:, dims] += weights[h] * (A_s[c, h] - yh[:, dims])
-                x = (1 - leak) * x + leak * np.tanh(x @ W.T + yh @ W_in.T + b)
-                states[k] = (x, yh)
-        return weights
+            # step h unblended (its weight is still 0), the steps before it blended
+            yh = est._rollout_from(x, U[:, -1], h + 1, targets=targets[:, : h + 1],
+                                   weights=blend[: h + 1])[:, h, dims]
+            gap = targets[:, h, dims] - yh
+            num = np.sum((Y_s[:, h] - yh) * gap, axis=0)
+            den = np.sum(gap * gap, axis=0)
+            ok = den > 1e-12 * max(1.0, float(den.max()))
+            blend[h, dims] = np.clip(np.where(ok, num / np.where(ok, den, 1.0), 0.0), 0, 1)
+        return blend[:, dims]
 
     # ------------------------------------------------------------------ predict
     def _blend_plan(self, X, n, H):
@@ -785,47 +773,8 @@ class WeightedFusion(MetaEstimatorMixin, RegressorMixin, BaseEstimator):
         H = est.horizon
         n = tactile.shape[0]
         targets, weights = self._blend_plan(X, n, H)
-        U = np.ascontiguousarray((tactile - est.center_) / est.scale_)
-        W, W_in, b, leak = est.W_, est.W_in_, est.bias_, est.leak_rates_
-        F, f = R.closed_loop_matrix(W, W_in, b, est._readout_2d())
-        out = np.empty((n, H, U.shape[2]))
-        kernels = R.blend_kernels()
-        if kernels is not None and n <= R._NUMBA_MAX_BATCH:
-            kernels["blend_forecast_batch"](U, W, W_in, b, leak, F, f, targets, weights, out)
-        else:
-            for s in range(0, n, R._BATCH):
-                Uc = U[s : s + R._BATCH]
-                x = R.run_states_numpy(Uc, W, W_in, b, leak, last_only=True)
-                out[s : s + R._BATCH] = R.rollout_blend_numpy(
-                    x, Uc[:, -1], F, f, leak, H, targets[s : s + R._BATCH], weights, W_in
-                )
+        out = est._rollout(est._standardize(tactile), H, targets=targets, weights=weights)
         return out * est.scale_ + est.center_
-
-    def score(self, X, y, sample_weight=None):
-        """R² over all steps and channels of the fused forecast (as ESNRegressor.score).
-
-        Parameters
-        ----------
-        X : AudioTactileWindows
-        y : array-like of shape (n_windows, horizon, n_channels)
-        sample_weight : array-like of shape (n_windows,), default=None
-
-        Returns
-        -------
-        score : float
-        """
-        y_pred = self.predict(X)
-        y_true = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
-        if y_true.shape != y_pred.shape:
-            raise ValueError(
-                f"y has shape {y_true.shape} but the forecast has shape {y_pred.shape}."
-            )
-        n, T, C = y_true.shape
-        if sample_weight is not None:
-            sample_weight = np.repeat(np.asarray(sample_weight, dtype=float), T)
-        return r2_score(
-            y_true.reshape(n * T, C), y_pred.reshape(n * T, C), sample_weight=sample_weight
-        )
 
     # ------------------------------------------------------------------ streaming
     def stream(self):
@@ -925,11 +874,13 @@ class FusionStream:
     """
 
     def __init__(self, fusion):
+        from sktactile.esn import AudioESNForecaster
+        from sktactile.preprocessing import MelSpectrogram
+
         est = fusion.tactile_estimator_
         self._fusion = fusion
-        self._W, self._W_in, self._b = est.W_, est.W_in_, est.bias_
-        self._leak = est.leak_rates_
-        self._F, self._f = R.closed_loop_matrix(est.W_, est.W_in_, est.bias_, est._readout_2d())
+        # the tactile side is the ESN's own stream; the blend enters through its rollout
+        self._tactile = est.stream()
         self._center, self._scale = est.center_, est.scale_
         self._n_features = est.n_features_in_
         self.horizon = est.horizon
@@ -939,8 +890,8 @@ class FusionStream:
         if (
             isinstance(audio, Pipeline)
             and len(audio.steps) == 2
-            and type(audio[0]).__name__ == "MelSpectrogram"
-            and type(audio[-1]).__name__ == "AudioESNForecaster"
+            and isinstance(audio[0], MelSpectrogram)
+            and isinstance(audio[-1], AudioESNForecaster)
             and not audio[0].flatten
         ):
             self._mel_model, self._esn = audio[0], audio[-1]
@@ -952,8 +903,7 @@ class FusionStream:
 
     def reset(self):
         """Forget every frame and sample: zero state, empty audio buffer."""
-        self._x = np.zeros(self._W.shape[0])
-        self._tmp = np.empty_like(self._x)
+        self._tactile.reset()
         self._buffer = np.zeros(0)
         self._n_samples = 0
         self.n_seen = 0
@@ -978,23 +928,18 @@ class FusionStream:
         forecast : ndarray of shape (horizon, n_channels)
             In the tactile units.
         """
-        u = np.asarray(frame, dtype=np.float64)
-        if u.shape != (self._n_features,) or not np.all(np.isfinite(u)):
+        frame_raw = np.asarray(frame, dtype=np.float64)
+        if frame_raw.shape != (self._n_features,) or not np.all(np.isfinite(frame_raw)):
             raise ValueError(
                 f"frame must be a finite array of shape ({self._n_features},); got shape "
-                f"{u.shape}."
+                f"{frame_raw.shape}."
             )
         a = np.asarray(audio, dtype=np.float64)
         if a.ndim != 1 or not np.all(np.isfinite(a)):
             raise ValueError(
                 f"audio must be a finite 1-D array of the new samples; got shape {a.shape}."
             )
-        frame_raw = u
-        u = (u - self._center) / self._scale
-        kernels = R.numba_kernels()
-        blend = R.blend_kernels()
-        kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
-        self._x[:] = self._tmp
+        u = self._tactile._advance(frame_raw)
         self.n_seen += 1
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
@@ -1011,11 +956,7 @@ class FusionStream:
             weights = self._weights
         else:
             weights = np.zeros_like(self._weights)
-        out = np.empty((self.horizon, self._n_features))
-        blend["blend_rollout"](
-            self._x, u, self._F, self._f, self._leak, self._W_in, self._targets[:m],
-            weights[:m], out,
-        )
+        out = self._tactile._rollout(u, self._targets[:m], np.ascontiguousarray(weights[:m]))
         return out * self._scale + self._center
 
     def _audio_forecast(self):

@@ -156,11 +156,11 @@ def test_blend_kernels_agree_and_zero_weight_is_plain_rollout(rng):
     x = R.run_states_numpy(U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_, last_only=True)
     targets, weights = rng.randn(n, 5, C), rng.uniform(size=(5, C))
     ref = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H)
-    zero = R.rollout_blend_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets,
-                                 np.zeros((5, C)), esn.W_in_)
+    zero = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
+                           weights=np.zeros((5, C)), W_in=esn.W_in_)
     np.testing.assert_array_equal(zero, ref)
-    blended = R.rollout_blend_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets, weights,
-                                    esn.W_in_)
+    blended = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
+                              weights=weights, W_in=esn.W_in_)
     out = np.empty((n, H, C))
     R.blend_kernels()["blend_forecast_batch"](U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_,
                                               F, f, targets, weights, out)

@@ -2,5 +2,12 @@
 
 from sktactile.esn._audio import AudioESNForecaster
 from sktactile.esn._regressor import ESNRegressor, ESNStream
+from sktactile.esn._sequence import ESNClassifier, ESNSequenceRegressor
 
-__all__ = ["AudioESNForecaster", "ESNRegressor", "ESNStream"]
+__all__ = [
+    "AudioESNForecaster",
+    "ESNClassifier",
+    "ESNRegressor",
+    "ESNSequenceRegressor",
+    "ESNStream",
+]

@@ -685,39 +685,53 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             pred = self._rollout(U[:m, :start], H, self.readout_, plan)
         self._warn_if_diverged(pred, "on its training primers")
 
-    def _rollout(self, U, horizon, readout, plan=None):
-        """Standardised recursive forecast (n, horizon, C) after each primer of U."""
-        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
-        F, f = reservoir.closed_loop_matrix(W, W_in, b, readout)
-        n, _, C = U.shape
-        targets = weights = None
-        if plan is not None and plan.shape[-1]:
-            targets = np.zeros((n, horizon, C))
-            targets[:, :, self.known_future_] = plan[:, :horizon]
-            weights = np.zeros((horizon, C))
-            weights[:, self.known_future_] = 1.0
+    def _plan_blend(self, plan, horizon):
+        """Blend targets and weights that feed the plan of the known channels (or None)."""
+        if plan is None or not plan.shape[-1]:
+            return None, None
+        n, C = plan.shape[0], self.n_features_in_
+        targets = np.zeros((n, horizon, C))
+        targets[:, :, self.known_future_] = plan[:, :horizon]
+        weights = np.zeros((horizon, C))
+        weights[:, self.known_future_] = 1.0
+        return targets, weights
+
+    def _rollout(self, U, horizon, readout=None, plan=None, *, targets=None, weights=None):
+        """Standardised recursive forecast (n, horizon, C) after each standardised primer.
+
+        The ESN family's one open-loop rollout: the readout of a step ``h`` below
+        ``targets.shape[1]`` is pulled to ``targets[:, h]`` by ``weights[h]`` (per channel,
+        in ``[0, 1]``) before it is fed back (see
+        :func:`~sktactile.esn._reservoir.rollout_numpy`); the plan of the
+        ``known_future`` channels is fed so (weight 1), and
+        :class:`~sktactile.fusion.WeightedFusion` blends its audio forecasts so.
+        """
+        readout = self._readout_2d() if readout is None else readout
+        if targets is None:
+            targets, weights = self._plan_blend(plan, horizon)
+        x = self._final_states(np.ascontiguousarray(U))
+        return self._rollout_from(x, U[:, -1], horizon, readout, targets, weights)
+
+    def _rollout_from(self, x, u, horizon, readout=None, targets=None, weights=None):
+        """The rollout of :meth:`_rollout` from primed states ``x`` after inputs ``u``."""
+        W, W_in, leak = self.W_, self.W_in_, self.leak_rates_
+        readout = self._readout_2d() if readout is None else readout
+        F, f = reservoir.closed_loop_matrix(W, W_in, self.bias_, readout)
+        n, C = u.shape
         out = np.empty((n, horizon, C))
-        kernels = reservoir.numba_kernels()
-        U = np.ascontiguousarray(U)
+        if targets is None:
+            targets = np.empty((n, 0, C))
+            weights = np.empty((0, C))
+        kernels = reservoir.blend_kernels()
         if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
-            if targets is None:
-                kernels["forecast_batch"](U, W, W_in, b, leak, F, f, out)
-            else:
-                reservoir.blend_kernels()["blend_forecast_batch"](
-                    U, W, W_in, b, leak, F, f, targets, weights, out
-                )
+            for i in range(n):
+                kernels["blend_rollout"](x[i], np.ascontiguousarray(u[i]), F, f, leak, W_in,
+                                         np.ascontiguousarray(targets[i]), weights, out[i])
             return out
         for s in range(0, n, reservoir._BATCH):
-            Uc = U[s : s + reservoir._BATCH]
-            x = reservoir.run_states_numpy(Uc, W, W_in, b, leak, last_only=True)
-            if targets is None:
-                reservoir.rollout_numpy(x, Uc[:, -1], F, f, leak, horizon,
-                                        out=out[s : s + reservoir._BATCH])
-            else:
-                out[s : s + reservoir._BATCH] = reservoir.rollout_blend_numpy(
-                    x, Uc[:, -1], F, f, leak, horizon, targets[s : s + reservoir._BATCH],
-                    weights, W_in,
-                )
+            sl = slice(s, s + reservoir._BATCH)
+            reservoir.rollout_numpy(x[sl], u[sl], F, f, leak, horizon, out=out[sl],
+                                    targets=targets[sl], weights=weights, W_in=W_in)
         return out
 
     def _warn_if_diverged(self, pred_std, where):
@@ -1021,6 +1035,41 @@ class ESNStream:
             )
         return (plan - self._center[self._known]) / self._scale[self._known]
 
+    def _advance(self, frame):
+        """Check, standardise and feed one measured frame; return it standardised."""
+        u = np.asarray(frame, dtype=np.float64)
+        if u.shape != (self._n_features,):
+            raise ValueError(
+                f"frame must have shape ({self._n_features},); got {u.shape}."
+            )
+        if not np.all(np.isfinite(u)):
+            raise ValueError("frame contains NaN or infinity.")
+        u = (u - self._center) / self._scale
+        self._kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
+        self._x[:] = self._tmp
+        self._frames[:-1] = self._frames[1:]
+        self._frames[-1] = u
+        self.n_seen += 1
+        return u
+
+    def _rollout(self, u, targets=None, weights=None):
+        """Standardised recursive forecast (horizon, C) from the current state.
+
+        ``targets`` (n_blend, C) and ``weights`` (n_blend, C) blend the first steps as in
+        :meth:`ESNRegressor._rollout` (used by the plan and by
+        :class:`~sktactile.fusion.FusionStream`).
+        """
+        C = self._n_features
+        out = np.empty((self.horizon, C))
+        if targets is None:
+            self._kernels["rollout"](self._x, u, self._F, self._f, self._leak, out)
+        else:
+            reservoir.blend_kernels()["blend_rollout"](
+                self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, out
+            )
+        self._est._warn_if_diverged(out, "in stream")
+        return out
+
     def update(self, frame, plan=None):
         """Advance by one measured frame and return the forecast from there.
 
@@ -1036,24 +1085,11 @@ class ESNStream:
         -------
         forecast : ndarray of shape (horizon, n_outputs_), or (n_outputs,) without horizon
         """
-        u = np.asarray(frame, dtype=np.float64)
-        if u.shape != (self._n_features,):
-            raise ValueError(
-                f"frame must have shape ({self._n_features},); got {u.shape}."
-            )
-        if not np.all(np.isfinite(u)):
-            raise ValueError("frame contains NaN or infinity.")
         plan_std = self._check_plan(plan)
-        u = (u - self._center) / self._scale
-        kernels = self._kernels
-        kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
-        self._x[:] = self._tmp
-        self._frames[:-1] = self._frames[1:]
-        self._frames[-1] = u
-        self.n_seen += 1
+        u = self._advance(frame)
         if self._est.horizon is None:
             y = np.empty(self._W_outT.shape[0])
-            kernels["readout"](self._x, u, self._W_outT, self._skip, y)
+            self._kernels["readout"](self._x, u, self._W_outT, self._skip, y)
             return y[0] if self._y_1d else y
         outputs = self._outputs
         if self._direct:
@@ -1068,18 +1104,9 @@ class ESNStream:
                 out += u[outputs]
             out = out[: self.horizon]
         else:
-            C = self._n_features
-            full = np.empty((self.horizon, C))
-            if plan_std is None:
-                kernels["rollout"](self._x, u, self._F, self._f, self._leak, full)
-            else:
-                targets = np.zeros((self.horizon, C))
-                targets[:, self._known] = plan_std
-                weights = np.zeros((self.horizon, C))
-                weights[:, self._known] = 1.0
-                reservoir.blend_kernels()["blend_rollout"](
-                    self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, full
-                )
-            self._est._warn_if_diverged(full, "in stream")
-            out = full[:, outputs]
+            targets = weights = None
+            if plan_std is not None:
+                blend_targets, weights = self._est._plan_blend(plan_std[None], self.horizon)
+                targets = blend_targets[0]
+            out = self._rollout(u, targets, weights)[:, outputs]
         return out * self._scale[outputs] + self._center[outputs]

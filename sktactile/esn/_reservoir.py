@@ -184,13 +184,22 @@ def closed_loop_matrix(W, W_in, b, readout):
     return F, f
 
 
-def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=None):
+def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=None,
+                  targets=None, weights=None, W_in=None):
     """Open-loop rollout of ``horizon`` steps for a batch of primed states.
 
     ``x`` (n, N) are the states after the last primer input ``u`` (n, C); ``F, f`` come
     from :func:`closed_loop_matrix`. Each step reads out ``y`` and feeds it back as the
     next input. Returns ``(n, horizon, C)`` (written into ``out`` when given), mapped to
     ``y * scale + center`` when ``scale`` and ``center`` are given.
+
+    Blending: with ``targets`` (n, n_blend, C), ``weights`` (n_blend, C) in ``[0, 1]`` and
+    the input weights ``W_in`` (N, C), the readout ``y`` of step ``h < n_blend`` is
+    replaced by ``y + weights[h] * (targets[:, h] - y)`` before it is stored and fed back,
+    so the correction propagates through the rest of the rollout; the folded map ``F``
+    feeds back the unblended readout, so the pre-activation of a blended step is
+    corrected by ``(y_blend - y) W_in^T``. A weight of 0 leaves a step untouched. The
+    Numba kernel ``blend_rollout`` computes the same, one sequence at a time.
 
     The rollout state ``S = [x, u, 1]`` is one buffer, so each step is two BLAS products
     (readout into the fed-back input, pre-activations into a contiguous buffer) and a few
@@ -200,9 +209,11 @@ def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=Non
     C = u.shape[1]
     if out is None:
         out = np.empty((n, horizon, C))
+    n_blend = 0 if targets is None else min(targets.shape[1], horizon)
     Fb = np.vstack([F, f])
     Fy = np.ascontiguousarray(Fb[:, :C])
     Fp = np.ascontiguousarray(Fb[:, C:])
+    W_inT = None if W_in is None else np.ascontiguousarray(W_in.T)
     S = np.empty((n, N + C + 1))
     S[:, :N] = x
     S[:, N : N + C] = u
@@ -215,8 +226,13 @@ def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=Non
         for h in range(horizon):
             y = steps[h]
             np.matmul(S, Fy, out=y)
+            delta = weights[h] * (targets[:, h] - y) if h < n_blend else None
+            if delta is not None:
+                y += delta
             if h + 1 < horizon:
                 np.matmul(S, Fp, out=pre)
+                if delta is not None:
+                    pre += delta @ W_inT
                 us[...] = y
                 np.tanh(pre, out=pre)
                 pre *= leak
@@ -290,70 +306,10 @@ def accumulate_gram(features, targets, G=None, ZtY=None):
     return G, ZtY
 
 
-# ----------------------------------------------------------------------------- blended rollout
-def rollout_blend_numpy(x, u, F, f, leak, horizon, targets, weights, W_in):
-    """Open-loop rollout in which some readouts are pulled towards external forecasts.
-
-    As :func:`rollout_numpy`, but the readout ``y`` of step ``h < targets.shape[1]`` is
-    replaced by ``y + weights[h] * (targets[:, h] - y)`` (that is
-    ``weights * target + (1 - weights) * y``, element-wise per channel) before it is
-    stored and fed back as the next input, so the correction propagates through the rest
-    of the rollout. The folded map ``F`` feeds back the unblended readout, so the
-    pre-activation of a blended step is corrected by ``(y_blend - y) W_in^T``. A weight of
-    0 leaves a step untouched.
-
-    Parameters
-    ----------
-    x, u, F, f, leak, horizon : as in :func:`rollout_numpy`.
-    targets : ndarray of shape (n, n_blend, C)
-        External forecasts of the first ``n_blend`` steps (same units as the readout).
-    weights : ndarray of shape (n_blend, C)
-        Blend weights in ``[0, 1]``.
-    W_in : ndarray of shape (N, C)
-        Input weights of the reservoir.
-
-    Returns
-    -------
-    out : ndarray of shape (n, horizon, C)
-    """
-    n, N = x.shape
-    C = u.shape[1]
-    n_blend = min(targets.shape[1], horizon)
-    out = np.empty((horizon, n, C))
-    Fb = np.vstack([F, f])
-    Fy = np.ascontiguousarray(Fb[:, :C])
-    Fp = np.ascontiguousarray(Fb[:, C:])
-    W_inT = np.ascontiguousarray(W_in.T)
-    S = np.empty((n, N + C + 1))
-    S[:, :N] = x
-    S[:, N : N + C] = u
-    S[:, -1] = 1.0
-    xs, us = S[:, :N], S[:, N : N + C]
-    pre = np.empty((n, N))
-    keep = 1.0 - leak
-    with limit_blas_threads(1):
-        for h in range(horizon):
-            y = out[h]
-            np.matmul(S, Fy, out=y)
-            delta = weights[h] * (targets[:, h] - y) if h < n_blend else None
-            if delta is not None:
-                y += delta
-            if h + 1 < horizon:
-                np.matmul(S, Fp, out=pre)
-                if delta is not None:
-                    pre += delta @ W_inT
-                us[...] = y
-                np.tanh(pre, out=pre)
-                pre *= leak
-                xs *= keep
-                xs += pre
-    return out.transpose(1, 0, 2)
-
-
 def blend_kernels():
     """Numba kernels of the blended rollout, or None without Numba.
 
-    ``blend_rollout`` is the rollout with the correction of :func:`rollout_blend_numpy`
+    ``blend_rollout`` is the rollout with the blending of :func:`rollout_numpy`
     (the plain ``rollout`` is the same kernel with no target rows);
     ``blend_forecast_batch`` primes each sequence from a zero state and rolls out with
     blending.

@@ -1,0 +1,220 @@
+"""What is in the bottle, and three real multivariate sets: ESNClassifier against MiniRocket.
+
+Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_classification.py``
+(``--quick``: the simulated set only at 4 x 4, fewer windows).
+
+Tasks, each with a train and a test split that share no trial or subject:
+
+1. ``contents``: the four simulated contents (water, slurry, rice, gummies;
+   ``fetch_bottle_rotation(material, n_trials=4, n_rotations=10)``), 3 s windows (one
+   rotation) every 0.5 s; trials 0-1 fit, 2-3 test. From touch (the 39 sectioner
+   channels at 100 Hz), from sound (32 Mel bands of 0.1 s windows, 50 % overlap) and from
+   both (the mean of the two classifiers' probabilities).
+2. ``basic_motions``: BasicMotions (accelerometer and gyroscope of a watch, 6 channels,
+   100 steps, 4 activities), the archive's train/test split (shipped with sktime).
+3. ``japanese_vowels``: JapaneseVowels (12 cepstral coefficients, 9 speakers), the
+   archive's split; utterances of 7-29 frames are padded to 29 by repeating their last
+   frame, the same arrays for every model (shipped with sktime).
+4. ``watch``: seglearn's smartwatch IMU (6 channels, 50 Hz, 7 shoulder exercises, 10
+   subjects): the first 18 s of each recording at 1/3 of the rate (300 steps); subjects
+   1-7 fit, 8-10 test.
+
+Models on the same arrays: ``ESNClassifier`` (200 units, ``leak_rate`` and
+``input_scaling`` picked from a 3 x 3 grid by 3-fold ``GridSearchCV`` on the training
+split, ``alpha="auto"``); MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
+``RidgeClassifierCV``, the reference setting of the MiniRocket paper); a logistic
+regression on per-channel summary features (mean, std, min, max, first and last value,
+slope). Printed: accuracy, fit and predict seconds, and the ESN's accuracy minus
+MiniRocket's.
+"""
+
+import argparse
+import importlib.resources
+import time
+import warnings
+
+import numpy as np
+from sklearn.linear_model import LogisticRegression, RidgeClassifierCV
+from sklearn.model_selection import GridSearchCV
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+
+from sktactile.esn import ESNClassifier
+
+MATERIALS = ("water", "slurry", "rice", "gummies")
+
+
+# ----------------------------------------------------------------------------- data
+def _cut(trials, length, stride):
+    out = []
+    for tr in trials:
+        for s in range(0, tr.shape[0] - length + 1, stride):
+            out.append(tr[s : s + length])
+    return out
+
+
+def load_contents(quick):
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.preprocessing import MelSpectrogram, TekscanSectioner
+
+    n_rot = 4 if quick else 10
+    stride = 100 if quick else 50
+    touch = {"train": [], "test": []}
+    sound = {"train": [], "test": []}
+    labels = {"train": [], "test": []}
+    mel = None
+    for m in MATERIALS:
+        b = fetch_bottle_rotation(m, n_trials=4, n_rotations=n_rot)
+        ch = TekscanSectioner().fit_transform(b.tactile)
+        spt = int(b.audio_rate // b.tactile_rate)
+        mel = mel or MelSpectrogram(sample_rate=b.audio_rate, window_length=0.1, overlap=0.5,
+                                    n_mels=32)
+        for split, trials in (("train", (0, 1)), ("test", (2, 3))):
+            for k in trials:
+                t_windows = _cut([ch[k]], 300, stride)
+                a_windows = [b.audio[k][i * spt : (i + 300) * spt]
+                             for i in range(0, ch.shape[1] - 300 + 1, stride)]
+                touch[split] += t_windows
+                sound[split] += a_windows
+                labels[split] += [m] * len(t_windows)
+    out = {}
+    for split in ("train", "test"):
+        out[split] = (np.stack(touch[split]), mel.fit_transform(np.stack(sound[split])),
+                      np.array(labels[split]))
+    return out
+
+
+def _to_steps_last(X):
+    """sktime's (n, C, T) -> sktactile's (n, T, C)."""
+    return np.ascontiguousarray(np.transpose(X, (0, 2, 1)))
+
+
+def load_basic_motions():
+    from sktime.datasets import load_basic_motions
+
+    Xtr, ytr = load_basic_motions(split="train", return_type="numpy3D")
+    Xte, yte = load_basic_motions(split="test", return_type="numpy3D")
+    return _to_steps_last(Xtr), np.asarray(ytr), _to_steps_last(Xte), np.asarray(yte)
+
+
+def load_japanese_vowels():
+    from sktime.datasets import load_japanese_vowels
+
+    def padded(split):
+        X, y = load_japanese_vowels(split=split, return_type="nested_univ")
+        seqs = [np.stack([np.asarray(X.iloc[i, c]) for c in range(X.shape[1])], axis=1)
+                for i in range(X.shape[0])]
+        return seqs, np.asarray(y)
+
+    tr, ytr = padded("train")
+    te, yte = padded("test")
+    T = max(s.shape[0] for s in tr + te)
+
+    def pad(seqs):
+        return np.stack([np.concatenate([s, np.repeat(s[-1:], T - s.shape[0], axis=0)])
+                         for s in seqs])
+
+    return pad(tr), ytr, pad(te), yte
+
+
+def load_watch():
+    path = importlib.resources.files("seglearn") / "data/watch_dataset.npy"
+    d = np.load(path, allow_pickle=True).item()
+    X = np.stack([np.asarray(x, dtype=float)[:900:3] for x in d["X"]])
+    y, subject = np.asarray(d["y"]), np.asarray(d["subject"])
+    train = subject <= 7
+    return X[train], y[train], X[~train], y[~train]
+
+
+# ----------------------------------------------------------------------------- models
+def summary_features(X):
+    t = np.arange(X.shape[1]) - (X.shape[1] - 1) / 2
+    slope = np.einsum("t,ntc->nc", t, X) / np.sum(t**2)
+    return np.concatenate([X.mean(1), X.std(1), X.min(1), X.max(1), X[:, 0], X[:, -1], slope],
+                          axis=1)
+
+
+def esn_model():
+    grid = {"leak_rate": [0.1, 0.3, 1.0], "input_scaling": [0.1, 0.5, 2.0]}
+    return GridSearchCV(ESNClassifier(200, random_state=0), grid, cv=3)
+
+
+def run_esn(Xtr, ytr, Xte):
+    t0 = time.perf_counter()
+    model = esn_model().fit(Xtr, ytr)
+    t1 = time.perf_counter()
+    proba = model.predict_proba(Xte)
+    pred = model.classes_[proba.argmax(axis=1)]
+    return pred, proba, model.classes_, t1 - t0, time.perf_counter() - t1, model.best_params_
+
+
+def run_minirocket(Xtr, ytr, Xte):
+    from sktime.transformations.panel.rocket import MiniRocketMultivariate
+
+    t0 = time.perf_counter()
+    rocket = MiniRocketMultivariate(random_state=0)
+    # called step by step: sktime's transformer inside a scikit-learn 1.9 Pipeline fails
+    Ftr = rocket.fit_transform(np.transpose(Xtr, (0, 2, 1)))
+    scaler = StandardScaler(with_mean=False).fit(Ftr)
+    clf = RidgeClassifierCV(alphas=np.logspace(-3, 3, 10)).fit(scaler.transform(Ftr), ytr)
+    t1 = time.perf_counter()
+    pred = clf.predict(scaler.transform(rocket.transform(np.transpose(Xte, (0, 2, 1)))))
+    return pred, t1 - t0, time.perf_counter() - t1
+
+
+def run_logistic(Xtr, ytr, Xte):
+    t0 = time.perf_counter()
+    model = make_pipeline(StandardScaler(), LogisticRegression(max_iter=2000))
+    model.fit(summary_features(Xtr), ytr)
+    t1 = time.perf_counter()
+    pred = model.predict(summary_features(Xte))
+    return pred, t1 - t0, time.perf_counter() - t1
+
+
+def compare(name, Xtr, ytr, Xte, yte, rows):
+    esn = run_esn(Xtr, ytr, Xte)
+    rocket = run_minirocket(Xtr, ytr, Xte)
+    logistic = run_logistic(Xtr, ytr, Xte)
+    acc = {"esn": float(np.mean(esn[0] == yte)), "minirocket": float(np.mean(rocket[0] == yte)),
+           "logistic": float(np.mean(logistic[0] == yte))}
+    print(f"\n== {name}: {len(Xtr)} train / {len(Xte)} test sequences of {Xtr.shape[1]} steps x "
+          f"{Xtr.shape[2]} channels ==")
+    print(f"  ESNClassifier   acc {acc['esn']:.3f}  fit {esn[3]:7.2f} s  predict {esn[4]:6.2f} s"
+          f"  ({esn[5]})")
+    print(f"  MiniRocket      acc {acc['minirocket']:.3f}  fit {rocket[1]:7.2f} s  predict "
+          f"{rocket[2]:6.2f} s")
+    print(f"  logistic (sum.) acc {acc['logistic']:.3f}  fit {logistic[1]:7.2f} s  predict "
+          f"{logistic[2]:6.2f} s")
+    print(f"  ESN - MiniRocket: {100 * (acc['esn'] - acc['minirocket']):+.1f} points; fit time "
+          f"ratio ESN / MiniRocket {esn[3] / rocket[1]:.2f}")
+    rows.append((name, acc, esn[3], rocket[1]))
+    return esn
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    args = parser.parse_args()
+    warnings.filterwarnings("ignore", category=FutureWarning)
+    rows = []
+    data = load_contents(args.quick)
+    (Ttr, Mtr, ytr), (Tte, Mte, yte) = data["train"], data["test"]
+    touch = compare("contents, touch", Ttr, ytr, Tte, yte, rows)
+    sound = compare("contents, sound", Mtr, ytr, Mte, yte, rows)
+    assert np.array_equal(touch[2], sound[2])
+    both = touch[2][(touch[1] + sound[1]).argmax(axis=1)]
+    print(f"\n== contents, touch + sound (mean of the ESNs' probabilities): acc "
+          f"{np.mean(both == yte):.3f} ==")
+    if not args.quick:
+        for name, loader in (("basic_motions", load_basic_motions),
+                             ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
+            compare(name, *loader(), rows)
+    print("\n== summary: accuracy (ESN - MiniRocket in points; fit time ratio) ==")
+    for name, acc, t_esn, t_rocket in rows:
+        print(f"  {name:<18} ESN {acc['esn']:.3f}  MiniRocket {acc['minirocket']:.3f}  logistic "
+              f"{acc['logistic']:.3f}  ({100 * (acc['esn'] - acc['minirocket']):+.1f}; "
+              f"{t_esn / t_rocket:.2f}x)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,511 @@
+"""Sequence-level ESNs: one label (ESNClassifier) or one value (ESNSequenceRegressor) each.
+
+The reservoir runs over each sequence from a zero state; a summary of its states (the
+last state, the mean state, or both) and of the inputs is the feature vector of the
+sequence, and a linear readout maps it to a label or a value.
+"""
+
+import warnings
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import ClassifierMixin, RegressorMixin
+from sklearn.preprocessing import LabelEncoder
+from sklearn.utils import check_array
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
+
+from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._base import _BaseESN
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
+from sktactile.utils._validation import check_3d_input
+
+# Warn when a batch has this many times more channels than steps: the likely transpose of
+# the (n_sequences, n_channels, n_steps) layout of aeon / sktime.
+_TRANSPOSE_RATIO = 4
+
+
+def _require_y(estimator, y):
+    if y is None:
+        raise ValueError(
+            f"{type(estimator).__name__} requires y to be passed, but the target y is None: "
+            "give one target per sequence."
+        )
+
+
+class _SequenceSummaryESN(_BaseESN):
+    """Shared parameters, validation and summary features of the sequence-level ESNs."""
+
+    _parameter_constraints: dict = {
+        **_BaseESN._parameter_constraints,
+        "time_constants": [None, "array-like"],
+        "n_warmup": [Interval(Integral, 0, None, closed="left")],
+        "summary": [StrOptions({"last", "mean", "last+mean"})],
+    }
+
+    def _validate_sequences(self, X, *, reset):
+        """3-D (n, T, C) sequences, or 2-D (n, C) read as sequences of one step."""
+        ndim = getattr(X if hasattr(X, "ndim") else np.asarray(X), "ndim", 2)
+        if ndim == 3:
+            X3 = check_3d_input(self, X, reset=reset,
+                                empty_message="sequences need at least one step and one channel")
+            n, T, C = X3.shape
+            if reset and C >= _TRANSPOSE_RATIO * T and T > 1:
+                warnings.warn(
+                    f"X has shape {X3.shape}: {C} channels of {T} steps each. sktactile reads "
+                    "(n_sequences, n_steps, n_channels); arrays of aeon or sktime are "
+                    "(n_sequences, n_channels, n_steps): pass X.transpose(0, 2, 1) if so.",
+                    UserWarning,
+                    stacklevel=3,
+                )
+            return X3
+        if ndim > 3:
+            raise ValueError(
+                f"X must be 3-D (n_sequences, n_steps, n_channels) or 2-D (n_sequences, "
+                f"n_channels) sequences of one step; got {ndim} dimensions."
+            )
+        return validate_data(self, X, reset=reset, dtype=np.float64)[:, None, :]
+
+    def _setup(self, X3):
+        C = X3.shape[2]
+        tc = None
+        if self.time_constants is not None:
+            tc = np.asarray(self.time_constants, dtype=float).ravel()
+            if tc.size < 1 or tc.size > self.n_reservoir or np.any(tc <= 0) or np.any(tc > 1):
+                raise ValueError(
+                    f"time_constants must hold 1 to n_reservoir values in (0, 1]; got "
+                    f"{self.time_constants!r}."
+                )
+        self._draw_reservoir(C, self._rng(), tc)
+        self._fit_standardizer(X3.reshape(-1, C))
+
+    def _features(self, X3):
+        """Rows ``[1, state summary, mean input]`` of each sequence."""
+        U = self._standardize(X3)
+        n, T, C = U.shape
+        w = min(self.n_warmup, T - 1)
+        parts = [np.ones((n, 1))]
+        if self.summary == "last":
+            parts.append(self._final_states(U))
+        else:
+            W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+            per_chunk = max(1, reservoir._CHUNK_ROWS // T)
+            means, lasts = [], []
+            for s in range(0, n, per_chunk):
+                states = reservoir.run_states_numpy(U[s : s + per_chunk], W, W_in, b, leak)
+                means.append(states[:, w:].mean(axis=1))
+                lasts.append(states[:, -1])
+            if self.summary == "last+mean":
+                parts.append(np.concatenate(lasts))
+            parts.append(np.concatenate(means))
+        parts.append(U.mean(axis=1))
+        return np.concatenate(parts, axis=1)
+
+    def _fold_blocks(self, Z, Y):
+        """Per-fold Gram sums over an interleaved random split (sequences are samples)."""
+        n = Z.shape[0]
+        n_folds = min(self.cv, n) if isinstance(self.alpha, str) else 1
+        order = self._rng().permutation(n)
+        blocks = []
+        for k in range(n_folds):
+            rows = np.sort(order[k::n_folds])
+            z, y = Z[rows], Y[rows]
+            blocks.append((z.T @ z, z.T @ y, float(np.einsum("ij,ij->", y, y))))
+        return blocks
+
+
+class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
+    """Echo state network classifier: one label per sequence.
+
+    Each sequence (a tactile window, or Mel frames of a clip) drives the reservoir from a
+    zero state; the summary of its states (``summary``) and its mean input are the
+    features of a ridge readout trained one-vs-rest on ``+-1`` targets (as
+    :class:`~sklearn.linear_model.RidgeClassifier`), with ``alpha="auto"`` chosen by the
+    held-out squared error over ``cv`` random folds of the training sequences.
+    ``predict_proba`` is the softmax of the decision values scaled by a temperature
+    fitted on the training sequences' held-out decisions (the log-loss minimiser).
+
+    Read more in the :ref:`User Guide <esn>`.
+
+    Parameters
+    ----------
+    n_reservoir : int, default=100
+        Number of reservoir units.
+    spectral_radius : float, default=0.9
+        Largest absolute eigenvalue of the recurrent matrix.
+    input_scaling : float or array-like, default=1.0
+        Scale of the input weights (one value, one per channel, or one per group).
+    bias_scaling : float, default=1.0
+        Scale of the reservoir bias.
+    leak_rate : float, default=1.0
+        Leaking rate in ``(0, 1]``.
+    time_constants : array-like, default=None
+        Relative time constants of equal groups of units (see ``ESNRegressor``).
+    connectivity : float, default=0.1
+        Fraction of non-zero recurrent weights.
+    alpha : float or "auto", default="auto"
+        Ridge strength of the readout; ``"auto"`` chooses it from ``alphas``.
+    alphas : array-like, default=None
+        Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+    cv : int, default=5
+        Random folds of the training sequences held out by ``alpha="auto"``.
+    n_warmup : int, default=0
+        First steps of each sequence left out of the mean state.
+    summary : {"mean", "last", "last+mean"}, default="mean"
+        The reservoir's summary of a sequence: the mean of its states (after
+        ``n_warmup``), its last state, or both.
+    standardize : bool, default=True
+        Centre and scale each input channel with the training statistics.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the reservoir and of the folds.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels.
+    readout_ : ndarray of shape (n_features_out, n_classes or 1)
+        Ridge readout on ``[1, state summary, mean input]``.
+    alpha_ : float
+        Ridge strength used.
+    temperature_ : float
+        Scale of the decision values in ``predict_proba``.
+    W_in_, W_, bias_, leak_rates_ : ndarray
+        Reservoir weights, as in :class:`ESNRegressor`.
+    center_, scale_ : ndarray of shape (n_features_in_,)
+        Input standardisation.
+    n_features_in_ : int
+        Number of input channels.
+    feature_names_in_ : ndarray
+        Channel names, when fitted on a 2-D DataFrame.
+
+    See Also
+    --------
+    ESNSequenceRegressor : One value per sequence.
+    sklearn.linear_model.RidgeClassifierCV : The readout's model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.esn import ESNClassifier
+    >>> rng = np.random.RandomState(0)
+    >>> t = np.arange(60) * 0.2
+    >>> slow = np.sin(t)[None, :, None] + 0.3 * rng.randn(40, 60, 2)
+    >>> fast = np.sin(3 * t)[None, :, None] + 0.3 * rng.randn(40, 60, 2)
+    >>> X, y = np.concatenate([slow, fast]), np.repeat(["slow", "fast"], 40)
+    >>> clf = ESNClassifier(50, leak_rate=0.5, random_state=0).fit(X[::2], y[::2])
+    >>> float(clf.score(X[1::2], y[1::2]))
+    1.0
+    >>> clf.predict_proba(X[:1]).sum()
+    np.float64(1.0)
+    """
+
+    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
+                 bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
+                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
+                 standardize=True, random_state=None):
+        self.n_reservoir = n_reservoir
+        self.spectral_radius = spectral_radius
+        self.input_scaling = input_scaling
+        self.bias_scaling = bias_scaling
+        self.leak_rate = leak_rate
+        self.time_constants = time_constants
+        self.connectivity = connectivity
+        self.alpha = alpha
+        self.alphas = alphas
+        self.cv = cv
+        self.n_warmup = n_warmup
+        self.summary = summary
+        self.standardize = standardize
+        self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.three_d_array = True
+        return tags
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Fit the readout on the summaries of the training sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Training sequences (2-D: sequences of one step).
+        y : array-like of shape (n_sequences,)
+            One label per sequence.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        _require_y(self, y)
+        X3 = self._validate_sequences(X, reset=True)
+        y = check_array(y, ensure_2d=False, dtype=None, input_name="y")
+        if y.ndim == 2 and y.shape[1] == 1:
+            y = column_or_1d(y, warn=True)
+        if y.ndim != 1 or y.shape[0] != X3.shape[0]:
+            raise ValueError(
+                f"y must hold one label per sequence of X: shape ({X3.shape[0]},); got "
+                f"{y.shape}."
+            )
+        check_classification_targets(y)
+        encoder = LabelEncoder().fit(y)
+        self.classes_ = encoder.classes_
+        if self.classes_.size < 2:
+            raise ValueError(
+                f"ESNClassifier needs samples of at least 2 classes in the data, but the data "
+                f"contain only one class: {self.classes_[0]!r}."
+            )
+        codes = encoder.transform(y)
+        K = self.classes_.size
+        Y = -np.ones((codes.size, K))
+        Y[np.arange(codes.size), codes] = 1.0
+        if K == 2:
+            Y = Y[:, 1:]
+        self._setup(X3)
+        Z = self._features(X3)
+        blocks = self._fold_blocks(Z, Y)
+        self.readout_ = self._solve_readout(blocks, "training sequences")
+        self.temperature_ = self._fit_temperature(Z, codes, blocks)
+        return self
+
+    def _fit_temperature(self, Z, codes, blocks):
+        """Temperature minimising the log-loss of held-out (or training) decisions."""
+        if len(blocks) >= 2:
+            n_folds = len(blocks)
+            order = self._rng().permutation(Z.shape[0])
+            D = np.empty((Z.shape[0], self.readout_.shape[1]))
+            G_all = sum(b[0] for b in blocks)
+            Z_all = sum(b[1] for b in blocks)
+            for k, (G_k, Zy_k, _) in enumerate(blocks):
+                rows = np.sort(order[k::n_folds])
+                W = reservoir.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
+                D[rows] = Z[rows] @ W
+        else:
+            D = Z @ self.readout_
+        temps = np.logspace(-2, 3, 51)
+        losses = [_log_loss(_proba(D, t), codes) for t in temps]
+        return float(temps[int(np.argmin(losses))])
+
+    def decision_function(self, X):
+        """Readout of each sequence's summary: one value per class (1-D for two classes).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Sequences.
+
+        Returns
+        -------
+        scores : ndarray of shape (n_sequences,) or (n_sequences, n_classes)
+            Greater means more likely (the positive class ``classes_[1]`` for two).
+        """
+        check_is_fitted(self)
+        D = self._features(self._validate_sequences(X, reset=False)) @ self.readout_
+        return D[:, 0] if D.shape[1] == 1 else D
+
+    def predict(self, X):
+        """Label of each sequence.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Sequences.
+
+        Returns
+        -------
+        labels : ndarray of shape (n_sequences,)
+            Predicted classes.
+        """
+        D = self.decision_function(X)
+        idx = (D > 0).astype(int) if D.ndim == 1 else np.argmax(D, axis=1)
+        return self.classes_[idx]
+
+    def predict_proba(self, X):
+        """Class probabilities of each sequence (rows sum to 1).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Sequences.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_sequences, n_classes)
+            Softmax of the decision values scaled by ``temperature_``.
+        """
+        D = self.decision_function(X)
+        return _proba(D[:, None] if D.ndim == 1 else D, self.temperature_)
+
+    def predict_log_proba(self, X):
+        """Logarithm of :meth:`predict_proba`.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Sequences.
+
+        Returns
+        -------
+        log_proba : ndarray of shape (n_sequences, n_classes)
+            Log-probabilities.
+        """
+        return np.log(np.clip(self.predict_proba(X), np.finfo(float).tiny, None))
+
+
+def _proba(D, temperature):
+    """Softmax of temperature-scaled decisions; one column means two classes (-d, d)."""
+    if D.shape[1] == 1:
+        D = np.concatenate([-D, D], axis=1)
+    z = temperature * D
+    z -= z.max(axis=1, keepdims=True)
+    p = np.exp(z)
+    return p / p.sum(axis=1, keepdims=True)
+
+
+def _log_loss(p, codes):
+    return float(-np.mean(np.log(np.clip(p[np.arange(codes.size), codes], 1e-15, None))))
+
+
+class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
+    """Echo state network regressor of one value (or vector) per sequence.
+
+    As :class:`ESNClassifier`, with a ridge readout to the targets: for "how full is the
+    bottle?" or "how heavy is the object?" from a window of touch or sound.
+    (:class:`ESNRegressor` predicts one value per time step, or forecasts.)
+
+    Parameters
+    ----------
+    n_reservoir : int, default=100
+        Number of reservoir units.
+    spectral_radius : float, default=0.9
+        Largest absolute eigenvalue of the recurrent matrix.
+    input_scaling : float or array-like, default=1.0
+        Scale of the input weights.
+    bias_scaling : float, default=1.0
+        Scale of the reservoir bias.
+    leak_rate : float, default=1.0
+        Leaking rate in ``(0, 1]``.
+    time_constants : array-like, default=None
+        Relative time constants of equal groups of units.
+    connectivity : float, default=0.1
+        Fraction of non-zero recurrent weights.
+    alpha : float or "auto", default="auto"
+        Ridge strength; ``"auto"`` chooses it from ``alphas`` by held-out error.
+    alphas : array-like, default=None
+        Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+    cv : int, default=5
+        Random folds of the training sequences held out by ``alpha="auto"``.
+    n_warmup : int, default=0
+        First steps of each sequence left out of the mean state.
+    summary : {"mean", "last", "last+mean"}, default="mean"
+        The reservoir's summary of a sequence.
+    standardize : bool, default=True
+        Centre and scale each input channel with the training statistics.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the reservoir and of the folds.
+
+    Attributes
+    ----------
+    readout_ : ndarray of shape (n_features_out,) or (n_features_out, n_outputs)
+        Ridge readout on ``[1, state summary, mean input]`` (1-D for a 1-D ``y``).
+    alpha_ : float
+        Ridge strength used.
+    W_in_, W_, bias_, leak_rates_ : ndarray
+        Reservoir weights.
+    center_, scale_ : ndarray of shape (n_features_in_,)
+        Input standardisation.
+    n_features_in_ : int
+        Number of input channels.
+    feature_names_in_ : ndarray
+        Channel names, when fitted on a 2-D DataFrame.
+
+    See Also
+    --------
+    ESNClassifier : One label per sequence.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sktactile.esn import ESNSequenceRegressor
+    >>> rng = np.random.RandomState(0)
+    >>> amp = rng.uniform(0.5, 2, 80)
+    >>> X = amp[:, None, None] * np.sin(np.arange(50) * 0.3)[None, :, None]
+    >>> model = ESNSequenceRegressor(50, random_state=0).fit(X[:60], amp[:60])
+    >>> bool(model.score(X[60:], amp[60:]) > 0.95)
+    True
+    """
+
+    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
+                 bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
+                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
+                 standardize=True, random_state=None):
+        self.n_reservoir = n_reservoir
+        self.spectral_radius = spectral_radius
+        self.input_scaling = input_scaling
+        self.bias_scaling = bias_scaling
+        self.leak_rate = leak_rate
+        self.time_constants = time_constants
+        self.connectivity = connectivity
+        self.alpha = alpha
+        self.alphas = alphas
+        self.cv = cv
+        self.n_warmup = n_warmup
+        self.summary = summary
+        self.standardize = standardize
+        self.random_state = random_state
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.three_d_array = True
+        tags.target_tags.multi_output = True
+        return tags
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y):
+        """Fit the readout on the summaries of the training sequences.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Training sequences.
+        y : array-like of shape (n_sequences,) or (n_sequences, n_outputs)
+            One value (or vector) per sequence.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        _require_y(self, y)
+        X3 = self._validate_sequences(X, reset=True)
+        y = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y.ndim not in (1, 2) or y.shape[0] != X3.shape[0]:
+            raise ValueError(
+                f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
+                f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
+            )
+        self._setup(X3)
+        Z = self._features(X3)
+        Y = y.reshape(y.shape[0], -1)
+        readout = self._solve_readout(self._fold_blocks(Z, Y), "training sequences")
+        self.readout_ = readout[:, 0] if y.ndim == 1 else readout
+        return self
+
+    def predict(self, X):
+        """One value (or vector) per sequence.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Sequences.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_sequences,) or (n_sequences, n_outputs)
+            Predictions, shaped like the ``y`` of fit.
+        """
+        check_is_fitted(self)
+        return self._features(self._validate_sequences(X, reset=False)) @ self.readout_
+
