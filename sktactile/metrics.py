@@ -14,6 +14,8 @@ from sklearn.metrics import get_scorer as _sklearn_get_scorer
 from sklearn.metrics import make_scorer
 from sklearn.utils import Bunch
 
+from sktactile.preprocessing._layout import check_layout
+
 __all__ = [
     "cop_error",
     "error_by_horizon",
@@ -37,10 +39,9 @@ def _names_for(n_sections, layout):
                 f"layout has {len(names)}."
             )
         return names
-    if n_sections == 13:
-        from sktactile.preprocessing._tekscan import ALLEGRO_SECTION_NAMES
-
-        return ALLEGRO_SECTION_NAMES
+    default = check_layout(None)
+    if default.n_sections == n_sections:
+        return default.section_names
     return tuple(f"section{k}" for k in range(n_sections))
 
 

@@ -13,7 +13,7 @@ from sktactile.io import (
     tekscan_to_taxels,
     write_tekscan,
 )
-from sktactile.io._tekscan import _parse
+from sktactile.io._tekscan_export import _parse
 from sktactile.preprocessing import TekscanLayout, TekscanSectioner
 
 # A hand-written I-Scan style export (CRLF, trailing commas on some lines, cm units).

@@ -9,10 +9,17 @@ from pathlib import Path
 import numpy as np
 from joblib import Parallel, delayed
 from sklearn.utils import Bunch, check_random_state
-from sklearn.utils._param_validation import Interval, StrOptions, validate_params
 
-from sktactile.datasets._base import CacheError, get_data_home, load_cache, load_descr, save_cache
 from sktactile.datasets._contents import MATERIALS, REFERENCE_FILLS, get_content
+from sktactile.datasets._data_home import (
+    CacheError,
+    get_data_home,
+    load_cache,
+    load_descr,
+    save_cache,
+)
+from sktactile.preprocessing._layout import check_layout
+from sktactile.utils._sklearn_compat import Interval, StrOptions, validate_params
 
 GENERATOR_VERSION = "3"  # 3: foam-like skin contact (smooth CoP); 2: palm layout 20 x 24
 AUDIO_RATE = 16000
@@ -29,8 +36,8 @@ def _mujoco_version():
 
 
 def _run_trial(material, seed, n_rotations, period, amplitude_deg, grasp_torque_nm):
-    from sktactile.datasets._audio import synthesize_audio
     from sktactile.datasets._simulation import TACTILE_RATE, TIMESTEP, simulate_rotation_trial
+    from sktactile.datasets._sound import synthesize_audio
 
     out = simulate_rotation_trial(material, seed, n_rotations=n_rotations, period=period,
                                   amplitude_deg=amplitude_deg, grasp_torque_nm=grasp_torque_nm)
@@ -144,7 +151,7 @@ def make_bottle_rotation(material, *, n_trials=4, n_rotations=10, period=3.0, am
 
 
 def _bunch(material, arrays, params):
-    from sktactile.datasets._simulation import TACTILE_RATE, _layout
+    from sktactile.datasets._simulation import TACTILE_RATE
 
     n_frames = arrays["tactile"].shape[1]
     return Bunch(
@@ -154,7 +161,7 @@ def _bunch(material, arrays, params):
         audio_rate=AUDIO_RATE,
         wrist_angle=arrays["wrist_angle"],
         time_s=(np.arange(n_frames) + 1) / TACTILE_RATE,
-        layout=_layout(),
+        layout=check_layout(None),
         material=material,
         params=params,
         DESCR=load_descr("bottle_rotation.rst"),

@@ -46,7 +46,7 @@ class ContentModel:
     bead_solref : tuple of float
         Softness of bead-bead contacts.
     sound : dict
-        Timbre of the synthesised sound (see ``_audio.py``).
+        Timbre of the synthesised sound (see ``_sound.py``).
     """
 
     name: str

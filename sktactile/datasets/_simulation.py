@@ -8,6 +8,7 @@ import numpy as np
 from sktactile.datasets import _scene
 from sktactile.datasets._contents import G, get_content
 from sktactile.datasets._skin import SkinSensor, quantise
+from sktactile.preprocessing._layout import check_layout
 
 TACTILE_RATE = 100  # Hz
 TIMESTEP = 0.002  # s
@@ -17,12 +18,6 @@ GRASP_RAMP_S = 0.3
 # Envelope grasp: the 1.5 Nm base torque is the hand's total flexion torque, shared by the
 # four fingers and, within a finger, proximal : medial : distal = 0.55 : 0.30 : 0.15.
 LINK_TORQUE_SHARE = (0.55, 0.30, 0.15)
-
-
-def _layout():
-    from sktactile.preprocessing import TekscanLayout
-
-    return TekscanLayout.allegro()
 
 
 def _ids(model, kind, names):
@@ -73,7 +68,7 @@ class _Trial:
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self.layout = _layout() if layout is None else layout
+        self.layout = check_layout(layout)
         self.skin = SkinSensor(m, self.layout, _scene.section_geometries())
         self.flex_act = _ids(m, "mjOBJ_ACTUATOR", _scene.FLEX_ACTUATORS)
         self.wrist_act = _ids(m, "mjOBJ_ACTUATOR", ["wrist"])[0]

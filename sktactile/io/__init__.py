@@ -1,12 +1,12 @@
 """Readers and writers of tactile recordings: Tekscan ASCII exports, audio, whole trials."""
 
-from sktactile.io._audio import read_audio, write_audio
+from sktactile.io._audio_files import read_audio, write_audio
 from sktactile.io._recording import (
     RecordingAlignmentWarning,
     load_recording,
     load_recordings,
 )
-from sktactile.io._tekscan import (
+from sktactile.io._tekscan_export import (
     TekscanFrameWarning,
     layout_from_recording,
     read_tekscan,

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from sklearn.utils import Bunch
 
-from sktactile.io._audio import calendar_day, clock_seconds, read_audio
-from sktactile.io._tekscan import (
+from sktactile.io._audio_files import calendar_day, clock_seconds, read_audio
+from sktactile.io._tekscan_export import (
     layout_from_recording,
     read_tekscan,
     tekscan_to_newtons,
@@ -221,7 +221,7 @@ def load_recording(
 
 def _load_trial(tactile, audio, *, layout, section_names, newtons_per_count, audio_rate,
                 audio_offset, tactile_rate, frame_gaps, shape_from, nan_policy):
-    from sktactile.io._tekscan import tekscan_to_taxels
+    from sktactile.io._tekscan_export import tekscan_to_taxels
 
     if frame_gaps not in ("raise", "interpolate", "keep"):
         raise ValueError(f'frame_gaps must be "raise", "interpolate" or "keep", got '

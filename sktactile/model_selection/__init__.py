@@ -7,10 +7,10 @@ first access of the name ``PSOSampler`` (a module-level ``__getattr__``, PEP 562
 
 import importlib
 
+from sktactile.model_selection._dimensions import Categorical, Integer, Real, check_search_space
 from sktactile.model_selection._pso import ParticleSwarm
 from sktactile.model_selection._search import PSOSearchCV
-from sktactile.model_selection._space import Categorical, Integer, Real, check_search_space
-from sktactile.model_selection._spaces import audio_esn_space, tactile_esn_space
+from sktactile.model_selection._search_spaces import audio_esn_space, tactile_esn_space
 
 _LAZY = {"PSOSampler": "sktactile.model_selection._sampler"}
 

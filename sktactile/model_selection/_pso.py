@@ -10,7 +10,7 @@ import numbers
 import numpy as np
 from sklearn.utils import check_random_state
 
-from sktactile.model_selection._space import check_search_space
+from sktactile.model_selection._dimensions import check_search_space
 
 __all__ = ["ParticleSwarm"]
 

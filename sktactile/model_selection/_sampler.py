@@ -36,6 +36,7 @@ from optuna.search_space import IntersectionSearchSpace  # noqa: E402
 from optuna.study import StudyDirection  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
+from sktactile.model_selection._dimensions import Categorical, Integer, Real  # noqa: E402
 from sktactile.model_selection._pso import (  # noqa: E402
     DEFAULT_COGNITIVE,
     DEFAULT_INERTIA,
@@ -45,7 +46,6 @@ from sktactile.model_selection._pso import (  # noqa: E402
     _move,
     _velocity_update,
 )
-from sktactile.model_selection._space import Categorical, Integer, Real  # noqa: E402
 
 __all__ = ["PSOSampler"]
 

@@ -9,6 +9,7 @@ from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection._search import BaseSearchCV
 from sklearn.utils._param_validation import HasMethods, Interval
 
+from sktactile.model_selection._dimensions import check_search_space
 from sktactile.model_selection._pso import (
     DEFAULT_COGNITIVE,
     DEFAULT_INERTIA,
@@ -16,7 +17,6 @@ from sktactile.model_selection._pso import (
     DEFAULT_VELOCITY_CLAMP,
     ParticleSwarm,
 )
-from sktactile.model_selection._space import check_search_space
 
 __all__ = ["PSOSearchCV"]
 

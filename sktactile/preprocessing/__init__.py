@@ -1,7 +1,8 @@
 """Preprocessing: Tekscan layout and sectioner, Mel spectrogram, windows and splits."""
 
+from sktactile.preprocessing._layout import TekscanLayout
 from sktactile.preprocessing._mel import MelSpectrogram
-from sktactile.preprocessing._tekscan import TekscanLayout, TekscanSectioner
+from sktactile.preprocessing._sectioner import TekscanSectioner
 from sktactile.preprocessing._windows import make_windows, train_test_split_trials, window_starts
 
 __all__ = [

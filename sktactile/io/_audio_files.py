@@ -21,7 +21,7 @@ def clock_seconds(text):
 
     Examples
     --------
-    >>> from sktactile.io._audio import clock_seconds
+    >>> from sktactile.io._audio_files import clock_seconds
     >>> round(clock_seconds("12/07/2013 6:40:38.2PM"), 3)
     67238.2
     """
