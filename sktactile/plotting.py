@@ -10,12 +10,14 @@ import numbers
 
 import numpy as np
 
+from sktactile.preprocessing._layout import check_layout
 from sktactile.utils import import_optional_dependency
 
 __all__ = [
     "plot_error_by_horizon",
     "plot_forecast",
     "plot_pressure_map",
+    "plot_slip_trial",
     "section_to_sheet",
 ]
 
@@ -34,16 +36,6 @@ def _axes(ax, figsize):
     plt = _pyplot()
     _, ax = plt.subplots(figsize=figsize)
     return ax
-
-
-def _default_layout(layout):
-    from sktactile.preprocessing import TekscanLayout
-
-    if layout is None:
-        return TekscanLayout.allegro()
-    if not isinstance(layout, TekscanLayout):
-        raise TypeError(f"layout must be a TekscanLayout or None, got {type(layout).__name__}.")
-    return layout
 
 
 def _sheet_cells(layout):
@@ -188,7 +180,7 @@ def plot_pressure_map(
     """
     from sktactile.preprocessing import TekscanSectioner
 
-    layout = _default_layout(layout)
+    layout = check_layout(layout)
     counts = np.asarray(frame, dtype=float)
     if counts.shape != (layout.n_taxels,):
         raise ValueError(
@@ -224,7 +216,7 @@ def plot_pressure_map(
                 linewidths=0.8, zorder=3, label="centre of pressure",
             )
     if outlines or labels:
-        from sktactile.preprocessing._tekscan import _cell_outline
+        from sktactile.preprocessing._layout import _cell_outline
 
         for k, name in enumerate(layout.section_names):
             idx = layout.section_index == k
@@ -413,3 +405,77 @@ def plot_error_by_horizon(curves, *, ax=None, band=True, ylabel=None):
     if any(label is not None for label in curves):
         ax.legend(loc="best", fontsize="small")
     return ax
+
+
+def plot_slip_trial(record, *, axes=None):
+    """Palm force and CoP edge distance of one trial, their forecast minimum, the closing.
+
+    Parameters
+    ----------
+    record : dict
+        A :func:`sktactile.experiments.run_slip_trial` record made with ``return_trace=True``.
+    axes : sequence of 2 matplotlib Axes, default=None
+        Where to draw force (top) and edge distance (bottom); ``None``: a new figure.
+
+    Returns
+    -------
+    axes : ndarray of 2 matplotlib Axes
+        Each holds, in order, the measured line and the forecast-minimum line; the
+        thresholds and event markers follow.
+
+    Examples
+    --------
+    A trial simulated in MuJoCo (``tests/test_slip_study.py`` runs it in the slow tier):
+
+    >>> from sktactile.control import SlipController
+    >>> from sktactile.experiments import run_slip_trial
+    >>> rec = run_slip_trial(SlipController(), seed=0, return_trace=True)  # doctest: +SKIP
+
+    or a record written by hand, with the same keys:
+
+    >>> import numpy as np
+    >>> from sktactile.plotting import plot_slip_trial
+    >>> t = np.arange(5) * 0.01
+    >>> trace = {"time_s": t, "palm": np.tile([55.2, 46.0, 8.0], (5, 1)),
+    ...          "edge_mm": np.full(5, 46.0), "forecast_min_force_n": np.full(5, np.nan),
+    ...          "forecast_min_edge_mm": np.full(5, np.nan), "force_threshold_n": 1.0,
+    ...          "edge_threshold_mm": 5.0}
+    >>> rec = {"trace": trace, "horizon_ms": 0, "close_time_s": None, "moving_time_s": None,
+    ...        "slip_time_s": None, "first_direction": "thumb", "seed": 0,
+    ...        "outcome": "no_close"}
+    >>> axes = plot_slip_trial(rec)
+    >>> [ax.get_ylabel() for ax in axes]
+    ['palm force (N)', 'CoP to palm edge (mm)']
+    """
+    trace = record.get("trace") if isinstance(record, dict) else None
+    if trace is None:
+        raise ValueError("record has no trace: run run_slip_trial(..., return_trace=True).")
+    if axes is None:
+        _, axes = _pyplot().subplots(2, 1, sharex=True, figsize=(7, 4.5))
+    axes = np.asarray(axes, dtype=object).ravel()
+    if axes.size != 2:
+        raise ValueError(f"axes must hold 2 Axes (force, edge distance), got {axes.size}.")
+    t = trace["time_s"]
+    panels = (
+        (trace["palm"][:, 2], trace["forecast_min_force_n"], trace["force_threshold_n"],
+         "palm force (N)"),
+        (trace["edge_mm"], trace["forecast_min_edge_mm"], trace["edge_threshold_mm"],
+         "CoP to palm edge (mm)"),
+    )
+    h = record["horizon_ms"]
+    for ax, (measured, fmin, thr, label) in zip(axes, panels, strict=True):
+        ax.plot(t, measured, color="k", label="measured")
+        ax.plot(t, fmin, color="C3", label=f"forecast min ({h} ms)" if h else "forecast min")
+        ax.axhline(thr, color="0.5", ls=":", label="slip rule")
+        if record["close_time_s"] is not None:
+            ax.axvline(record["close_time_s"], color="C2", label="close command")
+        if record["moving_time_s"] is not None:
+            ax.axvline(record["moving_time_s"], color="C1", ls="--", label="bottle moving")
+        if record["slip_time_s"] is not None:
+            ax.axvline(record["slip_time_s"], color="C0", ls="--", label="slipped")
+        ax.set_ylabel(label)
+    axes[0].set_title(f"{record['first_direction']} first, seed {record['seed']}: "
+                      f"{record['outcome'].replace('_', ' ')}")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[1].set_xlabel("time (s)")
+    return axes

@@ -30,10 +30,7 @@ PUBLIC_MODULES = sorted(set(getattr(sktactile, "_submodules", _KNOWN)) | {"plott
 def _public_names():
     out = []
     for name in PUBLIC_MODULES:
-        try:
-            module = importlib.import_module(f"sktactile.{name}")
-        except ImportError:  # a subpackage not written yet (e.g. fusion)
-            continue
+        module = importlib.import_module(f"sktactile.{name}")
         out.extend((name, n) for n in getattr(module, "__all__", ()))
     return out
 
@@ -165,9 +162,9 @@ def _python_blocks(page):
     return [re.sub(r"^   ", "", b, flags=re.M) for b in blocks]
 
 
+@pytest.mark.slow  # fetch_bottle_rotation simulates the scene
 def test_index_example_runs(tmp_path, monkeypatch):
     """The front page's code runs as written and forecasts 3 s of the 39 channels."""
-    pytest.importorskip("mujoco")
     monkeypatch.setenv("SKTACTILE_DATA", str(tmp_path))
     (block,) = _python_blocks("index.rst")
     namespace = {"print": lambda *args: None}

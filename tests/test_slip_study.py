@@ -5,23 +5,21 @@ import json
 import numpy as np
 import pytest
 
+from sktactile.control import SlipController, slip_margins
 from sktactile.experiments import _slip
 from sktactile.experiments._slip import (
     MOVING_MM,
     OUTCOMES,
-    SlipController,
-    _PalmReader,
     latest_catching_step,
-    plot_slip_trial,
     record_slip_training,
     run_slip_trial,
     slip_anticipation_study,
-    slip_margins,
-    slip_rule,
 )
-from sktactile.preprocessing import TekscanLayout, TekscanSectioner
+from sktactile.plotting import plot_slip_trial
+from sktactile.preprocessing import TekscanSectioner
 
-pytest.importorskip("mujoco")
+# Tests marked slow run the MuJoCo open-palm scene; the others check arguments before any
+# simulation starts (the default run starts none: see conftest.py).
 
 
 @pytest.fixture
@@ -29,130 +27,8 @@ def seed():
     return 7
 
 
-# ---------------------------------------------------------------------------- the rule
-def test_slip_margins_hand_computed():
-    # the Allegro palm outline is the rectangle [0, 110.4] x [0, 92] mm
-    force, edge = slip_margins([[10.0, 50.0, 6.0], [108.4, 46.0, 0.5], [55.2, 3.0, 2.0]])
-    np.testing.assert_allclose(force, [6.0, 0.5, 2.0])
-    np.testing.assert_allclose(edge, [10.0, 2.0, 3.0])
-
-
-def test_slip_rule_thresholds_are_strict():
-    palm = np.array([
-        [55.2, 46.0, 8.0],   # centre, loaded: no slip
-        [55.2, 46.0, 1.0],   # exactly 1 N: not under 1 N
-        [55.2, 46.0, 0.99],  # under 1 N
-        [5.0, 46.0, 8.0],    # exactly 5 mm from the thumb-side edge: not closer
-        [4.9, 46.0, 8.0],    # closer than 5 mm
-        [55.2, 87.5, 8.0],   # 4.5 mm from the finger-side edge
-    ])
-    assert slip_rule(palm).tolist() == [False, False, True, False, True, True]
-    # looser thresholds fire earlier
-    assert slip_rule(palm, force_threshold_n=9.0).all()
-    assert slip_rule(palm[:2], edge_threshold_mm=50.0).tolist() == [True, True]
-
-
-def test_slip_rule_reads_the_palm_out_of_39_channels():
-    channels = np.zeros((2, 39))
-    channels[:, 3:] = 99.0  # finger sections: never looked at
-    channels[0, :3] = [55.2, 46.0, 8.0]
-    channels[1, :3] = [107.0, 46.0, 8.0]
-    assert slip_rule(channels).tolist() == [False, True]
-
-
-def test_slip_rule_errors():
-    with pytest.raises(ValueError, match="palm's 3 channels"):
-        slip_rule(np.zeros((2, 4)))
-    with pytest.raises(ValueError, match="force_threshold_n must be a positive"):
-        slip_rule([55.2, 46.0, 8.0], force_threshold_n=0)
-    with pytest.raises(TypeError, match="layout must be a TekscanLayout"):
-        slip_rule([55.2, 46.0, 8.0], layout="allegro")
-
-
-def test_palm_reader_matches_the_sectioner(seed):
-    rng = np.random.default_rng(seed)
-    frames = rng.integers(0, 256, size=(5, 1050)).astype(np.uint8)
-    frames[1] = 0  # an empty palm
-    frames[2, :480] = 0
-    frames[2, 25] = 100  # one palm taxel: CoP at its centre (6.9, 6.9) mm, 0.7 N
-    ref = TekscanSectioner().fit_transform(frames)[:, :3]
-    read = _PalmReader(TekscanLayout.allegro())
-    got = np.array([read(f) for f in frames])
-    np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-9)
-    np.testing.assert_allclose(got[2], [6.9, 6.9, 0.7])
-    with pytest.raises(ValueError, match=r"shape \(1050,\)"):
-        read(np.zeros(39))
-
-
-# ---------------------------------------------------------------------------- controller
-class _Stream:
-    def __init__(self, forecast_fn, horizon):
-        self.forecast_fn, self.horizon, self.n = forecast_fn, horizon, 0
-
-    def update(self, frame):
-        self.n += 1
-        return self.forecast_fn(np.asarray(frame), self.horizon)
-
-
-class _Forecaster:
-    """Linear extrapolation of the force by ``slope`` N per step (a stand-in for an ESN)."""
-
-    n_features_in_ = 3
-
-    def __init__(self, slope):
-        self.slope = slope
-        self.horizons = []
-
-    def stream(self, horizon):
-        self.horizons.append(horizon)
-
-        def forecast(frame, h):
-            out = np.repeat(frame[None], h, axis=0)
-            out[:, 2] += self.slope * np.arange(1, h + 1)
-            return out
-
-        return _Stream(forecast, horizon)
-
-
-def test_controller_without_prediction_uses_the_measured_frame():
-    c = SlipController()
-    assert [c.update([55.2, 46.0, f]) for f in (8.0, 3.0, 1.2, 0.8)] == [False] * 3 + [True]
-    assert c.n_seen == 4 and c.last_forecast is None
-
-
-def test_controller_fires_on_the_forecast_after_the_primer():
-    fc = _Forecaster(slope=-1.0)  # the force is forecast to fall by 1 N a step
-    c = SlipController(fc, horizon=3, n_primer=2)
-    assert fc.horizons == [3]
-    # frame 1: 3.5 N forecast to reach 0.5 N in 3 steps, but the primer is not complete
-    assert c.update([55.2, 46.0, 3.5]) is False
-    assert c.last_forecast is None
-    # frame 2: same forecast, now used
-    assert c.update([55.2, 46.0, 3.5]) is True
-    np.testing.assert_allclose(c.last_forecast[:, 2], [2.5, 1.5, 0.5])
-    # a horizon of 2 only reaches 1.5 N: no closing
-    c2 = SlipController(fc, horizon=2, n_primer=0)
-    assert c2.update([55.2, 46.0, 3.5]) is False
-    c2.reset()
-    assert c2.n_seen == 0
-
-
-def test_controller_errors():
-    with pytest.raises(ValueError, match="horizon must be a positive number of frames"):
-        SlipController(_Forecaster(0.0))
-    with pytest.raises(TypeError, match="stream"):
-        SlipController(object(), horizon=1)
-    wide = _Forecaster(0.0)
-    wide.n_features_in_ = 39
-    with pytest.raises(ValueError, match="palm's 3 channels"):
-        SlipController(wide, horizon=1)
-    with pytest.raises(ValueError, match="n_primer"):
-        SlipController(n_primer=-1)
-    with pytest.raises(ValueError, match=r"shape \(3,\)"):
-        SlipController().update(np.zeros(39))
-
-
 # ---------------------------------------------------------------------------- one trial
+@pytest.mark.slow
 def test_free_trial_slips_during_the_second_tilt():
     rec = run_slip_trial(None, first_direction="ring", seed=3, return_trace=True)
     assert rec["outcome"] == "late" and rec["slipped"]
@@ -165,11 +41,13 @@ def test_free_trial_slips_during_the_second_tilt():
     np.testing.assert_allclose(np.diff(tr["time_s"]), 0.01, atol=1e-9)
     assert tr["time_s"][0] == 0.0 and tr["time_s"][-1] >= 5.0 - 1e-9
     np.testing.assert_allclose(tr["edge_mm"], slip_margins(tr["palm"])[1])
+    assert tr["palm"][:, 2].max() > 0  # the palm channels are read from the frames
     moving = np.flatnonzero(tr["displacement_mm"] >= MOVING_MM)[0]
     assert tr["time_s"][moving] == pytest.approx(rec["moving_time_s"])
     assert np.isnan(tr["forecast_min_force_n"]).all()
 
 
+@pytest.mark.slow
 def test_closing_at_once_is_early_and_catches_the_bottle():
     rec = run_slip_trial(None, seed=3, close_at_step=0)
     assert rec["outcome"] == "early" and not rec["slipped"]
@@ -177,6 +55,7 @@ def test_closing_at_once_is_early_and_catches_the_bottle():
     assert rec["displacement_at_close_mm"] == 0.0
 
 
+@pytest.mark.slow
 def test_the_measured_rule_fires_before_the_slip_but_too_late():
     """Without prediction the rule fires shortly before the slip; the fingers need longer."""
     free = run_slip_trial(None, seed=3)
@@ -200,9 +79,8 @@ def test_run_slip_trial_errors():
         run_slip_trial(object())
 
 
+@pytest.mark.slow
 def test_plot_slip_trial():
-    matplotlib = pytest.importorskip("matplotlib")
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rec = run_slip_trial(SlipController(), seed=3, return_trace=True)
@@ -221,6 +99,7 @@ def test_plot_slip_trial():
 
 
 # ---------------------------------------------------------------------------- training
+@pytest.mark.slow
 def test_open_training_recordings_end_before_the_slip(seed):
     recs, finger_max = record_slip_training(2, training="open", random_state=seed)
     assert len(recs) == 2
@@ -268,6 +147,7 @@ def _check_study(res, n_per_side, horizons):
     json.dumps(res)  # plain data
 
 
+@pytest.mark.slow
 def test_quick_study():
     res = slip_anticipation_study(quick=True, training="open", random_state=0)
     assert res["config"]["n_train"] == 6 and res["config"]["n_test_per_side"] == 1
@@ -279,6 +159,7 @@ def test_quick_study():
             assert lead["min"] <= lead["mean"] <= lead["max"]
 
 
+@pytest.mark.slow
 def test_study_is_deterministic():
     kw = {"horizons_ms": (20,), "n_train": 2, "n_test_per_side": 1, "training": "open",
           "random_state": 3}
@@ -303,3 +184,27 @@ def test_full_study():
     _check_study(res, 5, (10, 30, 50))
     for side in ("thumb", "ring"):
         assert len(res["required_lead_s"][side]) == 5
+
+
+@pytest.mark.slow
+def test_study_docstring_example():
+    # the Examples of slip_anticipation_study, which the default run skips
+    res = slip_anticipation_study(horizons_ms=(50,), n_train=2, n_test_per_side=1,
+                                  training="open")
+    assert [sorted(row) for row in res["slip"]][0][:6] == [
+        "by_side", "early", "horizon_ms", "late", "lead_s", "no_close"]
+    row = res["slip"][0]
+    assert row["early"] + row["on_time"] + row["late"] + row["no_close"] == 2
+
+
+@pytest.mark.slow
+def test_trial_palm_channels_are_the_sectioners():
+    # run_slip_trial reads the palm with TekscanSectioner: the trace equals sectioning the
+    # frames the simulation returned
+    from sktactile.datasets import OpenPalmSlipSimulation
+
+    rec = run_slip_trial(None, seed=3, return_trace=True)
+    sim = OpenPalmSlipSimulation("water", first_direction="thumb")
+    frames = [sim.reset(seed=3)] + [sim.step() for _ in range(20)]
+    palm = TekscanSectioner().fit_transform(np.asarray(frames))[:, :3]
+    np.testing.assert_allclose(rec["trace"]["palm"][:21], palm)

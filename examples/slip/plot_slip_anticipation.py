@@ -9,11 +9,11 @@ A controller reads each 10 ms tactile frame, forecasts the next few frames with 
 streaming ESN (:meth:`~sktactile.esn.ESNRegressor.stream`) and closes the fingers as
 soon as the measured frame or the forecast crosses the slip rule: the palm's force under
 1 N, or its centre of pressure within 5 mm of the palm's edge
-(:func:`~sktactile.experiments.slip_rule`). The fingers take 0.35 s to close, so the
+(:func:`~sktactile.control.slip_rule`). The fingers take 0.35 s to close, so the
 earlier the rule fires, the better the chance to catch the bottle.
 
 The scene is :class:`~sktactile.datasets.OpenPalmSlipSimulation`; the controller is
-:class:`~sktactile.experiments.SlipController`.
+:class:`~sktactile.control.SlipController`.
 """
 
 # %%
@@ -28,9 +28,11 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
+from sktactile.control import SlipController
 from sktactile.datasets import OpenPalmSlipSimulation
 from sktactile.esn import ESNRegressor
-from sktactile.experiments import SlipController, plot_slip_trial, run_slip_trial
+from sktactile.experiments import run_slip_trial
+from sktactile.plotting import plot_slip_trial
 from sktactile.preprocessing import TekscanSectioner, make_windows
 
 QUICK = os.environ.get("SKTACTILE_QUICK") == "1"
@@ -118,7 +120,7 @@ print(f"the 50 ms forecast moves the close command {1000 * gain:.0f} ms earlier 
 # before trusting any horizon. The paper's Table IV shows fewer late closings
 # with longer horizons on the real robot. Here, longer horizons (the ESN can forecast
 # much further), an earlier rule (a higher force threshold or a wider edge margin of
-# :class:`~sktactile.experiments.SlipController`) or faster fingers
+# :class:`~sktactile.control.SlipController`) or faster fingers
 # (``close_time_s`` of the simulation) are the levers;
 # :func:`~sktactile.experiments.slip_anticipation_study` runs the paper's full
 # comparison over many trials.

@@ -1,29 +1,24 @@
-"""The paper's studies and the slip controller; the CLI calls these.
+"""The paper's studies (orchestration only); the CLI calls these.
 
-The baselines live in :mod:`sktactile.baselines`; ``LinearExtrapolationForecaster``,
-``MLPForecaster`` and ``LSTMForecaster`` are still importable from here.
+Library code lives elsewhere: the baselines in :mod:`sktactile.baselines`, the slip rule and
+controller in :mod:`sktactile.control`, the trial plot in :mod:`sktactile.plotting`. Their old
+names (``LinearExtrapolationForecaster``, ``MLPForecaster``, ``LSTMForecaster``,
+``SlipController``, ``slip_rule``, ``plot_slip_trial``) are still importable from here.
 """
 
-# the baselines moved to sktactile.baselines; their old names keep working here
+# moved out of experiments/; their old names keep working here
 from sktactile.baselines import (  # noqa: F401
     LinearExtrapolationForecaster,
     LSTMForecaster,
     MLPForecaster,
 )
+from sktactile.control import SlipController, slip_rule  # noqa: F401
 from sktactile.experiments._reproduce import reproduce
-from sktactile.experiments._slip import (
-    SlipController,
-    plot_slip_trial,
-    run_slip_trial,
-    slip_anticipation_study,
-    slip_rule,
-)
+from sktactile.experiments._slip import run_slip_trial, slip_anticipation_study
+from sktactile.plotting import plot_slip_trial  # noqa: F401
 
 __all__ = [
-    "SlipController",
-    "plot_slip_trial",
     "reproduce",
     "run_slip_trial",
     "slip_anticipation_study",
-    "slip_rule",
 ]

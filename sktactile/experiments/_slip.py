@@ -7,8 +7,11 @@ crosses the slip rule (palm force under 1 N, or palm centre of pressure within 5
 palm's edge). :func:`slip_anticipation_study` counts early, on-time and late closings for
 forecast horizons of 10, 30 and 50 ms, beside a controller without prediction.
 
-mujoco (through :class:`sktactile.datasets.OpenPalmSlipSimulation`) and matplotlib are
-imported inside the functions that need them.
+The rule and the controller are library code (:mod:`sktactile.control`, usable on a robot
+without a simulator) and the trial plot is :func:`sktactile.plotting.plot_slip_trial`; this
+module only orchestrates the study. mujoco (through
+:class:`sktactile.datasets.OpenPalmSlipSimulation`) is imported inside the functions that
+need it.
 """
 
 import numbers
@@ -17,9 +20,17 @@ import numpy as np
 from sklearn.base import clone
 from sklearn.utils import check_random_state
 
+from sktactile.control import (  # noqa: F401  (slip_rule: the old name keeps working here)
+    SLIP_EDGE_MM,
+    SLIP_FORCE_N,
+    SlipController,
+    slip_margins,
+    slip_rule,
+)
+from sktactile.plotting import plot_slip_trial  # noqa: F401  (the old name keeps working)
+from sktactile.preprocessing._layout import check_layout
+
 FRAME_S = 0.01  # the simulation's tactile frame period (100 Hz)
-SLIP_FORCE_N = 1.0  # slip rule: palm force under this ...
-SLIP_EDGE_MM = 5.0  # ... or palm CoP closer than this to the palm's edge
 # The bottle counts as moving once its centre is this far from where it settled: ten times
 # the elastic give of the soft skin seen while it rests under the first tilt (under 0.1 mm).
 MOVING_MM = 1.0
@@ -28,250 +39,14 @@ _DIRECTIONS = ("thumb", "ring")
 _TRAINING = ("held", "open")
 
 
-# ---------------------------------------------------------------------------- the rule
-def _layout_or_default(layout):
-    from sktactile.preprocessing import TekscanLayout
-
-    if layout is None:
-        return TekscanLayout.allegro()
-    if not isinstance(layout, TekscanLayout):
-        raise TypeError(f"layout must be a TekscanLayout or None, got {type(layout).__name__}.")
-    if "palm" not in layout.section_names:
-        raise ValueError(f"The layout has no 'palm' section: {layout.section_names}.")
-    return layout
-
-
-def _check_positive(name, value):
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
-        raise ValueError(f"{name} must be a positive number, got {value!r}.")
-    return float(value)
-
-
-def _palm_channels(channels, layout):
-    """(..., 3) palm channels or (..., 3 * n_sections) section channels -> (..., 3) palm."""
-    x = np.asarray(channels, dtype=float)
-    n_all = 3 * layout.n_sections
-    if x.ndim < 1 or x.shape[-1] not in (3, n_all):
-        raise ValueError(
-            f"channels must end with the palm's 3 channels (cop_x, cop_y, force) or the "
-            f"layout's {n_all} section channels; got shape {x.shape}."
-        )
-    if x.shape[-1] == n_all:
-        p = 3 * layout.section_names.index("palm")
-        x = x[..., p : p + 3]
-    return x
-
-
-def slip_margins(channels, *, layout=None):
-    """Palm force (N) and palm CoP distance to the palm's edge (mm) of tactile channels.
-
-    Parameters
-    ----------
-    channels : array-like of shape (..., 3) or (..., 3 * n_sections)
-        Palm ``(cop_x, cop_y, force)`` in mm, mm, N, or all section channels of the
-        layout (as :class:`~sktactile.preprocessing.TekscanSectioner` returns them).
-    layout : TekscanLayout, default=None
-        Layout giving the palm's outline; ``None``: the Allegro layout.
-
-    Returns
-    -------
-    force_n : ndarray of shape (...)
-        Palm force.
-    edge_mm : ndarray of shape (...)
-        Distance of the palm CoP to the nearest edge of the palm outline.
-
-    Examples
-    --------
-    >>> from sktactile.experiments._slip import slip_margins
-    >>> force, edge = slip_margins([[10.0, 50.0, 6.0], [108.4, 46.0, 0.5]])
-    >>> force.tolist(), edge.round(1).tolist()
-    ([6.0, 0.5], [10.0, 2.0])
-    """
-    layout = _layout_or_default(layout)
-    palm = _palm_channels(channels, layout)
-    return palm[..., 2], layout.edge_distance_mm(palm[..., :2], "palm")
-
-
-def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,
-              edge_threshold_mm=SLIP_EDGE_MM):
-    """The paper's slip rule: palm force under 1 N or palm CoP within 5 mm of the edge.
-
-    Parameters
-    ----------
-    channels : array-like of shape (..., 3) or (..., 3 * n_sections)
-        Palm ``(cop_x, cop_y, force)`` or all section channels (see :func:`slip_margins`).
-    layout : TekscanLayout, default=None
-        ``None``: the Allegro layout.
-    force_threshold_n : float, default=1.0
-        The rule fires when the palm force is below this (N).
-    edge_threshold_mm : float, default=5.0
-        The rule fires when the palm CoP is closer than this to the palm's edge (mm).
-
-    Returns
-    -------
-    slip : ndarray of bool, shape (...)
-        Where the rule fires (a NaN CoP never fires the edge part).
-
-    Examples
-    --------
-    >>> from sktactile.experiments._slip import slip_rule
-    >>> slip_rule([[55.2, 46.0, 8.0], [55.2, 46.0, 0.9], [107.0, 46.0, 8.0]]).tolist()
-    [False, True, True]
-    """
-    force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
-    edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
-    force, edge = slip_margins(channels, layout=layout)
-    return (force < force_threshold_n) | (edge < edge_threshold_mm)
-
-
-# ---------------------------------------------------------------------------- controller
-class SlipController:
-    """Close the hand when the measured frame or its forecast crosses the slip rule.
-
-    At each frame the controller evaluates :func:`slip_rule` on the measured palm channels
-    and, once the forecaster's reservoir has seen ``n_primer`` frames, on each of the
-    ``horizon`` forecast steps that the stream returns from there. It asks to close as soon
-    as any of them fires. Before ``n_primer`` frames (the reservoir's washout) and without a
-    forecaster (the "no prediction" reference) only the measured frame counts.
-
-    This is a plain object, not an estimator: it holds a fitted forecaster and a state.
-
-    Parameters
-    ----------
-    forecaster : fitted ESNRegressor or None, default=None
-        A forecaster of the palm's 3 channels (``cop_x, cop_y, force``) with a ``stream``
-        method; ``None``: no prediction.
-    horizon : int, default=None
-        Forecast steps (10 ms frames) checked by the rule; required with a forecaster.
-    n_primer : int, default=100
-        Frames the stream must have seen before its forecasts are used.
-    layout : TekscanLayout, default=None
-        ``None``: the Allegro layout.
-    force_threshold_n, edge_threshold_mm : float, default=1.0, 5.0
-        The slip rule (see :func:`slip_rule`).
-
-    Attributes
-    ----------
-    n_seen : int
-        Frames received since :meth:`reset`.
-    last_forecast : ndarray of shape (horizon, 3) or None
-        The latest forecast used (``None`` while not forecasting).
-
-    Examples
-    --------
-    >>> from sktactile.experiments._slip import SlipController
-    >>> controller = SlipController()  # no prediction: the rule on the measured frame
-    >>> controller.update([55.2, 46.0, 8.0]), controller.update([55.2, 46.0, 0.5])
-    (False, True)
-    """
-
-    def __init__(self, forecaster=None, *, horizon=None, n_primer=100, layout=None,
-                 force_threshold_n=SLIP_FORCE_N, edge_threshold_mm=SLIP_EDGE_MM):
-        self.layout = _layout_or_default(layout)
-        self.force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
-        self.edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
-        if not isinstance(n_primer, numbers.Integral) or isinstance(n_primer, bool) \
-                or n_primer < 0:
-            raise ValueError(f"n_primer must be a non-negative integer, got {n_primer!r}.")
-        self.n_primer = int(n_primer)
-        self.forecaster = forecaster
-        if forecaster is not None:
-            if not hasattr(forecaster, "stream"):
-                raise TypeError(
-                    f"forecaster must be a fitted forecaster with a stream() method (an "
-                    f"ESNRegressor), got {type(forecaster).__name__}."
-                )
-            if not isinstance(horizon, numbers.Integral) or isinstance(horizon, bool) \
-                    or horizon < 1:
-                raise ValueError(
-                    f"horizon must be a positive number of frames with a forecaster, got "
-                    f"{horizon!r}."
-                )
-            n_in = getattr(forecaster, "n_features_in_", None)
-            if n_in != 3:
-                raise ValueError(
-                    f"the forecaster must be fitted on the palm's 3 channels (cop_x, cop_y, "
-                    f"force); it has n_features_in_={n_in}."
-                )
-            self.horizon = int(horizon)
-        else:
-            self.horizon = None
-        self.reset()
-
-    def reset(self):
-        """Start a new trial (empties the forecaster's stream)."""
-        self._stream = None if self.forecaster is None else self.forecaster.stream(self.horizon)
-        self.n_seen = 0
-        self.last_forecast = None
-        return self
-
-    def _fires(self, palm):
-        return slip_rule(palm, layout=self.layout, force_threshold_n=self.force_threshold_n,
-                         edge_threshold_mm=self.edge_threshold_mm)
-
-    def update(self, palm):
-        """Take one measured frame; return whether to close the hand now.
-
-        Parameters
-        ----------
-        palm : array-like of shape (3,)
-            Palm ``cop_x`` (mm), ``cop_y`` (mm), ``force`` (N) of this frame.
-
-        Returns
-        -------
-        close : bool
-        """
-        palm = np.asarray(palm, dtype=float)
-        if palm.shape != (3,):
-            raise ValueError(
-                f"palm must be one frame of the palm's 3 channels, shape (3,); got {palm.shape}."
-            )
-        self.n_seen += 1
-        fire = bool(self._fires(palm))
-        if self._stream is not None:
-            forecast = self._stream.update(palm)
-            if self.n_seen >= self.n_primer:
-                self.last_forecast = forecast
-                fire = fire or bool(self._fires(forecast).any())
-        return fire
-
-
 # ---------------------------------------------------------------------------- one trial
-class _PalmReader:
-    """Palm ``(cop_x, cop_y, force)`` of one raw frame, as ``TekscanSectioner()`` gives it.
-
-    The same arithmetic as the sectioner's default (0.007 N per count, no threshold, the
-    section centre for an empty palm) on the palm's taxels only: a control loop calls it
-    every frame, where the sectioner's input validation would cost as much as the physics.
-    """
-
-    def __init__(self, layout, newtons_per_count=0.007):
-        mask = layout.section_index == layout.section_names.index("palm")
-        self.taxels = np.flatnonzero(mask)
-        self.positions = layout.positions_mm[mask]
-        self.center = self.positions.mean(axis=0)
-        self.newtons_per_count = newtons_per_count
-        self.n_taxels = layout.n_taxels
-
-    def __call__(self, frame):
-        frame = np.asarray(frame)
-        if frame.shape != (self.n_taxels,):
-            raise ValueError(f"a frame must have shape ({self.n_taxels},), got {frame.shape}.")
-        c = frame[self.taxels].astype(float)
-        total = c.sum()
-        cop = self.positions.T @ c / total if total > 0 else self.center
-        return np.array([cop[0], cop[1], total * self.newtons_per_count])
-
-
-def _sectioner(layout):
+def _palm_reader(layout):
+    """Frames ``(..., n_taxels)`` -> palm ``(..., 3)`` channels, by a fitted sectioner."""
     from sktactile.preprocessing import TekscanSectioner
 
-    return TekscanSectioner(layout).fit(np.zeros((1, layout.n_taxels)))
-
-
-def _palm_index(layout):
+    sectioner = TekscanSectioner(layout).fit(np.zeros((1, layout.n_taxels)))
     p = 3 * layout.section_names.index("palm")
-    return slice(p, p + 3)
+    return sectioner, slice(p, p + 3)
 
 
 def run_slip_trial(controller, *, first_direction="thumb", seed=0, material="water",
@@ -310,7 +85,7 @@ def run_slip_trial(controller, *, first_direction="thumb", seed=0, material="wat
     close_at_step : int, default=None
         Command the closing after this frame regardless of the controller (diagnostics).
     return_trace : bool, default=False
-        Add a ``"trace"`` entry with per-frame arrays (for :func:`plot_slip_trial`).
+        Add a ``"trace"`` entry with per-frame arrays (for :func:`~sktactile.plotting.plot_slip_trial`).
 
     Returns
     -------
@@ -336,8 +111,8 @@ def run_slip_trial(controller, *, first_direction="thumb", seed=0, material="wat
     for key in ("material", "first_direction", "hold_bottle", "random_state"):
         if key in params:
             raise ValueError(f"simulation_params must not set {key!r}: it is set by the study.")
-    layout = controller.layout if controller is not None else _layout_or_default(None)
-    read_palm = _PalmReader(layout)
+    layout = controller.layout if controller is not None else check_layout(None)
+    sectioner, palm_idx = _palm_reader(layout)
     sim = OpenPalmSlipSimulation(material, first_direction=first_direction, **params)
     frame = sim.reset(seed=int(seed))
     x0 = sim.bottle_position_mm()
@@ -349,7 +124,7 @@ def run_slip_trial(controller, *, first_direction="thumb", seed=0, material="wat
     disp_at_close = None
     step = 0
     while True:
-        palm = read_palm(frame)
+        palm = sectioner.transform(frame[None])[0, palm_idx]
         d = float(np.linalg.norm(sim.bottle_position_mm() - x0))
         if moving_step is None and d >= MOVING_MM:
             moving_step = step
@@ -495,9 +270,8 @@ def record_slip_training(n_trials=20, *, material="water", training="held",
         seeds = check_random_state(random_state).randint(0, 2**31 - 1, size=n_trials)
     elif len(seeds) != n_trials:
         raise ValueError(f"seeds must hold n_trials={n_trials} values, got {len(seeds)}.")
-    layout = _layout_or_default(None)
-    sectioner = _sectioner(layout)
-    palm_idx = _palm_index(layout)
+    layout = check_layout(None)
+    sectioner, palm_idx = _palm_reader(layout)
     finger_force = np.zeros(3 * layout.n_sections, bool)
     finger_force[2::3] = True  # the force channel of every section but the palm
     finger_force[palm_idx] = False
@@ -516,19 +290,6 @@ def record_slip_training(n_trials=20, *, material="water", training="held",
         finger_max = max(finger_max, float(channels[:, finger_force].max()))
         out.append(channels[:, palm_idx])
     return out, finger_max
-
-
-def _windows(recordings, length, stride):
-    wins = []
-    for x in recordings:
-        for s in range(0, x.shape[0] - length + 1, stride):
-            wins.append(x[s : s + length])
-    if not wins:
-        raise ValueError(
-            f"The recordings (lengths {[x.shape[0] for x in recordings]}) are shorter than "
-            f"one training window of {length} frames."
-        )
-    return np.stack(wins)
 
 
 def default_forecaster(random_state=None):
@@ -572,8 +333,11 @@ def fit_slip_forecaster(recordings, *, horizon, n_primer=100, stride=10, forecas
         raise ValueError(
             f"n_primer={n_primer} is shorter than the forecaster's n_warmup={est.n_warmup}."
         )
-    wins = _windows(recordings, n_primer + int(horizon), int(stride))
-    return est.fit(wins[:, :n_primer], wins[:, n_primer:])
+    from sktactile.preprocessing import make_windows
+
+    windows = make_windows(recordings, n_primer=n_primer, horizon=int(horizon),
+                           stride=int(stride))
+    return est.fit(windows.X, windows.y)
 
 
 # ---------------------------------------------------------------------------- the study
@@ -636,7 +400,7 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
     2. Draw ``n_test_per_side`` test seeds per first direction (thumb, ring), disjoint from
        the training seeds. Every controller runs the same test trials (a paired design):
        the "no prediction" reference (the rule on the measured frame) and, for each
-       horizon, a :class:`SlipController` checking the rule on the measured frame and the
+       horizon, a :class:`~sktactile.control.SlipController` checking the rule on the measured frame and the
        forecast of the next ``H`` frames (one stream of the same ESN, ``stream(H)``).
     3. Each trial is classified by :func:`run_slip_trial` (early: closed while the bottle
        had moved under 1 mm from where it settled, not slipped; on time: closed once it
@@ -701,13 +465,16 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
 
     Examples
     --------
+    The study simulates (tens of MuJoCo trials), so the default test run skips this example;
+    ``tests/test_slip_study.py`` runs it in the slow tier (``pytest -m slow``):
+
     >>> from sktactile.experiments import slip_anticipation_study
-    >>> res = slip_anticipation_study(
+    >>> res = slip_anticipation_study(  # doctest: +SKIP
     ...     horizons_ms=(50,), n_train=2, n_test_per_side=1, training="open")
-    >>> [sorted(row) for row in res["slip"]][0][:6]
+    >>> [sorted(row) for row in res["slip"]][0][:6]  # doctest: +SKIP
     ['by_side', 'early', 'horizon_ms', 'late', 'lead_s', 'no_close']
-    >>> row = res["slip"][0]
-    >>> row["early"] + row["on_time"] + row["late"] + row["no_close"]
+    >>> row = res["slip"][0]  # doctest: +SKIP
+    >>> row["early"] + row["on_time"] + row["late"] + row["no_close"]  # doctest: +SKIP
     2
     """
     steps = _check_horizons(horizons_ms)
@@ -810,68 +577,3 @@ def _fmt_row(row):
     lead = "n/a" if lead is None else f"{lead:.3f} s"
     return (f"early {row['early']}, on time {row['on_time']}, late {row['late']}, "
             f"no close {row['no_close']} ({sides}); mean lead before free slip {lead}")
-
-
-# ---------------------------------------------------------------------------- plot
-def plot_slip_trial(record, *, axes=None):
-    """Palm force and CoP edge distance of one trial, their forecast minimum, the closing.
-
-    Parameters
-    ----------
-    record : dict
-        A :func:`run_slip_trial` record made with ``return_trace=True``.
-    axes : sequence of 2 matplotlib Axes, default=None
-        Where to draw force (top) and edge distance (bottom); ``None``: a new figure.
-
-    Returns
-    -------
-    axes : ndarray of 2 matplotlib Axes
-        Each holds, in order, the measured line and the forecast-minimum line; the
-        thresholds and event markers follow.
-
-    Examples
-    --------
-    >>> import matplotlib
-    >>> matplotlib.use("Agg")
-    >>> from sktactile.experiments._slip import SlipController, plot_slip_trial, run_slip_trial
-    >>> rec = run_slip_trial(SlipController(), seed=0, return_trace=True)
-    >>> axes = plot_slip_trial(rec)
-    >>> [ax.get_ylabel() for ax in axes]
-    ['palm force (N)', 'CoP to palm edge (mm)']
-    """
-    from sktactile.utils import import_optional_dependency
-
-    trace = record.get("trace") if isinstance(record, dict) else None
-    if trace is None:
-        raise ValueError("record has no trace: run run_slip_trial(..., return_trace=True).")
-    if axes is None:
-        import_optional_dependency("matplotlib", purpose="plot_slip_trial")
-        plt = import_optional_dependency("matplotlib.pyplot", purpose="plot_slip_trial")
-        _, axes = plt.subplots(2, 1, sharex=True, figsize=(7, 4.5))
-    axes = np.asarray(axes, dtype=object).ravel()
-    if axes.size != 2:
-        raise ValueError(f"axes must hold 2 Axes (force, edge distance), got {axes.size}.")
-    t = trace["time_s"]
-    panels = (
-        (trace["palm"][:, 2], trace["forecast_min_force_n"], trace["force_threshold_n"],
-         "palm force (N)"),
-        (trace["edge_mm"], trace["forecast_min_edge_mm"], trace["edge_threshold_mm"],
-         "CoP to palm edge (mm)"),
-    )
-    h = record["horizon_ms"]
-    for ax, (measured, fmin, thr, label) in zip(axes, panels, strict=True):
-        ax.plot(t, measured, color="k", label="measured")
-        ax.plot(t, fmin, color="C3", label=f"forecast min ({h} ms)" if h else "forecast min")
-        ax.axhline(thr, color="0.5", ls=":", label="slip rule")
-        if record["close_time_s"] is not None:
-            ax.axvline(record["close_time_s"], color="C2", label="close command")
-        if record["moving_time_s"] is not None:
-            ax.axvline(record["moving_time_s"], color="C1", ls="--", label="bottle moving")
-        if record["slip_time_s"] is not None:
-            ax.axvline(record["slip_time_s"], color="C0", ls="--", label="slipped")
-        ax.set_ylabel(label)
-    axes[0].set_title(f"{record['first_direction']} first, seed {record['seed']}: "
-                      f"{record['outcome'].replace('_', ' ')}")
-    axes[0].legend(loc="best", fontsize="small")
-    axes[1].set_xlabel("time (s)")
-    return axes
