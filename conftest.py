@@ -42,8 +42,17 @@ def _no_simulation(*args, **kwargs):
     )
 
 
-@pytest.fixture(autouse=True)
-def _forbid_simulation_outside_slow(request, monkeypatch):
-    if mujoco is not None and request.node.get_closest_marker("slow") is None:
-        monkeypatch.setattr(mujoco, "mj_step", _no_simulation)
-    yield
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    # Around the whole protocol (setup, call, teardown), so that module- and session-scoped
+    # fixtures set up for a test that is not slow are guarded too. Worker processes (joblib
+    # n_jobs > 1) do not load this file: the guard covers the test process only.
+    if mujoco is None or item.get_closest_marker("slow") is not None:
+        yield
+        return
+    original = mujoco.mj_step
+    mujoco.mj_step = _no_simulation
+    try:
+        yield
+    finally:
+        mujoco.mj_step = original

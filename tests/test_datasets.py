@@ -1,4 +1,8 @@
-"""Tests of sktactile.datasets: API, cache, determinism, skin model, physical sanity, slip."""
+"""Tests of sktactile.datasets: API, cache, determinism, skin model, physical sanity, slip.
+
+Tests marked slow run the MuJoCo scene (``pytest -m slow``); the default run tests the cache
+and the Bunch on a stand-in generator without MuJoCo (``test_fetch_cache_logic_without_mujoco``).
+"""
 
 import json
 import subprocess
@@ -94,6 +98,7 @@ def short_water():
     )
 
 
+@pytest.mark.slow
 def test_bunch_contents(short_water):
     d = short_water
     assert d.tactile.shape == (2, 100, 1050) and d.tactile.dtype == np.uint8
@@ -108,6 +113,7 @@ def test_bunch_contents(short_water):
     assert np.isfinite(d.audio).all()
 
 
+@pytest.mark.slow
 def test_wrist_follows_program(short_water):
     # 1 s period, 60 deg: the measured angle tracks 60 sin(2 pi t) within 2 degrees
     t = short_water.time_s
@@ -115,6 +121,7 @@ def test_wrist_follows_program(short_water):
     assert np.abs(short_water.wrist_angle - target).max() < 2.0
 
 
+@pytest.mark.slow
 def test_deterministic_and_parallel_identical(short_water):
     again = make_bottle_rotation(
         "water", n_trials=2, n_rotations=1, period=1.0, random_state=3, n_jobs=2
@@ -134,7 +141,34 @@ def _fetch(home, **kw):
     return fetch_bottle_rotation("rice", data_home=home, **kw)
 
 
+@pytest.fixture
+def stand_in_simulator(monkeypatch):
+    """make_bottle_rotation without MuJoCo: seeded random trials of the same shapes."""
+    from sktactile.datasets import _bottle_rotation
+
+    def run_trial(material, seed, n_rotations, period, amplitude_deg, grasp_torque_nm):
+        rng = np.random.default_rng(seed)
+        n = int(round(n_rotations * period * 100))
+        return {"tactile": rng.integers(0, 256, (n, 1050)).astype(np.uint8),
+                "audio": rng.standard_normal(n * 160).astype(np.float32),
+                "wrist_angle": np.linspace(0.0, amplitude_deg, n),
+                "params": {"seed": int(seed)}}
+
+    monkeypatch.setattr(_bottle_rotation, "_run_trial", run_trial)
+
+
+def test_fetch_cache_logic_without_mujoco(tmp_path, stand_in_simulator):
+    # the default run's cover of the cache: the same checks on stand-in trials
+    _check_cache_roundtrip(tmp_path)
+    _check_corrupt_cache(tmp_path / "corrupt")
+
+
+@pytest.mark.slow
 def test_fetch_cache_roundtrip(tmp_path):
+    _check_cache_roundtrip(tmp_path)
+
+
+def _check_cache_roundtrip(tmp_path):
     with pytest.raises(OSError, match="generate_if_missing=False"):
         _fetch(tmp_path, generate_if_missing=False)
     first = _fetch(tmp_path)
@@ -157,7 +191,13 @@ def test_fetch_cache_roundtrip(tmp_path):
     assert len(list(tmp_path.iterdir())) == 4
 
 
+@pytest.mark.slow
 def test_fetch_corrupt_cache(tmp_path):
+    _check_corrupt_cache(tmp_path)
+
+
+def _check_corrupt_cache(tmp_path):
+    tmp_path.mkdir(exist_ok=True)
     first = _fetch(tmp_path)
     path = Path(first.filename)
     raw = bytearray(path.read_bytes())
@@ -174,6 +214,7 @@ def test_fetch_corrupt_cache(tmp_path):
         _fetch(tmp_path, generate_if_missing=False)
 
 
+@pytest.mark.slow
 def test_fetch_quick_preset(tmp_path, monkeypatch):
     monkeypatch.setenv("SKTACTILE_DATA", str(tmp_path))
     d = fetch_bottle_rotation("gummies", quick=True, period=0.5)
@@ -209,6 +250,7 @@ def references():
     return out
 
 
+@pytest.mark.slow
 def test_forces_plausible_and_cop_inside(references):
     for m, ch in references.items():
         palm_force = ch[:, 2]
@@ -221,6 +263,7 @@ def test_forces_plausible_and_cop_inside(references):
             assert (y >= 0).all() and (y <= outline[:, 1].max()).all(), (m, name)
 
 
+@pytest.mark.slow
 def test_heavier_content_more_force(references):
     total = {m: ch[:, 2::3].sum(1).mean() for m, ch in references.items()}
     # 0.7 kg more weight: palm + fingers carry more
@@ -240,6 +283,7 @@ def same_grasp():
     return out
 
 
+@pytest.mark.slow
 def test_content_motion_moves_palm_cop(same_grasp):
     rigid, water = same_grasp["rigid"], same_grasp["water"]
     assert np.ptp(rigid["x"]) == 0.0
@@ -257,6 +301,7 @@ def test_content_motion_moves_palm_cop(same_grasp):
     assert np.ptp(diff) > 3 * LAYOUT.pitch_mm, np.ptp(diff)
 
 
+@pytest.mark.slow
 def test_content_moment_budget_closes():
     # where the water's moment m g cos(angle) x goes (beyond a rigid fill of the same mass,
     # same re-grasp), from the simulator's own contact forces: the palm's pressure carries
@@ -278,6 +323,7 @@ def test_content_moment_budget_closes():
     assert np.corrcoef(moment, extra.sum(1))[0, 1] > 0.95
 
 
+@pytest.mark.slow
 def test_empty_cop_follows_rotation(references):
     # empty bottle: the CoP follows only the rotation, a first harmonic of the wrist phase
     # explains it; the content's own motion (water) adds what the rotation does not explain
@@ -293,6 +339,7 @@ def test_empty_cop_follows_rotation(references):
     assert r2s["water"] < r2s["empty"] - 0.05, r2s
 
 
+@pytest.mark.slow
 def test_cop_smooth(references):
     # the rigid and empty fills move only with the wrist (a ~35 mm swing in 3 s: ~0.4 mm
     # per 10 ms frame at the CoP's fastest): no frame-to-frame jumps or chatter from
@@ -320,6 +367,7 @@ def _run_slip(close_at=None, **kw):
     return sim, slipped_at
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("direction", ["thumb", "ring"])
 def test_slip_without_closing(direction):
     sim, slipped_at = _run_slip(first_direction=direction)
@@ -329,6 +377,7 @@ def test_slip_without_closing(direction):
     assert abs(sim.wrist_angle_deg) > 40
 
 
+@pytest.mark.slow
 def test_slip_caught_when_closing_in_time_not_when_late():
     sim, _ = _run_slip(close_at=1.0)
     assert not sim.slipped
@@ -346,6 +395,7 @@ def test_slip_sim_errors():
         OpenPalmSlipSimulation("oil").reset()
 
 
+@pytest.mark.slow
 def test_slip_sim_deterministic():
     a = OpenPalmSlipSimulation("rice", random_state=1)
     b = OpenPalmSlipSimulation("rice", random_state=1)
@@ -355,6 +405,7 @@ def test_slip_sim_deterministic():
     assert np.array_equal(fa, fb)
 
 
+@pytest.mark.slow
 def test_held_bottle_rests_on_the_palm():
     # the training recordings of the slip study: welded where it settled, loading the palm
     sim = OpenPalmSlipSimulation("water", hold_bottle=True, random_state=0)

@@ -1,15 +1,18 @@
 """Quality of the simulated data: contents told apart by touch, by sound, by dynamics alone;
 the forecasting task learnable but not trivial.
 
-The unmarked tests use short sets (4 trials x 1 rotation per material for the classifiers,
-5 water trials x 2 rotations for the ESN); the slow one 4 trials x 4
-rotations (``-m slow``).
+Research evidence on simulated data, so the whole module is in the slow tier (``-m slow``):
+short sets (4 trials x 1 rotation per material for the classifiers, 5 water trials x 2
+rotations for the ESN) and the paper-sized 4 trials x 4 rotations.
 """
 
 import numpy as np
 import pytest
 
+import sktactile.esn as esn
+
 pytest.importorskip("mujoco")
+pytestmark = pytest.mark.slow
 
 from scipy.signal import welch  # noqa: E402
 from sklearn.linear_model import LogisticRegression  # noqa: E402
@@ -136,14 +139,12 @@ def _check_esn_beats_repeat_last(model, esn_data):
 
 
 def test_esn_beats_repeat_last(esn_data):
-    esn = pytest.importorskip("sktactile.esn", reason="sktactile.esn is not available yet")
     model = esn.ESNRegressor(**ESN_DEFAULT, horizon=300, random_state=0)
     _check_esn_beats_repeat_last(model.fit(esn_data["X"], esn_data["y"]), esn_data)
 
 
 @pytest.mark.slow
 def test_esn_selected_on_training_trials_beats_repeat_last(esn_data):
-    esn = pytest.importorskip("sktactile.esn", reason="sktactile.esn is not available yet")
     from sklearn.model_selection import GridSearchCV, GroupKFold
 
     # the selection itself, on this data set's training trials only (leave one trial out)

@@ -2,6 +2,7 @@
 
 import pickle
 
+import joblib
 import numpy as np
 import pytest
 from sklearn.base import clone
@@ -283,11 +284,10 @@ def test_estimator_conventions_on_containers(data):
     """What sklearn's common checks would test, on the multimodal input."""
     _, _, train, test = data
     fusion = make_fusion()
-    params = fusion.get_params(deep=True)
+    before = {key: joblib.hash(value) for key, value in fusion.get_params(deep=True).items()}
     assert fusion.fit(train.X, train.y) is fusion
-    for key, value in fusion.get_params(deep=True).items():  # nothing overwritten by fit
-        if not hasattr(value, "get_params"):
-            assert value is params[key] or np.array_equal(value, params[key]), key
+    after = {key: joblib.hash(value) for key, value in fusion.get_params(deep=True).items()}
+    assert after == before  # nothing overwritten (nor fitted in place) by fit
     assert fusion.n_features_in_ == 3 and len(fusion.estimators_) == 2
     assert fusion.audio_estimator is not fusion.audio_estimator_  # clones
     assert not hasattr(fusion.audio_estimator, "steps") or not hasattr(

@@ -10,17 +10,17 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("librosa")
 
-from sktactile.experiments import _studies as S  # noqa: E402
+from sktactile.experiments import _studies  # noqa: E402
 
 
 @pytest.mark.slow
 def test_audio_lowers_palm_errors_for_every_content(tmp_path):
     # the quick reproduction's data and tuning: PSO on the water training trials only
-    cfg = S.CONFIGS["quick"]
-    water, _ = S.load_channels("water", cfg, data_home=str(tmp_path))
-    train, _ = S.split_windows(water, cfg)
-    params, _ = S.tune_esn(train, cfg)
-    out = S.audio_study(cfg, params, data_home=str(tmp_path))
+    cfg = _studies.CONFIGS["quick"]
+    water, _ = _studies.load_channels("water", cfg, data_home=str(tmp_path))
+    train, _ = _studies.split_windows(water, cfg)
+    params, _ = _studies.tune_esn(train, cfg)
+    out = _studies.audio_study(cfg, params, data_home=str(tmp_path))
     for material, row in out["per_material"].items():
         tactile = row["tactile_only"]["cop_error_mm"]
         fused = row["audio_tactile_delta"]["cop_error_mm"]

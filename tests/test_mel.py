@@ -102,7 +102,7 @@ def test_searchable_and_pipeline():
     assert searched.n_fft_ == 7200 and searched.hop_length_ == 5040
     assert out.shape == (2, 1 + (24000 - 7200) // 5040, 32)
     assert mel.get_params()["window_length"] == 0.1  # clone left the original alone
-    esn = pytest.importorskip("sktactile.esn")
+    import sktactile.esn as esn
     if not hasattr(esn, "AudioESNForecaster"):
         pytest.skip("AudioESNForecaster not available yet")
     y = np.random.default_rng(0).normal(size=(2, 10, 3))

@@ -282,7 +282,7 @@ def test_audio_space_matches_table_two():
 
 
 def test_tactile_space_names_are_esn_parameters():
-    esn = pytest.importorskip("sktactile.esn")
+    import sktactile.esn as esn
     if not hasattr(esn, "ESNRegressor"):
         pytest.skip("sktactile.esn.ESNRegressor not written yet")
     params = esn.ESNRegressor().get_params()

@@ -26,7 +26,7 @@ def data():
     return make_regression(n_samples=80, n_features=6, noise=10.0, random_state=0)
 
 
-class _NeverFit(BaseEstimator, RegressorMixin):
+class _NeverFit(RegressorMixin, BaseEstimator):
     """Fails the test if any fit happens (to prove checks run before fitting)."""
 
     def __init__(self, alpha=1.0):
@@ -36,7 +36,7 @@ class _NeverFit(BaseEstimator, RegressorMixin):
         raise AssertionError("fit was called")
 
 
-class _FailAbove(BaseEstimator, RegressorMixin):
+class _FailAbove(RegressorMixin, BaseEstimator):
     """Ridge that raises for alpha above a threshold."""
 
     def __init__(self, alpha=1.0, threshold=np.inf):
@@ -53,7 +53,7 @@ class _FailAbove(BaseEstimator, RegressorMixin):
         return self.model_.predict(X)
 
 
-class _FailAfter(BaseEstimator, RegressorMixin):
+class _FailAfter(RegressorMixin, BaseEstimator):
     """Ridge whose fits fail once a class-level budget of fits is used up."""
 
     budget = 0
@@ -72,7 +72,7 @@ class _FailAfter(BaseEstimator, RegressorMixin):
         return self.model_.predict(X)
 
 
-class _RecordFolds(BaseEstimator, RegressorMixin):
+class _RecordFolds(RegressorMixin, BaseEstimator):
     """Ridge that records which training folds it saw."""
 
     seen = set()
@@ -89,7 +89,7 @@ class _RecordFolds(BaseEstimator, RegressorMixin):
         return self.model_.predict(X)
 
 
-class _VectorParam(BaseEstimator, RegressorMixin):
+class _VectorParam(RegressorMixin, BaseEstimator):
     """Predicts w[0] + w[1] * x0: a tuple-valued parameter."""
 
     def __init__(self, w=(0.0, 0.0)):
@@ -104,7 +104,7 @@ class _VectorParam(BaseEstimator, RegressorMixin):
         return self.w[0] + self.w[1] * X[:, 0]
 
 
-class _DampedLast(BaseEstimator, RegressorMixin):
+class _DampedLast(RegressorMixin, BaseEstimator):
     """A 3-D forecaster: repeats the last primer frame times damping ** k."""
 
     def __init__(self, damping=1.0):
@@ -521,7 +521,7 @@ def test_at_least_as_good_as_randomized_search_many_seeds():
 
 
 def _esn_module():
-    esn = pytest.importorskip("sktactile.esn")
+    import sktactile.esn as esn
     if not hasattr(esn, "ESNRegressor"):
         pytest.skip("sktactile.esn.ESNRegressor is not written yet (the lead will unskip)")
     return esn
@@ -553,7 +553,7 @@ def test_esn_windows_group_kfold():
     assert len(search.best_estimator_.time_constants) == 2
 
 
-class _MeanFrameRidge(BaseEstimator, RegressorMixin):
+class _MeanFrameRidge(RegressorMixin, BaseEstimator):
     """Ridge on the time-averaged Mel frames (a stand-in for the audio ESN)."""
 
     def __init__(self, alpha=1.0):

@@ -9,8 +9,10 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from sktactile.experiments import _studies as S  # noqa: E402
-from sktactile.experiments import reproduce  # noqa: E402
+from sktactile.experiments import (
+    _studies,  # noqa: E402
+    reproduce,  # noqa: E402
+)
 
 ERROR_KEYS = {"cop_error_mm", "cop_error_std", "force_error_n", "force_error_std"}
 
@@ -24,6 +26,7 @@ def smoke_results(tmp_path_factory):
     return out, home, results
 
 
+@pytest.mark.slow  # the smoke run simulates its data
 def test_results_json_schema(smoke_results):
     out, _, results = smoke_results
     on_disk = json.loads((out / "results.json").read_text())
@@ -38,13 +41,13 @@ def test_results_json_schema(smoke_results):
     assert rows["linear_10ms"]["n_weights"] == 2
     assert rows["esn_30"]["n_weights"] == (1 + 30 + 39) * 39
     assert rows["mlp_1"]["n_weights"] == (150 * 39 + 1) + 2 * 300 * 39
-    assert set(results["materials"]) == set(S.MATERIALS)
+    assert set(results["materials"]) == set(_studies.MATERIALS)
     for per in results["materials"].values():
         assert set(per) == {"specific", "generalized", "subset"}
         for kind in per.values():
             assert {"cop_error_mm", "force_error_n"} <= set(kind)
     assert {"tactile_only", "audio_tactile", "per_material"} <= set(results["audio"])
-    assert set(results["audio"]["per_material"]) == set(S.MATERIALS)
+    assert set(results["audio"]["per_material"]) == set(_studies.MATERIALS)
     for row in results["audio"]["per_material"].values():
         assert set(row["first_audio_steps"]) == {"repeat_last", "tactile_only", "audio"}
         for name in ("audio_tactile", "audio_tactile_delta", "audio_tactile_offline",
@@ -59,7 +62,7 @@ def test_results_json_schema(smoke_results):
             # in its first rotation, one block
             assert lo <= hi and paired["n_blocks"] == 1
     freq = results["frequency"]
-    assert set(freq["per_period"]) == {f"{p:g}" for p in S.CONFIGS["smoke"]["periods"]}
+    assert set(freq["per_period"]) == {f"{p:g}" for p in _studies.CONFIGS["smoke"]["periods"]}
     assert [freq["per_period"][k]["subset"]["seen"] for k in ("2.5", "3", "3.5")] == [
         True, False, True]
     assert [row["horizon_ms"] for row in results["slip"]] == [10, 30, 50]
@@ -70,14 +73,15 @@ def test_results_json_schema(smoke_results):
     assert (out / "fig9_materials.png").stat().st_size > 1000
 
 
+@pytest.mark.slow  # the smoke run simulates its data
 def test_reported_esn_error_recomputes(smoke_results):
     # the reported ESN row is the palm error of the 30-unit ESN on the test trials
     _, home, results = smoke_results
-    cfg = S.CONFIGS["smoke"]
-    channels, _ = S.load_channels("water", cfg, data_home=str(home))
-    train, test = S.split_windows(channels, cfg)
-    esn = S.make_esn(results["config"]["esn_params"]).fit(train.X, train.y)
-    expected = S.palm_errors(test.y, esn.predict(test.X))
+    cfg = _studies.CONFIGS["smoke"]
+    channels, _ = _studies.load_channels("water", cfg, data_home=str(home))
+    train, test = _studies.split_windows(channels, cfg)
+    esn = _studies.make_esn(results["config"]["esn_params"]).fit(train.X, train.y)
+    expected = _studies.palm_errors(test.y, esn.predict(test.X))
     row = next(r for r in results["table3"] if r["model"] == "esn_30")
     for key, value in expected.items():
         assert row[key] == pytest.approx(value, rel=1e-9)
@@ -92,24 +96,25 @@ def test_cli_rejects_unknown_study():
     assert proc.returncode == 2 and "invalid choice: 'nope'" in proc.stderr
 
 
+@pytest.mark.slow  # the smoke run simulates its data
 def test_tune_audio(smoke_results):
     from sktactile.esn import AudioESNForecaster
     from sktactile.fusion import make_audio_tactile_windows
     from sktactile.preprocessing import MelSpectrogram
 
     _, home, _ = smoke_results
-    cfg = S.CONFIGS["smoke"]
-    channels, bunch = S.load_channels("water", cfg, data_home=str(home))
+    cfg = _studies.CONFIGS["smoke"]
+    channels, bunch = _studies.load_channels("water", cfg, data_home=str(home))
     train = make_audio_tactile_windows(channels, bunch.audio, audio_rate=bunch.audio_rate,
                                        n_primer=150, horizon=300, stride=30)
     mel = MelSpectrogram(sample_rate=bunch.audio_rate, window_length=0.1, overlap=0.5,
                          n_mels=32)
-    default = S.tune_audio(train, mel, cfg)  # no tuning budget: the defaults
+    default = _studies.tune_audio(train, mel, cfg)  # no tuning budget: the defaults
     assert isinstance(default, AudioESNForecaster)
     assert default.get_params() == AudioESNForecaster(
         n_reservoir=100, horizon=10, channels=(0, 1, 2), random_state=0).get_params()
     budget = dict(cfg, tune={"n_particles": 3, "n_iter": 2})
-    tuned = [S.tune_audio(train, mel, budget, audio_target="delta") for _ in range(2)]
+    tuned = [_studies.tune_audio(train, mel, budget, audio_target="delta") for _ in range(2)]
     assert tuned[0].get_params() == tuned[1].get_params()  # deterministic
     p = tuned[0].get_params()
     assert 1e-6 <= p["alpha"] <= 1e4 and len(p["input_scaling"]) == 4
@@ -120,14 +125,14 @@ def test_paired_difference():
     # two blocks of two windows: block means -1 and +2, the mean over windows 0.5
     a = np.array([1.0, 1.0, 5.0, 3.0])
     b = np.array([2.0, 2.0, 2.0, 2.0])
-    out = S.paired_difference(a, b, np.array([7, 7, 9, 9]), n_boot=500)
+    out = _studies.paired_difference(a, b, np.array([7, 7, 9, 9]), n_boot=500)
     assert out["mean"] == 0.5 and out["blocks_lower"] == 1 and out["n_blocks"] == 2
     # resampling two blocks: means of (-1, -1), (-1, 2), (2, 2) -> the interval's ends
     assert out["ci95"] == [-1.0, 2.0]
     rng = np.random.default_rng(0)
-    same = S.paired_difference(rng.normal(size=400), rng.normal(size=400),
+    same = _studies.paired_difference(rng.normal(size=400), rng.normal(size=400),
                                np.repeat(np.arange(40), 10))
     assert same["ci95"][0] < 0 < same["ci95"][1]  # no difference: the interval holds 0
-    shifted = S.paired_difference(rng.normal(size=400) - 1, rng.normal(size=400),
+    shifted = _studies.paired_difference(rng.normal(size=400) - 1, rng.normal(size=400),
                                   np.repeat(np.arange(40), 10))
     assert shifted["ci95"][1] < 0 and shifted["blocks_lower"] >= 35

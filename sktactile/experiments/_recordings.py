@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from sktactile.experiments import _studies as S
+from sktactile.experiments import _studies
 from sktactile.metrics import cop_error, force_error
 
 
@@ -89,9 +89,9 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     """
     from sktactile.preprocessing import TekscanSectioner, make_windows
 
-    cfg = S.CONFIGS[mode]
-    n_primer = S.N_PRIMER if n_primer is None else int(n_primer)
-    horizon = S.HORIZON if horizon is None else int(horizon)
+    cfg = _studies.CONFIGS[mode]
+    n_primer = _studies.N_PRIMER if n_primer is None else int(n_primer)
+    horizon = _studies.HORIZON if horizon is None else int(horizon)
     layout = data.layout
     names = [f["tactile"] for f in data.filenames]
     if len(names) < 2:
@@ -106,26 +106,26 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
                 f"= {n_primer} + {horizon} frames; record longer trials or lower them "
                 "(--n-primer, --horizon)."
             )
-    n_train = S.n_train_trials(len(channels))
+    n_train = _studies.n_train_trials(len(channels))
     rate = data.tactile_rate
     kw = {"n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"],
           "tactile_rate": rate}
     train = make_windows(channels[:n_train], **kw)
     test = make_windows(channels[n_train:], **kw)
-    S.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
+    _studies.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
           f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
     # scored on every section: a custom layout names its own sections
-    esn_params, history = S.tune_esn(train, cfg, sections=None, horizon=horizon,
+    esn_params, history = _studies.tune_esn(train, cfg, sections=None, horizon=horizon,
                                      random_state=random_state, verbose=verbose)
-    direct_params, _ = S.tune_esn(train, cfg, strategy="direct", sections=None,
+    direct_params, _ = _studies.tune_esn(train, cfg, strategy="direct", sections=None,
                                   horizon=horizon, random_state=random_state, verbose=verbose)
     results = {"esn_params": esn_params, "esn_direct_params": direct_params,
                "esn_params_source": "PSOSearchCV" if history else "untuned defaults",
                "tuning_history": history, "n_train_windows": int(len(train.X)),
                "n_test_windows": int(len(test.X)), "forecasting": {}}
     last = np.repeat(test.X[:, -1:], horizon, axis=1)
-    models = {"esn_30": S.make_esn({**esn_params, "horizon": horizon}, random_state),
-              "esn_30_direct": S.make_esn({**direct_params, "horizon": horizon}, random_state,
+    models = {"esn_30": _studies.make_esn({**esn_params, "horizon": horizon}, random_state),
+              "esn_30_direct": _studies.make_esn({**direct_params, "horizon": horizon}, random_state,
                                           strategy="direct"),
               **_baselines(cfg, horizon, random_state)}
     rows = {"repeat_last": _section_errors(test.y, last, layout)}
@@ -140,7 +140,7 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
                                         **{k: v for k, v in per.items()
                                            if not isinstance(v, dict)}}
         r = results["forecasting"][name]
-        S.log(verbose, f"  {name:<12} CoP {r['cop_error_mm']:6.2f} mm, force "
+        _studies.log(verbose, f"  {name:<12} CoP {r['cop_error_mm']:6.2f} mm, force "
               f"{r['force_error_n']:6.2f} N (mean over sections)")
     if data.audio is not None:
         results["audio"] = _audio_study(data, channels, n_train, cfg, esn_params, n_primer,
@@ -156,19 +156,19 @@ def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, ra
     from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
     from sktactile.preprocessing import MelSpectrogram
 
-    S.log(verbose, "  audio: the tactile ESN against the audio-tactile fusion (delta target)")
+    _studies.log(verbose, "  audio: the tactile ESN against the audio-tactile fusion (delta target)")
     audio = list(data.audio)
     kw = {"audio_rate": data.audio_rate, "tactile_rate": data.tactile_rate,
           "n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"]}
     train = make_audio_tactile_windows(channels[:n_train], audio[:n_train], **kw)
     test = make_audio_tactile_windows(channels[n_train:], audio[n_train:], **kw)
     mel = MelSpectrogram(sample_rate=data.audio_rate, window_length=0.1, overlap=0.5, n_mels=32)
-    audio_model = make_pipeline(mel, S.tune_audio(train, mel, cfg, audio_target="delta",
+    audio_model = make_pipeline(mel, _studies.tune_audio(train, mel, cfg, audio_target="delta",
                                                   random_state=random_state, verbose=verbose))
-    tactile = S.make_esn({**esn_params, "horizon": horizon}, random_state)
+    tactile = _studies.make_esn({**esn_params, "horizon": horizon}, random_state)
     p_tactile = tactile.fit(train.X.tactile, train.y).predict(test.X.tactile)
     # the paper's recursive ESN: the blend is fed back into its rollout
-    rollout = S.make_esn({**esn_params, "horizon": horizon}, random_state)
+    rollout = _studies.make_esn({**esn_params, "horizon": horizon}, random_state)
     fusion = WeightedFusion(rollout, audio_model, cv=KFold(max(2, n_train)), audio_target="delta",
                             random_state=random_state).fit(train.X, train.y)
     pred = fusion.predict(test.X)
@@ -181,11 +181,11 @@ def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, ra
     err = {name: cop_error(test.y, p, sections=first, layout=layout,
                            reduce="none")[..., 0].mean(axis=1)
            for name, p in (("tactile", p_tactile), ("fused", pred))}
-    out["audio_tactile_delta"]["cop_vs_tactile"] = S.paired_difference(
+    out["audio_tactile_delta"]["cop_vs_tactile"] = _studies.paired_difference(
         err["fused"], err["tactile"], test.trial, random_state=random_state)
     out["audio_tactile_delta"]["paired_section"] = first
     out["audio_tactile_delta"]["weights_mean"] = float(fusion.weights_.mean())
-    S.log(verbose, f"  tactile CoP {out['tactile_only']['cop_error_mm']:6.2f} mm, fused "
+    _studies.log(verbose, f"  tactile CoP {out['tactile_only']['cop_error_mm']:6.2f} mm, fused "
           f"{out['audio_tactile_delta']['cop_error_mm']:6.2f} mm (mean over sections)")
     return out
 
@@ -222,18 +222,18 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
     from sktactile.experiments._reproduce import _write_json as write_json
     from sktactile.io import load_recordings
 
-    if mode not in S.CONFIGS:
-        raise ValueError(f"mode must be one of {sorted(S.CONFIGS)}; got {mode!r}.")
-    S.start_clock()
+    if mode not in _studies.CONFIGS:
+        raise ValueError(f"mode must be one of {sorted(_studies.CONFIGS)}; got {mode!r}.")
+    _studies.start_clock()
     t0 = time.perf_counter()
-    S.log(verbose, f"reproduce ({mode}) on the recordings in {data_dir}")
+    _studies.log(verbose, f"reproduce ({mode}) on the recordings in {data_dir}")
     data = load_recordings(data_dir, **load_kw)
     os.makedirs(output, exist_ok=True)
     results = {
         "config": {"mode": mode, "random_state": random_state, "source": "recordings",
                    "data_dir": os.fspath(data_dir),
-                   "n_primer": S.N_PRIMER if n_primer is None else int(n_primer),
-                   "horizon": S.HORIZON if horizon is None else int(horizon),
+                   "n_primer": _studies.N_PRIMER if n_primer is None else int(n_primer),
+                   "horizon": _studies.HORIZON if horizon is None else int(horizon),
                    "errors": "per section of the recordings' layout: CoP (mm, Euclidean) and "
                              "force (N, absolute), mean and std over test windows and steps"},
         "versions": _versions(),
@@ -250,10 +250,10 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
     results = _to_jsonable(results)
     path = os.path.join(output, "results.json")
     write_json(path, results)
-    S.log(verbose, f"wrote {path}")
+    _studies.log(verbose, f"wrote {path}")
     if plot:
         for fig_path in _figures(results, output, data.tactile_rate):
-            S.log(verbose, f"wrote {fig_path}")
+            _studies.log(verbose, f"wrote {fig_path}")
     return results
 
 

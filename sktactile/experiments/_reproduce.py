@@ -8,7 +8,7 @@ import time
 
 import numpy as np
 
-from sktactile.experiments import _studies as S
+from sktactile.experiments import _studies
 
 
 def _versions():
@@ -96,58 +96,58 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
 
         return reproduce_recordings(data, output, mode=mode, random_state=random_state,
                                     verbose=verbose, plot=plot, **(data_options or {}))
-    if mode not in S.CONFIGS:
-        raise ValueError(f"mode must be one of {sorted(S.CONFIGS)}; got {mode!r}.")
+    if mode not in _studies.CONFIGS:
+        raise ValueError(f"mode must be one of {sorted(_studies.CONFIGS)}; got {mode!r}.")
     all_studies = ("table3", "materials", "frequency", "audio", "slip")
     studies = all_studies if studies is None else tuple(studies)
     unknown = set(studies) - set(all_studies)
     if unknown:
         raise ValueError(f"Unknown studies {sorted(unknown)}; choose from {list(all_studies)}.")
-    cfg = S.CONFIGS[mode]
+    cfg = _studies.CONFIGS[mode]
     os.makedirs(output, exist_ok=True)
     t0 = time.perf_counter()
     kw = {"random_state": random_state, "verbose": verbose, "data_home": data_home}
     results = {"config": {"mode": mode, "random_state": random_state, **cfg,
-                          "n_primer": S.N_PRIMER, "horizon": S.HORIZON,
+                          "n_primer": _studies.N_PRIMER, "horizon": _studies.HORIZON,
                           "errors": "palm section: CoP (mm, Euclidean) and force (N, absolute), "
                                     "mean and std over test windows and the 300 steps"},
                "versions": _versions()}
 
-    S.start_clock()
-    S.log(verbose, f"reproduce ({mode}): tuning the tactile ESN on the water training windows")
-    water, water_bunch = S.load_channels("water", cfg, random_state=random_state,
+    _studies.start_clock()
+    _studies.log(verbose, f"reproduce ({mode}): tuning the tactile ESN on the water training windows")
+    water, water_bunch = _studies.load_channels("water", cfg, random_state=random_state,
                                          data_home=data_home)
-    train, _ = S.split_windows(water, cfg)
-    esn_params, history = S.tune_esn(train, cfg, random_state=random_state, verbose=verbose)
+    train, _ = _studies.split_windows(water, cfg)
+    esn_params, history = _studies.tune_esn(train, cfg, random_state=random_state, verbose=verbose)
     results["config"]["esn_params"] = esn_params
     results["config"]["esn_params_source"] = "PSOSearchCV" if history else "untuned defaults"
     results["tuning_history"] = history
 
     if "table3" in studies:
-        S.log(verbose, "tuning the direct ESN (touch only, and touch + planned wrist motion)")
-        direct_params, _ = S.tune_esn(train, cfg, strategy="direct",
+        _studies.log(verbose, "tuning the direct ESN (touch only, and touch + planned wrist motion)")
+        direct_params, _ = _studies.tune_esn(train, cfg, strategy="direct",
                                       random_state=random_state, verbose=verbose)
-        plan_train, _ = S.plan_windows(water, np.asarray(water_bunch.wrist_angle), cfg)
-        plan_params, _ = S.tune_esn(plan_train, cfg, strategy="direct", known_future=[39],
+        plan_train, _ = _studies.plan_windows(water, np.asarray(water_bunch.wrist_angle), cfg)
+        plan_params, _ = _studies.tune_esn(plan_train, cfg, strategy="direct", known_future=[39],
                                     random_state=random_state, verbose=verbose)
         results["config"]["esn_direct_params"] = direct_params
         results["config"]["esn_direct_plan_params"] = plan_params
-        S.log(verbose, "Table III: baselines and the 30-unit ESN (water)")
-        results["table3"] = S.table3_study(cfg, esn_params, direct_params=direct_params,
+        _studies.log(verbose, "Table III: baselines and the 30-unit ESN (water)")
+        results["table3"] = _studies.table3_study(cfg, esn_params, direct_params=direct_params,
                                            plan_params=plan_params, **kw)
     curves = None
     if "materials" in studies:
-        S.log(verbose, "Figs. 7-9: material-specific, generalized and subset models")
-        results["materials"], curves = S.materials_study(cfg, esn_params, **kw)
+        _studies.log(verbose, "Figs. 7-9: material-specific, generalized and subset models")
+        results["materials"], curves = _studies.materials_study(cfg, esn_params, **kw)
     if "frequency" in studies:
-        S.log(verbose, "Fig. 10: rotation-frequency-specific and -agnostic models")
-        results["frequency"] = S.frequency_study(cfg, esn_params, **kw)
+        _studies.log(verbose, "Fig. 10: rotation-frequency-specific and -agnostic models")
+        results["frequency"] = _studies.frequency_study(cfg, esn_params, **kw)
     if "audio" in studies:
-        S.log(verbose, "Figs. 11-12: audio-tactile fusion vs tactile only")
-        results["audio"] = S.audio_study(cfg, esn_params, **kw)
+        _studies.log(verbose, "Figs. 11-12: audio-tactile fusion vs tactile only")
+        results["audio"] = _studies.audio_study(cfg, esn_params, **kw)
     if "slip" in studies:
-        S.log(verbose, "Table IV: slip anticipation in closed loop (open palm)")
-        slip = S.slip_study(cfg, **kw)
+        _studies.log(verbose, "Table IV: slip anticipation in closed loop (open palm)")
+        slip = _studies.slip_study(cfg, **kw)
         results["slip"] = slip["slip"]
         results["slip_details"] = {k: v for k, v in slip.items() if k not in ("slip", "trials")}
 
@@ -155,10 +155,10 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
     results = _to_jsonable(results)
     path = os.path.join(output, "results.json")
     _write_json(path, results)
-    S.log(verbose, f"wrote {path}")
+    _studies.log(verbose, f"wrote {path}")
     if plot:
         for fig_path in _figures(results, curves, output):
-            S.log(verbose, f"wrote {fig_path}")
+            _studies.log(verbose, f"wrote {fig_path}")
     return results
 
 
@@ -174,7 +174,7 @@ def _figures(results, curves, output):
     paths = []
     if curves:
         fig, axes = plt.subplots(2, 4, figsize=(14, 5), sharex=True)
-        t = np.arange(1, S.HORIZON + 1) / S.RATE
+        t = np.arange(1, _studies.HORIZON + 1) / _studies.RATE
         for j, m in enumerate(curves):
             for i, (kind, unit) in enumerate((("cop", "mm"), ("force", "N"))):
                 ax = axes[i, j]

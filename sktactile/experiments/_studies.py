@@ -12,11 +12,10 @@ import warnings
 
 import numpy as np
 
+from sktactile.datasets import MATERIALS
 from sktactile.esn import ESNRegressor
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.metrics import cop_error, force_error
-
-MATERIALS = ("water", "slurry", "rice", "gummies")
 
 # Settings of the three run sizes. ``smoke`` is for the test suite only.
 CONFIGS = {
