@@ -10,7 +10,14 @@ ESTIMATORS = [est for name, cls in all_estimators() for est in _instances(name, 
 
 def test_estimators_are_discovered():
     names = {type(est).__name__ for est in ESTIMATORS}
-    assert "ESNRegressor" in names
+    assert {"ESNRegressor", "TekscanSectioner", "PSOSearchCV", "RepeatLastForecaster",
+            "LaggedRidgeForecaster", "LinearExtrapolationForecaster", "MLPForecaster",
+            "LSTMForecaster"} <= names
+
+
+def test_expected_failures_are_strict(pytestconfig):
+    # a declared expected failure that passes fails the run (pyproject: xfail_strict)
+    assert pytestconfig.getini("xfail_strict") is True
 
 
 @parametrize_with_checks(ESTIMATORS, expected_failed_checks=_expected_failed_checks)
@@ -26,7 +33,7 @@ def test_import_stays_light():
     code = (
         "import sys, sktactile\n"
         "for m in ('esn', 'fusion', 'preprocessing', 'model_selection', 'metrics', 'datasets',"
-        " 'io', 'experiments', 'utils'):\n"
+        " 'io', 'experiments', 'utils', 'control', 'baselines', 'plotting'):\n"
         "    __import__('sktactile.' + m)\n"
         "from sktactile.utils import all_estimators; all_estimators()\n"
         "heavy = ['mujoco', 'librosa', 'optuna', 'matplotlib', 'numba', 'torch']\n"

@@ -8,12 +8,12 @@ import pytest
 from sklearn.base import clone
 from sklearn.model_selection import GroupKFold, cross_val_score
 from sklearn.pipeline import Pipeline
-from sklearn.utils._indexing import _safe_indexing
 
 from sktactile.esn import AudioESNForecaster, ESNRegressor
 from sktactile.esn import _reservoir as R
 from sktactile.fusion import AudioTactileWindows, WeightedFusion, make_audio_tactile_windows
 from sktactile.preprocessing import MelSpectrogram
+from sktactile.utils._sklearn_compat import _safe_indexing
 
 RATE = 2000  # Hz; 20 audio samples per 100 Hz tactile step keeps the tests fast
 LEAD = 8  # the sound leads the force by 8 steps

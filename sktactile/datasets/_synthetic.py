@@ -7,7 +7,8 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval, validate_params
+
+from sktactile.utils._sklearn_compat import Interval, validate_params
 
 
 @validate_params(

@@ -4,10 +4,9 @@ import numbers
 import warnings
 
 import numpy as np
-from sklearn.base import _fit_context
+from sklearn.base import is_classifier
 from sklearn.exceptions import FitFailedWarning
-from sklearn.model_selection._search import BaseSearchCV
-from sklearn.utils._param_validation import HasMethods, Interval
+from sklearn.model_selection import check_cv
 
 from sktactile.model_selection._dimensions import check_search_space
 from sktactile.model_selection._pso import (
@@ -16,6 +15,14 @@ from sktactile.model_selection._pso import (
     DEFAULT_SOCIAL,
     DEFAULT_VELOCITY_CLAMP,
     ParticleSwarm,
+)
+from sktactile.utils._sklearn_compat import (
+    BaseSearchCV,
+    HasMethods,
+    Interval,
+    _fit_context,
+    all_fits_failed,
+    checked_search_cv,
 )
 
 __all__ = ["PSOSearchCV"]
@@ -300,6 +307,8 @@ class PSOSearchCV(BaseSearchCV):
         # Everything that can be checked without fitting is checked first.
         self._check_space()
         self._objective_key_ = self._objective_key()
+        # the splitter BaseSearchCV.fit checks (kept by scikit-learn >= 1.7 itself)
+        self._checked_cv = check_cv(self.cv, y, classifier=is_classifier(self.estimator))
         super().fit(X, y, **params)
         for key in ("iteration", "particle"):
             self.cv_results_[key] = np.asarray(self.cv_results_[key], dtype=np.int64)
@@ -336,7 +345,7 @@ class PSOSearchCV(BaseSearchCV):
                     particles.append(particle)
             if new_params:
                 if recorder is None:
-                    recorder = _RecordingSplitter(self._checked_cv_orig)
+                    recorder = _RecordingSplitter(checked_search_cv(self, self._checked_cv))
                     cv = recorder
                 else:
                     cv = _FixedSplits(recorder.splits)
@@ -344,7 +353,7 @@ class PSOSearchCV(BaseSearchCV):
                 try:
                     results = evaluate_candidates(new_params, cv=cv, more_results=more)
                 except ValueError as exc:
-                    if n_scored == 0 or "fits failed" not in str(exc):
+                    if n_scored == 0 or not all_fits_failed(exc):
                         raise
                     warnings.warn(
                         f"PSOSearchCV: all fits of iteration {iteration} failed; these "

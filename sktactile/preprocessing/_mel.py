@@ -3,11 +3,11 @@
 import numbers
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from sktactile.utils import import_optional_dependency
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
 _AMIN = 1e-10  # floor of the power before taking logs (librosa's default amin)
 

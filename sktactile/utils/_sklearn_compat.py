@@ -1,13 +1,18 @@
 """The one place where sktactile imports scikit-learn's private API.
 
 scikit-learn's parameter validation (``Interval``, ``StrOptions``, ``HasMethods``,
-``validate_params``) and the ``_fit_context`` decorator are private API; like
-imbalanced-learn's ``utils/_sklearn_compat.py``, every module imports them from here, so a
-change in scikit-learn is mended in one file and the supported range (``pyproject.toml``)
-is the one tested by CI.
+``validate_params``), the ``_fit_context`` decorator, ``BaseSearchCV``, the splitter a search
+checked in ``fit`` and the wording of its "fits failed" error are private API; like
+imbalanced-learn's ``utils/_sklearn_compat.py``, every module uses them from here, so a
+change in scikit-learn is mended in one file. The supported range is the one in
+``pyproject.toml``; ``.ci/run`` tests its lowest and its highest scikit-learn.
 """
 
+import re
+
 from sklearn.base import _fit_context
+from sklearn.model_selection._search import BaseSearchCV
+from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils._param_validation import (
     HasMethods,
     Interval,
@@ -15,4 +20,65 @@ from sklearn.utils._param_validation import (
     validate_params,
 )
 
-__all__ = ["HasMethods", "Interval", "StrOptions", "_fit_context", "validate_params"]
+__all__ = [
+    "BaseSearchCV",
+    "HasMethods",
+    "Interval",
+    "StrOptions",
+    "_fit_context",
+    "_safe_indexing",
+    "all_fits_failed",
+    "checked_search_cv",
+    "validate_params",
+]
+
+# sklearn.model_selection._validation._warn_or_raise_about_fit_failures raises
+# ValueError("\nAll the {n} fits failed.\n...") when error_score is not "raise"
+# (wording unchanged from 1.0 to 1.9).
+_ALL_FITS_FAILED = re.compile(r"All the \d+ fits failed")
+
+
+def all_fits_failed(exc):
+    """Whether ``exc`` is the error a search raises when every fit of a call failed.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception raised by ``evaluate_candidates``.
+
+    Returns
+    -------
+    failed : bool
+        True for scikit-learn's "All the N fits failed" ``ValueError``.
+
+    Examples
+    --------
+    >>> from sktactile.utils._sklearn_compat import all_fits_failed
+    >>> all_fits_failed(ValueError("\\nAll the 9 fits failed.\\n"))
+    True
+    >>> all_fits_failed(ValueError("Input contains NaN."))
+    False
+    """
+    return isinstance(exc, ValueError) and _ALL_FITS_FAILED.search(str(exc)) is not None
+
+
+def checked_search_cv(search, fallback):
+    """The splitter ``BaseSearchCV.fit`` checked, for use inside ``_run_search``.
+
+    scikit-learn >= 1.7 keeps it as the private ``_checked_cv_orig`` attribute (documented
+    in ``BaseSearchCV._run_search``); 1.6 keeps it in a local variable only, so the caller
+    passes the same ``check_cv(search.cv, y, classifier=...)`` it computed itself.
+
+    Parameters
+    ----------
+    search : BaseSearchCV
+        The search being fitted.
+    fallback : cross-validation splitter
+        ``check_cv(search.cv, y, classifier=is_classifier(search.estimator))``.
+
+    Returns
+    -------
+    cv : cross-validation splitter
+    """
+    cv = getattr(search, "_checked_cv_orig", None)
+    return fallback if cv is None else cv

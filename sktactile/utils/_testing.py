@@ -34,12 +34,35 @@ def _tekscan_sectioner():
     return [TekscanSectioner(layout=TekscanLayout.strip)]
 
 
+def _baselines():
+    # Small instances: 2-step horizons, a tiny network, two LSTM epochs (the checks fit often).
+    from sktactile.baselines import (
+        LaggedRidgeForecaster,
+        LinearExtrapolationForecaster,
+        LSTMForecaster,
+        MLPForecaster,
+        RepeatLastForecaster,
+    )
+
+    return {
+        "RepeatLastForecaster": [RepeatLastForecaster(horizon=2)],
+        "LaggedRidgeForecaster": [LaggedRidgeForecaster(lags=(1, 2), cv=2, horizon=2)],
+        "LinearExtrapolationForecaster": [LinearExtrapolationForecaster(horizon=2)],
+        "MLPForecaster": [MLPForecaster((4,), horizon=2, max_iter=20, random_state=0)],
+        "LSTMForecaster": [LSTMForecaster(4, horizon=2, n_epochs=2, n_warmup=1, random_state=0)],
+    }
+
+
+_BASELINE_NAMES = ("RepeatLastForecaster", "LaggedRidgeForecaster",
+                   "LinearExtrapolationForecaster", "MLPForecaster", "LSTMForecaster")
+
 # Estimator name -> callable returning a list of instances to check.
 # Estimators absent from this table are checked with their default parameters.
 INIT_PARAMS = {
     "PSOSearchCV": _pso_search_cv,
     "MelSpectrogram": _mel_spectrogram,
     "TekscanSectioner": _tekscan_sectioner,
+    **{name: (lambda name=name: _baselines()[name]) for name in _BASELINE_NAMES},
 }
 
 _ORDER_DEPENDENT = (
@@ -52,6 +75,36 @@ _MEL_TWO_SAMPLES = (
     "the check fits on 'clips' of 2 samples; a Mel band needs a window of at least 3 samples "
     "to hold a spectral bin inside it (librosa warns on empty filters), and a clip shorter "
     "than one window is rejected by design"
+)
+
+_FORECASTS_FUTURES = (
+    "a forecaster fits primers X (n_windows, n_primer, C) and the futures y (n_windows, "
+    "n_future, C) that follow them, and reads a 2-D X as one primer (n_primer, C); the check "
+    "fits a 2-D X with a 1-D per-sample y (or a y whose columns are not X's channels), which "
+    "a forecaster rejects with a ValueError on y's shape. tests/test_baselines.py runs the "
+    "equivalent checks on windows"
+)
+
+# Fail for every baseline (sklearn 1.9): every check that fits with a per-sample y.
+_FUTURES_Y_CHECKS = (
+    "check_dict_unchanged", "check_dont_overwrite_parameters", "check_dtype_object",
+    "check_estimators_dtypes", "check_estimators_fit_returns_self", "check_estimators_nan_inf",
+    "check_estimators_overwrite_params", "check_estimators_pickle",
+    "check_f_contiguous_array_estimator", "check_fit2d_1feature", "check_fit2d_1sample",
+    "check_fit2d_predict1d", "check_fit_check_is_fitted", "check_fit_idempotent",
+    "check_fit_score_takes_y", "check_methods_sample_order_invariance",
+    "check_methods_subset_invariance", "check_n_features_in",
+    "check_n_features_in_after_fitting", "check_pipeline_consistency",
+    "check_positive_only_tag_during_fit", "check_readonly_memmap_input",
+    "check_regressor_data_not_an_array", "check_regressor_multioutput", "check_regressors_int",
+    "check_regressors_no_decision_function", "check_regressors_train", "check_supervised_y_2d",
+)
+
+_BASELINE_FAILED_CHECKS = {name: dict.fromkeys(_FUTURES_Y_CHECKS, _FORECASTS_FUTURES)
+                           for name in _BASELINE_NAMES}
+# MLPForecaster also has n_iter_, so this check runs for it, and fits a 1-D y as well.
+_BASELINE_FAILED_CHECKS["MLPForecaster"]["check_non_transformer_estimators_n_iter"] = (
+    _FORECASTS_FUTURES
 )
 
 # Estimator name -> {check name: reason}
@@ -102,6 +155,7 @@ EXPECTED_FAILED_CHECKS = {
             "check_supervised_y_2d", "check_supervised_y_no_nan",
         )
     },
+    **_BASELINE_FAILED_CHECKS,
     "ESNRegressor": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,

@@ -12,10 +12,11 @@ _ESTIMATOR_MODULES = [
     "sktactile.fusion",
     "sktactile.preprocessing",
     "sktactile.model_selection",
+    # The baselines are forecasters only (``y`` = futures, never per-step targets): the
+    # common checks that fit 1-D per-sample targets are declared as expected failures, each
+    # with its reason, in ``sktactile/utils/_testing.py``; the others run.
+    "sktactile.baselines",
 ]
-# Not listed: the Table III baselines of ``sktactile.experiments`` are forecasters only
-# (``y`` = futures, never per-step targets), so scikit-learn's common checks, which fit 1-D
-# per-sample targets, do not apply to them; ``tests/test_baselines.py`` runs the checks that do.
 
 
 def all_estimators():
