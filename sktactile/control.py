@@ -208,6 +208,8 @@ class SlipController:
         Returns
         -------
         close : bool
+            Whether the rule fires on this frame or, once the primer is complete, on any step
+            of the forecast that follows it.
         """
         palm = np.asarray(palm, dtype=float)
         if palm.shape != (3,):

@@ -180,10 +180,12 @@ def forecast_mse(y_true, y_pred):
     Parameters
     ----------
     y_true, y_pred : array-like of the same shape
+        True values and forecasts, e.g. ``(n_windows, horizon, C)``.
 
     Returns
     -------
     mse : float
+        Mean of the squared differences over every axis.
 
     Examples
     --------

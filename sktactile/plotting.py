@@ -290,6 +290,7 @@ def plot_forecast(
     baselines : dict of str to array-like of shape (horizon, n_channels), default=None
         Further forecasts to draw dashed (e.g. a linear extrapolation).
     ax : matplotlib Axes, default=None
+        Axes to draw on; ``None``: a new figure.
 
     Returns
     -------
@@ -353,6 +354,7 @@ def plot_error_by_horizon(curves, *, ax=None, band=True, ylabel=None):
         :func:`sktactile.metrics.error_by_horizon` (``mean``, ``std``, ``step``,
         ``time_s``).
     ax : matplotlib Axes, default=None
+        Axes to draw on; ``None``: a new figure.
     band : bool, default=True
         Shade ``mean +- std``.
     ylabel : str, default=None

@@ -93,7 +93,7 @@ def make_bottle_rotation(material, *, n_trials=4, n_rotations=10, period=3.0, am
     n_jobs : int, default=None
         Parallel trials (joblib; ``None``: 1).
     verbose : int, default=0
-        joblib progress messages.
+        Verbosity of joblib's progress messages.
 
     Returns
     -------

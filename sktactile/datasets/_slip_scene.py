@@ -96,7 +96,18 @@ class OpenPalmSlipSimulation:
             raise ValueError("first_deg and second_deg must be below 90 degrees.")
 
     def wrist_program(self, t):
-        """Commanded wrist angle (deg) at time ``t`` (s)."""
+        """Commanded wrist angle (deg) at time ``t`` (s).
+
+        Parameters
+        ----------
+        t : float or array-like of float
+            Time since the program started (s).
+
+        Returns
+        -------
+        angle_deg : ndarray
+            The commanded wrist angle, shaped like ``t``.
+        """
         t = np.asarray(t, dtype=float)
         sign = -1.0 if self.first_direction == "thumb" else 1.0
         T = self.program_s
@@ -120,6 +131,7 @@ class OpenPalmSlipSimulation:
         Returns
         -------
         frame : ndarray of uint8, shape (1050,)
+            Raw counts of the skin once the bottle has settled on the open palm.
         """
         from sklearn.utils import check_random_state
 
@@ -214,10 +226,12 @@ class OpenPalmSlipSimulation:
 
     @property
     def done(self):
+        """Whether the wrist program of the current trial has finished (bool)."""
         return self._trial is not None and self.time_s >= self.program_s
 
     @property
     def wrist_angle_deg(self):
+        """The measured wrist angle now (float, deg)."""
         self._require()
         t = self._trial
         return float(np.rad2deg(t.data.qpos[t.wrist_qpos]))

@@ -160,6 +160,7 @@ def make_quasi_periodic(
     Returns
     -------
     X : ndarray of shape (n_sequences, n_steps, n_channels)
+        The sequences.
 
     Examples
     --------

@@ -239,6 +239,7 @@ def record_slip_training(n_trials=20, *, material="water", training="held",
     n_trials : int, default=20
         Number of recordings.
     material : str, default="water"
+        Bottle content (one of :data:`sktactile.datasets.MATERIALS`).
     training : {"held", "open"}, default="held"
         ``"held"``: the bottle welded to the palm (``hold_bottle=True``), as in the paper;
         the whole program is kept. ``"open"``: the bottle free on the open palm, each
@@ -422,6 +423,7 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
     n_test_per_side : int, default=5
         Test trials per first direction.
     material : str, default="water"
+        Bottle content (one of :data:`sktactile.datasets.MATERIALS`).
     training : {"held", "open"}, default="open"
         Training recordings (see :func:`record_slip_training`). ``"held"`` is the paper's
         protocol (the bottle welded to the palm where it settled: about 8 N on the palm

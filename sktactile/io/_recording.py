@@ -386,9 +386,24 @@ def load_recordings(
     ----------
     folder : str or os.PathLike
         The folder of trials.
-    layout, section_names, newtons_per_count, audio_rate, audio_offset, tactile_rate, \
-frame_gaps, shape_from, nan_policy
+    layout : TekscanLayout, array-like of int or None, default=None
         As in :func:`load_recording`, for every trial.
+    section_names : sequence of str, default=None
+        As in :func:`load_recording`.
+    newtons_per_count : float, default=None
+        As in :func:`load_recording`.
+    audio_rate : float, default=None
+        As in :func:`load_recording`.
+    audio_offset : "files" or float, default="files"
+        As in :func:`load_recording`.
+    tactile_rate : float, default=None
+        As in :func:`load_recording`.
+    frame_gaps : {"raise", "interpolate", "keep"}, default="raise"
+        As in :func:`load_recording`.
+    shape_from : {"header", "data"}, default="header"
+        As in :func:`load_recording`.
+    nan_policy : {"raise", "zero"}, default="raise"
+        As in :func:`load_recording`.
     rate_tolerance : float, default=1e-3
         Largest relative difference between the trials' tactile rates.
 

@@ -665,6 +665,7 @@ def write_tekscan(
     sensel_area : float, default=None
         ``SENSEL_AREA`` in mm² (None: ``row_spacing * col_spacing``).
     noise_threshold : float, default=None
+        The ``NOISE_THRESHOLD`` header field (counts); ``None``: not written.
     header : dict, default=None
         Further ``KEY value`` header fields, written before ``ASCII_DATA @@``; a key given
         here replaces the one written from the arguments (e.g. ``{"ROWS": 5}`` to write a
@@ -761,7 +762,7 @@ def write_tekscan(
 
 
 def tekscan_to_newtons(recording, *, newtons_per_count=None, sensel_area=None):
-    """Frames of a read export in newtons per sensel.
+    """Convert the frames of a read export to newtons per sensel.
 
     Pressure exports (``UNITS`` kPa, MPa, Pa, psi, mmHg, N/cm2, bar, kg/cm2, ...; any
     case) are multiplied by the sensel area; force exports (N, lbf, kgf) are converted to
@@ -930,6 +931,7 @@ def layout_from_recording(recording, mask=None, section_names=None):
     Returns
     -------
     layout : TekscanLayout
+        Taxels on the recording's grid, positions in mm from its spacings.
 
     Examples
     --------

@@ -64,7 +64,18 @@ class Real:
             self._a, self._b = low, high
 
     def decode(self, u):
-        """Map unit coordinates ``u`` (array-like in [0, 1]) to values."""
+        """Map unit coordinates ``u`` to values.
+
+        Parameters
+        ----------
+        u : array-like of float
+            Unit coordinates in ``[0, 1]`` (clipped).
+
+        Returns
+        -------
+        values : ndarray
+            Values in ``[low, high]``, on the ``step`` grid when there is one.
+        """
         u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
         if self.step is not None:
             k = np.minimum(np.floor(u * self._n), self._n - 1)
@@ -75,7 +86,18 @@ class Real:
         return np.clip(x, self.low, self.high)
 
     def encode(self, value):
-        """Map values to unit coordinates (the inverse of :meth:`decode`)."""
+        """Map values to unit coordinates (the inverse of :meth:`decode`).
+
+        Parameters
+        ----------
+        value : array-like of float
+            Values in ``[low, high]``.
+
+        Returns
+        -------
+        u : ndarray
+            Unit coordinates in ``[0, 1]``.
+        """
         value = np.asarray(value, dtype=float)
         if self.step is not None:
             k = np.round((value - self.low) / self.step)
@@ -128,7 +150,18 @@ class Integer:
             self._a, self._b = math.log(low - 0.5), math.log(high + 0.5)
 
     def decode(self, u):
-        """Map unit coordinates to integers (rounded, clipped to the bounds)."""
+        """Map unit coordinates to integers (rounded, clipped to the bounds).
+
+        Parameters
+        ----------
+        u : array-like of float
+            Unit coordinates in ``[0, 1]`` (clipped).
+
+        Returns
+        -------
+        values : ndarray
+            Integers (``int64``) in ``[low, high]``.
+        """
         u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
         if self.log:
             v = np.round(np.exp(self._a + u * (self._b - self._a)))
@@ -137,7 +170,18 @@ class Integer:
         return (self.low + k * self.step).astype(np.int64)
 
     def encode(self, value):
-        """Map integers to the centre of their cell in unit coordinates."""
+        """Map integers to the centre of their cell in unit coordinates.
+
+        Parameters
+        ----------
+        value : array-like of int
+            Integers in ``[low, high]``.
+
+        Returns
+        -------
+        u : ndarray
+            Unit coordinates in ``[0, 1]``.
+        """
         value = np.asarray(value, dtype=float)
         if self.log:
             return np.clip((np.log(value) - self._a) / (self._b - self._a), 0.0, 1.0)
@@ -173,12 +217,34 @@ class Categorical:
         self._n = len(choices)
 
     def index(self, u):
-        """Index of the choice selected by unit coordinates ``u``."""
+        """Index of the choice selected by unit coordinates ``u``.
+
+        Parameters
+        ----------
+        u : array-like of float
+            Unit coordinates in ``[0, 1]`` (clipped).
+
+        Returns
+        -------
+        index : ndarray of int
+            Index into ``choices`` (one cell of width ``1 / k`` per choice).
+        """
         u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
         return np.minimum(np.floor(u * self._n), self._n - 1).astype(np.int64)
 
     def decode(self, u):
-        """Map unit coordinates to choices (an object array)."""
+        """Map unit coordinates to choices.
+
+        Parameters
+        ----------
+        u : array-like of float
+            Unit coordinates in ``[0, 1]`` (clipped).
+
+        Returns
+        -------
+        values : ndarray
+            The selected choices (an object array).
+        """
         idx = self.index(u)
         out = np.empty(idx.shape, dtype=object)
         for pos, k in np.ndenumerate(idx):
@@ -186,7 +252,18 @@ class Categorical:
         return out
 
     def encode(self, value):
-        """Map a choice to the centre of its cell."""
+        """Map a choice to the centre of its cell.
+
+        Parameters
+        ----------
+        value : object
+            One of ``choices``.
+
+        Returns
+        -------
+        u : float
+            Unit coordinates in ``[0, 1]``.
+        """
         for k, c in enumerate(self.choices):
             if c is value or c == value:
                 return np.float64((k + 0.5) / self._n)
@@ -356,6 +433,17 @@ def check_search_space(param_distributions):
     bounds are integers), ``(low, high, "log")``, a frozen ``scipy.stats.uniform``,
     ``loguniform`` or ``randint``, a list of choices, or a :class:`Real`,
     :class:`Integer`, :class:`Categorical` instance.
+
+    Parameters
+    ----------
+    param_distributions : dict
+        Parameter name (``"name"`` or ``"name[i]"`` for component ``i`` of a vector
+        parameter) -> bounds, distribution, list of choices or dimension.
+
+    Returns
+    -------
+    space : SearchSpace
+        The checked dimensions, in the dict's order.
     """
     if not isinstance(param_distributions, dict):
         raise TypeError(

@@ -178,6 +178,7 @@ class ParticleSwarm:
 
     @property
     def best_params_(self):
+        """The parameters of the best position so far (dict; ``None`` before a tell)."""
         if self.best_position_ is None:
             return None
         return self.space_.decode(self.best_position_[None, :])[0]
@@ -197,6 +198,7 @@ class ParticleSwarm:
         Returns
         -------
         self : ParticleSwarm
+            The swarm, moved one iteration.
         """
         values = np.asarray(values, dtype=float).reshape(-1)
         if values.shape[0] != self.n_particles:

@@ -170,11 +170,41 @@ class PSOSampler(BaseSampler):
         return dim
 
     def infer_relative_search_space(self, study, trial):
+        """The parameters the swarm samples jointly: those with more than one value.
+
+        Parameters
+        ----------
+        study : optuna.study.Study
+            The study (single objective).
+        trial : optuna.trial.FrozenTrial
+            The trial being sampled.
+
+        Returns
+        -------
+        search_space : dict of str to optuna.distributions.BaseDistribution
+            The intersection search space of the study's finished trials.
+        """
         _check_single_objective(study)
         space = self._search_space.calculate(study)
         return {name: d for name, d in space.items() if not d.single()}
 
     def sample_relative(self, study, trial, search_space):
+        """Place the trial at its particle's next position.
+
+        Parameters
+        ----------
+        study : optuna.study.Study
+            The study (single objective).
+        trial : optuna.trial.FrozenTrial
+            The trial being sampled; its number picks the particle.
+        search_space : dict of str to optuna.distributions.BaseDistribution
+            From :meth:`infer_relative_search_space`.
+
+        Returns
+        -------
+        params : dict
+            Parameter name -> value (Python scalars).
+        """
         _check_single_objective(study)
         if not search_space:
             return {}
@@ -186,6 +216,25 @@ class PSOSampler(BaseSampler):
         }
 
     def sample_independent(self, study, trial, param_name, param_distribution):
+        """Sample a parameter outside the relative space (e.g. one seen for the first time).
+
+        Parameters
+        ----------
+        study : optuna.study.Study
+            The study (single objective).
+        trial : optuna.trial.FrozenTrial
+            The trial being sampled.
+        param_name : str
+            Name of the parameter.
+        param_distribution : optuna.distributions.BaseDistribution
+            Its distribution.
+
+        Returns
+        -------
+        value : float, int or object
+            The value: the single value of a fixed distribution, else a swarm coordinate of
+            its own.
+        """
         _check_single_objective(study)
         if param_distribution.single():
             if isinstance(param_distribution, CategoricalDistribution):

@@ -303,6 +303,7 @@ class PSOSearchCV(BaseSearchCV):
         Returns
         -------
         self : PSOSearchCV
+            The fitted search (``best_params_``, ``cv_results_``, ``best_estimator_``).
         """
         # Everything that can be checked without fitting is checked first.
         self._check_space()

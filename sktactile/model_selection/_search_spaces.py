@@ -133,6 +133,7 @@ def audio_esn_space(
     Returns
     -------
     param_distributions : dict
+        Prefixed parameter name -> ``(low, high)`` bounds, for :class:`PSOSearchCV`.
 
     Examples
     --------

@@ -514,7 +514,7 @@ class TekscanLayout:
         return len(self.section_names)
 
     def feature_names(self):
-        """Names of the sectioner's output channels, section-major.
+        """Name the sectioner's output channels, section-major.
 
         Returns
         -------
@@ -543,6 +543,7 @@ class TekscanLayout:
         Returns
         -------
         taxels : ndarray, shape (..., n_taxels)
+            The value of each taxel's grid cell, in taxel order.
         """
         if self.grid_shape is None:
             raise ValueError("This layout has no grid_shape/grid_index: it cannot cut grids.")

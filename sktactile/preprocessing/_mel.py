@@ -142,6 +142,7 @@ class MelSpectrogram(TransformerMixin, BaseEstimator):
         Returns
         -------
         self : MelSpectrogram
+            The fitted transformer.
         """
         if self.sample_rate is None:
             raise ValueError(
@@ -228,7 +229,12 @@ class MelSpectrogram(TransformerMixin, BaseEstimator):
         return out
 
     def get_feature_names_out(self, input_features=None):
-        """Names of the output features.
+        """Get the names of the output features.
+
+        Parameters
+        ----------
+        input_features : array-like of str, default=None
+            Ignored (the names derive from ``n_mels`` and the frames).
 
         Returns
         -------

@@ -152,6 +152,7 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
         Returns
         -------
         self : TekscanSectioner
+            The fitted transformer (``layout_``).
         """
         self._check_counts(X, reset=True)
         layout = self.layout_
@@ -230,7 +231,7 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
             c[...] = held
 
     def get_feature_names_out(self, input_features=None):
-        """Output channel names, e.g. ``palm_cop_x``.
+        """Get the output channel names, e.g. ``palm_cop_x``.
 
         Parameters
         ----------
@@ -240,6 +241,7 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
         Returns
         -------
         feature_names_out : ndarray of str
+            ``<section>_cop_x``, ``<section>_cop_y``, ``<section>_force`` per section.
         """
         check_is_fitted(self)
         if input_features is not None and len(input_features) != self.n_features_in_:

@@ -1,18 +1,35 @@
 """Lazy imports of optional heavy dependencies with an actionable error."""
 
 import importlib
+import importlib.metadata
+import re
 
-# import name -> (pip distribution, sktactile extra that installs it)
+# import name -> (pip distribution, sktactile extra that installs it). The version ranges live
+# in pyproject.toml only (the extras); the hint reads them from the installed metadata.
 _EXTRAS = {
     "librosa": ("librosa", "audio"),
     "mujoco": ("mujoco", "sim"),
     "optuna": ("optuna", "optuna"),
     "matplotlib": ("matplotlib", "plot"),
     "matplotlib.pyplot": ("matplotlib", "plot"),
-    "torch": ("torch==2.13.0", "torch"),
+    "torch": ("torch", "torch"),
     "dask": ("dask[distributed]", "distributed"),
     "distributed": ("dask[distributed]", "distributed"),
 }
+
+
+def _requirement(dist, extra):
+    """``dist`` with the version range the ``extra`` of sktactile's metadata gives it."""
+    try:
+        requires = importlib.metadata.requires("sktactile") or []
+    except importlib.metadata.PackageNotFoundError:  # running from a source tree
+        return dist
+    name = re.split(r"[\[<>=!~; ]", dist, maxsplit=1)[0]
+    for req in requires:
+        spec, _, marker = req.partition(";")
+        if re.match(rf"{re.escape(name)}\b", spec.strip()) and f'extra == "{extra}"' in marker:
+            return spec.strip()
+    return dist
 
 
 def import_optional_dependency(name, *, purpose=None):
@@ -42,7 +59,7 @@ def import_optional_dependency(name, *, purpose=None):
     except ImportError as exc:
         dist, extra = _EXTRAS.get(name, (name.split(".")[0], None))
         what = f" for {purpose}" if purpose else ""
-        hint = f"pip install {dist!r}"
+        hint = f"pip install {_requirement(dist, extra)!r}"
         if extra is not None:
             hint += f" (or pip install 'sktactile[{extra}]')"
         raise ImportError(f"{name!r} is required{what} but is not installed: {hint}.") from exc

@@ -1,0 +1,100 @@
+"""numpydoc validation of the public API's docstrings (as scikit-learn's test_docstrings.py).
+
+Every public class and function (the ``__all__`` of every public module) and every public
+method and property of those classes is validated; every numpydoc check runs except those
+in ``IGNORED`` (style choices of this project, as in scikit-learn). Objects whose docstrings
+still fail are listed in ``KNOWN_FAILURES`` with the failing checks: strict expected
+failures, so fixing one fails the run until its entry is removed.
+"""
+
+import importlib
+import inspect
+
+import pytest
+
+numpydoc_validate = pytest.importorskip("numpydoc.validate")
+
+import sktactile  # noqa: E402
+
+# numpydoc checks not enforced: extended summary (ES01), Examples on every method (EX01), a
+# See Also section everywhere (SA01) and its descriptions (SA03), a Returns section on
+# methods returning self or None (RT01), and the type-only first Returns line (RT02: this
+# project names the returned value, ``self : Estimator``, like scikit-learn).
+IGNORED = {"ES01", "EX01", "SA01", "SA03", "RT01", "RT02"}
+
+# Docstrings of files another developer owns (esn/*, fusion.py, baselines.py) and of
+# utils/_threads.py that fail today: object -> failing checks. Fix the docstring, then remove
+# its entry (the entry is a strict xfail: it fails once the docstring passes).
+KNOWN_FAILURES = {
+    # sktactile/baselines.py: fit/predict document only some parameters
+    "sktactile.baselines.LinearExtrapolationForecaster.fit": {"PR01"},
+    "sktactile.baselines.LinearExtrapolationForecaster.predict": {"PR01"},
+    "sktactile.baselines.MLPForecaster": {"PR07"},
+    "sktactile.baselines.MLPForecaster.fit": {"PR01"},
+    "sktactile.baselines.MLPForecaster.predict": {"PR01"},
+    "sktactile.baselines.LSTMForecaster.fit": {"PR01"},
+    "sktactile.baselines.LSTMForecaster.predict": {"PR01"},
+    # sktactile/esn/_regressor.py
+    "sktactile.esn._regressor.ESNStream": {"PR01"},
+    "sktactile.esn._regressor.ESNStream.state": {"GL08"},
+    "sktactile.esn._regressor.ESNStream.update": {"RT03"},
+    # sktactile/fusion.py
+    "sktactile.fusion.FusionStream": {"PR01"},
+    "sktactile.fusion.AudioTactileWindows.n_primer": {"GL08"},
+    "sktactile.fusion.AudioTactileWindows.shape": {"GL08"},
+    "sktactile.fusion.WeightedFusion.score": {"PR07", "RT03"},
+    # sktactile/utils/_threads.py: a context manager documented with Returns, not Yields
+    "sktactile.utils._threads.limit_blas_threads": {"YD01"},
+}
+
+
+def _public_objects():
+    seen = set()
+    for module_name in sorted(sktactile._submodules):
+        module = importlib.import_module(f"sktactile.{module_name}")
+        for name in getattr(module, "__all__", ()):
+            obj = getattr(module, name)
+            if not (inspect.isclass(obj) or inspect.isfunction(obj)):
+                continue  # constants (MATERIALS, scorers) have no docstring of their own
+            qualname = f"{obj.__module__}.{obj.__qualname__}"
+            if qualname not in seen:
+                seen.add(qualname)
+                yield qualname
+            if not inspect.isclass(obj):
+                continue
+            for attr, value in vars(obj).items():
+                if attr.startswith("_"):
+                    continue
+                if inspect.isfunction(value) or isinstance(value, property | classmethod | staticmethod):
+                    method = f"{qualname}.{attr}"
+                    if method not in seen:
+                        seen.add(method)
+                        yield method
+
+
+def _params():
+    for name in _public_objects():
+        marks = ()
+        if name in KNOWN_FAILURES:
+            reason = f"known numpydoc failures {sorted(KNOWN_FAILURES[name])}"
+            marks = (pytest.mark.xfail(reason=reason, strict=True),)
+        yield pytest.param(name, id=name, marks=marks)
+
+
+def test_known_failures_are_public_objects():
+    names = set(_public_objects())
+    assert set(KNOWN_FAILURES) <= names, set(KNOWN_FAILURES) - names
+
+
+def test_public_api_is_found():
+    names = set(_public_objects())
+    assert {"sktactile.control.SlipController.update",
+            "sktactile.preprocessing._layout.TekscanLayout.allegro",
+            "sktactile.esn._regressor.ESNRegressor.fit"} <= names
+
+
+@pytest.mark.parametrize("name", list(_params()))
+def test_docstring(name):
+    result = numpydoc_validate.validate(name)
+    errors = [(code, message) for code, message in result["errors"] if code not in IGNORED]
+    assert not errors, "\n".join(f"{name} {code}: {message}" for code, message in errors)

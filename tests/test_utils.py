@@ -1,0 +1,48 @@
+"""Tests of sktactile.utils: optional-dependency hints and the scikit-learn compat layer."""
+
+import importlib.metadata
+
+import pytest
+
+from sktactile.utils import import_optional_dependency
+from sktactile.utils._optional import _requirement
+from sktactile.utils._sklearn_compat import all_fits_failed, checked_search_cv
+
+
+def test_missing_dependency_names_the_extra(monkeypatch):
+    from sktactile.utils import _optional
+
+    monkeypatch.setitem(_optional._EXTRAS, "sktactile_missing_module", ("torch", "torch"))
+    with pytest.raises(ImportError, match=r"required for x .*pip install 'sktactile\[torch\]'"):
+        import_optional_dependency("sktactile_missing_module", purpose="x")
+
+
+def test_install_hint_takes_the_range_from_the_package_metadata(monkeypatch):
+    # one source of truth: the extras of pyproject.toml, as installed
+    requires = ['numpy>=1.24', 'torch>=2.13,<2.14; extra == "torch"',
+                'mujoco>=3.1; extra == "test"', 'mujoco>=3.1; extra == "sim"']
+    monkeypatch.setattr(importlib.metadata, "requires", lambda name: requires)
+    assert _requirement("torch", "torch") == "torch>=2.13,<2.14"
+    assert _requirement("mujoco", "sim") == "mujoco>=3.1"
+    assert _requirement("librosa", "audio") == "librosa"  # not in the metadata: the name
+
+
+def test_all_fits_failed_matches_sklearns_wording():
+    from sklearn.linear_model import Ridge
+    from sklearn.model_selection import GridSearchCV
+
+    search = GridSearchCV(Ridge(), {"alpha": [-1.0, -2.0]}, cv=2, error_score=float("nan"))
+    with pytest.raises(ValueError) as info:
+        search.fit([[0.0], [1.0], [2.0], [3.0]], [0.0, 1.0, 2.0, 3.0])
+    assert all_fits_failed(info.value)
+    assert not all_fits_failed(ValueError("Input contains NaN."))
+
+
+def test_checked_search_cv_falls_back_when_sklearn_keeps_none():
+    class Search:
+        pass
+
+    search = Search()
+    assert checked_search_cv(search, "fallback") == "fallback"
+    search._checked_cv_orig = "kept"
+    assert checked_search_cv(search, "fallback") == "kept"
