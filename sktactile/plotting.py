@@ -216,13 +216,13 @@ def plot_pressure_map(
                 linewidths=0.8, zorder=3, label="centre of pressure",
             )
     if outlines or labels:
-        from sktactile.preprocessing._layout import _cell_outline
+        from sktactile.preprocessing._layout import cell_outline
 
         for k, name in enumerate(layout.section_names):
             idx = layout.section_index == k
             rr, cc = rows[idx].astype(int), cols[idx].astype(int)
             if outlines:
-                poly = _cell_outline(rr, cc) - 0.5
+                poly = cell_outline(rr, cc) - 0.5
                 poly = np.vstack([poly, poly[:1]])
                 ax.plot(poly[:, 0], poly[:, 1], color="0.3", lw=0.8)
             if labels:

@@ -4,12 +4,13 @@ import hashlib
 import json
 import os
 import shutil
-import tempfile
 import zipfile
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from sktactile.utils._files import atomic_write
 
 
 def get_data_home(data_home=None):
@@ -82,20 +83,6 @@ def _sha256(path):
     return h.hexdigest()
 
 
-def _atomic_write(path, write):
-    """Write through ``write(tmp_path)`` into a temporary file, then rename it to ``path``."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".part", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def save_cache(stem, arrays, metadata, data_home):
     """Store arrays as ``stem.npz`` (no pickle) and metadata with a checksum as ``stem.json``."""
     home = Path(data_home)
@@ -105,7 +92,7 @@ def save_cache(stem, arrays, metadata, data_home):
         with open(tmp, "wb") as f:
             np.savez(f, **arrays)
 
-    _atomic_write(npz, write_npz)
+    atomic_write(npz, write_npz)
     meta = dict(metadata)
     meta["sha256"] = _sha256(npz)
     meta["arrays"] = {k: [str(v.dtype), list(v.shape)] for k, v in arrays.items()}
@@ -114,7 +101,7 @@ def save_cache(stem, arrays, metadata, data_home):
         with open(tmp, "w", encoding="utf-8") as f:
             json.dump(meta, f, indent=1, sort_keys=True)
 
-    _atomic_write(home / f"{stem}.json", write_json)
+    atomic_write(home / f"{stem}.json", write_json)
 
 
 class CacheError(OSError):

@@ -5,10 +5,12 @@ import math
 import os
 import re
 import struct
-import tempfile
+from pathlib import Path
 
 import numpy as np
 from sklearn.utils import Bunch
+
+from sktactile.utils._files import atomic_write
 
 _CLOCK_RE = re.compile(
     r"(\d{1,2}):(\d{2})(?::(\d{2}(?:\.\d*)?))?\s*([AaPp][Mm])?"
@@ -207,13 +209,4 @@ def write_audio(path, audio, *, sample_rate, start_time=None, start_date=None):
         chunk = b"bext" + struct.pack("<I", len(payload)) + payload
         body = data[12:] + chunk
         data = b"RIFF" + struct.pack("<I", 4 + len(body)) + b"WAVE" + body
-    directory = os.path.dirname(os.path.abspath(name))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".audio-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, name)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(name, lambda tmp: Path(tmp).write_bytes(data))

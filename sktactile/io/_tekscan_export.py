@@ -4,13 +4,14 @@ import io
 import math
 import os
 import re
-import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 from sklearn.utils import Bunch
 
 from sktactile.io._units import AREA_MM2, LENGTH_MM, newtons_per_unit, unit_kind
+from sktactile.utils._files import atomic_write
 
 
 class TekscanFrameWarning(UserWarning):
@@ -594,19 +595,6 @@ def _format_rows(frame):
     return [",".join(_format(v) for v in r) for r in frame]
 
 
-def _atomic_write(name, text):
-    directory = os.path.dirname(os.path.abspath(name))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tekscan-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="latin-1", newline="") as f:
-            f.write(text)
-        os.replace(tmp, name)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 _SPACING_UNITS = {"mm": (1.0, "mm", "mm2"), "cm": (10.0, "cm", "cm2"),
                   "inches": (25.4, "inches", "sq_inches")}
 
@@ -758,7 +746,8 @@ def write_tekscan(
         out.append("")
     if end_marker or style == "grip":
         out.append("@@")
-    _atomic_write(os.fspath(path), line_ending.join(out) + line_ending)
+    text = line_ending.join(out) + line_ending
+    atomic_write(path, lambda tmp: Path(tmp).write_bytes(text.encode("latin-1")))
 
 
 def tekscan_to_newtons(recording, *, newtons_per_count=None, sensel_area=None):

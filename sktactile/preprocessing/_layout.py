@@ -68,7 +68,7 @@ def _rectangle(width, length):
     return np.array([[0.0, 0.0], [width, 0.0], [width, length], [0.0, length]])
 
 
-def _cell_outline(rr, cc):
+def cell_outline(rr, cc):
     """Outer boundary of a union of unit grid cells, as polygon vertices ``(col, row)``.
 
     Cells are ``[c, c + 1] x [r, r + 1]``; the boundary edges (cell sides not shared with
@@ -459,7 +459,7 @@ class TekscanLayout:
             nr, nc = rr.max() - r0 + 1, cc.max() - c0 + 1
             index.append(np.full(rr.size, k))
             positions.append(np.column_stack([(cc - c0 + 0.5) * dx, (rr - r0 + 0.5) * dy]))
-            outline = _cell_outline(rr - r0, cc - c0)
+            outline = cell_outline(rr - r0, cc - c0)
             outlines.append(outline * [dx, dy])
             gidx.append(rr * mask.shape[1] + cc)
             shapes.append((nr, nc) if rr.size == nr * nc else (-1, -1))
