@@ -164,8 +164,6 @@ def plot_pressure_map(
 
     Examples
     --------
-    >>> import matplotlib
-    >>> matplotlib.use("Agg")
     >>> import numpy as np
     >>> from sktactile.plotting import plot_pressure_map
     >>> from sktactile.preprocessing import TekscanLayout
@@ -299,8 +297,6 @@ def plot_forecast(
 
     Examples
     --------
-    >>> import matplotlib
-    >>> matplotlib.use("Agg")
     >>> import numpy as np
     >>> from sktactile.plotting import plot_forecast
     >>> primer, future = np.zeros((3, 1)), np.ones((2, 1))
@@ -367,8 +363,6 @@ def plot_error_by_horizon(curves, *, ax=None, band=True, ylabel=None):
 
     Examples
     --------
-    >>> import matplotlib
-    >>> matplotlib.use("Agg")
     >>> import numpy as np
     >>> from sktactile.metrics import error_by_horizon
     >>> from sktactile.plotting import plot_error_by_horizon

@@ -6,8 +6,7 @@ import sys
 import numpy as np
 import pytest
 
-matplotlib = pytest.importorskip("matplotlib")
-matplotlib.use("Agg")
+pytest.importorskip("matplotlib")  # the backend is Agg for every test (conftest.py)
 import matplotlib.pyplot as plt  # noqa: E402
 
 from sktactile.metrics import error_by_horizon  # noqa: E402
