@@ -36,12 +36,7 @@ def all_estimators():
     """
     found = {}
     for modname in _ESTIMATOR_MODULES:
-        try:
-            module = importlib.import_module(modname)
-        except ModuleNotFoundError as exc:
-            if exc.name is not None and exc.name.startswith("sktactile"):
-                continue  # subpackage not there (yet)
-            raise
+        module = importlib.import_module(modname)  # a broken subpackage is an error
         lazy = getattr(module, "_LAZY", ())  # names whose access imports optuna & co.
         for name in getattr(module, "__all__", []):
             if name in lazy:
