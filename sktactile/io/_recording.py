@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from sklearn.utils import Bunch
 
-from sktactile.io._audio import calendar_day, clock_seconds, read_audio
-from sktactile.io._tekscan import (
+from sktactile.io._audio_files import calendar_day, clock_seconds, read_audio
+from sktactile.io._tekscan_export import (
     layout_from_recording,
     read_tekscan,
     tekscan_to_newtons,
@@ -221,7 +221,7 @@ def load_recording(
 
 def _load_trial(tactile, audio, *, layout, section_names, newtons_per_count, audio_rate,
                 audio_offset, tactile_rate, frame_gaps, shape_from, nan_policy):
-    from sktactile.io._tekscan import tekscan_to_taxels
+    from sktactile.io._tekscan_export import tekscan_to_taxels
 
     if frame_gaps not in ("raise", "interpolate", "keep"):
         raise ValueError(f'frame_gaps must be "raise", "interpolate" or "keep", got '
@@ -386,9 +386,24 @@ def load_recordings(
     ----------
     folder : str or os.PathLike
         The folder of trials.
-    layout, section_names, newtons_per_count, audio_rate, audio_offset, tactile_rate, \
-frame_gaps, shape_from, nan_policy
+    layout : TekscanLayout, array-like of int or None, default=None
         As in :func:`load_recording`, for every trial.
+    section_names : sequence of str, default=None
+        As in :func:`load_recording`.
+    newtons_per_count : float, default=None
+        As in :func:`load_recording`.
+    audio_rate : float, default=None
+        As in :func:`load_recording`.
+    audio_offset : "files" or float, default="files"
+        As in :func:`load_recording`.
+    tactile_rate : float, default=None
+        As in :func:`load_recording`.
+    frame_gaps : {"raise", "interpolate", "keep"}, default="raise"
+        As in :func:`load_recording`.
+    shape_from : {"header", "data"}, default="header"
+        As in :func:`load_recording`.
+    nan_policy : {"raise", "zero"}, default="raise"
+        As in :func:`load_recording`.
     rate_tolerance : float, default=1e-3
         Largest relative difference between the trials' tactile rates.
 

@@ -10,7 +10,7 @@ import numbers
 import numpy as np
 from sklearn.utils import check_random_state
 
-from sktactile.model_selection._space import check_search_space
+from sktactile.model_selection._dimensions import check_search_space
 
 __all__ = ["ParticleSwarm"]
 
@@ -178,6 +178,7 @@ class ParticleSwarm:
 
     @property
     def best_params_(self):
+        """The parameters of the best position so far (dict; ``None`` before a tell)."""
         if self.best_position_ is None:
             return None
         return self.space_.decode(self.best_position_[None, :])[0]
@@ -197,6 +198,7 @@ class ParticleSwarm:
         Returns
         -------
         self : ParticleSwarm
+            The swarm, moved one iteration.
         """
         values = np.asarray(values, dtype=float).reshape(-1)
         if values.shape[0] != self.n_particles:

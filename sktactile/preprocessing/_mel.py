@@ -3,11 +3,11 @@
 import numbers
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from sktactile.utils import import_optional_dependency
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
 _AMIN = 1e-10  # floor of the power before taking logs (librosa's default amin)
 
@@ -142,6 +142,7 @@ class MelSpectrogram(TransformerMixin, BaseEstimator):
         Returns
         -------
         self : MelSpectrogram
+            The fitted transformer.
         """
         if self.sample_rate is None:
             raise ValueError(
@@ -228,7 +229,12 @@ class MelSpectrogram(TransformerMixin, BaseEstimator):
         return out
 
     def get_feature_names_out(self, input_features=None):
-        """Names of the output features.
+        """Get the names of the output features.
+
+        Parameters
+        ----------
+        input_features : array-like of str, default=None
+            Ignored (the names derive from ``n_mels`` and the frames).
 
         Returns
         -------

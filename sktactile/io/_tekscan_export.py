@@ -4,13 +4,14 @@ import io
 import math
 import os
 import re
-import tempfile
 import warnings
+from pathlib import Path
 
 import numpy as np
 from sklearn.utils import Bunch
 
 from sktactile.io._units import AREA_MM2, LENGTH_MM, newtons_per_unit, unit_kind
+from sktactile.utils._files import atomic_write
 
 
 class TekscanFrameWarning(UserWarning):
@@ -594,19 +595,6 @@ def _format_rows(frame):
     return [",".join(_format(v) for v in r) for r in frame]
 
 
-def _atomic_write(name, text):
-    directory = os.path.dirname(os.path.abspath(name))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tekscan-", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="latin-1", newline="") as f:
-            f.write(text)
-        os.replace(tmp, name)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 _SPACING_UNITS = {"mm": (1.0, "mm", "mm2"), "cm": (10.0, "cm", "cm2"),
                   "inches": (25.4, "inches", "sq_inches")}
 
@@ -665,6 +653,7 @@ def write_tekscan(
     sensel_area : float, default=None
         ``SENSEL_AREA`` in mm² (None: ``row_spacing * col_spacing``).
     noise_threshold : float, default=None
+        The ``NOISE_THRESHOLD`` header field (counts); ``None``: not written.
     header : dict, default=None
         Further ``KEY value`` header fields, written before ``ASCII_DATA @@``; a key given
         here replaces the one written from the arguments (e.g. ``{"ROWS": 5}`` to write a
@@ -757,11 +746,12 @@ def write_tekscan(
         out.append("")
     if end_marker or style == "grip":
         out.append("@@")
-    _atomic_write(os.fspath(path), line_ending.join(out) + line_ending)
+    text = line_ending.join(out) + line_ending
+    atomic_write(path, lambda tmp: Path(tmp).write_bytes(text.encode("latin-1")))
 
 
 def tekscan_to_newtons(recording, *, newtons_per_count=None, sensel_area=None):
-    """Frames of a read export in newtons per sensel.
+    """Convert the frames of a read export to newtons per sensel.
 
     Pressure exports (``UNITS`` kPa, MPa, Pa, psi, mmHg, N/cm2, bar, kg/cm2, ...; any
     case) are multiplied by the sensel area; force exports (N, lbf, kgf) are converted to
@@ -930,6 +920,7 @@ def layout_from_recording(recording, mask=None, section_names=None):
     Returns
     -------
     layout : TekscanLayout
+        Taxels on the recording's grid, positions in mm from its spacings.
 
     Examples
     --------
