@@ -431,14 +431,38 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
-        """Record the channel count (nothing to learn); ``y`` is accepted and ignored."""
+        """Record the channel count (nothing to learn); ``y`` is accepted and ignored.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures that follow the primers (ignored).
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
         X3, _, _ = self._check_fit_windows(X, y)
         self.n_features_in_ = X3.shape[2]
         self.n_weights_ = 2
         return self
 
     def predict(self, X):
-        """Forecast ``horizon`` steps after each primer."""
+        """Forecast ``horizon`` steps after each primer.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
+            Forecasts.
+        """
         X3, was_2d = self._check_predict_windows(X)
         k = self.window_steps + 1
         if X3.shape[1] < k:
@@ -468,12 +492,15 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
     horizon : int, default=300
         Steps to forecast; the futures given to ``fit`` must have this length.
     activation : {"tanh", "relu", "logistic", "identity"}, default="tanh"
+        Activation of the hidden units.
     alpha : float, default=1e-4
         L2 penalty.
     learning_rate_init : float, default=1e-3
+        Initial step size of the Adam solver.
     max_iter : int, default=200
         Epochs of the Adam solver.
     random_state : int, RandomState instance or None, default=None
+        Seed of the network's initial weights and of the solver's shuffling.
 
     Attributes
     ----------
@@ -519,7 +546,20 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
-        """Fit on primers ``X`` and their futures ``y`` of ``horizon`` steps (required)."""
+        """Fit on primers ``X`` and their futures ``y`` of ``horizon`` steps (required).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures that follow the primers (required, ``horizon`` steps).
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
         import warnings
 
         from sklearn.exceptions import ConvergenceWarning
@@ -557,7 +597,18 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         return self
 
     def predict(self, X):
-        """Forecast ``horizon`` steps after each primer."""
+        """Forecast ``horizon`` steps after each primer.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
+            Forecasts.
+        """
         X3, was_2d = self._check_predict_windows(X)
         if X3.shape[1] != self.n_primer_:
             raise ValueError(
@@ -643,7 +694,20 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
-        """Fit one-step-ahead on each primer (followed by its future when ``y`` is given)."""
+        """Fit one-step-ahead on each primer (followed by its future when ``y`` is given).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures that follow the primers.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
         X3, Y3, _ = self._check_fit_windows(X, y)
         S = X3 if Y3 is None else np.concatenate([X3, Y3], axis=1)
         if S.shape[1] - 1 <= self.n_warmup:
@@ -705,7 +769,18 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         return h, c
 
     def predict(self, X):
-        """Prime on each primer and roll out ``horizon`` steps."""
+        """Prime on each primer and roll out ``horizon`` steps.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
+            Forecasts.
+        """
         X3, was_2d = self._check_predict_windows(X)
         Z = (X3 - self.center_) / self.scale_
         n = Z.shape[0]

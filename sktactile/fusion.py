@@ -134,10 +134,12 @@ class AudioTactileWindows:
 
     @property
     def shape(self):
+        """The tactile shape ``(n_windows, n_primer, n_channels)``."""
         return self.tactile.shape
 
     @property
     def n_primer(self):
+        """Steps of each tactile primer."""
         return self.tactile.shape[1]
 
     def __len__(self):
@@ -864,6 +866,11 @@ class FusionStream:
 
     After the frames and audio of a window, the forecast equals
     ``WeightedFusion.predict`` on that window (up to float rounding of the Mel spectra).
+
+    Parameters
+    ----------
+    fusion : WeightedFusion
+        A fitted fusion.
 
     Attributes
     ----------

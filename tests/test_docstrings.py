@@ -22,30 +22,9 @@ import sktactile  # noqa: E402
 # project names the returned value, ``self : Estimator``, like scikit-learn).
 IGNORED = {"ES01", "EX01", "SA01", "SA03", "RT01", "RT02"}
 
-# Docstrings of files another developer owns (esn/*, fusion.py, baselines.py) and of
-# utils/_threads.py that fail today: object -> failing checks. Fix the docstring, then remove
-# its entry (the entry is a strict xfail: it fails once the docstring passes).
-KNOWN_FAILURES = {
-    # sktactile/baselines.py: fit/predict document only some parameters
-    "sktactile.baselines.LinearExtrapolationForecaster.fit": {"PR01"},
-    "sktactile.baselines.LinearExtrapolationForecaster.predict": {"PR01"},
-    "sktactile.baselines.MLPForecaster": {"PR07"},
-    "sktactile.baselines.MLPForecaster.fit": {"PR01"},
-    "sktactile.baselines.MLPForecaster.predict": {"PR01"},
-    "sktactile.baselines.LSTMForecaster.fit": {"PR01"},
-    "sktactile.baselines.LSTMForecaster.predict": {"PR01"},
-    # sktactile/esn/_regressor.py
-    "sktactile.esn._regressor.ESNStream": {"PR01"},
-    "sktactile.esn._regressor.ESNStream.state": {"GL08"},
-    "sktactile.esn._regressor.ESNStream.update": {"RT03"},
-    # sktactile/fusion.py
-    "sktactile.fusion.FusionStream": {"PR01"},
-    "sktactile.fusion.AudioTactileWindows.n_primer": {"GL08"},
-    "sktactile.fusion.AudioTactileWindows.shape": {"GL08"},
-    "sktactile.fusion.WeightedFusion.score": {"PR07", "RT03"},
-    # sktactile/utils/_threads.py: a context manager documented with Returns, not Yields
-    "sktactile.utils._threads.limit_blas_threads": {"YD01"},
-}
+# Public objects whose docstrings are known to fail: object -> failing checks, each a strict
+# xfail (it fails once the docstring passes). None today; keep it that way.
+KNOWN_FAILURES = {}
 
 
 def _public_objects():

@@ -967,6 +967,13 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 class ESNStream:
     """Real-time driver of a fitted :class:`ESNRegressor` (see :meth:`ESNRegressor.stream`).
 
+    Parameters
+    ----------
+    estimator : ESNRegressor
+        A fitted estimator.
+    horizon : int or None
+        Steps forecast at each update (None for sequence regression).
+
     Attributes
     ----------
     n_seen : int
@@ -1011,6 +1018,7 @@ class ESNStream:
 
     @property
     def state(self):
+        """The current reservoir state (a copy), shape (n_reservoir,)."""
         return self._x.copy()
 
     def _check_plan(self, plan):
@@ -1084,6 +1092,8 @@ class ESNStream:
         Returns
         -------
         forecast : ndarray of shape (horizon, n_outputs_), or (n_outputs,) without horizon
+            The forecast from this frame on (in the input's units), or, for sequence
+            regression, the prediction for this frame.
         """
         plan_std = self._check_plan(plan)
         u = self._advance(frame)

@@ -19,6 +19,11 @@ def limit_blas_threads(n_threads=1):
     ----------
     n_threads : int, default=1
         Threads allowed to the BLAS library inside the block.
+
+    Yields
+    ------
+    None
+        The block runs with the limit; the previous limits come back after it.
     """
     # Inspecting the loaded libraries costs milliseconds: do it once per process.
     with _controller().limit(limits=n_threads, user_api="blas"):
