@@ -5,8 +5,10 @@ ESN basics: forecasting the Mackey-Glass series
 
 An echo state network (ESN) is a fixed random recurrent network, the *reservoir*, driven
 by the input, and a linear *readout* fitted by ridge regression on the reservoir states.
-:class:`~sktactile.esn.ESNRegressor` with ``horizon=H`` learns one-step-ahead prediction
-and forecasts ``H`` steps in open loop, feeding each prediction back as its next input.
+:class:`~sktactile.esn.ESNRegressor` with ``horizon=H`` and ``strategy="recursive"``
+learns one-step-ahead prediction and forecasts ``H`` steps in open loop, feeding each
+prediction back as its next input (the library's default, ``strategy="direct"``, reads
+all ``H`` steps out at once instead; see :ref:`esn`).
 
 Here it forecasts the Mackey-Glass delay equation, the classic ESN benchmark, and we look
 at the two hyper-parameters that set the reservoir's memory and time scale: the spectral
@@ -48,7 +50,7 @@ print(f"training windows {train.X.shape}, test windows {test.X.shape}")
 # its zero initial state. ``predict`` primes on each test primer and rolls out 100 steps.
 esn = ESNRegressor(
     n_reservoir, spectral_radius=0.9, leak_rate=0.3, input_scaling=0.5, alpha=1e-7,
-    n_warmup=100, horizon=100, random_state=0,
+    n_warmup=100, horizon=100, strategy="recursive", target="absolute", random_state=0,
 )
 esn.fit(train.X, train.y)
 forecast = esn.predict(test.X)
@@ -78,7 +80,8 @@ for i, rho in enumerate(radii):
     for j, a in enumerate(leaks):
         model = ESNRegressor(
             n_reservoir, spectral_radius=rho, leak_rate=a, input_scaling=0.5, alpha=1e-7,
-            n_warmup=100, horizon=100, random_state=0,
+            n_warmup=100, horizon=100, strategy="recursive", target="absolute",
+            random_state=0,
         ).fit(train.X, train.y)
         err = model.predict(test.X) - test.y
         nrmse[i, j] = np.sqrt(np.mean(err**2)) / test.y.std()

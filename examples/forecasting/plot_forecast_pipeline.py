@@ -50,17 +50,16 @@ print(f"raw primers {X_train.shape} -> futures {y_train.shape}; {test.sum()} tes
 # %%
 # The pipeline
 # ------------
-# ``fit`` sections the primers, then the ESN learns one-step-ahead prediction on every
-# primer followed by its future. ``predict`` sections new primers and rolls the ESN out
-# 300 steps. The hyper-parameters are hand-picked: a slow reservoir (leak rate 0.1), small
-# inputs, a strong ridge penalty and training noise, which keep the 300-step closed loop
-# stable; the PSO example shows how to search them.
+# ``fit`` sections the primers, then the ESN's direct readout (the default strategy)
+# learns to map the reservoir state at the end of each primer, and its last frames, to the
+# change over all 300 future steps at once; the ridge strength is chosen by held-out error
+# (``alpha="auto"``, see ``esn.alpha_``). ``predict`` sections new primers and reads the
+# 300 steps out. The reservoir settings are hand-picked (a slow reservoir, leak rate 0.1,
+# and small inputs); the PSO example shows how to search them.
 pipe = Pipeline([
     ("sectioner", TekscanSectioner(data.layout)),
-    ("esn", ESNRegressor(
-        200, spectral_radius=0.9, leak_rate=0.1, input_scaling=0.05, alpha=10.0,
-        noise=0.05, n_warmup=50, horizon=300, random_state=0,
-    )),
+    ("esn", ESNRegressor(200, spectral_radius=0.9, leak_rate=0.1, input_scaling=0.05,
+                         horizon=300, random_state=0)),
 ])
 pipe.fit(X_train, y_train)
 forecast = pipe.predict(X_test)
