@@ -290,10 +290,19 @@ def main():
                                        **known).fit(Xtr, ytr)
                 p = default.predict(Xte)
             out = default.output_channels_
-            peak = np.max(np.abs((p - default.center_[out]) / default.scale_[out]))
+
+            def peak(a, out=out, default=default):
+                return np.nanmax(np.abs((a - default.center_[out]) / default.scale_[out]),
+                                 axis=(0, 1))
+
+            # the test data themselves may lie far from the training mean (a re-grasp):
+            # the forecast's peak beside the peak of what it is given and asked for
+            data_peak = np.maximum(peak(Xte[..., out]), peak(yte))
             print(f"  default ESNRegressor(strategy={strategy!r}): error "
-                  f"{_error(task, yte, p, scale):.4f}, peak {peak:.2f} training std, "
-                  f"{len(caught)} divergence warnings")
+                  f"{_error(task, yte, p, scale):.4f}, peak {peak(p).max():.2f} training std "
+                  f"(test primers and futures: {data_peak.max():.2f}; forecast beyond them by "
+                  f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
+                  "warnings")
         summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
     print("\n== summary: error (ratio to the lagged ridge) ==")
