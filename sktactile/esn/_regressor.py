@@ -735,7 +735,14 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         return out
 
     def _warn_if_diverged(self, pred_std, where):
-        peak = float(np.max(np.abs(pred_std))) if pred_std.size else 0.0
+        """Warn when a standardised forecast went more than 10 training std out.
+
+        Two flat reductions (the largest and the smallest value), a small cost next to the
+        rollout even for thousands of windows; NaN propagates and warns.
+        """
+        if not pred_std.size:
+            return
+        peak = float(np.maximum(np.max(pred_std), -np.min(pred_std)))
         if not np.isfinite(peak) or peak > _DIVERGENCE_STD:
             warnings.warn(
                 f"The recursive forecast {where} reaches {peak:.3g} training standard "
@@ -871,9 +878,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 out += U[:, -1:, outputs]
             return out * self.scale_[outputs] + self.center_[outputs]
         if plan is None and X3.shape[0] > reservoir._NUMBA_MAX_BATCH:
-            out = self._forecast_large_batch(X3, H)
-            self._warn_if_diverged((out - self.center_) / self.scale_, "in predict")
-            return out
+            return self._forecast_large_batch(X3, H)
         pred = self._rollout(self._standardize(X3), H, self.readout_, plan)
         self._warn_if_diverged(pred, "in predict")
         out = pred[:, :, outputs]
@@ -881,7 +886,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     def _forecast_large_batch(self, X3, horizon):
         # The standardisation is folded into the input weights, so the primers are read
-        # once, and the rollout writes forecasts in the input's units.
+        # once; the rollout writes standardised forecasts (checked for divergence), mapped
+        # to the input's units in place.
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         F, f = reservoir.closed_loop_matrix(W, W_in, b, self.readout_)
         n, _, C = X3.shape
@@ -892,8 +898,10 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             Xc = X3[s : s + reservoir._BATCH]
             x = reservoir.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
             u = (Xc[:, -1] - self.center_) / self.scale_
-            reservoir.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + reservoir._BATCH],
-                                    scale=self.scale_, center=self.center_)
+            reservoir.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + reservoir._BATCH])
+        self._warn_if_diverged(out, "in predict")
+        out *= self.scale_
+        out += self.center_
         return out
 
     def _regress(self, U):
