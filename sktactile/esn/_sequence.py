@@ -43,6 +43,25 @@ class _SequenceSummaryESN(_BaseESN):
         "summary": [StrOptions({"last", "mean", "last+mean"})],
     }
 
+    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
+                 bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
+                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
+                 standardize=True, random_state=None):
+        self.n_reservoir = n_reservoir
+        self.spectral_radius = spectral_radius
+        self.input_scaling = input_scaling
+        self.bias_scaling = bias_scaling
+        self.leak_rate = leak_rate
+        self.time_constants = time_constants
+        self.connectivity = connectivity
+        self.alpha = alpha
+        self.alphas = alphas
+        self.cv = cv
+        self.n_warmup = n_warmup
+        self.summary = summary
+        self.standardize = standardize
+        self.random_state = random_state
+
     def _validate_sequences(self, X, *, reset):
         """3-D (n, T, C) sequences, or 2-D (n, C) read as sequences of one step."""
         ndim = getattr(X if hasattr(X, "ndim") else np.asarray(X), "ndim", 2)
@@ -198,25 +217,6 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     >>> clf.predict_proba(X[:1]).sum()
     np.float64(1.0)
     """
-
-    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
-                 bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
-                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
-                 standardize=True, random_state=None):
-        self.n_reservoir = n_reservoir
-        self.spectral_radius = spectral_radius
-        self.input_scaling = input_scaling
-        self.bias_scaling = bias_scaling
-        self.leak_rate = leak_rate
-        self.time_constants = time_constants
-        self.connectivity = connectivity
-        self.alpha = alpha
-        self.alphas = alphas
-        self.cv = cv
-        self.n_warmup = n_warmup
-        self.summary = summary
-        self.standardize = standardize
-        self.random_state = random_state
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -436,25 +436,6 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
     >>> bool(model.score(X[60:], amp[60:]) > 0.95)
     True
     """
-
-    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
-                 bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
-                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
-                 standardize=True, random_state=None):
-        self.n_reservoir = n_reservoir
-        self.spectral_radius = spectral_radius
-        self.input_scaling = input_scaling
-        self.bias_scaling = bias_scaling
-        self.leak_rate = leak_rate
-        self.time_constants = time_constants
-        self.connectivity = connectivity
-        self.alpha = alpha
-        self.alphas = alphas
-        self.cv = cv
-        self.n_warmup = n_warmup
-        self.summary = summary
-        self.standardize = standardize
-        self.random_state = random_state
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
