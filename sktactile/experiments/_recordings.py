@@ -15,6 +15,7 @@ import time
 import numpy as np
 
 from sktactile.experiments import _studies
+from sktactile.experiments._reproduce import _versions, pyplot, write_results
 from sktactile.metrics import cop_error, force_error
 
 
@@ -218,8 +219,6 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
         What is written to ``results.json``: ``config``, ``versions``, ``data`` (the trials,
         their files, units and alignment), ``forecasting`` and, with audio, ``audio``.
     """
-    from sktactile.experiments._reproduce import _to_jsonable, _versions
-    from sktactile.experiments._reproduce import _write_json as write_json
     from sktactile.io import load_recordings
 
     if mode not in _studies.CONFIGS:
@@ -247,24 +246,13 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
     results.update(recordings_study(data, mode=mode, n_primer=n_primer, horizon=horizon,
                                     random_state=random_state, verbose=verbose))
     results["elapsed_s"] = round(time.perf_counter() - t0, 1)
-    results = _to_jsonable(results)
-    path = os.path.join(output, "results.json")
-    write_json(path, results)
-    _studies.log(verbose, f"wrote {path}")
-    if plot:
-        for fig_path in _figures(results, output, data.tactile_rate):
-            _studies.log(verbose, f"wrote {fig_path}")
-    return results
+    figures = (lambda r: _figures(r, output, data.tactile_rate)) if plot else None
+    return write_results(results, output, verbose=verbose, figures=figures)
 
 
 def _figures(results, output, rate):
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        print("matplotlib is not installed: no figures (pip install 'sktactile[plot]').")
+    plt = pyplot()
+    if plt is None:
         return []
     rows = results["forecasting"]
     sections = results["data"]["sections"]

@@ -152,17 +152,27 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
         results["slip_details"] = {k: v for k, v in slip.items() if k not in ("slip", "trials")}
 
     results["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    return write_results(results, output, verbose=verbose,
+                         figures=(lambda r: _figures(r, curves, output)) if plot else None)
+
+
+def write_results(results, output, *, verbose, figures=None):
+    """Write ``output/results.json`` (atomically), then the figures ``figures(results)`` saves.
+
+    Shared by the simulated and the recordings runs; returns the JSON-ready results.
+    """
     results = _to_jsonable(results)
     path = os.path.join(output, "results.json")
     _write_json(path, results)
     _studies.log(verbose, f"wrote {path}")
-    if plot:
-        for fig_path in _figures(results, curves, output):
+    if figures is not None:
+        for fig_path in figures(results):
             _studies.log(verbose, f"wrote {fig_path}")
     return results
 
 
-def _figures(results, curves, output):
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, or None (with a message) without matplotlib."""
     try:
         import matplotlib
 
@@ -170,6 +180,13 @@ def _figures(results, curves, output):
         import matplotlib.pyplot as plt
     except ImportError:
         print("matplotlib is not installed: no figures (pip install 'sktactile[plot]').")
+        return None
+    return plt
+
+
+def _figures(results, curves, output):
+    plt = pyplot()
+    if plt is None:
         return []
     paths = []
     if curves:
