@@ -18,7 +18,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import SequenceRegressorMixin
-from sktactile.esn._regressor import plan_features
+from sktactile.esn._regressor import plan_features, split_plan
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
@@ -253,13 +253,6 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         tags.input_tags.allow_nan = self.known_future is not None
         return tags
 
-    def _plan_split(self, X3, where):
-        from sktactile.esn import ESNRegressor
-
-        # the same plan rules as the ESN (one implementation)
-        helper = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
-        return helper._split_plan(X3, self.known_future_, where=where)
-
     def _features(self, U, t, k, plan):
         m = U.shape[0]
         parts = [np.ones((m, 1)), U[:, t - k : t].reshape(m, -1)]
@@ -373,7 +366,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         plan = None
         known, out = self.known_future_, self.output_channels_
         if known.size:
-            X3, plan = self._plan_split(X3, "in predict")
+            X3, plan = split_plan(X3, self.horizon, known, where="in predict")
             plan = (plan - self.center_[known]) / self.scale_[known]
         k = self.n_lags_
         if X3.shape[1] < k:

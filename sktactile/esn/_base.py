@@ -48,6 +48,20 @@ class _BaseESN(BaseEstimator):
         self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
         self.leak_rates_ = reservoir.unit_leak_rates(N, self.leak_rate, time_constants)
 
+    def _check_time_constants(self):
+        """``time_constants`` as a float array (None without), checked."""
+        if getattr(self, "time_constants", None) is None:
+            return None
+        tc = np.asarray(self.time_constants, dtype=float).ravel()
+        if tc.size < 1 or tc.size > self.n_reservoir:
+            raise ValueError(
+                f"time_constants must hold between 1 and n_reservoir={self.n_reservoir} "
+                f"values; got {tc.size}."
+            )
+        if not np.all(np.isfinite(tc)) or np.any(tc <= 0) or np.any(tc > 1):
+            raise ValueError(f"time_constants must lie in (0, 1]; got {tc.tolist()}.")
+        return tc
+
     def _fit_standardizer(self, flat):
         """Set ``center_`` and ``scale_`` from the rows of ``flat`` (n_rows, n_features)."""
         n_features = flat.shape[1]

@@ -51,6 +51,29 @@ def _as_sequences(arr, name):
     )
 
 
+def split_plan(X3, horizon, known, *, where):
+    """Primer (n, P, C) and plan (n, horizon, n_known) of ``X3`` with known future channels.
+
+    ``X3`` holds each primer followed by ``horizon`` steps of the plan; only the ``known``
+    channels are read there. Shared by every forecaster that takes ``known_future``.
+    """
+    H = horizon
+    if X3.shape[1] <= H:
+        raise ValueError(
+            f"With known_future, X holds the primer followed by horizon={H} steps of the "
+            f"plan; got {X3.shape[1]} steps {where}, so no primer is left."
+        )
+    primer, plan = X3[:, :-H], X3[:, -H:][:, :, known]
+    if not np.all(np.isfinite(primer)):
+        raise ValueError(f"The primers of X {where} contain NaN or infinity.")
+    if not np.all(np.isfinite(plan)):
+        raise ValueError(
+            f"The plan of the known_future channels {known.tolist()} (the last "
+            f"horizon={H} steps of X) {where} contains NaN or infinity."
+        )
+    return primer, plan
+
+
 class _BlockSums:
     """Gram sums of readout rows, kept per contiguous block of rows (for ``alpha="auto"``)."""
 
@@ -422,22 +445,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         return known, np.setdiff1d(np.arange(C), known).astype(np.intp)
 
     def _split_plan(self, X3, known, *, where):
-        """Primer (n, P, C) and plan (n, H, n_known) of X3 with known_future."""
-        H = self.horizon
-        if X3.shape[1] <= H:
-            raise ValueError(
-                f"With known_future, X holds the primer followed by horizon={H} steps of the "
-                f"plan; got {X3.shape[1]} steps {where}, so no primer is left."
-            )
-        primer, plan = X3[:, :-H], X3[:, -H:][:, :, known]
-        if not np.all(np.isfinite(primer)):
-            raise ValueError(f"The primers of X {where} contain NaN or infinity.")
-        if not np.all(np.isfinite(plan)):
-            raise ValueError(
-                f"The plan of the known_future channels {known.tolist()} (the last "
-                f"horizon={H} steps of X) {where} contains NaN or infinity."
-            )
-        return primer, plan
+        return split_plan(X3, self.horizon, known, where=where)
 
     def _validate_fit_data(self, X, y):
         """Return (X3, was_2d, inputs, targets, y_1d) or, forecasting, the full sequences."""
@@ -514,18 +522,6 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         future[:, :, outputs] = Y3
         return np.concatenate([primer, future], axis=1)
 
-    def _check_time_constants(self):
-        if self.time_constants is None:
-            return None
-        tc = np.asarray(self.time_constants, dtype=float).ravel()
-        if tc.size < 1 or tc.size > self.n_reservoir:
-            raise ValueError(
-                f"time_constants must hold between 1 and n_reservoir={self.n_reservoir} "
-                f"values; got {tc.size}."
-            )
-        if not np.all(np.isfinite(tc)) or np.any(tc <= 0) or np.any(tc > 1):
-            raise ValueError(f"time_constants must lie in (0, 1]; got {tc.tolist()}.")
-        return tc
 
     # ------------------------------------------------------------------ fit
     @_fit_context(prefer_skip_nested_validation=True)

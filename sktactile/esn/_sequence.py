@@ -87,15 +87,7 @@ class _SequenceSummaryESN(_BaseESN):
 
     def _setup(self, X3):
         C = X3.shape[2]
-        tc = None
-        if self.time_constants is not None:
-            tc = np.asarray(self.time_constants, dtype=float).ravel()
-            if tc.size < 1 or tc.size > self.n_reservoir or np.any(tc <= 0) or np.any(tc > 1):
-                raise ValueError(
-                    f"time_constants must hold 1 to n_reservoir values in (0, 1]; got "
-                    f"{self.time_constants!r}."
-                )
-        self._draw_reservoir(C, self._rng(), tc)
+        self._draw_reservoir(C, self._rng(), self._check_time_constants())
         self._fit_standardizer(X3.reshape(-1, C))
 
     def _features(self, X3):
