@@ -316,3 +316,68 @@ def test_lagged_ridge_known_future(planned):
     err_b = np.sqrt(np.mean((blind.predict(X[test])[:, :, :2] - y[test][:, :, :2]) ** 2))
     err_s = np.sqrt(np.mean((seeing.predict(Xp[test]) - yp[test]) ** 2))
     assert err_s < 0.5 * err_b
+
+
+# ------------------------------------------------------------------ state delays
+def _echo_windows(rng, n=120, period=60, n_primer=120, horizon=30):
+    """Each window repeats a random smooth segment of ``period`` steps: the future is
+    the primer ``period`` steps back, beyond a short reservoir memory."""
+    kernel = np.hanning(9) / np.hanning(9).sum()
+    X, y = [], []
+    for _ in range(n):
+        seg = np.convolve(rng.randn(period + 16), kernel, mode="same")[8 : 8 + period]
+        series = np.tile(seg, (n_primer + horizon) // period + 1)[: n_primer + horizon]
+        X.append(series[:n_primer, None])
+        y.append(series[n_primer:, None])
+    return np.asarray(X), np.asarray(y)
+
+
+def test_state_delays_read_the_past_of_the_primer():
+    X, y = _echo_windows(np.random.RandomState(0))
+    short = dict(n_reservoir=20, spectral_radius=0.1, input_scaling=0.5, horizon=30,
+                 n_readout_frames=0, random_state=0)
+    final = ESNRegressor(state_delays=(0,), **short).fit(X[:80], y[:80])
+    # future step h is the frame 59 - h steps before the primer's end
+    delays = ESNRegressor(state_delays=list(range(30, 60)), **short).fit(X[:80], y[:80])
+    assert_array_equal(delays.state_delays_, np.arange(59, 29, -1))
+    assert delays.readout_.shape == (1 + 30 * 20, 30)
+
+    def err(est):
+        return np.sqrt(np.mean((est.predict(X[80:]) - y[80:]) ** 2))
+
+    assert err(delays) < 0.2 * err(final)
+
+
+def test_state_delays_int_spreads_over_the_primer(periodic):
+    X, y, _ = periodic  # 60-step primers
+    est = ESNRegressor(10, horizon=30, state_delays=8, random_state=0).fit(X, y)
+    assert_array_equal(est.state_delays_, [52, 45, 37, 30, 22, 15, 7, 0])
+    # more delays than steps before the first forecast: one per step
+    est = ESNRegressor(10, horizon=30, n_readout_frames=0, n_warmup=3, state_delays=8,
+                       random_state=0).fit(X)
+    assert_array_equal(est.state_delays_, [2, 1, 0])
+
+
+@pytest.mark.parametrize("delays", [8, (0, 7, 30)])
+def test_state_delays_stream_and_batches_equal_predict(periodic, delays):
+    X, y, _ = periodic
+    est = ESNRegressor(20, horizon=30, state_delays=delays, random_state=0).fit(X, y)
+    few = est.predict(X[:5])  # Numba path
+    many = est.predict(np.concatenate([X] * 2))[:5]  # batched NumPy path
+    assert_allclose(many, few, rtol=1e-10, atol=1e-10)
+    stream = est.stream()
+    for frame in X[3]:
+        out = stream.update(frame)
+    assert_allclose(out, few[3], rtol=1e-10, atol=1e-10)
+
+
+def test_state_delays_errors(periodic):
+    X, y, _ = periodic
+    for bad in ([0, 0], [-1], [0.5], []):
+        with pytest.raises(ValueError, match="state_delays must be distinct integers"):
+            ESNRegressor(10, horizon=30, state_delays=bad).fit(X, y)
+    with pytest.raises(ValueError, match="state 60 steps before the end"):
+        ESNRegressor(10, horizon=30, state_delays=[60]).fit(X, y)
+    est = ESNRegressor(10, horizon=30, state_delays=[0, 40], random_state=0).fit(X, y)
+    with pytest.raises(ValueError, match="got primers of 30 steps in predict"):
+        est.predict(X[:, :30])

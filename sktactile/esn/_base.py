@@ -98,6 +98,37 @@ class _BaseESN(BaseEstimator):
             )
         return out
 
+    def _states_at(self, U, ends):
+        """States after the first ``e`` steps of each sequence of U, for each e of ``ends``.
+
+        ``ends`` is increasing; returns ``(n, len(ends) * N)``, the states side by side
+        in the order of ``ends`` (one pass over the sequences).
+        """
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        n, N = U.shape[0], W.shape[0]
+        out = np.empty((n, len(ends) * N))
+        kernels = reservoir.numba_kernels()
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
+            x = np.zeros(N)
+            for i in range(n):
+                x[:] = 0.0
+                start = 0
+                for j, end in enumerate(ends):
+                    kernels["prime"](U[i, start:end], x, W, W_in, b, leak)
+                    out[i, j * N : (j + 1) * N] = x
+                    start = end
+            return out
+        for s in range(0, n, reservoir._BATCH):
+            Uc = U[s : s + reservoir._BATCH]
+            x, start = None, 0
+            for j, end in enumerate(ends):
+                x = reservoir.run_states_numpy(
+                    Uc[:, start:end], W, W_in, b, leak, x0=x, last_only=True
+                )
+                out[s : s + reservoir._BATCH, j * N : (j + 1) * N] = x
+                start = end
+        return out
+
     # ------------------------------------------------------------------ readout
     def _alpha_grid(self):
         if self.alphas is None:

@@ -199,6 +199,14 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         Frames at the end of the primer fed to the direct readout beside the final
         state (0: the state only).
 
+    state_delays : int or array-like of int, default=8
+        Where in the primer the direct readout reads the reservoir state. A list gives
+        the steps before the primer's end (0: the final state only, as the paper's
+        readout); an int ``n`` reads ``n`` states evenly spread over the training
+        primers of ``T`` steps (the distinct delays ``j * T // n``, ``j < n``; without
+        futures ``y``, over the steps before the first forecast). Several states give the readout the trajectory of the reservoir through
+        the primer, not only where it ends; each adds ``n_reservoir`` readout features.
+
     known_future : array-like of int, default=None
         Channels of ``X`` whose future is known when the forecast is made (a robot's
         planned motion, e.g. the commanded wrist angle). ``X`` then holds the primer
@@ -239,8 +247,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         Ridge readout. Sequence regression and the recursive strategy: shape
         ``(1 + n_reservoir [+ n_features_in_], n_outputs_)``, rows the bias, the states
         and (with skip connections) the inputs; with ``target="delta"`` the identity
-        that adds the last frame is included. Direct strategy: rows the bias, the final
-        state, the last frames (oldest first) and the plan features of the
+        that adds the last frame is included. Direct strategy: rows the bias, the states
+        at ``state_delays_``, the last frames (oldest first) and the plan features of the
         ``known_future`` channels; columns the ``horizon * n_outputs_`` targets, step-major, in
         standardised units.
 
@@ -265,6 +273,10 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     n_readout_frames_ : int
         Frames fed to the direct readout.
+
+    state_delays_ : ndarray of int
+        The distinct ``state_delays``, largest (oldest state) first: the order of the
+        states among the direct readout's rows.
 
     n_features_in_ : int
         Number of input channels.
@@ -336,6 +348,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         "strategy": [StrOptions({"direct", "recursive"})],
         "target": [StrOptions({"delta", "absolute"})],
         "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
+        "state_delays": [Interval(Integral, 1, None, closed="left"), "array-like"],
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
     }
@@ -360,6 +373,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         strategy="direct",
         target="delta",
         n_readout_frames=4,
+        state_delays=8,
         known_future=None,
         known_future_degree=3,
         standardize=True,
@@ -382,6 +396,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         self.strategy = strategy
         self.target = target
         self.n_readout_frames = n_readout_frames
+        self.state_delays = state_delays
         self.known_future = known_future
         self.known_future_degree = known_future_degree
         self.standardize = standardize
@@ -751,16 +766,45 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             )
 
     # ---------------------------------------------------------------- direct
+    def _check_state_delays(self, T):
+        """The delays of ``state_delays`` (largest first), for training primers of T steps."""
+        if isinstance(self.state_delays, Integral) and not isinstance(self.state_delays, bool):
+            n = int(self.state_delays)
+            return np.unique(np.arange(n) * T // n)[::-1].astype(np.intp)
+        d = np.atleast_1d(np.asarray(self.state_delays))
+        if (
+            d.ndim != 1 or d.size == 0 or not np.issubdtype(d.dtype, np.integer)
+            or d.min() < 0 or np.unique(d).size != d.size
+        ):
+            raise ValueError(
+                f"state_delays must be distinct integers >= 0 (steps before the end of "
+                f"the primer); got {self.state_delays!r}."
+            )
+        return np.sort(d)[::-1].astype(np.intp)
+
+    def _check_primer_length(self, T, where):
+        """Raise if primers of T steps are too short for the direct readout's reads."""
+        k, d = self.n_readout_frames_, int(self.state_delays_[0])
+        if T < k or T <= d:
+            raise ValueError(
+                f"The direct readout reads the last n_readout_frames={k} frames and the "
+                f"state {d} steps before the end of each primer (state_delays); got "
+                f"primers of {T} steps {where}: give longer primers or lower "
+                "n_readout_frames / state_delays."
+            )
+
     def _direct_start(self, P, L):
         """First and last step t at which a direct sample is cut from a sequence of L."""
         k = self.n_readout_frames
         H = self.horizon
-        first = P if P is not None else max(self.n_warmup, k, 1)
-        if first < k:
-            raise ValueError(
-                f"n_readout_frames={k} frames are read at the end of each primer, but the "
-                f"primers have {first} steps; lower n_readout_frames."
-            )
+        if P is None:
+            d = self.state_delays
+            d = 0 if isinstance(d, Integral) else int(np.max(d, initial=0))
+            first = max(self.n_warmup, k, d + 1, 1)
+        else:
+            first = P
+        self.state_delays_ = self._check_state_delays(first)
+        self._check_primer_length(first, "in fit")
         if first + H > L:
             raise ValueError(
                 f"The direct strategy learns from steps followed by horizon={H} steps; the "
@@ -771,7 +815,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         return first, L - H
 
     def _direct_features(self, x, U, t, plan):
-        """Rows [1, x, last k frames, plan] for states x (m, N) after frame t-1 of U."""
+        """Rows [1, x, last k frames, plan]; x (m, n_delays * N): the states read at t."""
         m = x.shape[0]
         k = self.n_readout_frames_
         C = U.shape[2]
@@ -801,20 +845,24 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         for s in range(0, n, per_chunk):
             Uc = U[s : s + per_chunk]
-            if steps.size == 1:
+            if steps.size == 1 and not self.state_delays_[0]:
                 states = reservoir.run_states_numpy(
                     Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
                 )[:, None]
             else:
                 states = reservoir.run_states_numpy(
                     Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
-                )[:, steps - 1]
+                )
             # rows ordered sequence-major, so blocks of rows are blocks of sequences
             Z = []
             Y = []
             for j, t in enumerate(steps):
                 plan = Uc[:, t : t + H][:, :, known] if known.size else None
-                Z.append(self._direct_features(states[:, j], Uc, t, plan))
+                if states.shape[1] == 1:
+                    x = states[:, 0]
+                else:
+                    x = states[:, t - 1 - self.state_delays_].reshape(len(Uc), -1)
+                Z.append(self._direct_features(x, Uc, t, plan))
                 Y.append(self._direct_targets(Uc, t))
             Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
             Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
@@ -860,14 +908,13 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             X3, plan_raw = self._split_plan(X3, known, where="in predict")
             plan = (plan_raw - self.center_[known]) / self.scale_[known]
         if self._direct:
-            k = self.n_readout_frames_
-            if X3.shape[1] < k:
-                raise ValueError(
-                    f"The direct readout reads the last n_readout_frames={k} frames of each "
-                    f"primer; got primers of {X3.shape[1]} steps."
-                )
+            T = X3.shape[1]
+            self._check_primer_length(T, "in predict")
             U = self._standardize(X3)
-            x = self._final_states(U)
+            if self.state_delays_.size == 1 and not self.state_delays_[0]:
+                x = self._final_states(U)
+            else:
+                x = self._states_at(U, T - self.state_delays_)
             Z = self._direct_features(x, U, U.shape[1], plan)
             out = (Z @ self.readout_).reshape(U.shape[0], H, outputs.size)
             if self.target == "delta":
@@ -1006,6 +1053,8 @@ class ESNStream:
         self._n_features = estimator.n_features_in_
         self._y_1d = estimator.readout_.ndim == 1
         self._k = getattr(estimator, "n_readout_frames_", 0)
+        # states kept for the direct readout: _past[-1 - d] is the state d steps ago
+        self._delays = getattr(estimator, "state_delays_", np.zeros(1, dtype=np.intp))
         self._known = getattr(estimator, "known_future_", np.empty(0, dtype=np.intp))
         self._outputs = getattr(estimator, "output_channels_", None)
         self._kernels = reservoir.numba_kernels()
@@ -1017,6 +1066,7 @@ class ESNStream:
         self._x = np.zeros(self._W.shape[0])
         self._tmp = np.empty_like(self._x)
         self._frames = np.zeros((max(self._k, 1), self._n_features))
+        self._past = np.zeros((int(self._delays[0]) + 1, self._W.shape[0]))
         self.n_seen = 0
         return self
 
@@ -1061,6 +1111,9 @@ class ESNStream:
         self._x[:] = self._tmp
         self._frames[:-1] = self._frames[1:]
         self._frames[-1] = u
+        if self._past.shape[0] > 1:
+            self._past[:-1] = self._past[1:]
+            self._past[-1] = self._x
         self.n_seen += 1
         return u
 
@@ -1107,7 +1160,8 @@ class ESNStream:
             return y[0] if self._y_1d else y
         outputs = self._outputs
         if self._direct:
-            parts = [np.ones(1), self._x]
+            x = self._x if self._past.shape[0] == 1 else self._past[-1 - self._delays].ravel()
+            parts = [np.ones(1), x]
             if self._k:
                 parts.append(self._frames[-self._k :].ravel())
             if plan_std is not None:

@@ -28,8 +28,9 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
     strategy depends on it (a small ``alpha`` can make the closed loop diverge).
     ``strategy="direct"`` gives the space of the direct strategy (the default of
     :class:`~sktactile.esn.ESNRegressor`): no ``alpha`` (its readout chooses it from the
-    data at each fit, ``alpha="auto"``) and ``n_readout_frames`` in ``(1, 16)``, the
-    number of last frames its readout reads beside the final state.
+    data at each fit, ``alpha="auto"``), ``n_readout_frames`` in ``(1, 16)``, the
+    number of last frames its readout reads, and ``state_delays`` in ``(1, 16)``, the
+    number of reservoir states it reads spread over the primer.
 
     The paper's lower bound 0 for the leakage and the time constants is replaced by 0.01:
     an ESN with leak rate or time constant 0 never updates its state. The paper lists the
@@ -83,6 +84,7 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
     if strategy == "direct":
         del space["alpha"]
         space["n_readout_frames"] = (1, 16)
+        space["state_delays"] = (1, 16)
     for k in range(n_time_constant_groups):
         space[f"time_constants[{k}]"] = (_EPS_TIME_CONSTANT, 1.0)
     return {prefix + key: value for key, value in space.items()}
