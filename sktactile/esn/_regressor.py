@@ -856,7 +856,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             # rows ordered sequence-major, so blocks of rows are blocks of sequences
             Z = []
             Y = []
-            for j, t in enumerate(steps):
+            for t in steps:
                 plan = Uc[:, t : t + H][:, :, known] if known.size else None
                 if states.shape[1] == 1:
                     x = states[:, 0]
