@@ -82,8 +82,60 @@ class _ForecasterMixin(SequenceRegressorMixin):
             )
         return X3, was_2d
 
+    def _set_scaling(self, S):
+        """Set ``center_``, ``scale_``: channel means and deviations (1 if constant) of ``S``."""
+        flat = S.reshape(-1, S.shape[2])
+        self.center_ = flat.mean(axis=0)
+        scale = flat.std(axis=0)
+        self.scale_ = np.where(scale > 0, scale, 1.0)
 
-class RepeatLastForecaster(_ForecasterMixin, BaseEstimator):
+    def predict(self, X):
+        """Forecast ``horizon`` steps after each primer.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
+            Forecasts.
+        """
+        X3, was_2d = self._check_predict_windows(X)
+        out = self._forecast(X3)
+        return out[0] if was_2d else out
+
+
+class _UnfittedForecasterMixin(_ForecasterMixin):
+    """A forecaster that learns nothing from data: ``fit`` records the channel count."""
+
+    # parameters fitted to data (computed at prediction time where there are any)
+    _n_weights = 0
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Record the channel count (nothing to learn).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers.
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures that follow the primers; checked against ``X`` and otherwise unused.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        X3, _, _ = self._check_fit_windows(X, y)
+        self.n_features_in_ = X3.shape[2]
+        self.n_weights_ = self._n_weights
+        return self
+
+
+class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
     """Repeat the last frame of each primer over the horizon (persistence).
 
     The first baseline of any forecast: a model that does not beat it has learnt
@@ -120,43 +172,8 @@ class RepeatLastForecaster(_ForecasterMixin, BaseEstimator):
     def __init__(self, horizon=300):
         self.horizon = horizon
 
-    @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y=None):
-        """Record the channel count (nothing to learn).
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-        y : array-like, default=None
-            Futures; checked against ``X`` and otherwise unused.
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
-        """
-        X3, _, _ = self._check_fit_windows(X, y)
-        self.n_features_in_ = X3.shape[2]
-        self.n_weights_ = 0
-        return self
-
-    def predict(self, X):
-        """Repeat the last frame of each primer ``horizon`` times.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
-            Forecasts.
-        """
-        X3, was_2d = self._check_predict_windows(X)
-        out = np.repeat(X3[:, -1:], self.horizon, axis=1)
-        return out[0] if was_2d else out
+    def _forecast(self, X3):
+        return np.repeat(X3[:, -1:], self.horizon, axis=1)
 
 
 class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
@@ -381,7 +398,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         return pred[0] if was_2d else pred
 
 
-class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
+class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):
     """Extrapolate the straight line through the end of each primer.
 
     The line is the least-squares fit, per channel, to the last ``window_steps + 1``
@@ -413,6 +430,8 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
     array([10., 11., 12.])
     """
 
+    _n_weights = 2
+
     _parameter_constraints: dict = {
         "window_steps": [Interval(Integral, 1, None, closed="left")],
         "horizon": [Interval(Integral, 1, None, closed="left")],
@@ -422,41 +441,7 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
         self.window_steps = window_steps
         self.horizon = horizon
 
-    @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y=None):
-        """Record the channel count (nothing to learn); ``y`` is accepted and ignored.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-        y : array-like of shape (n_windows, n_future, n_channels), default=None
-            Futures that follow the primers (ignored).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
-        """
-        X3, _, _ = self._check_fit_windows(X, y)
-        self.n_features_in_ = X3.shape[2]
-        self.n_weights_ = 2
-        return self
-
-    def predict(self, X):
-        """Forecast ``horizon`` steps after each primer.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
-            Forecasts.
-        """
-        X3, was_2d = self._check_predict_windows(X)
+    def _forecast(self, X3):
         k = self.window_steps + 1
         if X3.shape[1] < k:
             raise ValueError(
@@ -468,8 +453,7 @@ class LinearExtrapolationForecaster(_ForecasterMixin, BaseEstimator):
         slope = np.einsum("t,ntc->nc", t, tail) / np.sum(t**2)
         level_end = tail.mean(axis=1) + slope * (k - 1) / 2.0
         steps = np.arange(1, self.horizon + 1)[None, :, None]
-        out = level_end[:, None, :] + slope[:, None, :] * steps
-        return out[0] if was_2d else out
+        return level_end[:, None, :] + slope[:, None, :] * steps
 
 
 class MLPForecaster(_ForecasterMixin, BaseEstimator):
@@ -565,10 +549,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
                 "emits the whole future at once, so they must match."
             )
         C = X3.shape[2]
-        both = np.concatenate([X3, Y3], axis=1).reshape(-1, C)
-        self.center_ = both.mean(axis=0)
-        scale = both.std(axis=0)
-        self.scale_ = np.where(scale > 0, scale, 1.0)
+        self._set_scaling(np.concatenate([X3, Y3], axis=1))
         n = X3.shape[0]
         Xf = ((X3 - self.center_) / self.scale_).reshape(n, -1)
         Yf = ((Y3 - self.center_) / self.scale_).reshape(n, -1)
@@ -589,28 +570,14 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
                               + sum(b.size for b in self.mlp_.intercepts_))
         return self
 
-    def predict(self, X):
-        """Forecast ``horizon`` steps after each primer.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
-            Forecasts.
-        """
-        X3, was_2d = self._check_predict_windows(X)
+    def _forecast(self, X3):
         if X3.shape[1] != self.n_primer_:
             raise ValueError(
                 f"The MLP was fitted on primers of {self.n_primer_} steps; got {X3.shape[1]}."
             )
         n = X3.shape[0]
         Xf = ((X3 - self.center_) / self.scale_).reshape(n, -1)
-        out = self.mlp_.predict(Xf).reshape(n, self.horizon, -1) * self.scale_ + self.center_
-        return out[0] if was_2d else out
+        return self.mlp_.predict(Xf).reshape(n, self.horizon, -1) * self.scale_ + self.center_
 
 
 def _sigmoid(v):
@@ -710,10 +677,7 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
             )
         torch = import_optional_dependency("torch", purpose="LSTMForecaster.fit")
         C = S.shape[2]
-        flat = S.reshape(-1, C)
-        self.center_ = flat.mean(axis=0)
-        scale = flat.std(axis=0)
-        self.scale_ = np.where(scale > 0, scale, 1.0)
+        self._set_scaling(S)
         Z = ((S - self.center_) / self.scale_).astype(np.float32)
         rng = check_random_state(self.random_state)
         seed = int(rng.randint(np.iinfo(np.int32).max))
@@ -761,20 +725,8 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         h = o * np.tanh(c)
         return h, c
 
-    def predict(self, X):
-        """Prime on each primer and roll out ``horizon`` steps.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_channels) or (horizon, n_channels)
-            Forecasts.
-        """
-        X3, was_2d = self._check_predict_windows(X)
+    def _forecast(self, X3):
+        # prime the cell on each primer, then feed each prediction back as the next input
         Z = (X3 - self.center_) / self.scale_
         n = Z.shape[0]
         h = np.zeros((n, self.n_units))
@@ -788,5 +740,4 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
             out[:, k] = y
             if k + 1 < self.horizon:
                 h, c = self._cell(y, h, c)
-        out = out * self.scale_ + self.center_
-        return out[0] if was_2d else out
+        return out * self.scale_ + self.center_

@@ -1,7 +1,8 @@
 """numpydoc validation of the public API's docstrings (as scikit-learn's test_docstrings.py).
 
 Every public class and function (the ``__all__`` of every public module) and every public
-method and property of those classes is validated; every numpydoc check runs except those
+method and property of those classes (their own, and those inherited from sktactile's private
+bases) is validated; every numpydoc check runs except those
 in ``IGNORED`` (style choices of this project, as in scikit-learn). Objects whose docstrings
 still fail are listed in ``KNOWN_FAILURES`` with the failing checks: strict expected
 failures, so fixing one fails the run until its entry is removed.
@@ -41,14 +42,22 @@ def _public_objects():
                 yield qualname
             if not inspect.isclass(obj):
                 continue
-            for attr, value in vars(obj).items():
-                if attr.startswith("_"):
+            # the class's own methods, and those it inherits from sktactile's private bases
+            # (a family's shared ``fit`` or ``predict``), named where they are defined
+            for cls in obj.__mro__:
+                if cls is not obj and not cls.__module__.startswith("sktactile."):
                     continue
-                if inspect.isfunction(value) or isinstance(value, property | classmethod | staticmethod):
-                    method = f"{qualname}.{attr}"
-                    if method not in seen:
-                        seen.add(method)
-                        yield method
+                owner = f"{cls.__module__}.{cls.__qualname__}"
+                for attr, value in vars(cls).items():
+                    if attr.startswith("_"):
+                        continue
+                    if inspect.isfunction(value) or isinstance(
+                        value, property | classmethod | staticmethod
+                    ):
+                        method = f"{owner}.{attr}"
+                        if method not in seen:
+                            seen.add(method)
+                            yield method
 
 
 def _params():
