@@ -28,7 +28,87 @@ __all__ = ["Categorical", "Integer", "Real", "check_search_space"]
 _VECTOR_KEY = re.compile(r"^(?P<name>.+)\[(?P<index>\d+)\]$")
 
 
-class Real:
+def _unit(u):
+    """Unit coordinates as a float array, clipped to ``[0, 1]``."""
+    return np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+
+
+class _Dimension:
+    """The unit-interval arithmetic the dimensions share.
+
+    A discrete dimension splits ``[0, 1]`` into ``_n`` equal cells, one per admissible
+    value; a continuous (or log-cell) one maps ``[0, 1]`` linearly onto ``[_a, _b]``.
+    """
+
+    def decode(self, u):
+        """Map unit coordinates ``u`` to values.
+
+        Parameters
+        ----------
+        u : array-like of float
+            Unit coordinates in ``[0, 1]`` (clipped).
+
+        Returns
+        -------
+        values : ndarray
+            Values in ``[low, high]``, on the ``step`` grid when there is one; integers
+            (``int64``, rounded) for an :class:`Integer` dimension; the selected choices
+            (an object array) for a :class:`Categorical` one.
+        """
+        return self._decode(_unit(u))
+
+    def _cell(self, u):
+        """Index (as float) of the cell holding each clipped unit coordinate ``u``."""
+        return np.minimum(np.floor(u * self._n), self._n - 1)
+
+    def _cell_centre(self, k):
+        """Unit coordinate of the centre of cell ``k``."""
+        return np.clip((k + 0.5) / self._n, 0.0, 1.0)
+
+    def _step_cell_centre(self, value):
+        """Centre of the cell of each value of the grid ``low + k * step``."""
+        return self._cell_centre(np.round((value - self.low) / self.step))
+
+    def _to_span(self, u):
+        """``[0, 1]`` -> ``[_a, _b]``."""
+        return self._a + u * (self._b - self._a)
+
+    def _from_span(self, x):
+        """``[_a, _b]`` -> ``[0, 1]`` (clipped)."""
+        return np.clip((x - self._a) / (self._b - self._a), 0.0, 1.0)
+
+
+class _NumericDimension(_Dimension):
+    """``encode`` of arrays, and the ``repr``, of :class:`Real` and :class:`Integer`."""
+
+    # the step that the repr leaves out
+    _default_step = None
+
+    def encode(self, value):
+        """Map values to unit coordinates (the inverse of :meth:`decode`).
+
+        A value on a grid (an :class:`Integer`, or a ``step``) maps to the centre of its
+        cell.
+
+        Parameters
+        ----------
+        value : array-like
+            Values in ``[low, high]``.
+
+        Returns
+        -------
+        u : ndarray
+            Unit coordinates in ``[0, 1]``.
+        """
+        return self._encode(np.asarray(value, dtype=float))
+
+    def __repr__(self):
+        extra = ", log=True" if self.log else ""
+        extra += f", step={self.step!r}" if self.step != self._default_step else ""
+        return f"{type(self).__name__}({self.low!r}, {self.high!r}{extra})"
+
+
+class Real(_NumericDimension):
     """A continuous dimension ``[low, high]``, linear or log scale.
 
     Parameters
@@ -63,57 +143,23 @@ class Real:
         else:
             self._a, self._b = low, high
 
-    def decode(self, u):
-        """Map unit coordinates ``u`` to values.
-
-        Parameters
-        ----------
-        u : array-like of float
-            Unit coordinates in ``[0, 1]`` (clipped).
-
-        Returns
-        -------
-        values : ndarray
-            Values in ``[low, high]``, on the ``step`` grid when there is one.
-        """
-        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    def _decode(self, u):
         if self.step is not None:
-            k = np.minimum(np.floor(u * self._n), self._n - 1)
-            return np.minimum(self.low + k * self.step, self.high)
-        x = self._a + u * (self._b - self._a)
+            return np.minimum(self.low + self._cell(u) * self.step, self.high)
+        x = self._to_span(u)
         if self.log:
             x = np.exp(x)
         return np.clip(x, self.low, self.high)
 
-    def encode(self, value):
-        """Map values to unit coordinates (the inverse of :meth:`decode`).
-
-        Parameters
-        ----------
-        value : array-like of float
-            Values in ``[low, high]``.
-
-        Returns
-        -------
-        u : ndarray
-            Unit coordinates in ``[0, 1]``.
-        """
-        value = np.asarray(value, dtype=float)
+    def _encode(self, value):
         if self.step is not None:
-            k = np.round((value - self.low) / self.step)
-            return np.clip((k + 0.5) / self._n, 0.0, 1.0)
+            return self._step_cell_centre(value)
         if self._b == self._a:
             return np.full_like(value, 0.5)
-        x = np.log(value) if self.log else value
-        return np.clip((x - self._a) / (self._b - self._a), 0.0, 1.0)
-
-    def __repr__(self):
-        extra = ", log=True" if self.log else ""
-        extra += f", step={self.step!r}" if self.step is not None else ""
-        return f"Real({self.low!r}, {self.high!r}{extra})"
+        return self._from_span(np.log(value) if self.log else value)
 
 
-class Integer:
+class Integer(_NumericDimension):
     """An integer dimension ``{low, low + step, ..., high}``, linear or log scale.
 
     Parameters
@@ -133,6 +179,8 @@ class Integer:
     [1, 2, 4]
     """
 
+    _default_step = 1
+
     def __init__(self, low, high, *, log=False, step=1):
         for name, v in (("low", low), ("high", high), ("step", step)):
             if not isinstance(v, numbers.Integral) or isinstance(v, bool):
@@ -149,52 +197,19 @@ class Integer:
         if log:
             self._a, self._b = math.log(low - 0.5), math.log(high + 0.5)
 
-    def decode(self, u):
-        """Map unit coordinates to integers (rounded, clipped to the bounds).
-
-        Parameters
-        ----------
-        u : array-like of float
-            Unit coordinates in ``[0, 1]`` (clipped).
-
-        Returns
-        -------
-        values : ndarray
-            Integers (``int64``) in ``[low, high]``.
-        """
-        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    def _decode(self, u):
         if self.log:
-            v = np.round(np.exp(self._a + u * (self._b - self._a)))
+            v = np.round(np.exp(self._to_span(u)))
             return np.clip(v, self.low, self.high).astype(np.int64)
-        k = np.minimum(np.floor(u * self._n), self._n - 1)
-        return (self.low + k * self.step).astype(np.int64)
+        return (self.low + self._cell(u) * self.step).astype(np.int64)
 
-    def encode(self, value):
-        """Map integers to the centre of their cell in unit coordinates.
-
-        Parameters
-        ----------
-        value : array-like of int
-            Integers in ``[low, high]``.
-
-        Returns
-        -------
-        u : ndarray
-            Unit coordinates in ``[0, 1]``.
-        """
-        value = np.asarray(value, dtype=float)
+    def _encode(self, value):
         if self.log:
-            return np.clip((np.log(value) - self._a) / (self._b - self._a), 0.0, 1.0)
-        k = np.round((value - self.low) / self.step)
-        return np.clip((k + 0.5) / self._n, 0.0, 1.0)
-
-    def __repr__(self):
-        extra = ", log=True" if self.log else ""
-        extra += f", step={self.step!r}" if self.step != 1 else ""
-        return f"Integer({self.low!r}, {self.high!r}{extra})"
+            return self._from_span(np.log(value))
+        return self._step_cell_centre(value)
 
 
-class Categorical:
+class Categorical(_Dimension):
     """A dimension over ``k`` choices, searched in the order given (see module notes).
 
     Parameters
@@ -229,22 +244,9 @@ class Categorical:
         index : ndarray of int
             Index into ``choices`` (one cell of width ``1 / k`` per choice).
         """
-        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-        return np.minimum(np.floor(u * self._n), self._n - 1).astype(np.int64)
+        return self._cell(_unit(u)).astype(np.int64)
 
-    def decode(self, u):
-        """Map unit coordinates to choices.
-
-        Parameters
-        ----------
-        u : array-like of float
-            Unit coordinates in ``[0, 1]`` (clipped).
-
-        Returns
-        -------
-        values : ndarray
-            The selected choices (an object array).
-        """
+    def _decode(self, u):
         idx = self.index(u)
         out = np.empty(idx.shape, dtype=object)
         for pos, k in np.ndenumerate(idx):
@@ -266,7 +268,7 @@ class Categorical:
         """
         for k, c in enumerate(self.choices):
             if c is value or c == value:
-                return np.float64((k + 0.5) / self._n)
+                return np.float64(self._cell_centre(k))
         raise ValueError(f"{value!r} is not one of the choices {self.choices!r}.")
 
     def __repr__(self):
@@ -420,7 +422,7 @@ class SearchSpace:
         U = np.array(U, dtype=float, copy=True)
         for j, dim in enumerate(self.dimensions):
             if isinstance(dim, Categorical):
-                U[:, j] = (dim.index(U[:, j]) + 0.5) / dim._n
+                U[:, j] = dim._cell_centre(dim.index(U[:, j]))
             elif isinstance(dim, Integer) or getattr(dim, "step", None) is not None:
                 U[:, j] = dim.encode(dim.decode(U[:, j]))
         return U
