@@ -19,13 +19,15 @@ Tasks, each with a train and a test split that share no trial or subject:
    subjects): the first 18 s of each recording at 1/3 of the rate (300 steps); subjects
    1-7 fit, 8-10 test.
 
-Models on the same arrays: ``ESNClassifier`` (200 units, ``leak_rate`` and
-``input_scaling`` picked from a 3 x 3 grid by 3-fold ``GridSearchCV`` on the training
-split, ``alpha="auto"``); MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
+Models on the same arrays: ``ESNClassifier`` tuned (200 units, ``alpha="auto"``, behind an
+optional ``Differencer``: the differencing step on or off, ``leak_rate`` and
+``input_scaling`` picked from a 2 x 3 x 3 grid by ``GridSearchCV`` on the training split,
+folds by trial or subject where the set has them, else 3 stratified folds);
+``ESNClassifier(200)`` with its defaults, one fit; MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
 ``RidgeClassifierCV``, the reference setting of the MiniRocket paper); a logistic
 regression on per-channel summary features (mean, std, min, max, first and last value,
-slope). Printed: accuracy, fit and predict seconds, and the ESN's accuracy minus
-MiniRocket's.
+slope). Printed: accuracy, fit and predict seconds, and the ESNs' accuracy minus
+MiniRocket's and fit time over MiniRocket's.
 """
 
 import argparse
@@ -35,11 +37,12 @@ import warnings
 
 import numpy as np
 from sklearn.linear_model import LogisticRegression, RidgeClassifierCV
-from sklearn.model_selection import GridSearchCV
-from sklearn.pipeline import make_pipeline
+from sklearn.model_selection import GridSearchCV, GroupKFold
+from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from sktactile.esn import ESNClassifier
+from sktactile.preprocessing import Differencer
 
 MATERIALS = ("water", "slurry", "rice", "gummies")
 
@@ -62,6 +65,7 @@ def load_contents(quick):
     touch = {"train": [], "test": []}
     sound = {"train": [], "test": []}
     labels = {"train": [], "test": []}
+    trial = {"train": [], "test": []}
     mel = None
     for m in MATERIALS:
         b = fetch_bottle_rotation(m, n_trials=4, n_rotations=n_rot)
@@ -77,10 +81,11 @@ def load_contents(quick):
                 touch[split] += t_windows
                 sound[split] += a_windows
                 labels[split] += [m] * len(t_windows)
+                trial[split] += [k] * len(t_windows)
     out = {}
     for split in ("train", "test"):
         out[split] = (np.stack(touch[split]), mel.fit_transform(np.stack(sound[split])),
-                      np.array(labels[split]))
+                      np.array(labels[split]), np.array(trial[split]))
     return out
 
 
@@ -94,7 +99,7 @@ def load_basic_motions():
 
     Xtr, ytr = load_basic_motions(split="train", return_type="numpy3D")
     Xte, yte = load_basic_motions(split="test", return_type="numpy3D")
-    return _to_steps_last(Xtr), np.asarray(ytr), _to_steps_last(Xte), np.asarray(yte)
+    return _to_steps_last(Xtr), np.asarray(ytr), _to_steps_last(Xte), np.asarray(yte), None
 
 
 def load_japanese_vowels():
@@ -114,7 +119,7 @@ def load_japanese_vowels():
         return np.stack([np.concatenate([s, np.repeat(s[-1:], T - s.shape[0], axis=0)])
                          for s in seqs])
 
-    return pad(tr), ytr, pad(te), yte
+    return pad(tr), ytr, pad(te), yte, None
 
 
 def load_watch():
@@ -123,7 +128,7 @@ def load_watch():
     X = np.stack([np.asarray(x, dtype=float)[:900:3] for x in d["X"]])
     y, subject = np.asarray(d["y"]), np.asarray(d["subject"])
     train = subject <= 7
-    return X[train], y[train], X[~train], y[~train]
+    return X[train], y[train], X[~train], y[~train], subject[train]
 
 
 # ----------------------------------------------------------------------------- models
@@ -134,18 +139,31 @@ def summary_features(X):
                           axis=1)
 
 
-def esn_model():
-    grid = {"leak_rate": [0.1, 0.3, 1.0], "input_scaling": [0.1, 0.5, 2.0]}
-    return GridSearchCV(ESNClassifier(200, random_state=0), grid, cv=3)
+def esn_model(groups):
+    model = Pipeline([("diff", "passthrough"), ("esn", ESNClassifier(200, random_state=0))])
+    grid = {"diff": ["passthrough", Differencer()], "esn__leak_rate": [0.1, 0.3, 1.0],
+            "esn__input_scaling": [0.1, 0.5, 2.0]}
+    cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
+    return GridSearchCV(model, grid, cv=cv)
 
 
-def run_esn(Xtr, ytr, Xte):
+def run_esn(Xtr, ytr, Xte, groups):
     t0 = time.perf_counter()
-    model = esn_model().fit(Xtr, ytr)
+    model = esn_model(groups).fit(Xtr, ytr, groups=groups)
     t1 = time.perf_counter()
     proba = model.predict_proba(Xte)
     pred = model.classes_[proba.argmax(axis=1)]
-    return pred, proba, model.classes_, t1 - t0, time.perf_counter() - t1, model.best_params_
+    best = {k.split("__")[-1]: (type(v).__name__ if hasattr(v, "fit") else v)
+            for k, v in model.best_params_.items()}
+    return pred, proba, model.classes_, t1 - t0, time.perf_counter() - t1, best
+
+
+def run_esn_default(Xtr, ytr, Xte):
+    t0 = time.perf_counter()
+    model = ESNClassifier(200, random_state=0).fit(Xtr, ytr)
+    t1 = time.perf_counter()
+    pred = model.predict(Xte)
+    return pred, t1 - t0, time.perf_counter() - t1
 
 
 def run_minirocket(Xtr, ytr, Xte):
@@ -171,23 +189,30 @@ def run_logistic(Xtr, ytr, Xte):
     return pred, t1 - t0, time.perf_counter() - t1
 
 
-def compare(name, Xtr, ytr, Xte, yte, rows):
-    esn = run_esn(Xtr, ytr, Xte)
+def compare(name, Xtr, ytr, Xte, yte, groups, rows):
+    esn = run_esn(Xtr, ytr, Xte, groups)
+    default = run_esn_default(Xtr, ytr, Xte)
     rocket = run_minirocket(Xtr, ytr, Xte)
     logistic = run_logistic(Xtr, ytr, Xte)
-    acc = {"esn": float(np.mean(esn[0] == yte)), "minirocket": float(np.mean(rocket[0] == yte)),
-           "logistic": float(np.mean(logistic[0] == yte))}
+    fits = {"esn": esn[3], "esn_default": default[1], "minirocket": rocket[1],
+            "logistic": logistic[1]}
+    preds = {"esn": esn[0], "esn_default": default[0], "minirocket": rocket[0],
+             "logistic": logistic[0]}
+    predict_s = {"esn": esn[4], "esn_default": default[2], "minirocket": rocket[2],
+                 "logistic": logistic[2]}
+    acc = {k: float(np.mean(p == yte)) for k, p in preds.items()}
     print(f"\n== {name}: {len(Xtr)} train / {len(Xte)} test sequences of {Xtr.shape[1]} steps x "
           f"{Xtr.shape[2]} channels ==")
-    print(f"  ESNClassifier   acc {acc['esn']:.3f}  fit {esn[3]:7.2f} s  predict {esn[4]:6.2f} s"
-          f"  ({esn[5]})")
-    print(f"  MiniRocket      acc {acc['minirocket']:.3f}  fit {rocket[1]:7.2f} s  predict "
-          f"{rocket[2]:6.2f} s")
-    print(f"  logistic (sum.) acc {acc['logistic']:.3f}  fit {logistic[1]:7.2f} s  predict "
-          f"{logistic[2]:6.2f} s")
-    print(f"  ESN - MiniRocket: {100 * (acc['esn'] - acc['minirocket']):+.1f} points; fit time "
-          f"ratio ESN / MiniRocket {esn[3] / rocket[1]:.2f}")
-    rows.append((name, acc, esn[3], rocket[1]))
+    labels = {"esn": "ESN tuned", "esn_default": "ESN default", "minirocket": "MiniRocket",
+              "logistic": "logistic (sum.)"}
+    for k, label in labels.items():
+        extra = f"  {esn[5]}" if k == "esn" else ""
+        print(f"  {label:<16} acc {acc[k]:.3f}  fit {fits[k]:7.2f} s  predict "
+              f"{predict_s[k]:6.2f} s{extra}")
+    for k in ("esn", "esn_default"):
+        print(f"  {labels[k]} - MiniRocket: {100 * (acc[k] - acc['minirocket']):+.1f} points; "
+              f"fit time / MiniRocket's {fits[k] / fits['minirocket']:.2f}")
+    rows.append((name, acc, fits))
     return esn
 
 
@@ -198,9 +223,9 @@ def main():
     warnings.filterwarnings("ignore", category=FutureWarning)
     rows = []
     data = load_contents(args.quick)
-    (Ttr, Mtr, ytr), (Tte, Mte, yte) = data["train"], data["test"]
-    touch = compare("contents, touch", Ttr, ytr, Tte, yte, rows)
-    sound = compare("contents, sound", Mtr, ytr, Mte, yte, rows)
+    (Ttr, Mtr, ytr, gtr), (Tte, Mte, yte, _) = data["train"], data["test"]
+    touch = compare("contents, touch", Ttr, ytr, Tte, yte, gtr, rows)
+    sound = compare("contents, sound", Mtr, ytr, Mte, yte, gtr, rows)
     assert np.array_equal(touch[2], sound[2])
     both = touch[2][(touch[1] + sound[1]).argmax(axis=1)]
     print(f"\n== contents, touch + sound (mean of the ESNs' probabilities): acc "
@@ -209,11 +234,14 @@ def main():
         for name, loader in (("basic_motions", load_basic_motions),
                              ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
             compare(name, *loader(), rows)
-    print("\n== summary: accuracy (ESN - MiniRocket in points; fit time ratio) ==")
-    for name, acc, t_esn, t_rocket in rows:
-        print(f"  {name:<18} ESN {acc['esn']:.3f}  MiniRocket {acc['minirocket']:.3f}  logistic "
-              f"{acc['logistic']:.3f}  ({100 * (acc['esn'] - acc['minirocket']):+.1f}; "
-              f"{t_esn / t_rocket:.2f}x)")
+    print("\n== summary: accuracy (fit time / MiniRocket's) ==")
+    print(f"  {'task':<18} {'ESN tuned':>16} {'ESN default':>16} {'MiniRocket':>11} "
+          f"{'logistic':>9}")
+    for name, acc, fits in rows:
+        cells = [f"{acc[k]:.3f} ({fits[k] / fits['minirocket']:.2f}x)"
+                 for k in ("esn", "esn_default")]
+        print(f"  {name:<18} {cells[0]:>16} {cells[1]:>16} {acc['minirocket']:>11.3f} "
+              f"{acc['logistic']:>9.3f}")
 
 
 if __name__ == "__main__":

@@ -267,6 +267,17 @@ def numba_kernels():
 
 
 # ----------------------------------------------------------------------------- readout
+# Up to this many readout features the dense solves run on one BLAS thread: a few
+# milliseconds each, where more threads gain nothing on an idle machine and, beside
+# other busy processes, spin-wait: a 214 x 214 eigh took 1.3 s with two threads and
+# 0.02 s with one on the 2-core machine with a benchmark running beside it.
+_ONE_THREAD_MAX_FEATURES = 1024
+
+
+def _solve_threads(n_features):
+    return 1 if n_features <= _ONE_THREAD_MAX_FEATURES else None
+
+
 def ridge_solve(G, ZtY, alpha, n_unpenalized=1):
     """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
 
@@ -285,12 +296,13 @@ def ridge_solve(G, ZtY, alpha, n_unpenalized=1):
     d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
     A_s = A / d[:, None] / d[None, :]
     B_s = ZtY / d[:, None]
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-            W_s = scipy.linalg.solve(A_s, B_s, assume_a="pos", check_finite=False)
-    except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
-        W_s = scipy.linalg.lstsq(A_s, B_s, check_finite=False, lapack_driver="gelsd")[0]
+    with limit_blas_threads(_solve_threads(D)):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+                W_s = scipy.linalg.solve(A_s, B_s, assume_a="pos", check_finite=False)
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
+            W_s = scipy.linalg.lstsq(A_s, B_s, check_finite=False, lapack_driver="gelsd")[0]
     return W_s / d[:, None]
 
 
@@ -350,7 +362,7 @@ def ridge_cv_errors(folds, alphas):
     G_all = sum(f[0] for f in folds)
     Z_all = sum(f[1] for f in folds)
     errors = np.zeros(alphas.size)
-    with limit_blas_threads(None):
+    with limit_blas_threads(_solve_threads(G_all.shape[0])):
         for G_k, Z_k, yty_k in folds:
             G = G_all - G_k
             Zy = Z_all - Z_k

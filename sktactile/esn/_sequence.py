@@ -136,7 +136,7 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     ``predict_proba`` is the softmax of the decision values scaled by a temperature
     fitted on the training sequences' held-out decisions (the log-loss minimiser).
 
-    Read more in the :ref:`User Guide <esn>`.
+    Read more in the :ref:`User Guide <sequence_estimators>`.
 
     Parameters
     ----------

@@ -1,7 +1,7 @@
 """The one place where sktactile imports scikit-learn's private API.
 
 scikit-learn's parameter validation (``Interval``, ``StrOptions``, ``HasMethods``,
-``validate_params``), the ``_fit_context`` decorator, ``BaseSearchCV``, the splitter a search
+``validate_params``), the ``_fit_context`` decorator, ``_check_feature_names_in``, ``BaseSearchCV``, the splitter a search
 checked in ``fit`` and the wording of its "fits failed" error are private API; like
 imbalanced-learn's ``utils/_sklearn_compat.py``, every module uses them from here, so a
 change in scikit-learn is mended in one file. The supported range is the one in
@@ -19,12 +19,14 @@ from sklearn.utils._param_validation import (
     StrOptions,
     validate_params,
 )
+from sklearn.utils.validation import _check_feature_names_in
 
 __all__ = [
     "BaseSearchCV",
     "HasMethods",
     "Interval",
     "StrOptions",
+    "_check_feature_names_in",
     "_fit_context",
     "_safe_indexing",
     "all_fits_failed",

@@ -160,6 +160,10 @@ EXPECTED_FAILED_CHECKS = {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
     },
+    "Differencer": {
+        "check_methods_subset_invariance": _ORDER_DEPENDENT,
+        "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
+    },
 }
 
 
