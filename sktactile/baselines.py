@@ -21,6 +21,7 @@ from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.esn._regressor import plan_features, split_plan
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
+from sktactile.utils._tags import set_sequence_tags
 
 __all__ = [
     "LSTMForecaster",
@@ -48,11 +49,7 @@ class _ForecasterMixin(SequenceRegressorMixin):
     _requires_y = False
 
     def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.three_d_array = True
-        tags.target_tags.multi_output = True
-        tags.target_tags.required = self._requires_y
-        return tags
+        return set_sequence_tags(super().__sklearn_tags__(), target_required=self._requires_y)
 
     def _check_fit_windows(self, X, y):
         X3, was_2d = _sequences(X)

@@ -24,6 +24,7 @@ from sklearn.utils.validation import check_is_fitted
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
+from sktactile.utils._tags import set_sequence_tags
 
 __all__ = ["AudioTactileWindows", "FusionStream", "WeightedFusion", "make_audio_tactile_windows"]
 
@@ -487,11 +488,7 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
         self.random_state = random_state
 
     def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.three_d_array = True
-        tags.target_tags.required = True
-        tags.target_tags.multi_output = True
-        return tags
+        return set_sequence_tags(super().__sklearn_tags__(), target_required=True)
 
     # ------------------------------------------------------------------ validation
     def _check_X(self, X, *, reset):

@@ -9,6 +9,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 from sktactile.esn._base import SequenceRegressorMixin, _BaseESN
 from sktactile.esn._reservoir import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
+from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_3d_input
 
 
@@ -190,11 +191,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         self.random_state = random_state
 
     def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.input_tags.three_d_array = True
-        tags.target_tags.required = True
-        tags.target_tags.multi_output = True
-        return tags
+        return set_sequence_tags(super().__sklearn_tags__(), target_required=True)
 
     # ------------------------------------------------------------------ validation
     def _validate_X(self, X, *, reset):
