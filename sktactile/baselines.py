@@ -45,6 +45,9 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
 class _ForecasterMixin(SequenceRegressorMixin):
     """Shared validation, scoring and tags of the window forecasters."""
 
+    # the steps every forecaster forecasts
+    _parameter_constraints: dict = {"horizon": [Interval(Integral, 1, None, closed="left")]}
+
     # whether fit needs the futures y (the MLP emits them; the others learn from X alone)
     _requires_y = False
 
@@ -164,7 +167,7 @@ class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
             [4., 5.]]])
     """
 
-    _parameter_constraints: dict = {"horizon": [Interval(Integral, 1, None, closed="left")]}
+    _parameter_constraints: dict = {**_ForecasterMixin._parameter_constraints}
 
     def __init__(self, horizon=300):
         self.horizon = horizon
@@ -243,10 +246,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
     """
 
     _parameter_constraints: dict = {
+        **_ForecasterMixin._parameter_constraints,
         "lags": [Interval(Integral, 1, None, closed="left"), "array-like"],
         "alphas": [None, "array-like"],
         "cv": [Interval(Integral, 2, None, closed="left")],
-        "horizon": [Interval(Integral, 1, None, closed="left")],
         "target": [StrOptions({"delta", "absolute"})],
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
@@ -430,8 +433,8 @@ class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):
     _n_weights = 2
 
     _parameter_constraints: dict = {
+        **_ForecasterMixin._parameter_constraints,
         "window_steps": [Interval(Integral, 1, None, closed="left")],
-        "horizon": [Interval(Integral, 1, None, closed="left")],
     }
 
     def __init__(self, window_steps=1, *, horizon=300):
@@ -490,8 +493,8 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
     _requires_y = True
 
     _parameter_constraints: dict = {
+        **_ForecasterMixin._parameter_constraints,
         "hidden_layer_sizes": ["array-like"],
-        "horizon": [Interval(Integral, 1, None, closed="left")],
         "activation": [str],
         "alpha": [Interval(Real, 0, None, closed="left")],
         "learning_rate_init": [Interval(Real, 0, None, closed="neither")],
@@ -621,8 +624,8 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
     """
 
     _parameter_constraints: dict = {
+        **_ForecasterMixin._parameter_constraints,
         "n_units": [Interval(Integral, 1, None, closed="left")],
-        "horizon": [Interval(Integral, 1, None, closed="left")],
         "n_epochs": [Interval(Integral, 1, None, closed="left")],
         "batch_size": [Interval(Integral, 1, None, closed="left")],
         "learning_rate": [Interval(Real, 0, None, closed="neither")],
