@@ -1,5 +1,6 @@
-"""Tests of sktactile.utils: optional-dependency hints and the scikit-learn compat layer."""
+"""Tests of sktactile.utils: optional-dependency hints, the scikit-learn compat layer, shared tags."""
 
+import importlib
 import importlib.metadata
 
 import pytest
@@ -46,3 +47,22 @@ def test_checked_search_cv_falls_back_when_sklearn_keeps_none():
     assert checked_search_cv(search, "fallback") == "fallback"
     search._checked_cv_orig = "kept"
     assert checked_search_cv(search, "fallback") == "kept"
+
+
+@pytest.mark.parametrize(
+    ("name", "target_required"),
+    [
+        ("sktactile.esn.AudioESNForecaster", True),
+        ("sktactile.fusion.WeightedFusion", True),
+        ("sktactile.baselines.MLPForecaster", True),
+        ("sktactile.baselines.RepeatLastForecaster", False),
+        ("sktactile.baselines.LSTMForecaster", False),
+    ],
+)
+def test_sequence_tags_declare_3d_input_and_multi_output(name, target_required):
+    # set_sequence_tags: the one place these estimators declare their input and targets
+    module, cls = name.rsplit(".", 1)
+    tags = getattr(importlib.import_module(module), cls)().__sklearn_tags__()
+    assert tags.input_tags.three_d_array
+    assert tags.target_tags.multi_output
+    assert tags.target_tags.required is target_required
