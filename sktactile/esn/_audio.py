@@ -334,14 +334,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         Yp = self._features(X3) @ self.readout_
         return Yp.reshape((X3.shape[0],) + self._out_shape)
 
-    def _score_target(self, y, y_pred):
+    def _score_select(self, y_true, y_pred):
         """The first ``horizon`` steps of the ``channels`` of a 3-D ``y`` (or ``y`` itself)."""
-        y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
         if y_pred.ndim == 3 and y_true.ndim == 3:
             channels = self.channels_ if self.channels_ is not None else slice(None)
             y_true = y_true[:, : self.horizon][:, :, channels]
-        if y_true.shape != y_pred.shape:
-            raise ValueError(
-                f"y has shape {y_true.shape} but the prediction for X has shape {y_pred.shape}."
-            )
         return y_true

@@ -201,13 +201,22 @@ class SequenceRegressorMixin(RegressorMixin):
         return sequence_r2_score(self._score_target(y, y_pred), y_pred, sample_weight)
 
     def _score_target(self, y, y_pred):
-        """The part of ``y`` that ``predict`` forecasts (subclasses select steps/channels)."""
+        """``y`` checked, cut to what ``predict`` forecasts, and shaped like ``y_pred``."""
         from sklearn.utils import check_array
 
         y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        y_true = self._score_select(y_true, y_pred)
         if y_true.shape != y_pred.shape:
             raise ValueError(
                 f"y has shape {y_true.shape} but the prediction for X has shape "
-                f"{y_pred.shape}."
+                f"{y_pred.shape}{self._score_shape_hint()}."
             )
         return y_true
+
+    def _score_select(self, y_true, y_pred):
+        """The part of ``y`` that ``predict`` forecasts (subclasses select steps/channels)."""
+        return y_true
+
+    def _score_shape_hint(self):
+        """Appended to the shape error of ``score`` (what ``y`` must hold)."""
+        return ""

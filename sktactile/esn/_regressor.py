@@ -971,15 +971,11 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             out[s : s + per_chunk] = y + readout[0]
         return out
 
-    def _score_target(self, y, y_pred):
-        y_true = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
-        if y_true.shape != y_pred.shape:
-            raise ValueError(
-                f"y has shape {y_true.shape} but the prediction for X has shape "
-                f"{y_pred.shape}; in forecasting mode y must hold exactly horizon="
-                f"{self.horizon} steps per sequence."
-            )
-        return y_true
+    def _score_shape_hint(self):
+        if self.horizon is None:
+            return ""
+        return (f"; in forecasting mode y must hold exactly horizon={self.horizon} steps per "
+                "sequence")
 
     # ------------------------------------------------------------------ streaming
     def stream(self, horizon=None):
