@@ -15,7 +15,7 @@ from sklearn.preprocessing import FunctionTransformer
 
 from sktactile.datasets._synthetic import make_mackey_glass, make_quasi_periodic
 from sktactile.esn import ESNRegressor
-from sktactile.esn import _reservoir as R
+from sktactile.esn import _reservoir as reservoir
 
 
 def _windows(trials, n_primer=60, horizon=40, stride=20):
@@ -37,7 +37,7 @@ def windows(seed):
 # ------------------------------------------------------------------ reservoir core
 @pytest.mark.parametrize("n, connectivity, rho", [(30, 0.1, 0.9), (200, 0.05, 1.3), (5, 1.0, 0.5)])
 def test_reservoir_spectral_radius_and_sparsity(n, connectivity, rho, seed):
-    W = R.init_reservoir(n, connectivity, rho, np.random.RandomState(seed))
+    W = reservoir.init_reservoir(n, connectivity, rho, np.random.RandomState(seed))
     assert_allclose(np.max(np.abs(np.linalg.eigvals(W))), rho, rtol=1e-10)
     assert np.count_nonzero(W) == max(1, round(connectivity * n * n))
 
@@ -66,10 +66,10 @@ def test_fitted_weights_follow_parameters(windows, seed):
 
 
 def test_input_scaling_vector_errors():
-    assert_array_equal(R.input_scaling_vector(0.5, 3), [0.5, 0.5, 0.5])
-    assert_array_equal(R.input_scaling_vector([1, 2], 4), [1, 1, 2, 2])
+    assert_array_equal(reservoir.input_scaling_vector(0.5, 3), [0.5, 0.5, 0.5])
+    assert_array_equal(reservoir.input_scaling_vector([1, 2], 4), [1, 1, 2, 2])
     with pytest.raises(ValueError, match="3 values for 4 input channels"):
-        R.input_scaling_vector([1, 2, 3], 4)
+        reservoir.input_scaling_vector([1, 2, 3], 4)
 
 
 @settings(max_examples=30, deadline=None)
@@ -77,7 +77,7 @@ def test_input_scaling_vector_errors():
 def test_unit_leak_rates_groups_are_equal_sized(n, g):
     g = min(g, n)
     tc = np.linspace(1.0, 0.1, g)
-    leak = R.unit_leak_rates(n, 0.8, tc)
+    leak = reservoir.unit_leak_rates(n, 0.8, tc)
     values, counts = np.unique(leak, return_counts=True)
     assert set(np.round(values, 12)) == set(np.round(0.8 * tc, 12))
     assert counts.max() - counts.min() <= 1
@@ -87,12 +87,12 @@ def test_ridge_solve_matches_closed_form_and_leaves_bias_unpenalized(rng):
     Z = np.c_[np.ones(200), rng.normal(size=(200, 5))]
     Y = Z @ rng.normal(size=(6, 2)) + 5.0 + 0.1 * rng.normal(size=(200, 2))
     alpha = 3.0
-    W = R.ridge_solve(Z.T @ Z, Z.T @ Y, alpha)
+    W = reservoir.ridge_solve(Z.T @ Z, Z.T @ Y, alpha)
     P = np.eye(6)
     P[0, 0] = 0
     assert_allclose(W, np.linalg.solve(Z.T @ Z + alpha * P, Z.T @ Y), rtol=1e-10)
     # adding a constant to the targets only moves the (unpenalised) bias
-    W2 = R.ridge_solve(Z.T @ Z, Z.T @ (Y + 100.0), alpha)
+    W2 = reservoir.ridge_solve(Z.T @ Z, Z.T @ (Y + 100.0), alpha)
     assert_allclose(W2[1:], W[1:], atol=1e-9)
     assert_allclose(W2[0] - W[0], 100.0, rtol=1e-9)
 
@@ -102,7 +102,7 @@ def test_ridge_solve_falls_back_on_singular_system(rng):
     a = rng.normal(size=(100, 1))
     Z = np.c_[np.ones(100), a, a]
     Y = 2.0 * a + 1.0
-    W = R.ridge_solve(Z.T @ Z, Z.T @ Y, 0.0)
+    W = reservoir.ridge_solve(Z.T @ Z, Z.T @ Y, 0.0)
     assert np.all(np.isfinite(W))
     assert_allclose(Z @ W, Y, atol=1e-8)
     assert_allclose(W[1], W[2], rtol=1e-6)  # minimum-norm solution splits the weight
@@ -114,12 +114,12 @@ def test_numba_and_numpy_kernels_agree(windows, seed):
                        random_state=seed).fit(X, y)
     U = (X - esn.center_) / esn.scale_
     W, W_in, b, leak = esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_
-    x = R.run_states_numpy(U, W, W_in, b, leak, last_only=True)
-    assert_array_equal(x, R.run_states_numpy(U, W, W_in, b, leak)[:, -1])
-    F, f = R.closed_loop_matrix(W, W_in, b, esn.readout_)
-    ref = R.rollout_numpy(x, U[:, -1], F, f, leak, 40)
+    x = reservoir.run_states_numpy(U, W, W_in, b, leak, last_only=True)
+    assert_array_equal(x, reservoir.run_states_numpy(U, W, W_in, b, leak)[:, -1])
+    F, f = reservoir.closed_loop_matrix(W, W_in, b, esn.readout_)
+    ref = reservoir.rollout_numpy(x, U[:, -1], F, f, leak, 40)
     out = np.empty_like(ref)
-    R.numba_kernels()["forecast_batch"](np.ascontiguousarray(U), W, W_in, b, leak, F, f, out)
+    reservoir.numba_kernels()["forecast_batch"](np.ascontiguousarray(U), W, W_in, b, leak, F, f, out)
     assert_allclose(out, ref, rtol=1e-9, atol=1e-9)
     # the folded closed-loop map equals reading out, then feeding back step by step
     y0 = esn.readout_[0] + x @ esn.readout_[1:31] + U[:, -1] @ esn.readout_[31:]
@@ -389,6 +389,6 @@ def test_blas_threads_limited_in_hot_loop(monkeypatch, windows, seed):
 
     X, y, _ = windows
     esn = ESNRegressor(10, horizon=3, strategy="recursive", random_state=seed).fit(X, y)
-    monkeypatch.setattr(R.np, "tanh", spy_tanh)
+    monkeypatch.setattr(reservoir.np, "tanh", spy_tanh)
     esn.predict(np.repeat(X, 10, axis=0))  # large batch: numpy path
     assert seen and all(n == 1 for threads in seen for n in threads)

@@ -12,7 +12,7 @@ from sklearn.preprocessing import FunctionTransformer
 from sktactile.baselines import LaggedRidgeForecaster, RepeatLastForecaster
 from sktactile.datasets._synthetic import make_quasi_periodic
 from sktactile.esn import ESNRegressor
-from sktactile.esn import _reservoir as R
+from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._regressor import _BlockSums
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.model_selection import PSOSearchCV
@@ -58,7 +58,7 @@ def test_ridge_cv_errors_equal_brute_force(rng):
     F = rng.randn(n, D) * rng.uniform(0.1, 3, D) + 2
     Z = np.c_[np.ones(n), F]
     Y = F @ rng.randn(D, M) + rng.randn(n, M) + 5
-    blocks = R.contiguous_blocks(n, 4)
+    blocks = reservoir.contiguous_blocks(n, 4)
     folds = [(Z[b].T @ Z[b], Z[b].T @ Y[b], float((Y[b] ** 2).sum())) for b in blocks]
     alphas = np.logspace(-3, 3, 7)
     brute = []
@@ -67,10 +67,10 @@ def test_ridge_cv_errors_equal_brute_force(rng):
         for b in blocks:
             keep = np.ones(n, bool)
             keep[b] = False
-            W = R.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
+            W = reservoir.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
             total += np.sum((Y[b] - Z[b] @ W) ** 2)
         brute.append(total)
-    assert_allclose(R.ridge_cv_errors(folds, alphas), brute, rtol=1e-9)
+    assert_allclose(reservoir.ridge_cv_errors(folds, alphas), brute, rtol=1e-9)
 
 
 def _brute_force_alpha_errors(make, X, y, alphas, n_blocks):
@@ -275,7 +275,7 @@ def test_repeat_last_and_lagged_ridge(periodic):
     ridge = LaggedRidgeForecaster(horizon=30, lags=(1, 2, 8), cv=4).fit(X[train], y[train])
     assert ridge.cv_errors_.shape == (3, 21)
     i, j = np.unravel_index(np.argmin(ridge.cv_errors_), ridge.cv_errors_.shape)
-    assert ridge.n_lags_ == (1, 2, 8)[i] and ridge.alpha_ == R.default_alphas()[j]
+    assert ridge.n_lags_ == (1, 2, 8)[i] and ridge.alpha_ == reservoir.default_alphas()[j]
     # a periodic signal needs more than one frame to tell its phase
     assert ridge.n_lags_ > 1
     assert ridge.score(X[test], y[test]) > rep.score(X[test], y[test]) + 0.5
@@ -298,7 +298,7 @@ def test_lagged_ridge_choice_against_brute_force(periodic):
                 Zk = np.c_[np.ones(keep.sum()),
                            ((X[keep][:, -k:] - ridge.center_) / ridge.scale_).reshape(keep.sum(), -1)]
                 Yk = ((y[keep] - X[keep][:, -1:]) / ridge.scale_).reshape(keep.sum(), -1)
-                W = R.ridge_solve(Zk.T @ Zk, Zk.T @ Yk, a)
+                W = reservoir.ridge_solve(Zk.T @ Zk, Zk.T @ Yk, a)
                 Zh = np.c_[np.ones(hi - lo),
                            ((X[lo:hi, -k:] - ridge.center_) / ridge.scale_).reshape(hi - lo, -1)]
                 Yh = ((y[lo:hi] - X[lo:hi, -1:]) / ridge.scale_).reshape(hi - lo, -1)

@@ -10,7 +10,7 @@ from sklearn.model_selection import GroupKFold, cross_val_score
 from sklearn.pipeline import Pipeline
 
 from sktactile.esn import AudioESNForecaster, ESNRegressor
-from sktactile.esn import _reservoir as R
+from sktactile.esn import _reservoir as reservoir
 from sktactile.fusion import AudioTactileWindows, WeightedFusion, make_audio_tactile_windows
 from sktactile.preprocessing import MelSpectrogram
 from sktactile.utils._sklearn_compat import _safe_indexing
@@ -152,18 +152,18 @@ def test_blend_kernels_agree_and_zero_weight_is_plain_rollout(rng):
     N, C, H, n = 12, 3, 15, 4
     esn = ESNRegressor(n_reservoir=N, horizon=H, strategy="recursive",
                        random_state=0).fit(rng.randn(n, 30, C))
-    F, f = R.closed_loop_matrix(esn.W_, esn.W_in_, esn.bias_, esn.readout_)
+    F, f = reservoir.closed_loop_matrix(esn.W_, esn.W_in_, esn.bias_, esn.readout_)
     U = rng.randn(n, 30, C)
-    x = R.run_states_numpy(U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_, last_only=True)
+    x = reservoir.run_states_numpy(U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_, last_only=True)
     targets, weights = rng.randn(n, 5, C), rng.uniform(size=(5, C))
-    ref = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H)
-    zero = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
+    ref = reservoir.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H)
+    zero = reservoir.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
                            weights=np.zeros((5, C)), W_in=esn.W_in_)
     np.testing.assert_array_equal(zero, ref)
-    blended = R.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
+    blended = reservoir.rollout_numpy(x, U[:, -1], F, f, esn.leak_rates_, H, targets=targets,
                               weights=weights, W_in=esn.W_in_)
     out = np.empty((n, H, C))
-    R.blend_kernels()["blend_forecast_batch"](U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_,
+    reservoir.blend_kernels()["blend_forecast_batch"](U, esn.W_, esn.W_in_, esn.bias_, esn.leak_rates_,
                                               F, f, targets, weights, out)
     np.testing.assert_allclose(out, blended, rtol=1e-9, atol=1e-9)
     # step 0 is the convex blend of the plain readout and the target

@@ -8,7 +8,7 @@ from sklearn.model_selection import cross_val_score
 from sklearn.pipeline import make_pipeline
 
 from sktactile.esn import ESNClassifier, ESNSequenceRegressor
-from sktactile.esn import _reservoir as R
+from sktactile.esn import _reservoir as reservoir
 from sktactile.preprocessing import MelSpectrogram, TekscanLayout, TekscanSectioner
 
 
@@ -79,7 +79,7 @@ def test_sequence_regressor_equals_brute_force_reference(rng):
     model = ESNSequenceRegressor(30, alpha=0.1, n_warmup=5, random_state=0).fit(X, targets)
     # by hand: mean state after the warm-up and mean input, then a ridge with a free bias
     U = (X - model.center_) / model.scale_
-    states = R.run_states_numpy(U, model.W_, model.W_in_, model.bias_, model.leak_rates_)
+    states = reservoir.run_states_numpy(U, model.W_, model.W_in_, model.bias_, model.leak_rates_)
     F = np.c_[states[:, 5:].mean(axis=1), U.mean(axis=1)]
     ref = Ridge(alpha=0.1).fit(F, targets)
     assert_allclose(model.predict(X), ref.predict(F), rtol=1e-7, atol=1e-8)
@@ -93,7 +93,7 @@ def test_auto_alpha_sequence_regressor_beats_the_mean(rng):
     amp = rng.uniform(0.5, 2.0, size=n)
     X = amp[:, None, None] * np.sin(np.arange(T) * 0.3)[None, :, None] + 0.1 * rng.randn(n, T, 1)
     model = ESNSequenceRegressor(40, random_state=0).fit(X[:80], amp[:80])
-    assert model.alpha_ in R.default_alphas()
+    assert model.alpha_ in reservoir.default_alphas()
     assert model.score(X[80:], amp[80:]) > 0.9
 
 
