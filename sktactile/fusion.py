@@ -488,7 +488,12 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
         self.random_state = random_state
 
     def __sklearn_tags__(self):
-        return set_sequence_tags(super().__sklearn_tags__(), target_required=True)
+        tags = set_sequence_tags(super().__sklearn_tags__(), target_required=True)
+        # X is an AudioTactileWindows container, never a 2-D array: scikit-learn's common
+        # checks, which fit on arrays, do not apply (tests/test_fusion.py runs the API
+        # checks and the equivalents of the others on containers)
+        tags.input_tags.two_d_array = False
+        return tags
 
     # ------------------------------------------------------------------ validation
     def _check_X(self, X, *, reset):

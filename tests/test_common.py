@@ -1,11 +1,15 @@
 """scikit-learn's common estimator checks on every public sktactile estimator."""
 
+from sklearn.utils import get_tags
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from sktactile.utils import all_estimators
 from sktactile.utils._testing import _expected_failed_checks, _instances
 
-ESTIMATORS = [est for name, cls in all_estimators() for est in _instances(name, cls)]
+INSTANCES = [est for name, cls in all_estimators() for est in _instances(name, cls)]
+# an estimator that takes no 2-D array (two_d_array=False) gets no common check from
+# scikit-learn; its own test module runs the API checks and the equivalents
+ESTIMATORS = [est for est in INSTANCES if get_tags(est).input_tags.two_d_array]
 
 
 def test_estimators_are_discovered():
@@ -13,6 +17,11 @@ def test_estimators_are_discovered():
     assert {"ESNRegressor", "TekscanSectioner", "PSOSearchCV", "RepeatLastForecaster",
             "LaggedRidgeForecaster", "LinearExtrapolationForecaster", "MLPForecaster",
             "LSTMForecaster"} <= names
+
+
+def test_only_the_fusion_takes_no_arrays():
+    skipped = {type(est).__name__ for est in INSTANCES if est not in ESTIMATORS}
+    assert skipped == {"WeightedFusion"}  # checked in tests/test_fusion.py
 
 
 def test_expected_failures_are_strict(pytestconfig):

@@ -280,6 +280,27 @@ def test_weight_shapes_and_errors(data):
         fusion.predict(other)
 
 
+# scikit-learn's checks that never fit: the rest need 2-D arrays, which WeightedFusion
+# declares it does not take (two_d_array=False); their equivalents on containers follow
+_API_CHECKS = [
+    "check_estimator_cloneable", "check_estimator_repr", "check_no_attributes_set_in_init",
+    "check_parameters_default_constructible", "check_get_params_invariance",
+    "check_set_params", "check_do_not_raise_errors_in_init_or_set_params",
+    "check_mixin_order", "check_estimator_tags_renamed", "check_valid_tag_types",
+    "check_estimators_unfitted",
+]
+
+
+def test_common_checks_skip_fusion_and_api_checks_pass():
+    from sklearn.utils import estimator_checks
+
+    fusion = make_fusion()
+    with pytest.warns(estimator_checks.SkipTestWarning, match="requires input"):
+        estimator_checks.check_estimator(fusion)  # runs no check: none takes a container
+    for name in _API_CHECKS:
+        getattr(estimator_checks, name)(type(fusion).__name__, fusion)
+
+
 def test_estimator_conventions_on_containers(data):
     """What sklearn's common checks would test, on the multimodal input."""
     _, _, train, test = data

@@ -127,34 +127,6 @@ EXPECTED_FAILED_CHECKS = {
             "check_n_features_in",
         )
     },
-    # WeightedFusion needs both modalities in one AudioTactileWindows container (a plain
-    # array carries no audio, and fusing without audio would silently be another model), so
-    # every check that fits on a plain array fails on the TypeError naming the container.
-    # tests/test_fusion.py runs the equivalents (fit returns self, idempotent fit, no
-    # parameter overwritten, pickling, n_features_in_, subset invariance over windows) on
-    # AudioTactileWindows input.
-    "WeightedFusion": {
-        name: "fits only on an AudioTactileWindows container (tactile + audio), never on a "
-        "plain array; the equivalent behaviour is tested on containers in tests/test_fusion.py"
-        for name in (
-            "check_complex_data", "check_dict_unchanged", "check_dont_overwrite_parameters",
-            "check_dtype_object", "check_estimator_sparse_array",
-            "check_estimator_sparse_matrix", "check_estimator_sparse_tag",
-            "check_estimators_dtypes", "check_estimators_empty_data_messages",
-            "check_estimators_fit_returns_self", "check_estimators_nan_inf",
-            "check_estimators_overwrite_params", "check_estimators_pickle",
-            "check_f_contiguous_array_estimator", "check_fit1d", "check_fit2d_1feature",
-            "check_fit2d_1sample", "check_fit2d_predict1d", "check_fit_check_is_fitted",
-            "check_fit_idempotent", "check_fit_score_takes_y",
-            "check_methods_sample_order_invariance", "check_methods_subset_invariance",
-            "check_n_features_in", "check_n_features_in_after_fitting",
-            "check_pipeline_consistency", "check_positive_only_tag_during_fit",
-            "check_readonly_memmap_input", "check_regressor_data_not_an_array",
-            "check_regressor_multioutput", "check_regressors_int",
-            "check_regressors_no_decision_function", "check_regressors_train",
-            "check_supervised_y_2d", "check_supervised_y_no_nan",
-        )
-    },
     **_BASELINE_FAILED_CHECKS,
     "ESNRegressor": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
