@@ -135,6 +135,29 @@ def test_recursive_rollout_that_diverges_warns_and_defaults_stay_bounded(smooth)
         assert np.abs((pred - est.center_) / est.scale_).max() < 10
 
 
+def test_primer_far_from_the_training_data_is_not_divergence(smooth):
+    X, y, _ = smooth
+    est = ESNRegressor(40, horizon=40, strategy="recursive", random_state=0).fit(X, y)
+    # a level shift of 15 training std on the first channel (a re-grasp): the forecast
+    # stays by the shifted primer, more than 10 std from the training mean
+    shifted = X.copy()
+    shifted[..., 0] += 15 * est.scale_[0]
+    for batch in (shifted[:5], np.concatenate([shifted] * 2)):  # Numba and BLAS paths
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", ForecastDivergenceWarning)
+            pred = est.predict(batch)
+        assert np.abs((pred[..., 0] - est.center_[0]) / est.scale_[0]).max() > 10
+    # the diverging model still warns on in-range primers, through both paths
+    with pytest.warns(ForecastDivergenceWarning):
+        diverging = ESNRegressor(40, alpha=1e-4, horizon=40, strategy="recursive",
+                                 target="absolute", random_state=0).fit(X, y)
+    with pytest.warns(ForecastDivergenceWarning, match="twice as far as its primer"):
+        pred = diverging.predict(X)  # BLAS path
+    worst = np.argsort(np.abs((pred - diverging.center_) / diverging.scale_).max(axis=(1, 2)))
+    with pytest.warns(ForecastDivergenceWarning, match="twice as far as its primer"):
+        diverging.predict(X[worst[-5:]])  # Numba path
+
+
 def test_stream_warns_on_divergence(smooth):
     X, y, _ = smooth
     with pytest.warns(ForecastDivergenceWarning):

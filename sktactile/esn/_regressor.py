@@ -24,6 +24,12 @@ _DIRECT_CHUNK = 4_000_000
 _PLAN_POINTS = 30
 
 
+def _peak(a):
+    """Largest absolute value of each row (window) of ``a``: shape ``a.shape[:1]``."""
+    flat = a.reshape(a.shape[0], -1)
+    return np.maximum(flat.max(axis=1), -flat.min(axis=1))
+
+
 def plan_features(plan, degree):
     """Readout features of the plan of known future channels (standardised).
 
@@ -311,8 +317,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
     recorded series) and cannot diverge; the recursive strategy is the paper's, is
     needed by :class:`~sktactile.fusion.WeightedFusion` (the audio blend is fed back
     into its rollout) and forecasts any number of steps from one fitted model. A
-    recursive rollout that leaves the training range by more than 10 standard
-    deviations raises a :class:`~sktactile.exceptions.ForecastDivergenceWarning`.
+    recursive rollout that goes more than 10 training standard deviations from the
+    training mean, and more than twice as far as its primer, raises a
+    :class:`~sktactile.exceptions.ForecastDivergenceWarning`.
 
     Small batches (up to 32 sequences) and :meth:`stream` run compiled Numba kernels;
     larger batches run one BLAS product per step for the whole batch. BLAS is limited
@@ -694,7 +701,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             return
         with np.errstate(over="ignore", invalid="ignore"):
             pred = self._rollout(U[:m, :start], H, self.readout_, plan)
-        self._warn_if_diverged(pred, "on its training primers")
+        self._warn_if_diverged(pred, "on its training primers", _peak(U[:m, :start]))
 
     def _plan_blend(self, plan, horizon):
         """Blend targets and weights that feed the plan of the known channels (or None)."""
@@ -745,19 +752,26 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                                     targets=targets[sl], weights=weights, W_in=W_in)
         return out
 
-    def _warn_if_diverged(self, pred_std, where):
-        """Warn when a standardised forecast went more than 10 training std out.
+    def _warn_if_diverged(self, pred_std, where, primer_peak):
+        """Warn when a standardised forecast went far out: more than 10 training std from
+        the training mean, and more than twice as far as its own primer went.
 
-        Two flat reductions (the largest and the smallest value), a small cost next to the
-        rollout even for thousands of windows; NaN propagates and warns.
+        ``primer_peak`` (n_windows,): how far each primer went (see :func:`_peak`), so that
+        a primer measured far from the training data (a re-grasp, a heavier load) is not
+        taken for divergence when its forecast stays there. Reductions per window, a small
+        cost next to the rollout; NaN warns.
         """
         if not pred_std.size:
             return
-        peak = float(np.maximum(np.max(pred_std), -np.min(pred_std)))
-        if not np.isfinite(peak) or peak > _DIVERGENCE_STD:
+        peak = _peak(pred_std.reshape(primer_peak.size, -1))
+        limit = np.maximum(_DIVERGENCE_STD, 2.0 * primer_peak)
+        bad = ~(peak <= limit)
+        if bad.any():
+            worst = float(np.max(peak[bad]))
             warnings.warn(
-                f"The recursive forecast {where} reaches {peak:.3g} training standard "
-                f"deviations from the training mean (more than {_DIVERGENCE_STD:g}): the "
+                f"The recursive forecast {where} reaches {worst:.3g} training standard "
+                f"deviations from the training mean (more than {_DIVERGENCE_STD:g}, and more "
+                "than twice as far as its primer): the "
                 "closed loop is unstable. Use alpha='auto' or a larger alpha, a smaller "
                 "spectral_radius or input_scaling, target='delta', or strategy='direct' "
                 "(no feedback loop).",
@@ -922,8 +936,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             return out * self.scale_[outputs] + self.center_[outputs]
         if plan is None and X3.shape[0] > reservoir._NUMBA_MAX_BATCH:
             return self._forecast_large_batch(X3, H)
-        pred = self._rollout(self._standardize(X3), H, self.readout_, plan)
-        self._warn_if_diverged(pred, "in predict")
+        U = self._standardize(X3)
+        pred = self._rollout(U, H, self.readout_, plan)
+        self._warn_if_diverged(pred, "in predict", _peak(U))
         out = pred[:, :, outputs]
         return out * self.scale_[outputs] + self.center_[outputs]
 
@@ -942,7 +957,10 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             x = reservoir.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
             u = (Xc[:, -1] - self.center_) / self.scale_
             reservoir.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + reservoir._BATCH])
-        self._warn_if_diverged(out, "in predict")
+        # how far each primer went, from its per-channel extremes (no standardised copy)
+        hi = (X3.max(axis=1) - self.center_) / self.scale_
+        lo = (X3.min(axis=1) - self.center_) / self.scale_
+        self._warn_if_diverged(out, "in predict", np.maximum(hi.max(axis=1), -lo.min(axis=1)))
         out *= self.scale_
         out += self.center_
         return out
@@ -1128,7 +1146,7 @@ class ESNStream:
             reservoir.blend_kernels()["blend_rollout"](
                 self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, out
             )
-        self._est._warn_if_diverged(out, "in stream")
+        self._est._warn_if_diverged(out, "in stream", _peak(u[None]))
         return out
 
     def update(self, frame, plan=None):
