@@ -105,3 +105,17 @@ for ax, (title, pred) in zip(axes, [
                                             colorbar=False)
     ax.set_title(f"{title}: {accuracy_score(y_te, pred):.2f}")
 plt.show()
+
+# %%
+# Interpretation
+# --------------
+# On the full set (4 trials x 10 rotations per content, 440 test windows) the touch
+# pipeline tells the contents apart on unseen trials with 0.989 accuracy; without the
+# differencing step the same ESN reaches 0.61, because it learns the levels of the
+# training trials' grasps. Sound alone is perfect here (1.000): the simulated contents
+# sound very different (sloshing water and slurry, rattling rice, bumping gummies), and
+# the combination (0.995) is as good as its better half. In the quick build of this
+# page (2 trials per content: one to fit, one to test, 28 windows) the touch figure is
+# lower: one training trial per content shows the classifier a single grasp.
+# ``benchmarks/bench_classification.py`` compares these pipelines with MiniRocket and a
+# logistic regression on the same windows.
