@@ -210,8 +210,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         the steps before the primer's end (0: the final state only, as the paper's
         readout); an int ``n`` reads ``n`` states evenly spread over the training
         primers of ``T`` steps (the distinct delays ``j * T // n``, ``j < n``; without
-        futures ``y``, over the steps before the first forecast). Several states give the readout the trajectory of the reservoir through
-        the primer, not only where it ends; each adds ``n_reservoir`` readout features.
+        futures ``y``, over the steps before the first forecast). Several states give
+        the readout the trajectory of the reservoir through the primer, not only where
+        it ends; each adds ``n_reservoir`` readout features.
 
     known_future : array-like of int, default=None
         Channels of ``X`` whose future is known when the forecast is made (a robot's
@@ -771,8 +772,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             warnings.warn(
                 f"The recursive forecast {where} reaches {worst:.3g} training standard "
                 f"deviations from the training mean (more than {_DIVERGENCE_STD:g}, and more "
-                "than twice as far as its primer): the "
-                "closed loop is unstable. Use alpha='auto' or a larger alpha, a smaller "
+                "than twice as far as its primer): the closed loop is unstable. Use "
+                "alpha='auto' or a larger alpha, a smaller "
                 "spectral_radius or input_scaling, target='delta', or strategy='direct' "
                 "(no feedback loop).",
                 ForecastDivergenceWarning,
