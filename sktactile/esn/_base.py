@@ -83,20 +83,7 @@ class _BaseESN(BaseEstimator):
     # ------------------------------------------------------------------ states
     def _final_states(self, U):
         """Reservoir states after each standardised sequence of U (n, T, C), from zero."""
-        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
-        n = U.shape[0]
-        kernels = reservoir.numba_kernels()
-        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
-            x = np.zeros((n, W.shape[0]))
-            for i in range(n):
-                kernels["prime"](U[i], x[i], W, W_in, b, leak)
-            return x
-        out = np.empty((n, W.shape[0]))
-        for s in range(0, n, reservoir._BATCH):
-            out[s : s + reservoir._BATCH] = reservoir.run_states_numpy(
-                U[s : s + reservoir._BATCH], W, W_in, b, leak, last_only=True
-            )
-        return out
+        return self._states_at(U, (U.shape[1],))
 
     def _states_at(self, U, ends):
         """States after the first ``e`` steps of each sequence of U, for each e of ``ends``.

@@ -926,10 +926,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             T = X3.shape[1]
             self._check_primer_length(T, "in predict")
             U = self._standardize(X3)
-            if self.state_delays_.size == 1 and not self.state_delays_[0]:
-                x = self._final_states(U)
-            else:
-                x = self._states_at(U, T - self.state_delays_)
+            x = self._states_at(U, T - self.state_delays_)
             Z = self._direct_features(x, U, U.shape[1], plan)
             out = (Z @ self.readout_).reshape(U.shape[0], H, outputs.size)
             if self.target == "delta":
