@@ -396,9 +396,11 @@ def test_state_delays_stream_and_batches_equal_predict(periodic, delays):
 
 def test_state_delays_errors(periodic):
     X, y, _ = periodic
-    for bad in ([0, 0], [-1], [0.5], []):
+    for bad in ([0, 0], [-1], [0.5], [], ["a"]):
         with pytest.raises(ValueError, match="state_delays must be distinct integers"):
             ESNRegressor(10, horizon=30, state_delays=bad).fit(X, y)
+        with pytest.raises(ValueError, match="state_delays must be distinct integers"):
+            ESNRegressor(10, horizon=30, state_delays=bad).fit(X)  # no futures y
     with pytest.raises(ValueError, match="state 60 steps before the end"):
         ESNRegressor(10, horizon=30, state_delays=[60]).fit(X, y)
     est = ESNRegressor(10, horizon=30, state_delays=[0, 40], random_state=0).fit(X, y)

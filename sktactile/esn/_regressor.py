@@ -782,7 +782,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     # ---------------------------------------------------------------- direct
     def _check_state_delays(self, T):
-        """The delays of ``state_delays`` (largest first), for training primers of T steps."""
+        """The delays of ``state_delays`` (largest first), for training primers of T steps
+        (T is only read by an int ``state_delays``)."""
         if isinstance(self.state_delays, Integral) and not isinstance(self.state_delays, bool):
             n = int(self.state_delays)
             return np.unique(np.arange(n) * T // n)[::-1].astype(np.intp)
@@ -813,8 +814,12 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         k = self.n_readout_frames
         H = self.horizon
         if P is None:
-            d = self.state_delays
-            d = 0 if isinstance(d, Integral) else int(np.max(d, initial=0))
+            # a list of delays is checked (and its largest read) before the start is known;
+            # an int spreads over the steps before the first forecast
+            spread = isinstance(self.state_delays, Integral) and not isinstance(
+                self.state_delays, bool
+            )
+            d = 0 if spread else int(self._check_state_delays(None)[0])
             first = max(self.n_warmup, k, d + 1, 1)
         else:
             first = P
