@@ -112,6 +112,122 @@ def test_auto_alpha_needs_two_blocks():
         ESNRegressor(10, horizon=5, n_readout_frames=0).fit(X[:, :35], X[:, 35:])
 
 
+def test_ridge_cv_errors_per_group_of_columns_equal_brute_force(rng):
+    n, D, M = 120, 6, 6
+    F = rng.randn(n, D) * rng.uniform(0.1, 3, D) + 1
+    Z = np.c_[np.ones(n), F]
+    Y = F @ rng.randn(D, M) + rng.randn(n, M) * np.arange(1, M + 1)
+    blocks = reservoir.contiguous_blocks(n, 3)
+    folds = [(Z[b].T @ Z[b], Z[b].T @ Y[b], (Y[b] ** 2).sum(axis=0)) for b in blocks]
+    alphas = np.logspace(-2, 4, 7)
+    groups = [np.array([0]), np.array([1, 2]), np.array([3, 4, 5])]
+    brute = np.zeros((alphas.size, len(groups)))
+    for i, a in enumerate(alphas):
+        for b in blocks:
+            keep = np.ones(n, bool)
+            keep[b] = False
+            W = reservoir.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
+            sq = ((Y[b] - Z[b] @ W) ** 2).sum(axis=0)
+            brute[i] += [sq[g].sum() for g in groups]
+    errors = reservoir.ridge_cv_errors(folds, alphas, groups)
+    assert_allclose(errors, brute, rtol=1e-9)
+    assert_allclose(errors.sum(axis=1), reservoir.ridge_cv_errors(folds, alphas), rtol=1e-9)
+    scalar = [(G, ZY, float(np.sum(yy))) for G, ZY, yy in folds]
+    with pytest.raises(ValueError, match="yty_k per column"):
+        reservoir.ridge_cv_errors(scalar, alphas, groups)
+
+
+def test_ridge_solve_weights_scale_the_penalty_of_each_feature(rng):
+    Z = np.c_[np.ones(50), rng.randn(50, 3)]
+    Y = rng.randn(50, 2)
+    G, ZY = Z.T @ Z, Z.T @ Y
+    w = np.array([1.0, 1.0, 0.1, 10.0])
+    expected = np.linalg.solve(G + 2.0 * np.diag([0.0, 1.0, 0.1, 10.0]), ZY)
+    assert_allclose(reservoir.ridge_solve(G, ZY, 2.0, weights=w), expected, rtol=1e-10)
+
+
+def _per_step_brute_force(make, X, y, alphas, n_blocks):
+    """Held-out squared error of each alpha and forecast step, by refitting."""
+    edges = _BlockSums(X.shape[0], n_blocks).edges
+    errors = np.zeros((len(alphas), y.shape[1]))
+    for i, a in enumerate(alphas):
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            keep = np.ones(X.shape[0], bool)
+            keep[lo:hi] = False
+            est = make(a).fit(X[keep], y[keep])
+            errors[i] += np.sum((est.predict(X[lo:hi]) - y[lo:hi]) ** 2, axis=(0, 2))
+    return errors
+
+
+def test_input_alpha_ratio_auto_matches_brute_force_and_penalises_the_frames(periodic):
+    X, y, _ = periodic
+    alphas = np.logspace(-2, 4, 7)
+    common = dict(n_reservoir=20, horizon=12, state_delays=2, n_readout_frames=3,
+                  standardize=False, random_state=0)
+    auto = ESNRegressor(alpha="auto", alphas=alphas, cv=3, input_alpha_ratio="auto",
+                        **common).fit(X, y[:, :12])
+    ratios = (1.0, 0.1, 0.01)
+    assert auto.alpha_errors_.shape == (3, alphas.size)
+    brute = np.stack([
+        _per_step_brute_force(
+            lambda a, r=r: ESNRegressor(alpha=a, input_alpha_ratio=r, **common),
+            X, y[:, :12], alphas, 3,
+        ).sum(axis=1)
+        for r in ratios
+    ])
+    assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
+    r, a = np.unravel_index(np.argmin(brute), brute.shape)
+    assert (auto.input_alpha_ratio_, auto.alpha_) == (ratios[r], alphas[a])
+    fixed = ESNRegressor(alpha=alphas[a], input_alpha_ratio=ratios[r], **common).fit(X, y[:, :12])
+    assert_allclose(auto.predict(X), fixed.predict(X), rtol=1e-10, atol=1e-10)
+    # the ratio is the penalty of the frame rows of the readout (after the bias and states)
+    n_states = 1 + fixed.state_delays_.size * fixed.n_reservoir
+
+    def frame_norm(ratio):
+        est = ESNRegressor(alpha=10.0, input_alpha_ratio=ratio, **common).fit(X, y[:, :12])
+        return np.linalg.norm(est.readout_[n_states:])
+
+    assert frame_norm(1e8) < 1e-3 * frame_norm(1.0) < frame_norm(0.01)
+    # a numeric alpha with "auto" uses the states' penalty for the frames too
+    assert ESNRegressor(alpha=1.0, input_alpha_ratio="auto", **common).fit(
+        X, y[:, :12]).input_alpha_ratio_ == 1.0
+
+
+def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
+    X, y, _ = periodic
+    alphas = np.logspace(-2, 5, 8)
+    common = dict(n_reservoir=20, horizon=12, state_delays=2, input_alpha_ratio=1.0,
+                  standardize=False, random_state=0)
+    est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
+                       **common).fit(X, y[:, :12])
+    edges = [0, 1, 2, 4, 8, 12]  # steps 1, 2, 3-4, 5-8, 9-12
+    per_step = _per_step_brute_force(lambda a: ESNRegressor(alpha=a, **common),
+                                     X, y[:, :12], alphas, 3)
+    brute = np.stack([per_step[:, a:b].sum(axis=1) for a, b in zip(edges[:-1], edges[1:])],
+                     axis=1)
+    assert est.alpha_errors_.shape == (alphas.size, 5)
+    assert_allclose(est.alpha_errors_, brute, rtol=1e-6)
+    assert est.alpha_.shape == (12,)
+    chosen = alphas[np.argmin(brute, axis=0)]
+    assert_array_equal(est.alpha_, np.repeat(chosen, np.diff(edges)))
+    # each block's forecast is that of the readout fitted with its alpha
+    pred = est.predict(X)
+    for (a, b), alpha in zip(zip(edges[:-1], edges[1:]), chosen):
+        fixed = ESNRegressor(alpha=alpha, **common).fit(X, y[:, :12])
+        assert_allclose(pred[:, a:b], fixed.predict(X)[:, a:b], rtol=1e-9, atol=1e-9)
+    assert len(np.unique(est.alpha_)) > 1  # the early steps take another penalty here
+
+
+@pytest.mark.parametrize("params", [
+    {"strategy": "recursive"}, {"alpha": 1.0}, {"horizon": None},
+])
+def test_alpha_per_step_needs_the_direct_strategy_and_auto_alpha(periodic, params):
+    X, y, _ = periodic
+    kw = {"horizon": 12, **params}
+    with pytest.raises(ValueError, match="alpha_per_step=True chooses one alpha per block"):
+        ESNRegressor(10, alpha_per_step=True, **kw).fit(X, y[:, :12] if kw["horizon"] else y)
+
+
 # ------------------------------------------------------------------ divergence guard
 def test_recursive_rollout_that_diverges_warns_and_defaults_stay_bounded(smooth):
     X, y, _ = smooth

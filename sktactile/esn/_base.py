@@ -127,32 +127,68 @@ class _BaseESN(BaseEstimator):
             )
         return grid
 
-    def _solve_readout(self, blocks, rows_name):
+    def _solve_readout(self, blocks, rows_name, groups=None, penalty_weights=None):
         """Ridge readout from per-block sums ``[(G_k, ZtY_k, yty_k), ...]``.
 
         With a numeric ``alpha`` the blocks are summed and solved once. With
         ``alpha="auto"`` each alpha of the grid is scored by its held-out squared error
         over the blocks (:func:`~sktactile.esn._reservoir.ridge_cv_errors`), the best is
         stored in ``alpha_`` (and the errors in ``alpha_errors_``), then solved on all
-        rows. With fewer than two blocks there is nothing to hold out: the error says so.
+        rows. ``groups`` (column indices of the targets, one array per group; only with
+        ``alpha="auto"``) gives each group the alpha of least held-out error on its own
+        columns: ``alpha_`` is then one per group. ``penalty_weights`` (candidates of
+        shape ``(n_candidates, n_features)``, each entry > 0, the bias's unused) makes
+        the penalty of feature ``f`` ``alpha * w[f]``: with ``alpha="auto"`` every
+        candidate is scored with every alpha and the best pair taken (per group), with
+        a number there must be one candidate; ``(readout, chosen candidate)`` is then
+        returned (one index per group with ``groups``). ``alpha_errors_`` has the shape
+        ``([n_candidates,] n_alphas [, n_groups])``. With fewer than two blocks there is
+        nothing to hold out: the error says so.
         """
         G = sum(b[0] for b in blocks)
         ZtY = sum(b[1] for b in blocks)
-        if isinstance(self.alpha, str):
-            if len(blocks) < 2:
-                raise ValueError(
-                    f'alpha="auto" holds out blocks of {rows_name} to choose the ridge '
-                    f"strength, but the training data have only {len(blocks)} such block "
-                    f"(n_samples = {len(blocks)}); give more training data or set alpha to "
-                    "a number."
-                )
-            grid = self._alpha_grid()
-            errors = reservoir.ridge_cv_errors(blocks, grid)
-            self.alpha_ = float(grid[int(np.argmin(errors))])
-            self.alpha_errors_ = errors
-        else:
+        weights = (np.ones((1, G.shape[0])) if penalty_weights is None
+                   else np.asarray(penalty_weights, dtype=float))
+        if not isinstance(self.alpha, str):
+            if weights.shape[0] != 1:
+                raise ValueError("a numeric alpha takes one set of penalty weights")
             self.alpha_ = float(self.alpha)
-        return reservoir.ridge_solve(G, ZtY, self.alpha_)
+            self.__dict__.pop("alpha_errors_", None)  # from an earlier fit with "auto"
+            readout = reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[0])
+            return readout if penalty_weights is None else (readout, 0)
+        if len(blocks) < 2:
+            raise ValueError(
+                f'alpha="auto" holds out blocks of {rows_name} to choose the ridge '
+                f"strength, but the training data have only {len(blocks)} such block "
+                f"(n_samples = {len(blocks)}); give more training data or set alpha to "
+                "a number."
+            )
+        grid = self._alpha_grid()
+        errors = []
+        for w in weights:
+            # a penalty alpha * w on a feature is the plain penalty alpha on the
+            # feature scaled by d = 1 / sqrt(w)
+            d = 1.0 / np.sqrt(w)
+            d[0] = 1.0
+            scaled = blocks if np.all(d == 1.0) else [
+                (G_k * d[:, None] * d[None, :], Z_k * d[:, None], yty_k)
+                for G_k, Z_k, yty_k in blocks
+            ]
+            errors.append(reservoir.ridge_cv_errors(scaled, grid, groups))
+        errors = np.stack(errors)  # (n_candidates, n_alphas[, n_groups])
+        self.alpha_errors_ = errors if penalty_weights is not None else errors[0]
+        flat = errors.reshape(errors.shape[0] * grid.size, -1)
+        best = np.argmin(flat, axis=0)
+        choice, alpha = best // grid.size, grid[best % grid.size]
+        if groups is None:
+            self.alpha_ = float(alpha[0])
+            readout = reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[choice[0]])
+            return readout if penalty_weights is None else (readout, int(choice[0]))
+        self.alpha_ = alpha
+        readout = np.empty_like(ZtY)
+        for g, a, c in zip(groups, alpha, choice, strict=True):
+            readout[:, g] = reservoir.ridge_solve(G, ZtY[:, g], a, weights=weights[c])
+        return readout if penalty_weights is None else (readout, choice)
 
 
 class SequenceRegressorMixin(RegressorMixin):

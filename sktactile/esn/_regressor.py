@@ -80,8 +80,22 @@ def split_plan(X3, horizon, known, *, where):
     return primer, plan
 
 
+_INPUT_ALPHA_RATIOS = (1.0, 0.1, 0.01)
+
+
+def _step_block_edges(horizon):
+    """Edges of the blocks of forecast steps 1, 2, 3-4, 5-8, ... (0-based, ends included)."""
+    edges = [0]
+    while edges[-1] < horizon:
+        edges.append(min(horizon, max(1, 2 * edges[-1])))
+    return np.array(edges)
+
+
 class _BlockSums:
-    """Gram sums of readout rows, kept per contiguous block of rows (for ``alpha="auto"``)."""
+    """Gram sums of readout rows, kept per contiguous block of rows (for ``alpha="auto"``).
+
+    Each block holds ``[Z^T Z, Z^T Y, sum of Y**2 per target column]``.
+    """
 
     def __init__(self, n_rows, n_blocks):
         self.edges = np.linspace(0, n_rows, max(1, min(n_blocks, n_rows)) + 1).round()
@@ -98,7 +112,7 @@ class _BlockSums:
                 continue
             z, y = Z[a - r0 : b - r0], Y[a - r0 : b - r0]
             G, ZtY = reservoir.accumulate_gram(z, y)
-            yty = float(np.einsum("ij,ij->", y, y))
+            yty = np.einsum("ij,ij->j", y, y)
             if self.blocks[k] is None:
                 self.blocks[k] = [G, ZtY, yty]
             else:
@@ -182,6 +196,29 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
     alphas : array-like, default=None
         Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
 
+    input_alpha_ratio : float or "auto", default=0.1
+        Direct strategy: the ridge penalty of the readout's weights on the inputs it
+        reads directly (the last ``n_readout_frames`` frames and the plan of
+        ``known_future``), as a multiple of ``alpha`` (the penalty of the states'
+        weights). The frames are few and informative, the states many and
+        correlated: they need not share one penalty (1 gives them the same; the
+        default 0.1 was the held-out choice on the simulated water set, and lowered
+        the forecast error on four of the five benchmark series). ``"auto"``: chosen
+        with ``alpha="auto"`` among ``(1, 0.1, 0.01)`` by the same held-out error
+        (about twice the fit time: the held-out errors are computed once per ratio);
+        with a numeric ``alpha``, 1. The choice is stored in ``input_alpha_ratio_``.
+
+    alpha_per_step : bool, default=False
+        With ``alpha="auto"`` and the direct strategy: choose one alpha for each block
+        of forecast steps (steps 1, 2, 3-4, 5-8, 9-16, ..., each block twice as long as
+        the last) by the held-out error of those steps alone, as
+        :class:`~sklearn.linear_model.RidgeCV` does with ``alpha_per_target``. Early
+        steps, which the last frame already predicts well, can then take a stronger
+        penalty (closer to repeating the last frame, with ``target="delta"``) than late
+        ones. The held-out errors of every block come from the same Gram matrices
+        (no second pass over the data; each block adds a few operations on
+        feature-by-feature arrays per alpha, and one solve).
+
     cv : int, default=5
         Number of contiguous blocks of training sequences (or of training steps, for
         one sequence) held out in turn by ``alpha="auto"``.
@@ -259,12 +296,19 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         ``known_future`` channels; columns the ``horizon * n_outputs_`` targets, step-major, in
         standardised units.
 
-    alpha_ : float
-        Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``).
+    alpha_ : float or ndarray of shape (horizon,)
+        Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``); with
+        ``alpha_per_step``, the strength of each forecast step.
 
-    alpha_errors_ : ndarray of shape (n_alphas,)
+    alpha_errors_ : ndarray of shape ([n_ratios,] n_alphas [, n_step_blocks])
         Held-out squared error (standardised units) of each alpha of the grid; only
-        with ``alpha="auto"``.
+        with ``alpha="auto"``. Direct strategy with ``input_alpha_ratio="auto"``: first
+        axis the candidate ratios; with ``alpha_per_step``, one column per block of
+        steps (1, 2, 3-4, 5-8, ...).
+
+    input_alpha_ratio_ : float or ndarray of shape (horizon,)
+        Direct strategy: the penalty ratio of the inputs read directly (see
+        ``input_alpha_ratio``); with ``alpha_per_step``, one per forecast step.
 
     center_ : ndarray of shape (n_features_in_,)
         Input channel means (zeros when ``standardize=False``).
@@ -351,6 +395,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         "time_constants": [None, "array-like"],
         "noise": [Interval(Real, 0, None, closed="left")],
         "skip_connections": ["boolean"],
+        "alpha_per_step": ["boolean"],
+        "input_alpha_ratio": [Interval(Real, 0, None, closed="neither"),
+                              StrOptions({"auto"})],
         "n_warmup": [Interval(Integral, 0, None, closed="left")],
         "horizon": [None, Interval(Integral, 1, None, closed="left")],
         "strategy": [StrOptions({"direct", "recursive"})],
@@ -375,6 +422,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         skip_connections=True,
         alpha="auto",
         alphas=None,
+        input_alpha_ratio=0.1,
+        alpha_per_step=False,
         cv=5,
         n_warmup=0,
         horizon=None,
@@ -398,6 +447,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         self.skip_connections = skip_connections
         self.alpha = alpha
         self.alphas = alphas
+        self.input_alpha_ratio = input_alpha_ratio
+        self.alpha_per_step = alpha_per_step
         self.cv = cv
         self.n_warmup = n_warmup
         self.horizon = horizon
@@ -569,6 +620,12 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         self : object
             Fitted estimator.
         """
+        if self.alpha_per_step and not (self._direct and isinstance(self.alpha, str)):
+            raise ValueError(
+                "alpha_per_step=True chooses one alpha per block of forecast steps and "
+                'needs horizon set, strategy="direct" and alpha="auto"; got '
+                f"horizon={self.horizon!r}, strategy={self.strategy!r}, alpha={self.alpha!r}."
+            )
         S, P, targets, y_1d = self._validate_fit_data(X, y)
         C = S.shape[2]
         tc = self._check_time_constants()
@@ -887,7 +944,33 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
             Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
             sums.add(Z, Y)
-        self.readout_ = self._solve_readout(sums.sums(), "training windows")
+        n_features = Z.shape[1]
+        # the frames and the plan follow the bias and the states
+        n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
+        if isinstance(self.input_alpha_ratio, str):
+            auto = isinstance(self.alpha, str) and n_inputs
+            ratios = np.array(_INPUT_ALPHA_RATIOS if auto else (1.0,))
+        else:
+            ratios = np.array([float(self.input_alpha_ratio)])
+        weights = np.ones((ratios.size, n_features))
+        weights[:, n_features - n_inputs :] = ratios[:, None]
+        groups = edges = None
+        if self.alpha_per_step:
+            edges = _step_block_edges(H)
+            n_out = self.n_outputs_
+            groups = [np.arange(a * n_out, b * n_out)
+                      for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        self.readout_, choice = self._solve_readout(
+            sums.sums(), "training windows", groups, penalty_weights=weights
+        )
+        self.input_alpha_ratio_ = ratios[choice]
+        if ratios.size == 1 and isinstance(self.alpha, str):
+            self.alpha_errors_ = self.alpha_errors_[0]
+        if self.alpha_per_step:
+            self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
+            self.input_alpha_ratio_ = np.repeat(self.input_alpha_ratio_, np.diff(edges))
+        else:
+            self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
 
     # ------------------------------------------------------------------ predict
     def _readout_2d(self):

@@ -278,11 +278,12 @@ def _solve_threads(n_features):
     return 1 if n_features <= _ONE_THREAD_MAX_FEATURES else None
 
 
-def ridge_solve(G, ZtY, alpha, n_unpenalized=1):
+def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
     """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
 
     ``G = Z^T Z`` is the Gram matrix of the features ``Z = [1, x, u]``; ``P`` is the
-    identity except for the first ``n_unpenalized`` entries (the bias is not penalised).
+    diagonal of ``weights`` (None: ones) except for the first ``n_unpenalized`` entries,
+    which are 0 (the bias is not penalised).
     Features are equilibrated (Jacobi scaling) and the system solved by Cholesky through
     :func:`scipy.linalg.solve`; when LAPACK reports the matrix singular or
     ill-conditioned, the minimum-norm least-squares solution (:func:`scipy.linalg.lstsq`,
@@ -291,6 +292,8 @@ def ridge_solve(G, ZtY, alpha, n_unpenalized=1):
     D = G.shape[0]
     A = G.copy()
     pen = np.full(D, float(alpha))
+    if weights is not None:
+        pen *= weights
     pen[:n_unpenalized] = 0.0
     A[np.diag_indices(D)] += pen
     d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
@@ -336,32 +339,48 @@ def default_alphas():
     return np.logspace(-4, 6, 21)
 
 
-def ridge_cv_errors(folds, alphas):
+def ridge_cv_errors(folds, alphas, groups=None):
     """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
 
     ``folds`` holds, per block of training rows, ``(G_k, ZtY_k, yty_k)``: the Gram matrix
     ``Z_k^T Z_k`` of the features ``Z = [1, F]`` (first column the bias, unpenalised), the
-    cross products ``Z_k^T Y_k`` and ``sum(Y_k**2)``. For each block ``k`` the readout is
-    solved on all the other blocks (``G - G_k``) and its squared error on block ``k`` is
-    computed from block ``k``'s sums alone: no row is touched again, and each alpha costs
-    a few operations on ``D x D`` arrays after one eigendecomposition per block.
+    cross products ``Z_k^T Y_k`` and the sum of ``Y_k**2`` (a number, or one per target
+    column). For each block ``k`` the readout is solved on all the other blocks
+    (``G - G_k``) and its squared error on block ``k`` is computed from block ``k``'s
+    sums alone: no row is touched again, and each alpha costs a few operations on
+    ``D x D`` arrays after one eigendecomposition per block.
 
     With the bias unpenalised, the readout of the training rows is
     ``W_F = V diag(1 / (e + alpha)) V^T B`` (``V, e`` the eigenvectors and eigenvalues of
     the centred Gram matrix of ``F``, ``B`` the centred cross products) and
     ``b = ybar - mbar W_F``; the held-out error
     ``|Y_k - Z_k W|^2 = yty_k - 2 tr(W^T Z_k^T Y_k) + tr(W^T G_k W)`` is expanded in the
-    eigenbasis.
+    eigenbasis. The error of a group of target columns is the same sum over its columns
+    only (``yty_k`` must then be given per column).
+
+    Parameters
+    ----------
+    folds : list of tuple
+        ``(G_k, ZtY_k, yty_k)`` per block of rows.
+    alphas : array-like of shape (n_alphas,)
+        Ridge strengths.
+    groups : list of array-like of int, default=None
+        Column indices of the targets, one array per group whose error is wanted
+        separately (each group can then take its own alpha); None: one error over all
+        columns.
 
     Returns
     -------
-    errors : ndarray of shape (n_alphas,)
-        Sum over blocks of the held-out squared error.
+    errors : ndarray of shape (n_alphas,) or (n_alphas, n_groups)
+        Sum over blocks of the held-out squared error (of each group).
     """
     alphas = np.asarray(alphas, dtype=float)
     G_all = sum(f[0] for f in folds)
     Z_all = sum(f[1] for f in folds)
-    errors = np.zeros(alphas.size)
+    if groups is not None and any(np.ndim(f[2]) == 0 for f in folds):
+        raise ValueError("errors per group of columns need yty_k per column")
+    cols = [slice(None)] if groups is None else [np.asarray(g, dtype=int) for g in groups]
+    errors = np.zeros((alphas.size, len(cols)))
     with limit_blas_threads(_solve_threads(G_all.shape[0])):
         for G_k, Z_k, yty_k in folds:
             G = G_all - G_k
@@ -377,27 +396,32 @@ def ridge_cv_errors(folds, alphas):
             e, V = np.linalg.eigh((S + S.T) / 2)
             e = np.clip(e, 0.0, None)
             Q = V.T @ B
-            QQ = Q @ Q.T
+            VF_k = V.T @ Z_k[1:]
             c = V.T @ mbar
-            qy = Q @ ybar
             n_k, s_k, H_k = G_k[0, 0], G_k[1:, 0], G_k[1:, 1:]
-            z0_k, FtY_k = Z_k[0], Z_k[1:]
-            u = np.einsum("ij,ij->i", Q, V.T @ FtY_k)
-            qz0 = Q @ z0_k
+            z0_k = Z_k[0]
             t_k = V.T @ s_k
             Hv = V.T @ H_k @ V
-            yz = float(ybar @ z0_k)
-            yy = float(ybar @ ybar)
-            for i, a in enumerate(alphas):
-                r = 1.0 / (e + a) if a > 0 else np.where(e > 1e-12 * e.max(), 1.0 / e, 0.0)
-                cr = c * r
-                QQcr = QQ @ cr
-                cross = yz - cr @ qz0 + r @ u
-                bb = yy - 2.0 * cr @ qy + cr @ QQcr
-                bs = np.sum(r * t_k * (qy - QQcr))
-                quad = np.sum((r[:, None] * QQ * r[None, :]) * Hv)
-                errors[i] += yty_k - 2.0 * cross + n_k * bb + 2.0 * bs + quad
-    return errors
+            yty_k = np.asarray(yty_k, dtype=float)
+            for j, g in enumerate(cols):
+                Q_g = Q[:, g]
+                QQ = Q_g @ Q_g.T
+                qy = Q_g @ ybar[g]
+                u = np.einsum("ij,ij->i", Q_g, VF_k[:, g])
+                qz0 = Q_g @ z0_k[g]
+                yz = float(ybar[g] @ z0_k[g])
+                yy = float(ybar[g] @ ybar[g])
+                yty = float(np.sum(yty_k if yty_k.ndim == 0 else yty_k[g]))
+                for i, a in enumerate(alphas):
+                    r = 1.0 / (e + a) if a > 0 else np.where(e > 1e-12 * e.max(), 1.0 / e, 0.0)
+                    cr = c * r
+                    QQcr = QQ @ cr
+                    cross = yz - cr @ qz0 + r @ u
+                    bb = yy - 2.0 * cr @ qy + cr @ QQcr
+                    bs = np.sum(r * t_k * (qy - QQcr))
+                    quad = np.sum((r[:, None] * QQ * r[None, :]) * Hv)
+                    errors[i, j] += yty - 2.0 * cross + n_k * bb + 2.0 * bs + quad
+    return errors[:, 0] if groups is None else errors
 
 
 def contiguous_blocks(n_rows, n_blocks):

@@ -29,8 +29,10 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
     ``strategy="direct"`` gives the space of the direct strategy (the default of
     :class:`~sktactile.esn.ESNRegressor`): no ``alpha`` (its readout chooses it from the
     data at each fit, ``alpha="auto"``), ``n_readout_frames`` in ``(1, 16)``, the
-    number of last frames its readout reads, and ``state_delays`` in ``(1, 16)``, the
-    number of reservoir states it reads spread over the primer.
+    number of last frames its readout reads, ``state_delays`` in ``(1, 16)``, the
+    number of reservoir states it reads spread over the primer, and
+    ``input_alpha_ratio`` in ``(1e-3, 1, "log")``, the penalty of the frames' weights
+    relative to the states'.
 
     The paper's lower bound 0 for the leakage and the time constants is replaced by 0.01:
     an ESN with leak rate or time constant 0 never updates its state. The paper lists the
@@ -58,7 +60,7 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
     --------
     >>> from sktactile.model_selection import tactile_esn_space
     >>> sorted(tactile_esn_space(strategy="direct"))[:3]
-    ['connectivity', 'input_scaling', 'leak_rate']
+    ['connectivity', 'input_alpha_ratio', 'input_scaling']
     >>> tactile_esn_space(strategy="direct")["n_readout_frames"]
     (1, 16)
     >>> space = tactile_esn_space(n_time_constant_groups=2)
@@ -85,6 +87,7 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
         del space["alpha"]
         space["n_readout_frames"] = (1, 16)
         space["state_delays"] = (1, 16)
+        space["input_alpha_ratio"] = (1e-3, 1.0, "log")
     for k in range(n_time_constant_groups):
         space[f"time_constants[{k}]"] = (_EPS_TIME_CONSTANT, 1.0)
     return {prefix + key: value for key, value in space.items()}
