@@ -203,8 +203,8 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
     edges = [0, 1, 2, 4, 8, 12]  # steps 1, 2, 3-4, 5-8, 9-12
     per_step = _per_step_brute_force(lambda a: ESNRegressor(alpha=a, **common),
                                      X, y[:, :12], alphas, 3)
-    brute = np.stack([per_step[:, a:b].sum(axis=1) for a, b in zip(edges[:-1], edges[1:])],
-                     axis=1)
+    blocks = list(zip(edges[:-1], edges[1:], strict=True))
+    brute = np.stack([per_step[:, a:b].sum(axis=1) for a, b in blocks], axis=1)
     assert est.alpha_errors_.shape == (alphas.size, 5)
     assert_allclose(est.alpha_errors_, brute, rtol=1e-6)
     assert est.alpha_.shape == (12,)
@@ -212,7 +212,7 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
     assert_array_equal(est.alpha_, np.repeat(chosen, np.diff(edges)))
     # each block's forecast is that of the readout fitted with its alpha
     pred = est.predict(X)
-    for (a, b), alpha in zip(zip(edges[:-1], edges[1:]), chosen):
+    for (a, b), alpha in zip(blocks, chosen, strict=True):
         fixed = ESNRegressor(alpha=alpha, **common).fit(X, y[:, :12])
         assert_allclose(pred[:, a:b], fixed.predict(X)[:, a:b], rtol=1e-9, atol=1e-9)
     assert len(np.unique(est.alpha_)) > 1  # the early steps take another penalty here
