@@ -25,7 +25,8 @@ Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags
 alpha chosen by its own cross-validation); ``MLPForecaster((30,))``; the ESN
 (``ESNRegressor(100, horizon=H)``, default direct strategy with ``alpha="auto"``) tuned by
 ``PSOSearchCV`` over ``tactile_esn_space(strategy="direct")`` without ``connectivity``
-(spectral radius, input scaling, noise, leak rate, ``n_readout_frames``; 8 particles x 4
+(spectral radius, input scaling, noise, leak rate, ``n_readout_frames``, the number of
+``state_delays``, ``input_alpha_ratio``; 8 particles x 4
 iterations = 32 candidates, 2-fold ``GroupKFold`` by trial or contiguous block of the
 training series); the paper's recursive ESN tuned the same way over
 ``tactile_esn_space()`` (which searches ``alpha``); reservoirpy 0.4.2's ESN (100 units, standardised input, generative

@@ -203,7 +203,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         weights). The frames are few and informative, the states many and
         correlated: they need not share one penalty (1 gives them the same; the
         default 0.1 was the held-out choice on the simulated water set, and lowered
-        the forecast error on four of the five benchmark series). ``"auto"``: chosen
+        the forecast error on four of the five benchmark series, though not every
+        channel's: see the user guide). ``"auto"``: chosen
         with ``alpha="auto"`` among ``(1, 0.1, 0.01)`` by the same held-out error
         (about twice the fit time: the held-out errors are computed once per ratio);
         with a numeric ``alpha``, 1. The choice is stored in ``input_alpha_ratio_``.

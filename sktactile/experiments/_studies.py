@@ -181,7 +181,9 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
     Table I: spectral radius, input scaling, noise, leakage; and the ridge ``alpha``,
     which open-loop stability depends on); the connectivity is fixed at 0.1. For
     ``strategy="direct"`` the readout chooses its ``alpha`` itself (``"auto"``), so
-    ``alpha`` is not searched. The score is the CoP error of ``sections`` (None: every
+    ``alpha`` is not searched, and its other readout settings (``state_delays``,
+    ``n_readout_frames``, ``input_alpha_ratio``) keep the library's defaults: the search
+    is over the paper's Table I only. The score is the CoP error of ``sections`` (None: every
     section). ``extra`` goes to :func:`make_esn` (``known_future``, ``horizon``).
     Without a tuning budget in ``cfg`` the untuned :data:`DEFAULT_ESN_PARAMS` are used
     (without ``alpha`` for the direct strategy).
