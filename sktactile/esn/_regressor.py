@@ -84,7 +84,8 @@ _INPUT_ALPHA_RATIOS = (1.0, 0.1, 0.01)
 
 
 def _step_block_edges(horizon):
-    """Edges of the blocks of forecast steps 1, 2, 3-4, 5-8, ... (0-based, ends included)."""
+    """Edges of the blocks of forecast steps 1, 2, 3-4, 5-8, ...: block i is steps
+    ``edges[i] .. edges[i + 1] - 1`` (0-based)."""
     edges = [0]
     while edges[-1] < horizon:
         edges.append(min(horizon, max(1, 2 * edges[-1])))
@@ -206,7 +207,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         the forecast error on four of the five benchmark series, though not every
         channel's: see the user guide). ``"auto"``: chosen
         with ``alpha="auto"`` among ``(1, 0.1, 0.01)`` by the same held-out error
-        (about twice the fit time: the held-out errors are computed once per ratio);
+        (two to three times the fit time: the held-out errors are computed once per
+        ratio);
         with a numeric ``alpha``, 1. The choice is stored in ``input_alpha_ratio_``.
 
     alpha_per_step : bool, default=False
