@@ -216,6 +216,10 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
         fixed = ESNRegressor(alpha=alpha, **common).fit(X, y[:, :12])
         assert_allclose(pred[:, a:b], fixed.predict(X)[:, a:b], rtol=1e-9, atol=1e-9)
     assert len(np.unique(est.alpha_)) > 1  # the early steps take another penalty here
+    stream = est.stream()
+    for frame in X[3]:
+        out = stream.update(frame)
+    assert_allclose(out, pred[3], rtol=1e-10, atol=1e-10)
 
 
 @pytest.mark.parametrize("params", [
