@@ -197,15 +197,14 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
     alphas : array-like, default=None
         Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
 
-    input_alpha_ratio : float or "auto", default=0.1
+    input_alpha_ratio : float or "auto", default=1.0
         Direct strategy: the ridge penalty of the readout's weights on the inputs it
         reads directly (the last ``n_readout_frames`` frames and the plan of
         ``known_future``), as a multiple of ``alpha`` (the penalty of the states'
         weights). The frames are few and informative, the states many and
-        correlated: they need not share one penalty (1 gives them the same; the
-        default 0.1 was the held-out choice on the simulated water set, and lowered
-        the forecast error on four of the five benchmark series, though not every
-        channel's: see the user guide). ``"auto"``: chosen
+        correlated, and need not share one penalty; 1 (the default) gives them the
+        same. A lower ratio helped on some sets and hurt on others (see the user
+        guide): search it with the other hyperparameters. ``"auto"``: chosen
         with ``alpha="auto"`` among ``(1, 0.1, 0.01)`` by the same held-out error
         (two to three times the fit time: the held-out errors are computed once per
         ratio);
@@ -425,7 +424,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         skip_connections=True,
         alpha="auto",
         alphas=None,
-        input_alpha_ratio=0.1,
+        input_alpha_ratio=1.0,
         alpha_per_step=False,
         cv=5,
         n_warmup=0,
