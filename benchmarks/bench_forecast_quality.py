@@ -1,7 +1,9 @@
 """Forecast quality of the tuned ESN against the strongest simple baselines, in one run.
 
 Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality.py``
-(``--quick``: a smaller tuning budget and fewer windows, a few minutes).
+(``--quick``: a smaller tuning budget and fewer windows, a few minutes;
+``--defaults-only``: the untuned ``ESNRegressor`` beside repeat-last and the lagged
+ridge, no search).
 
 Tasks (every series is real, recorded data shipped inside a pip package, except the
 first, simulated one):
@@ -191,13 +193,12 @@ def _tune(estimator, space, train, X, y, scoring, budget, seed=0):
     return search.best_estimator_, search.best_params_
 
 
-def run_task(task, train, test, budget, skip_rpy):
-    H = train.y.shape[1]
-    plan = task == "water+plan"
+def task_arrays(task, train, test):
+    """(Xtr, ytr, Xte, yte, scale) of a task; ``scale``: the training std of each output."""
     if task.startswith("water"):
         C = 39
         Xtr, ytr, Xte, yte = train.X[..., :C], train.y[..., :C], test.X[..., :C], test.y[..., :C]
-        if plan:
+        if task == "water+plan":
             def with_plan(w):
                 future = np.full(w.y.shape, np.nan)
                 future[..., C] = w.y[..., C]
@@ -207,6 +208,14 @@ def run_task(task, train, test, budget, skip_rpy):
         Xtr, ytr, Xte, yte = train.X, train.y, test.X, test.y
     scale = np.concatenate([train.X, train.y], axis=1).reshape(-1, train.X.shape[2]).std(0)
     scale = scale[: ytr.shape[2]] + 1e-12
+    return Xtr, ytr, Xte, yte, scale
+
+
+def run_task(task, train, test, budget, skip_rpy, *, models="all"):
+    """Fit and score the models of one task; ``models="baselines"``: the cheap ones only."""
+    H = train.y.shape[1]
+    plan = task == "water+plan"
+    Xtr, ytr, Xte, yte, scale = task_arrays(task, train, test)
     scoring = _scorer(task, scale)
     known = {"known_future": [39]} if plan else {}
     rows = {}
@@ -220,6 +229,8 @@ def run_task(task, train, test, budget, skip_rpy):
         record("repeat_last", lambda: (None, RepeatLastForecaster(H).fit(Xtr).predict(Xte)))
     ridge = LaggedRidgeForecaster(horizon=H, **known)
     record("lagged_ridge", lambda: (ridge, ridge.fit(Xtr, ytr).predict(Xte)))
+    if models == "baselines":
+        return rows, (Xtr, ytr, Xte, yte, scale)
     if not plan:
         mlp = MLPForecaster((30,), horizon=H, max_iter=200, random_state=0)
         with warnings.catch_warnings():
@@ -253,10 +264,38 @@ def run_task(task, train, test, budget, skip_rpy):
     return rows, (Xtr, ytr, Xte, yte, scale)
 
 
+def report_defaults(task, Xtr, ytr, Xte, yte, scale):
+    """Error and peak (training std) of the default ``ESNRegressor``, both strategies."""
+    for strategy in ("direct", "recursive"):
+        known = {"known_future": [39]} if task == "water+plan" else {}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", ForecastDivergenceWarning)
+            default = ESNRegressor(horizon=ytr.shape[1], strategy=strategy, random_state=0,
+                                   **known).fit(Xtr, ytr)
+            p = default.predict(Xte)
+        out = default.output_channels_
+
+        def peak(a, out=out, default=default):
+            return np.nanmax(np.abs((a - default.center_[out]) / default.scale_[out]),
+                             axis=(0, 1))
+
+        # the test data themselves may lie far from the training mean (a re-grasp):
+        # the forecast's peak beside the peak of what it is given and asked for
+        data_peak = np.maximum(peak(Xte[..., out]), peak(yte))
+        print(f"  default ESNRegressor(strategy={strategy!r}): error "
+              f"{_error(task, yte, p, scale):.4f}, peak {peak(p).max():.2f} training std "
+              f"(test primers and futures: {data_peak.max():.2f}; forecast beyond them by "
+              f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
+              "warnings")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--skip-reservoirpy", action="store_true")
+    parser.add_argument("--defaults-only", action="store_true",
+                        help="the untuned ESNRegressor beside repeat-last and the lagged "
+                             "ridge (minutes; no search)")
     parser.add_argument("--tasks", nargs="+",
                         default=["water", "water+plan", "watch", "seismogram", "weather"])
     args = parser.parse_args()
@@ -267,8 +306,10 @@ def main():
     for task in args.tasks:
         t0 = time.perf_counter()
         train, test = loaders[task](args.quick)
-        rows, (Xtr, ytr, Xte, yte, scale) = run_task(task, train, test, budget,
-                                                     args.skip_reservoirpy)
+        rows, (Xtr, ytr, Xte, yte, scale) = run_task(
+            task, train, test, budget, args.skip_reservoirpy,
+            models="baselines" if args.defaults_only else "all",
+        )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
         ref = rows["lagged_ridge"][0]
         print(f"\n== {task}: {len(Xtr)} training / {len(Xte)} test windows, "
@@ -276,34 +317,15 @@ def main():
         for name, (err, secs, _, _) in rows.items():
             print(f"  {name:<22} {err:9.4f}   ratio to lagged ridge {err / ref:5.2f}   "
                   f"{secs:7.1f} s")
-        pred = rows["esn_direct_tuned"][3]
-        last = Xte[:, -yte.shape[1] - 1] if task == "water+plan" else Xte[:, -1]
-        last = last[:, : yte.shape[2]]
-        first = _error(task, yte[:, :1], pred[:, :1], scale)
-        rep = _error(task, yte[:, :1], last[:, None], scale)
-        print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
-              f"(ratio {first / rep:.2f})")
-        for strategy in ("direct", "recursive"):
-            known = {"known_future": [39]} if task == "water+plan" else {}
-            with warnings.catch_warnings(record=True) as caught:
-                warnings.simplefilter("always", ForecastDivergenceWarning)
-                default = ESNRegressor(horizon=ytr.shape[1], strategy=strategy, random_state=0,
-                                       **known).fit(Xtr, ytr)
-                p = default.predict(Xte)
-            out = default.output_channels_
-
-            def peak(a, out=out, default=default):
-                return np.nanmax(np.abs((a - default.center_[out]) / default.scale_[out]),
-                                 axis=(0, 1))
-
-            # the test data themselves may lie far from the training mean (a re-grasp):
-            # the forecast's peak beside the peak of what it is given and asked for
-            data_peak = np.maximum(peak(Xte[..., out]), peak(yte))
-            print(f"  default ESNRegressor(strategy={strategy!r}): error "
-                  f"{_error(task, yte, p, scale):.4f}, peak {peak(p).max():.2f} training std "
-                  f"(test primers and futures: {data_peak.max():.2f}; forecast beyond them by "
-                  f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
-                  "warnings")
+        if "esn_direct_tuned" in rows:
+            pred = rows["esn_direct_tuned"][3]
+            last = Xte[:, -yte.shape[1] - 1] if task == "water+plan" else Xte[:, -1]
+            last = last[:, : yte.shape[2]]
+            first = _error(task, yte[:, :1], pred[:, :1], scale)
+            rep = _error(task, yte[:, :1], last[:, None], scale)
+            print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
+                  f"(ratio {first / rep:.2f})")
+        report_defaults(task, Xtr, ytr, Xte, yte, scale)
         summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
     print("\n== summary: error (ratio to the lagged ridge) ==")
