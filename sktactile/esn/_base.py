@@ -142,7 +142,8 @@ class _BaseESN(BaseEstimator):
         candidate is scored with every alpha and the best pair taken (per group), with
         a number there must be one candidate; ``(readout, chosen candidate)`` is then
         returned (one index per group with ``groups``). ``alpha_errors_`` has the shape
-        ``([n_candidates,] n_alphas [, n_groups])``. With fewer than two blocks there is
+        ``([n_candidates,] n_alphas [, n_groups])``, the first axis only with more than
+        one candidate. With fewer than two blocks there is
         nothing to hold out: the error says so.
         """
         G = sum(b[0] for b in blocks)
@@ -176,7 +177,7 @@ class _BaseESN(BaseEstimator):
             ]
             errors.append(reservoir.ridge_cv_errors(scaled, grid, groups))
         errors = np.stack(errors)  # (n_candidates, n_alphas[, n_groups])
-        self.alpha_errors_ = errors if penalty_weights is not None else errors[0]
+        self.alpha_errors_ = errors if errors.shape[0] > 1 else errors[0]
         flat = errors.reshape(errors.shape[0] * grid.size, -1)
         best = np.argmin(flat, axis=0)
         choice, alpha = best // grid.size, grid[best % grid.size]

@@ -966,8 +966,6 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             sums.sums(), "training windows", groups, penalty_weights=weights
         )
         self.input_alpha_ratio_ = ratios[choice]
-        if ratios.size == 1 and isinstance(self.alpha, str):
-            self.alpha_errors_ = self.alpha_errors_[0]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
             self.input_alpha_ratio_ = np.repeat(self.input_alpha_ratio_, np.diff(edges))
