@@ -1,7 +1,8 @@
 """What is in the bottle, and three real multivariate sets: ESNClassifier against MiniRocket.
 
 Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_classification.py``
-(``--quick``: the simulated set only at 4 x 4, fewer windows).
+(``--quick``: the simulated set only at 4 x 4, fewer windows; ``--choose-defaults``: the
+training-split study behind ``ESNClassifier``'s defaults, 12 settings on the five sets).
 
 Tasks, each with a train and a test split that share no trial or subject:
 
@@ -20,10 +21,11 @@ Tasks, each with a train and a test split that share no trial or subject:
    1-7 fit, 8-10 test.
 
 Models on the same arrays: ``ESNClassifier`` tuned (200 units, ``alpha="auto"``, behind an
-optional ``Differencer``: the differencing step on or off, ``leak_rate`` and
-``input_scaling`` picked from a 2 x 3 x 3 grid by ``GridSearchCV`` on the training split,
+optional ``Differencer``: the differencing step on or off, the ``summary`` (mean state or
+reservoir model space), ``leak_rate`` and ``input_scaling`` picked from a 2 x 2 x 3 x 3 grid
+by ``GridSearchCV`` on the training split,
 folds by trial or subject where the set has them, else 3 stratified folds);
-``ESNClassifier(200)`` with its defaults, one fit; MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
+``ESNClassifier(200)`` with its defaults (the model space), one fit; MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
 ``RidgeClassifierCV``, the reference setting of the MiniRocket paper); a logistic
 regression on per-channel summary features (mean, std, min, max, first and last value,
 slope). Printed: accuracy, fit and predict seconds, and the ESNs' accuracy minus
@@ -37,7 +39,7 @@ import warnings
 
 import numpy as np
 from sklearn.linear_model import LogisticRegression, RidgeClassifierCV
-from sklearn.model_selection import GridSearchCV, GroupKFold
+from sklearn.model_selection import GridSearchCV, GroupKFold, cross_val_score
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.preprocessing import StandardScaler
 
@@ -141,8 +143,8 @@ def summary_features(X):
 
 def esn_model(groups):
     model = Pipeline([("diff", "passthrough"), ("esn", ESNClassifier(200, random_state=0))])
-    grid = {"diff": ["passthrough", Differencer()], "esn__leak_rate": [0.1, 0.3, 1.0],
-            "esn__input_scaling": [0.1, 0.5, 2.0]}
+    grid = {"diff": ["passthrough", Differencer()], "esn__summary": ["mean", "model_space"],
+            "esn__leak_rate": [0.1, 0.3, 1.0], "esn__input_scaling": [0.1, 0.5, 2.0]}
     cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
     return GridSearchCV(model, grid, cv=cv)
 
@@ -216,11 +218,47 @@ def compare(name, Xtr, ytr, Xte, yte, groups, rows):
     return esn
 
 
+def choose_defaults():
+    """The measurement behind ESNClassifier's defaults: training splits only.
+
+    Cross-validated accuracy (the folds of the tuned ESN) of 12 settings (summary x
+    input_scaling x leak_rate, 200 units) on the training split of each set (touch
+    behind the Differencer); no test data is read.
+    """
+    data = load_contents(False)
+    Ttr, Mtr, ytr, gtr = data["train"]
+    sets = {"touch (diff.)": (np.diff(Ttr, axis=1), ytr, gtr), "sound": (Mtr, ytr, gtr)}
+    for name, loader in (("basic_motions", load_basic_motions),
+                         ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
+        Xtr, y, _, _, groups = loader()
+        sets[name] = (Xtr, y, groups)
+    print(f"  {'summary':<12} {'scaling':>7} {'leak':>5} " + " ".join(f"{n:>15}" for n in sets)
+          + f" {'mean':>6}")
+    for summary in ("mean", "model_space"):
+        for scaling in (1.0, 0.5, 0.1):
+            for leak in (1.0, 0.3):
+                model = ESNClassifier(200, summary=summary, input_scaling=scaling,
+                                      leak_rate=leak, random_state=0)
+                accs = []
+                for X, y, groups in sets.values():
+                    cv = (3 if groups is None
+                          else GroupKFold(n_splits=min(3, np.unique(groups).size)))
+                    accs.append(cross_val_score(model, X, y, groups=groups, cv=cv).mean())
+                print(f"  {summary:<12} {scaling:>7} {leak:>5} "
+                      + " ".join(f"{a:>15.3f}" for a in accs) + f" {np.mean(accs):>6.3f}",
+                      flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--choose-defaults", action="store_true",
+                        help="only the training-split study behind ESNClassifier's defaults")
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=FutureWarning)
+    if args.choose_defaults:
+        choose_defaults()
+        return
     rows = []
     data = load_contents(args.quick)
     (Ttr, Mtr, ytr, gtr), (Tte, Mte, yte, _) = data["train"], data["test"]

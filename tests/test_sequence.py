@@ -1,8 +1,11 @@
 """Sequence-level ESNs: ESNClassifier and ESNSequenceRegressor."""
 
+import pickle
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.decomposition import PCA
 from sklearn.linear_model import Ridge
 from sklearn.model_selection import cross_val_score
 from sklearn.pipeline import make_pipeline
@@ -24,7 +27,7 @@ def _oscillations(rng, n_per_class=30, n_steps=60, n_channels=3, freqs=(1.0, 2.0
 
 
 @pytest.mark.parametrize("summary, accuracy", [("mean", 0.95), ("last", 0.8),
-                                               ("last+mean", 0.85)])
+                                               ("last+mean", 0.85), ("model_space", 0.95)])
 def test_classifier_learns_and_probabilities_are_exact(rng, summary, accuracy):
     X, y = _oscillations(rng)
     # steps of 0.1 s, oscillations of 1-3 rad/s: a slow leak and small inputs
@@ -88,6 +91,77 @@ def test_sequence_regressor_equals_brute_force_reference(rng):
     assert_allclose(one.predict(X), model.predict(X)[:, 0], rtol=1e-8, atol=1e-9)
 
 
+def test_model_space_equals_brute_force_reference(rng):
+    # the model space by hand: the training states' principal axes (scikit-learn's PCA),
+    # then per sequence a ridge z[t+1] ~ z[t] with a free intercept (scikit-learn's Ridge)
+    n, T, C, D = 12, 30, 2, 4
+    X = np.cumsum(rng.randn(n, T, C), axis=1) * 0.3
+    y = rng.randn(n)
+    model = ESNSequenceRegressor(15, summary="model_space", n_components=D,
+                                 model_space_alpha=0.5, n_warmup=3, alpha=0.01,
+                                 random_state=0).fit(X, y)
+    U = (X - model.center_) / model.scale_
+    states = reservoir.run_states_numpy(U, model.W_, model.W_in_, model.bias_,
+                                        model.leak_rates_)[:, 3:]
+    pca = PCA(D, svd_solver="full").fit(states.reshape(-1, 15))
+    assert_allclose(model.components_, pca.components_, rtol=1e-6, atol=1e-8)
+    assert_allclose(model.explained_variance_, pca.explained_variance_, rtol=1e-8)
+    assert_allclose(model.states_mean_, pca.mean_, rtol=1e-10)
+    rows = []
+    for i in range(n):
+        z = pca.transform(states[i])
+        r = Ridge(alpha=0.5).fit(z[:-1], z[1:])
+        rows.append(np.concatenate([r.intercept_, r.coef_.T.ravel()]))
+    F = np.c_[np.array(rows), U.mean(axis=1)]
+    assert F.shape == (n, D * (D + 1) + C)
+    ref = Ridge(alpha=0.01).fit(F, y)
+    assert_allclose(model.predict(X), ref.predict(F), rtol=1e-6, atol=1e-8)
+
+
+def test_model_space_tells_dynamics_the_mean_state_cannot(rng):
+    # AR(1) sequences of coefficient +0.8 or -0.8, scaled to the same marginal variance:
+    # equal means and spreads, opposite dynamics
+    n, T = 120, 80
+    phi = np.repeat([0.8, -0.8], n // 2)
+    X = np.zeros((n, T, 1))
+    e = rng.randn(n, T) * np.sqrt(1 - 0.64)
+    for t in range(1, T):
+        X[:, t, 0] = phi * X[:, t - 1, 0] + e[:, t]
+    y = np.where(phi > 0, "smooth", "rough")
+    kw = dict(n_reservoir=50, input_scaling=0.5, random_state=0)
+    ms = ESNClassifier(**kw).fit(X[::2], y[::2])  # the default summary
+    assert ms.summary == "model_space"
+    assert ms.components_.shape == (20, 50)
+    assert ms.score(X[1::2], y[1::2]) >= 0.95
+    proba = ms.predict_proba(X[1::2])
+    assert_allclose(proba.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    # deterministic for a random_state, and a pickle round trip predicts the same
+    again = ESNClassifier(**kw).fit(X[::2], y[::2])
+    assert_array_equal(again.decision_function(X[1::2]), ms.decision_function(X[1::2]))
+    restored = pickle.loads(pickle.dumps(ms))
+    assert_array_equal(restored.predict_proba(X[1::2]), proba)
+    # a refit with another summary drops the axes
+    assert not hasattr(ms.set_params(summary="mean").fit(X, y), "components_")
+
+
+def test_model_space_errors_name_the_problem(rng):
+    X, y = _oscillations(rng)
+    with pytest.raises(ValueError, match=r"n_components=20 must be <= n_reservoir=10"):
+        ESNClassifier(10, n_components=20).fit(X, y)
+    # by default at most 20 axes, and never more than the units
+    assert ESNClassifier(10, random_state=0).fit(X, y).components_.shape == (10, 10)
+    assert ESNClassifier(30, random_state=0).fit(X, y).components_.shape == (20, 30)
+    with pytest.raises(ValueError, match=r'one step \(2-D X\), use summary="mean"'):
+        ESNClassifier(30).fit(X[:, 0], y)
+    with pytest.raises(ValueError, match="at least 2 steps after n_warmup=59"):
+        ESNClassifier(30, summary="model_space", n_warmup=59).fit(X, y)
+    clf = ESNClassifier(30, summary="model_space", random_state=0).fit(X, y)
+    with pytest.raises(ValueError, match="got 1 steps"):
+        clf.predict(X[:, :1])
+    with pytest.raises(ValueError, match="model_space_alpha"):
+        ESNClassifier(30, summary="model_space", model_space_alpha=0.0).fit(X, y)
+
+
 def test_auto_alpha_sequence_regressor_beats_the_mean(rng):
     n, T = 120, 50
     amp = rng.uniform(0.5, 2.0, size=n)
@@ -134,3 +208,23 @@ def test_pipelines_with_the_sectioner_and_mel(rng):
     sound = make_pipeline(MelSpectrogram(sample_rate=rate, window_length=0.05, n_mels=16),
                           ESNClassifier(30, random_state=0))
     assert cross_val_score(sound, clips, labels, cv=4).mean() > 0.9
+
+
+@pytest.mark.parametrize("alpha", ["auto", 0.3])
+def test_readout_in_the_row_space_equals_the_full_problem(rng, alpha):
+    # more features than sequences: the readout is solved in the row space of the
+    # features; it must equal the full ridge, with the same held-out errors
+    X, y = _oscillations(rng, n_per_class=10, n_steps=30)
+    clf = ESNClassifier(40, n_components=12, alpha=alpha, random_state=0).fit(X, y)
+    Z = clf._features(X)
+    assert Z.shape[1] > Z.shape[0]  # 1 + 12 * 13 + 3 features, 30 sequences
+    Y = np.where(y[:, None] == clf.classes_[None, :], 1.0, -1.0)
+    blocks = clf._fold_blocks(Z, Y)
+    G, ZtY = sum(b[0] for b in blocks), sum(b[1] for b in blocks)
+    full = reservoir.ridge_solve(G, ZtY, clf.alpha_)
+    assert_allclose(clf.readout_, full, rtol=1e-6, atol=1e-9)
+    if alpha == "auto":
+        errors = reservoir.ridge_cv_errors(blocks, reservoir.default_alphas())
+        assert_allclose(clf.alpha_errors_, errors, rtol=1e-6)
+    proba = clf.predict_proba(X)
+    assert_allclose(proba.sum(axis=1), 1.0, rtol=0, atol=1e-12)

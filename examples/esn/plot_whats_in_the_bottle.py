@@ -57,19 +57,20 @@ print(f"touch {touch_tr.shape}, sound {sound_tr.shape}; {len(y_te)} test windows
 # Each trial grasps the bottle a little differently, so the level of the forces and
 # centres of pressure differs from trial to trial more than from content to content.
 # A :class:`~sktactile.preprocessing.Differencer` keeps how the channels move; the ESN
-# summarises the changes (the mean of its states) and a ridge readout classifies.
-# The settings are those the grid search of ``benchmarks/bench_classification.py``
-# chose on the training trials (folds by trial).
+# summarises the changes (by default its reservoir model space: the coefficients of a
+# small linear model of how each window's states evolve) and a ridge readout
+# classifies. The settings are those the grid search of
+# ``benchmarks/bench_classification.py`` chose on the training trials (folds by trial).
 touch_model = make_pipeline(
     Differencer(),
-    ESNClassifier(200, leak_rate=0.3, input_scaling=0.5, random_state=0),
+    ESNClassifier(200, leak_rate=0.1, input_scaling=0.1, random_state=0),
 )
 touch_model.fit(touch_tr, y_tr)
 p_touch = touch_model.predict_proba(touch_te)
 print(f"touch: accuracy {accuracy_score(y_te, touch_model.predict(touch_te)):.3f}")
 
 # the same ESN without the differencing step reads the levels of the training trials
-raw = ESNClassifier(200, leak_rate=0.3, input_scaling=0.5, random_state=0)
+raw = ESNClassifier(200, leak_rate=0.1, input_scaling=0.1, random_state=0)
 print(f"touch without the Differencer: accuracy {raw.fit(touch_tr, y_tr).score(touch_te, y_te):.3f}")
 
 # %%
@@ -110,11 +111,11 @@ plt.show()
 # Interpretation
 # --------------
 # On the full set (4 trials x 10 rotations per content, 440 test windows) the touch
-# pipeline tells the contents apart on unseen trials with 0.989 accuracy; without the
-# differencing step the same ESN reaches 0.61, because it learns the levels of the
+# pipeline tells the contents apart on unseen trials with 0.993 accuracy; without the
+# differencing step the same ESN reaches 0.70, because it learns the levels of the
 # training trials' grasps. Sound alone is perfect here (1.000): the simulated contents
 # sound very different (sloshing water and slurry, rattling rice, bumping gummies), and
-# the combination (0.995) is as good as its better half. In the quick build of this
+# the combination is too (1.000). In the quick build of this
 # page (2 trials per content: one to fit, one to test, 28 windows) the touch figure is
 # lower: one training trial per content shows the classifier a single grasp.
 # ``benchmarks/bench_classification.py`` compares these pipelines with MiniRocket and a

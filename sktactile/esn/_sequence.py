@@ -1,12 +1,14 @@
 """Sequence-level ESNs: one label (ESNClassifier) or one value (ESNSequenceRegressor) each.
 
 The reservoir runs over each sequence from a zero state; a summary of its states (the
-last state, the mean state, or both) and of the inputs is the feature vector of the
-sequence, and a linear readout maps it to a label or a value.
+last state, the mean state, both, or the reservoir model space of Bianchi et al., 2020:
+the coefficients of a ridge model of each sequence's own state dynamics) and of the
+inputs is the feature vector of the sequence, and a linear readout maps it to a label or
+a value.
 """
 
 import warnings
-from numbers import Integral
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import ClassifierMixin, RegressorMixin
@@ -23,6 +25,11 @@ from sktactile.utils._validation import check_3d_input
 # Warn when a batch has this many times more channels than steps: the likely transpose of
 # the (n_sequences, n_channels, n_steps) layout of aeon / sktime.
 _TRANSPOSE_RATIO = 4
+# summary="model_space": principal axes kept by default (at most n_reservoir), and the
+# most state values (n_sequences * n_steps * n_reservoir) kept between fit's two uses
+# (the axes, then the features) instead of running the reservoir twice: 256 MiB.
+_N_COMPONENTS = 20
+_KEEP_STATES = 2**25
 
 
 def _require_y(estimator, y):
@@ -40,13 +47,16 @@ class _SequenceSummaryESN(_BaseESN):
         **_BaseESN._parameter_constraints,
         "time_constants": [None, "array-like"],
         "n_warmup": [Interval(Integral, 0, None, closed="left")],
-        "summary": [StrOptions({"last", "mean", "last+mean"})],
+        "summary": [StrOptions({"last", "mean", "last+mean", "model_space"})],
+        "n_components": [None, Interval(Integral, 1, None, closed="left")],
+        "model_space_alpha": [Interval(Real, 0, None, closed="neither")],
     }
 
     def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
                  bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
                  alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
-                 standardize=True, random_state=None):
+                 n_components=None, model_space_alpha=1.0, standardize=True,
+                 random_state=None):
         self.n_reservoir = n_reservoir
         self.spectral_radius = spectral_radius
         self.input_scaling = input_scaling
@@ -59,6 +69,8 @@ class _SequenceSummaryESN(_BaseESN):
         self.cv = cv
         self.n_warmup = n_warmup
         self.summary = summary
+        self.n_components = n_components
+        self.model_space_alpha = model_space_alpha
         self.standardize = standardize
         self.random_state = random_state
 
@@ -86,31 +98,145 @@ class _SequenceSummaryESN(_BaseESN):
         return validate_data(self, X, reset=reset, dtype=np.float64)[:, None, :]
 
     def _setup(self, X3):
+        """Draw the reservoir and fit the standardisation (and the model space's axes).
+
+        Returns the training states when ``summary="model_space"`` computed them and they
+        fit in memory (else None), for :meth:`_features` to reuse.
+        """
         C = X3.shape[2]
+        if self.summary == "model_space":
+            self._check_model_space(X3)
         self._draw_reservoir(C, self._rng(), self._check_time_constants())
         self._fit_standardizer(X3.reshape(-1, C))
+        if self.summary == "model_space":
+            return self._fit_state_components(self._standardize(X3))
+        # a refit with another summary drops the axes of an earlier one
+        for name in ("components_", "states_mean_", "explained_variance_"):
+            self.__dict__.pop(name, None)
+        return None
 
-    def _features(self, X3):
-        """Rows ``[1, state summary, mean input]`` of each sequence."""
+    def _n_components(self):
+        return min(_N_COMPONENTS, self.n_reservoir) if self.n_components is None \
+            else self.n_components
+
+    def _check_model_space(self, X3):
+        """Errors of ``summary="model_space"``, before any work."""
+        if self.n_components is not None and self.n_components > self.n_reservoir:
+            raise ValueError(
+                f"n_components={self.n_components} must be <= n_reservoir="
+                f"{self.n_reservoir} (the model space reduces the states to n_components)."
+            )
+        self._check_transitions(X3)
+
+    def _check_transitions(self, X3):
+        if self.summary == "model_space" and X3.shape[1] - self._n_skip(X3.shape[1]) < 2:
+            raise ValueError(
+                f'summary="model_space" fits a model of each sequence\'s state transitions: '
+                f"it needs sequences of at least 2 steps after n_warmup={self.n_warmup}; got "
+                f"{X3.shape[1]} steps. For sequences of one step (2-D X), use "
+                f'summary="mean" or "last".'
+            )
+
+    def _n_skip(self, T):
+        return min(self.n_warmup, T - 1)
+
+    def _state_chunks(self, U):
+        """Batches of (n, T, N) teacher-forced states of U (from zero), with their rows."""
+        n, T, _ = U.shape
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        per_chunk = max(1, reservoir._CHUNK_ROWS // T)
+        for s in range(0, n, per_chunk):
+            yield s, reservoir.run_states_numpy(U[s : s + per_chunk], W, W_in, b, leak)
+
+    def _fit_state_components(self, U):
+        """Principal axes of the training states (after ``n_warmup``): ``components_``.
+
+        Returns the states' batches when they take at most ``_KEEP_STATES`` values, else
+        None (they are then computed again for the features).
+        """
+        w = self._n_skip(U.shape[1])
+        N = self.n_reservoir
+        keep = U.shape[0] * U.shape[1] * N <= _KEEP_STATES
+        kept = []
+        total, scatter, count = np.zeros(N), np.zeros((N, N)), 0
+        for chunk in self._state_chunks(U):
+            flat = chunk[1][:, w:].reshape(-1, N)
+            total += flat.sum(axis=0)
+            scatter += flat.T @ flat
+            count += flat.shape[0]
+            if keep:
+                kept.append(chunk)
+        self.states_mean_ = total / count
+        cov = (scatter - count * np.outer(self.states_mean_, self.states_mean_)) / max(1, count - 1)
+        eigval, eigvec = np.linalg.eigh(cov)
+        n_components = self._n_components()
+        axes = eigvec[:, ::-1][:, :n_components].T
+        # deterministic signs, as scikit-learn's svd_flip: largest loading positive
+        signs = np.sign(axes[np.arange(axes.shape[0]), np.argmax(np.abs(axes), axis=1)])
+        self.components_ = axes * np.where(signs == 0, 1.0, signs)[:, None]
+        self.explained_variance_ = np.clip(eigval[::-1][:n_components], 0.0, None)
+        return kept if keep else None
+
+    def _model_space(self, states):
+        """Ridge model ``z[t+1] ~ [1, z[t]]`` of each sequence's reduced states, flattened."""
+        w = self._n_skip(states.shape[1])
+        Z = (states[:, w:] - self.states_mean_) @ self.components_.T
+        n, _, D = Z.shape
+        A = np.concatenate([np.ones(Z[:, :-1].shape[:2] + (1,)), Z[:, :-1]], axis=2)
+        penalty = self.model_space_alpha * np.eye(D + 1)
+        penalty[0, 0] = 0.0
+        G = np.einsum("ntd,nte->nde", A, A) + penalty
+        coef = np.linalg.solve(G, np.einsum("ntd,nte->nde", A, Z[:, 1:]))
+        return coef.reshape(n, -1)
+
+    def _features(self, X3, batches=None):
+        """Rows ``[1, state summary, mean input]`` of each sequence.
+
+        ``batches``: those of :meth:`_state_chunks` of ``X3``, when already computed.
+        """
+        self._check_transitions(X3)
         U = self._standardize(X3)
         n, T, C = U.shape
-        w = min(self.n_warmup, T - 1)
+        w = self._n_skip(T)
         parts = [np.ones((n, 1))]
         if self.summary == "last":
             parts.append(self._final_states(U))
         else:
-            W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
-            per_chunk = max(1, reservoir._CHUNK_ROWS // T)
-            means, lasts = [], []
-            for s in range(0, n, per_chunk):
-                states = reservoir.run_states_numpy(U[s : s + per_chunk], W, W_in, b, leak)
-                means.append(states[:, w:].mean(axis=1))
-                lasts.append(states[:, -1])
-            if self.summary == "last+mean":
-                parts.append(np.concatenate(lasts))
-            parts.append(np.concatenate(means))
+            summaries = []
+            for _, states in (self._state_chunks(U) if batches is None else batches):
+                if self.summary == "model_space":
+                    summaries.append(self._model_space(states))
+                    continue
+                mean = states[:, w:].mean(axis=1)
+                summaries.append(np.concatenate([states[:, -1], mean], axis=1)
+                                 if self.summary == "last+mean" else mean)
+            parts.append(np.concatenate(summaries))
         parts.append(U.mean(axis=1))
         return np.concatenate(parts, axis=1)
+
+    def _fit_readout(self, Z, Y):
+        """Ridge readout of the rows ``Z = [1, F]`` to ``Y``; returns it and the fold sums.
+
+        With more features than sequences (the model space of a few hundred sequences)
+        the readout is solved in the row space of ``F``: ``F = U S V^T`` (thin SVD),
+        features ``F V``, readout mapped back by ``V``. The isotropic ridge penalty and
+        every training fold's solution (a combination of its rows) are unchanged by this
+        rotation, so the readout, the held-out errors and ``alpha_`` are those of the full
+        problem, at ``n_sequences**2 * n_features`` cost instead of ``n_features**3``.
+        The fold sums returned are those of the reduced rows, returned with them.
+        """
+        F = Z[:, 1:]
+        basis = None
+        if F.shape[1] > F.shape[0]:
+            _, sv, Vt = np.linalg.svd(F, full_matrices=False)
+            keep = sv > sv[0] * max(F.shape) * np.finfo(float).eps if sv.size else sv > 0
+            basis = Vt[keep].T
+            Z = np.concatenate([Z[:, :1], F @ basis], axis=1)
+        blocks = self._fold_blocks(Z, Y)
+        readout = self._solve_readout(blocks, "training sequences")
+        if basis is not None:
+            readout = np.concatenate([readout[:1], basis @ readout[1:]])
+        return readout, Z, blocks
 
     def _fold_blocks(self, Z, Y):
         """Per-fold Gram sums over an interleaved random split (sequences are samples)."""
@@ -144,11 +270,11 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Number of reservoir units.
     spectral_radius : float, default=0.9
         Largest absolute eigenvalue of the recurrent matrix.
-    input_scaling : float or array-like, default=1.0
+    input_scaling : float or array-like, default=0.1
         Scale of the input weights (one value, one per channel, or one per group).
     bias_scaling : float, default=1.0
         Scale of the reservoir bias.
-    leak_rate : float, default=1.0
+    leak_rate : float, default=0.3
         Leaking rate in ``(0, 1]``.
     time_constants : array-like, default=None
         Relative time constants of equal groups of units (see ``ESNRegressor``).
@@ -162,9 +288,23 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Random folds of the training sequences held out by ``alpha="auto"``.
     n_warmup : int, default=0
         First steps of each sequence left out of the mean state.
-    summary : {"mean", "last", "last+mean"}, default="mean"
+    summary : {"mean", "last", "last+mean", "model_space"}, default="model_space"
         The reservoir's summary of a sequence: the mean of its states (after
-        ``n_warmup``), its last state, or both.
+        ``n_warmup``), its last state, both, or its reservoir model space (Bianchi et
+        al., 2020): the states are reduced to their ``n_components`` principal axes
+        over the training sequences, and the coefficients of a ridge model
+        ``z[t+1] ~ [1, z[t]]`` of each sequence's own reduced states (strength
+        ``model_space_alpha``) are its summary, ``n_components * (n_components + 1)``
+        values. It describes how a sequence moves rather than where it sits, and needs
+        sequences of at least 2 steps after ``n_warmup``. The defaults (model space,
+        ``input_scaling=0.1``, ``leak_rate=0.3``) are the setting of best mean
+        cross-validated accuracy on five benchmark sets (see the User Guide).
+    n_components : int, default=None
+        Principal axes of the states kept by ``summary="model_space"`` (at most
+        ``n_reservoir``); None: ``min(20, n_reservoir)``. Unused otherwise.
+    model_space_alpha : float, default=1.0
+        Ridge strength (> 0) of each sequence's state model in
+        ``summary="model_space"``; unused otherwise.
     standardize : bool, default=True
         Centre and scale each input channel with the training statistics.
     random_state : int, RandomState instance or None, default=None
@@ -182,6 +322,12 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Scale of the decision values in ``predict_proba``.
     W_in_, W_, bias_, leak_rates_ : ndarray
         Reservoir weights, as in :class:`ESNRegressor`.
+    components_ : ndarray of shape (n_components, n_reservoir)
+        Principal axes of the training states (``summary="model_space"`` only).
+    states_mean_ : ndarray of shape (n_reservoir,)
+        Mean training state (``summary="model_space"`` only).
+    explained_variance_ : ndarray of shape (n_components,)
+        Variance of the training states along each axis (``summary="model_space"`` only).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Input standardisation.
     n_features_in_ : int
@@ -209,6 +355,19 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     >>> clf.predict_proba(X[:1]).sum()
     np.float64(1.0)
     """
+
+    def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=0.1,
+                 bias_scaling=1.0, leak_rate=0.3, time_constants=None, connectivity=0.1,
+                 alpha="auto", alphas=None, cv=5, n_warmup=0, summary="model_space",
+                 n_components=None, model_space_alpha=1.0, standardize=True,
+                 random_state=None):
+        super().__init__(
+            n_reservoir, spectral_radius=spectral_radius, input_scaling=input_scaling,
+            bias_scaling=bias_scaling, leak_rate=leak_rate, time_constants=time_constants,
+            connectivity=connectivity, alpha=alpha, alphas=alphas, cv=cv, n_warmup=n_warmup,
+            summary=summary, n_components=n_components, model_space_alpha=model_space_alpha,
+            standardize=standardize, random_state=random_state,
+        )
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -255,27 +414,28 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Y[np.arange(codes.size), codes] = 1.0
         if K == 2:
             Y = Y[:, 1:]
-        self._setup(X3)
-        Z = self._features(X3)
-        blocks = self._fold_blocks(Z, Y)
-        self.readout_ = self._solve_readout(blocks, "training sequences")
-        self.temperature_ = self._fit_temperature(Z, codes, blocks)
+        Z = self._features(X3, self._setup(X3))
+        self.readout_, Zr, blocks = self._fit_readout(Z, Y)
+        self.temperature_ = self._fit_temperature(Zr, codes, blocks)
         return self
 
     def _fit_temperature(self, Z, codes, blocks):
-        """Temperature minimising the log-loss of held-out (or training) decisions."""
+        """Temperature minimising the log-loss of held-out (or training) decisions.
+
+        ``Z`` and ``blocks`` are the rows and fold sums the readout was solved on.
+        """
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
         if len(blocks) >= 2:
             n_folds = len(blocks)
             order = self._rng().permutation(Z.shape[0])
             D = np.empty((Z.shape[0], self.readout_.shape[1]))
-            G_all = sum(b[0] for b in blocks)
-            Z_all = sum(b[1] for b in blocks)
             for k, (G_k, Zy_k, _) in enumerate(blocks):
                 rows = np.sort(order[k::n_folds])
                 W = reservoir.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
                 D[rows] = Z[rows] @ W
         else:
-            D = Z @ self.readout_
+            D = Z @ reservoir.ridge_solve(G_all, Z_all, self.alpha_)
         temps = np.logspace(-2, 3, 51)
         losses = [_log_loss(_proba(D, t), codes) for t in temps]
         return float(temps[int(np.argmin(losses))])
@@ -391,8 +551,13 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         Random folds of the training sequences held out by ``alpha="auto"``.
     n_warmup : int, default=0
         First steps of each sequence left out of the mean state.
-    summary : {"mean", "last", "last+mean"}, default="mean"
-        The reservoir's summary of a sequence.
+    summary : {"mean", "last", "last+mean", "model_space"}, default="mean"
+        The reservoir's summary of a sequence (see :class:`ESNClassifier`).
+    n_components : int, default=None
+        Principal axes of the states kept by ``summary="model_space"``; None:
+        ``min(20, n_reservoir)``.
+    model_space_alpha : float, default=1.0
+        Ridge strength of each sequence's state model in ``summary="model_space"``.
     standardize : bool, default=True
         Centre and scale each input channel with the training statistics.
     random_state : int, RandomState instance or None, default=None
@@ -406,6 +571,9 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         Ridge strength used.
     W_in_, W_, bias_, leak_rates_ : ndarray
         Reservoir weights.
+    components_, states_mean_, explained_variance_ : ndarray
+        The states' principal axes, as in :class:`ESNClassifier` (``summary="model_space"``
+        only).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Input standardisation.
     n_features_in_ : int
@@ -459,10 +627,9 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
                 f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
                 f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
             )
-        self._setup(X3)
-        Z = self._features(X3)
+        Z = self._features(X3, self._setup(X3))
         Y = y.reshape(y.shape[0], -1)
-        readout = self._solve_readout(self._fold_blocks(Z, Y), "training sequences")
+        readout = self._fit_readout(Z, Y)[0]
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
         return self
 

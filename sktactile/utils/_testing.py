@@ -34,6 +34,15 @@ def _tekscan_sectioner():
     return [TekscanSectioner(layout=TekscanLayout.strip)]
 
 
+def _esn_classifier():
+    # The checks pass 2-D arrays, read as sequences of one step; the default summary (the
+    # reservoir model space) needs two steps or more, so the checks run the mean summary
+    # (tests/test_sequence.py checks the model space on 3-D sequences).
+    from sktactile.esn import ESNClassifier
+
+    return [ESNClassifier(summary="mean")]
+
+
 def _baselines():
     # Small instances: 2-step horizons, a tiny network, two LSTM epochs (the checks fit often).
     from sktactile.baselines import (
@@ -62,6 +71,7 @@ INIT_PARAMS = {
     "PSOSearchCV": _pso_search_cv,
     "MelSpectrogram": _mel_spectrogram,
     "TekscanSectioner": _tekscan_sectioner,
+    "ESNClassifier": _esn_classifier,
     **{name: (lambda name=name: _baselines()[name]) for name in _BASELINE_NAMES},
 }
 
