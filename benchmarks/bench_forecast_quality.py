@@ -25,7 +25,8 @@ units of its training standard deviation.
 
 Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags and
 alpha chosen by its own cross-validation); ``MLPForecaster((30,))``; the ESN
-(``ESNRegressor(100, horizon=H)``, default direct strategy with ``alpha="auto"``) tuned by
+(``ESNRegressor(100, horizon=H, alpha_per_step=True)``, default direct strategy with
+``alpha="auto"``, one alpha per block of steps or the last frame itself) tuned by
 ``PSOSearchCV`` over ``tactile_esn_space(strategy="direct")`` without ``connectivity``
 (spectral radius, input scaling, noise, leak rate, ``n_readout_frames``, the number of
 ``state_delays``, ``input_alpha_ratio``; 8 particles x 4
@@ -242,8 +243,11 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     direct_space.pop("connectivity")
 
     def tuned(strategy, sp):
+        # the direct ESN chooses an alpha per block of steps (or the last frame itself)
+        per_step = {"alpha_per_step": True} if strategy == "direct" else {}
         est, params = _tune(ESNRegressor(100, horizon=H, strategy=strategy, random_state=0,
-                                         **known), sp, train, Xtr, ytr, scoring, budget)
+                                         **known, **per_step), sp, train, Xtr, ytr, scoring,
+                            budget)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ForecastDivergenceWarning)
             return est, est.predict(Xte)
@@ -265,13 +269,19 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
 
 
 def report_defaults(task, Xtr, ytr, Xte, yte, scale):
-    """Error and peak (training std) of the default ``ESNRegressor``, both strategies."""
-    for strategy in ("direct", "recursive"):
+    """Error, first step and peak (training std) of the default ``ESNRegressor``.
+
+    Both strategies, and the direct one with ``alpha_per_step=True``.
+    """
+    last = Xte[:, -ytr.shape[1] - 1] if task == "water+plan" else Xte[:, -1]
+    repeat_first = _error(task, yte[:, :1], last[:, None, : yte.shape[2]], scale)
+    for strategy, extra in (("direct", {}), ("direct", {"alpha_per_step": True}),
+                            ("recursive", {})):
         known = {"known_future": [39]} if task == "water+plan" else {}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ForecastDivergenceWarning)
             default = ESNRegressor(horizon=ytr.shape[1], strategy=strategy, random_state=0,
-                                   **known).fit(Xtr, ytr)
+                                   **known, **extra).fit(Xtr, ytr)
             p = default.predict(Xte)
         out = default.output_channels_
 
@@ -282,8 +292,11 @@ def report_defaults(task, Xtr, ytr, Xte, yte, scale):
         # the test data themselves may lie far from the training mean (a re-grasp):
         # the forecast's peak beside the peak of what it is given and asked for
         data_peak = np.maximum(peak(Xte[..., out]), peak(yte))
-        print(f"  default ESNRegressor(strategy={strategy!r}): error "
-              f"{_error(task, yte, p, scale):.4f}, peak {peak(p).max():.2f} training std "
+        label = ", ".join([f"strategy={strategy!r}"] + [f"{k}={v}" for k, v in extra.items()])
+        print(f"  default ESNRegressor({label}): error "
+              f"{_error(task, yte, p, scale):.4f}, first step "
+              f"{_error(task, yte[:, :1], p[:, :1], scale):.4f} (repeat-last "
+              f"{repeat_first:.4f}), peak {peak(p).max():.2f} training std "
               f"(test primers and futures: {data_peak.max():.2f}; forecast beyond them by "
               f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
               "warnings")

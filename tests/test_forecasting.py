@@ -222,6 +222,43 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
     assert_allclose(out, pred[3], rtol=1e-10, atol=1e-10)
 
 
+def test_alpha_per_step_repeats_the_last_frame_where_that_is_better_held_out():
+    # AR(1) of coefficient 0.9: over a step or two the last value is hard to beat (a
+    # readout fitted on few windows adds more variance than the decay it learns), further
+    # ahead the decay towards 0 wins; each block of steps may repeat the last frame
+    # (alpha_ = inf), chosen by the same held-out error as the alphas
+    rng = np.random.RandomState(0)
+    ar = np.zeros((60, 40, 2))
+    ar[:, 0] = 3 * rng.randn(60, 2)
+    for t in range(1, 40):
+        ar[:, t] = 0.9 * ar[:, t - 1] + rng.randn(60, 2)
+    X, y = ar[:, :32], ar[:, 32:]
+    alphas = np.logspace(-2, 3, 6)
+    common = dict(n_reservoir=30, horizon=8, standardize=False, random_state=0)
+    est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
+                       **common).fit(X, y)
+    edges = [0, 1, 2, 4, 8]
+    blocks = list(zip(edges[:-1], edges[1:], strict=True))
+    per_step = _per_step_brute_force(lambda a: ESNRegressor(alpha=a, **common), X, y, alphas, 3)
+    ridge = np.stack([per_step[:, a:b].sum(axis=1) for a, b in blocks], axis=1).min(axis=0)
+    # held-out error of repeating the last frame: every held-out window, steps of the block
+    repeat = np.array([np.sum((y[:, a:b] - X[:, -1:]) ** 2) for a, b in blocks])
+    expected = np.where(repeat < ridge, np.inf, 0.0)
+    assert np.isinf(expected).any() and np.isfinite(expected).any()  # both kinds here
+    assert_array_equal(np.isinf(est.alpha_), np.repeat(np.isinf(expected), np.diff(edges)))
+    pred = est.predict(X)
+    steps = np.isinf(est.alpha_)
+    assert_array_equal(pred[:, steps], np.repeat(X[:, -1:], steps.sum(), axis=1))
+    stream = est.stream()
+    for frame in X[5]:
+        out = stream.update(frame)
+    assert_allclose(out, pred[5], rtol=1e-10, atol=1e-10)
+    # the absolute target has no such candidate: every step keeps a finite alpha
+    absolute = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
+                            target="absolute", **common).fit(X, y)
+    assert np.all(np.isfinite(absolute.alpha_))
+
+
 @pytest.mark.parametrize("params", [
     {"strategy": "recursive"}, {"alpha": 1.0}, {"horizon": None},
 ])

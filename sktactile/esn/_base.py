@@ -127,7 +127,8 @@ class _BaseESN(BaseEstimator):
             )
         return grid
 
-    def _solve_readout(self, blocks, rows_name, groups=None, penalty_weights=None):
+    def _solve_readout(self, blocks, rows_name, groups=None, penalty_weights=None,
+                       zero_candidate=False):
         """Ridge readout from per-block sums ``[(G_k, ZtY_k, yty_k), ...]``.
 
         With a numeric ``alpha`` the blocks are summed and solved once. With
@@ -143,7 +144,10 @@ class _BaseESN(BaseEstimator):
         a number there must be one candidate; ``(readout, chosen candidate)`` is then
         returned (one index per group with ``groups``). ``alpha_errors_`` has the shape
         ``([n_candidates,] n_alphas [, n_groups])``, the first axis only with more than
-        one candidate. With fewer than two blocks there is
+        one candidate. ``zero_candidate`` (only with ``alpha="auto"``) also scores the
+        zero readout, bias included (held-out error: the held-out targets' sum of
+        squares); where it wins (per group) those readout columns are 0 and the alpha
+        is ``inf``. With fewer than two blocks there is
         nothing to hold out: the error says so.
         """
         G = sum(b[0] for b in blocks)
@@ -181,14 +185,22 @@ class _BaseESN(BaseEstimator):
         flat = errors.reshape(errors.shape[0] * grid.size, -1)
         best = np.argmin(flat, axis=0)
         choice, alpha = best // grid.size, grid[best % grid.size]
+        if zero_candidate:
+            # held-out error of predicting 0: the held-out targets' sum of squares
+            yty = sum(np.asarray(b[2], dtype=float) for b in blocks)
+            zero = (np.array([np.sum(yty)]) if groups is None
+                    else np.array([np.sum(yty[np.asarray(g)]) for g in groups]))
+            alpha = np.where(zero < flat[best, np.arange(best.size)], np.inf, alpha)
         if groups is None:
             self.alpha_ = float(alpha[0])
-            readout = reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[choice[0]])
+            readout = (np.zeros_like(ZtY) if np.isinf(self.alpha_) else
+                       reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[choice[0]]))
             return readout if penalty_weights is None else (readout, int(choice[0]))
         self.alpha_ = alpha
-        readout = np.empty_like(ZtY)
+        readout = np.zeros_like(ZtY)
         for g, a, c in zip(groups, alpha, choice, strict=True):
-            readout[:, g] = reservoir.ridge_solve(G, ZtY[:, g], a, weights=weights[c])
+            if np.isfinite(a):
+                readout[:, g] = reservoir.ridge_solve(G, ZtY[:, g], a, weights=weights[c])
         return readout if penalty_weights is None else (readout, choice)
 
 

@@ -217,7 +217,11 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         :class:`~sklearn.linear_model.RidgeCV` does with ``alpha_per_target``. Early
         steps, which the last frame already predicts well, can then take a stronger
         penalty (closer to repeating the last frame, with ``target="delta"``) than late
-        ones. The held-out errors of every block come from the same Gram matrices
+        ones. With ``target="delta"`` each block may also repeat the last frame
+        exactly (a zero readout, bias included: ``alpha_`` is then ``inf`` for its
+        steps) when that has the lower held-out error: the forecast then starts no
+        worse than the last frame wherever the training data say so. The held-out
+        errors of every block come from the same Gram matrices
         (no second pass over the data; each block adds a few operations on
         feature-by-feature arrays per alpha, and one solve).
 
@@ -300,7 +304,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     alpha_ : float or ndarray of shape (horizon,)
         Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``); with
-        ``alpha_per_step``, the strength of each forecast step.
+        ``alpha_per_step``, the strength of each forecast step (``inf``: the step
+        repeats the last frame).
 
     alpha_errors_ : ndarray of shape ([n_ratios,] n_alphas [, n_step_blocks])
         Held-out squared error (standardised units) of each alpha of the grid; only
@@ -963,7 +968,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             groups = [np.arange(a * n_out, b * n_out)
                       for a, b in zip(edges[:-1], edges[1:], strict=True)]
         self.readout_, choice = self._solve_readout(
-            sums.sums(), "training windows", groups, penalty_weights=weights
+            sums.sums(), "training windows", groups, penalty_weights=weights,
+            zero_candidate=self.alpha_per_step and self.target == "delta",
         )
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
