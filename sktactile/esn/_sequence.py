@@ -141,12 +141,12 @@ class _SequenceSummaryESN(_BaseESN):
         return min(self.n_warmup, T - 1)
 
     def _state_chunks(self, U):
-        """Batches of (n, T, N) teacher-forced states of U (from zero), with their rows."""
+        """Batches of (n, T, N) teacher-forced states of U (from zero), in order."""
         n, T, _ = U.shape
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         per_chunk = max(1, reservoir._CHUNK_ROWS // T)
         for s in range(0, n, per_chunk):
-            yield s, reservoir.run_states_numpy(U[s : s + per_chunk], W, W_in, b, leak)
+            yield reservoir.run_states_numpy(U[s : s + per_chunk], W, W_in, b, leak)
 
     def _fit_state_components(self, U):
         """Principal axes of the training states (after ``n_warmup``): ``components_``.
@@ -159,13 +159,13 @@ class _SequenceSummaryESN(_BaseESN):
         keep = U.shape[0] * U.shape[1] * N <= _KEEP_STATES
         kept = []
         total, scatter, count = np.zeros(N), np.zeros((N, N)), 0
-        for chunk in self._state_chunks(U):
-            flat = chunk[1][:, w:].reshape(-1, N)
+        for states in self._state_chunks(U):
+            flat = states[:, w:].reshape(-1, N)
             total += flat.sum(axis=0)
             scatter += flat.T @ flat
             count += flat.shape[0]
             if keep:
-                kept.append(chunk)
+                kept.append(states)
         self.states_mean_ = total / count
         cov = (scatter - count * np.outer(self.states_mean_, self.states_mean_)) / max(1, count - 1)
         eigval, eigvec = np.linalg.eigh(cov)
@@ -203,7 +203,7 @@ class _SequenceSummaryESN(_BaseESN):
             parts.append(self._final_states(U))
         else:
             summaries = []
-            for _, states in (self._state_chunks(U) if batches is None else batches):
+            for states in (self._state_chunks(U) if batches is None else batches):
                 if self.summary == "model_space":
                     summaries.append(self._model_space(states))
                     continue
@@ -223,14 +223,13 @@ class _SequenceSummaryESN(_BaseESN):
         every training fold's solution (a combination of its rows) are unchanged by this
         rotation, so the readout, the held-out errors and ``alpha_`` are those of the full
         problem, at ``n_sequences**2 * n_features`` cost instead of ``n_features**3``.
-        The fold sums returned are those of the reduced rows, returned with them.
+        Also returns the rows the readout was solved on and their fold sums.
         """
         F = Z[:, 1:]
         basis = None
         if F.shape[1] > F.shape[0]:
             _, sv, Vt = np.linalg.svd(F, full_matrices=False)
-            keep = sv > sv[0] * max(F.shape) * np.finfo(float).eps if sv.size else sv > 0
-            basis = Vt[keep].T
+            basis = Vt[sv > sv[0] * max(F.shape) * np.finfo(float).eps].T
             Z = np.concatenate([Z[:, :1], F @ basis], axis=1)
         blocks = self._fold_blocks(Z, Y)
         readout = self._solve_readout(blocks, "training sequences")
