@@ -3,7 +3,8 @@
 Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality.py``
 (``--quick``: a smaller tuning budget and fewer windows, a few minutes;
 ``--defaults-only``: the untuned ``ESNRegressor`` beside repeat-last and the lagged
-ridge, no search).
+ridge, no search; ``--direct-only``: the baselines and the tuned direct ESN, without the
+MLP, the recursive ESNs and reservoirpy).
 
 Tasks (every series is real, recorded data shipped inside a pip package, except the
 first, simulated one):
@@ -26,7 +27,9 @@ units of its training standard deviation.
 Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags and
 alpha chosen by its own cross-validation); ``MLPForecaster((30,))``; the ESN
 (``ESNRegressor(100, horizon=H, alpha_per_step=True)``, default direct strategy with
-``alpha="auto"``, one alpha per block of steps or the last frame itself) tuned by
+``alpha="auto"``, one alpha per block of steps or the last frame itself, held out by
+whole groups: each window's trial, recording or block of the series reaches its ``fit``
+through scikit-learn's metadata routing) tuned by
 ``PSOSearchCV`` over ``tactile_esn_space(strategy="direct")`` without ``connectivity``
 (spectral radius, input scaling, noise, leak rate, ``n_readout_frames``, the number of
 ``state_delays``, ``input_alpha_ratio``; 8 particles x 4
@@ -42,6 +45,7 @@ tuned ESN against repeat-last, and how far forecasts of the default ``ESNRegress
 
 import argparse
 import importlib.resources
+import inspect
 import time
 import warnings
 
@@ -183,10 +187,15 @@ def _error(task, y, pred, scale):
 
 
 def _tune(estimator, space, train, X, y, scoring, budget, seed=0):
+    """PSOSearchCV by group; the groups also reach estimators whose ``fit`` takes them."""
+    import sklearn
+
     search = PSOSearchCV(estimator, space, n_particles=budget[0], n_iter=budget[1],
                          scoring=scoring, cv=GroupKFold(n_splits=2), error_score=-np.inf,
                          random_state=seed)
-    with warnings.catch_warnings():
+    with sklearn.config_context(enable_metadata_routing=True), warnings.catch_warnings():
+        if "groups" in inspect.signature(estimator.fit).parameters:
+            estimator.set_fit_request(groups=True)
         # candidates whose recursive rollouts diverge are scored as they are
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -213,7 +222,10 @@ def task_arrays(task, train, test):
 
 
 def run_task(task, train, test, budget, skip_rpy, *, models="all"):
-    """Fit and score the models of one task; ``models="baselines"``: the cheap ones only."""
+    """Fit and score the models of one task.
+
+    ``models="baselines"``: the cheap ones only; ``"direct"``: those and the tuned direct ESN.
+    """
     H = train.y.shape[1]
     plan = task == "water+plan"
     Xtr, ytr, Xte, yte, scale = task_arrays(task, train, test)
@@ -232,7 +244,7 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     record("lagged_ridge", lambda: (ridge, ridge.fit(Xtr, ytr).predict(Xte)))
     if models == "baselines":
         return rows, (Xtr, ytr, Xte, yte, scale)
-    if not plan:
+    if not plan and models == "all":
         mlp = MLPForecaster((30,), horizon=H, max_iter=200, random_state=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the Adam solver's convergence warning
@@ -253,7 +265,7 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
             return est, est.predict(Xte)
 
     record("esn_direct_tuned", lambda: tuned("direct", direct_space))
-    if not plan:
+    if not plan and models == "all":
         record("esn_recursive_tuned", lambda: tuned("recursive", space))
         if not skip_rpy:
             rpy_space = {"sr": (0.01, 1.0), "input_scaling": (1e-4, 10.0, "log"),
@@ -268,20 +280,24 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     return rows, (Xtr, ytr, Xte, yte, scale)
 
 
-def report_defaults(task, Xtr, ytr, Xte, yte, scale):
+def report_defaults(task, Xtr, ytr, Xte, yte, scale, groups):
     """Error, first step and peak (training std) of the default ``ESNRegressor``.
 
-    Both strategies, and the direct one with ``alpha_per_step=True``.
+    Both strategies, and the direct one with ``alpha_per_step=True`` (without and with
+    the training windows' ``groups``).
     """
     last = Xte[:, -ytr.shape[1] - 1] if task == "water+plan" else Xte[:, -1]
     repeat_first = _error(task, yte[:, :1], last[:, None, : yte.shape[2]], scale)
-    for strategy, extra in (("direct", {}), ("direct", {"alpha_per_step": True}),
-                            ("recursive", {})):
+    for strategy, extra, grouped in (("direct", {}, False),
+                                     ("direct", {"alpha_per_step": True}, False),
+                                     ("direct", {"alpha_per_step": True}, True),
+                                     ("recursive", {}, False)):
         known = {"known_future": [39]} if task == "water+plan" else {}
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", ForecastDivergenceWarning)
             default = ESNRegressor(horizon=ytr.shape[1], strategy=strategy, random_state=0,
-                                   **known, **extra).fit(Xtr, ytr)
+                                   **known, **extra).fit(
+                Xtr, ytr, groups=groups if grouped else None)
             p = default.predict(Xte)
         out = default.output_channels_
 
@@ -293,6 +309,7 @@ def report_defaults(task, Xtr, ytr, Xte, yte, scale):
         # the forecast's peak beside the peak of what it is given and asked for
         data_peak = np.maximum(peak(Xte[..., out]), peak(yte))
         label = ", ".join([f"strategy={strategy!r}"] + [f"{k}={v}" for k, v in extra.items()])
+        label += "; fit with groups" if grouped else ""
         print(f"  default ESNRegressor({label}): error "
               f"{_error(task, yte, p, scale):.4f}, first step "
               f"{_error(task, yte[:, :1], p[:, :1], scale):.4f} (repeat-last "
@@ -309,6 +326,8 @@ def main():
     parser.add_argument("--defaults-only", action="store_true",
                         help="the untuned ESNRegressor beside repeat-last and the lagged "
                              "ridge (minutes; no search)")
+    parser.add_argument("--direct-only", action="store_true",
+                        help="the baselines and the tuned direct ESN alone")
     parser.add_argument("--tasks", nargs="+",
                         default=["water", "water+plan", "watch", "seismogram", "weather"])
     args = parser.parse_args()
@@ -321,7 +340,8 @@ def main():
         train, test = loaders[task](args.quick)
         rows, (Xtr, ytr, Xte, yte, scale) = run_task(
             task, train, test, budget, args.skip_reservoirpy,
-            models="baselines" if args.defaults_only else "all",
+            models=("baselines" if args.defaults_only
+                    else "direct" if args.direct_only else "all"),
         )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
         ref = rows["lagged_ridge"][0]
@@ -338,7 +358,7 @@ def main():
             rep = _error(task, yte[:, :1], last[:, None], scale)
             print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
                   f"(ratio {first / rep:.2f})")
-        report_defaults(task, Xtr, ytr, Xte, yte, scale)
+        report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
         summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
     print("\n== summary: error (ratio to the lagged ridge) ==")

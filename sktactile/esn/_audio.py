@@ -267,7 +267,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     # ------------------------------------------------------------------ fit
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y):
+    def fit(self, X, y, groups=None):
         """Fit the readout on the final reservoir states of the Mel frame sequences.
 
         Parameters
@@ -280,6 +280,10 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
             Targets; a 3-D ``y`` is the tactile future after each window (the first
             ``horizon`` steps of the ``channels`` are learnt).
 
+        groups : array-like of shape (n_windows,), default=None
+            Group of each window (its trial); with ``alpha="auto"`` whole groups are
+            held out (as in :meth:`ESNRegressor.fit`) instead of ``cv`` contiguous blocks.
+
         Returns
         -------
         self : object
@@ -288,13 +292,16 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         X3 = self._validate_X(X, reset=True)
         n, T, B = X3.shape
         Y, channels, out_shape = self._validate_y(y, n)
+        folds = self._group_folds(groups, n)
         self._draw_reservoir(B, self._rng())
         self._fit_standardizer(X3.reshape(-1, B))
         self.n_readout_frames_ = min(self.n_readout_frames, T)
         Z = self._features(X3)
         blocks = [
             (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
-            for b in _contiguous(n, self.cv if isinstance(self.alpha, str) else 1)
+            for b in (_contiguous(n, self.cv if isinstance(self.alpha, str) else 1)
+                      if folds is None else
+                      [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)])
         ]
         self.readout_ = self._solve_readout(blocks, "training windows")
         self.channels_ = channels

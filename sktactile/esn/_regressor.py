@@ -93,37 +93,57 @@ def _step_block_edges(horizon):
 
 
 class _BlockSums:
-    """Gram sums of readout rows, kept per contiguous block of rows (for ``alpha="auto"``).
+    """Gram sums of readout rows, kept per block of rows (for ``alpha="auto"``).
 
-    Each block holds ``[Z^T Z, Z^T Y, sum of Y**2 per target column]``.
+    The blocks are ``n_blocks`` contiguous runs of rows, or, given ``labels`` (the block
+    of each row, ``0 .. n_blocks - 1``), the rows of each label. Each block holds
+    ``[Z^T Z, Z^T Y, sum of Y**2 per target column]``.
     """
 
-    def __init__(self, n_rows, n_blocks):
-        self.edges = np.linspace(0, n_rows, max(1, min(n_blocks, n_rows)) + 1).round()
-        self.edges = self.edges.astype(int)
-        self.blocks = [None] * (len(self.edges) - 1)
+    def __init__(self, n_rows, n_blocks, labels=None):
+        self.labels = labels
+        if labels is not None:
+            n_blocks = int(labels.max()) + 1 if labels.size else 1
+            self.edges = None
+        else:
+            self.edges = np.linspace(0, n_rows, max(1, min(n_blocks, n_rows)) + 1).round()
+            self.edges = self.edges.astype(int)
+            n_blocks = len(self.edges) - 1
+        self.blocks = [None] * n_blocks
         self.row = 0
 
     def add(self, Z, Y):
         """Add the rows ``Z`` (features) and ``Y`` (targets) that follow the last ones."""
         r0, r1 = self.row, self.row + Z.shape[0]
-        for k in range(len(self.blocks)):
-            a, b = max(r0, self.edges[k]), min(r1, self.edges[k + 1])
-            if b <= a:
-                continue
-            z, y = Z[a - r0 : b - r0], Y[a - r0 : b - r0]
-            G, ZtY = reservoir.accumulate_gram(z, y)
-            yty = np.einsum("ij,ij->j", y, y)
-            if self.blocks[k] is None:
-                self.blocks[k] = [G, ZtY, yty]
-            else:
-                self.blocks[k][0] += G
-                self.blocks[k][1] += ZtY
-                self.blocks[k][2] += yty
+        if self.labels is not None:
+            lab = self.labels[r0:r1]
+            for k in np.unique(lab):
+                rows = lab == k
+                self._accumulate(k, Z[rows], Y[rows])
+        else:
+            for k in range(len(self.blocks)):
+                a, b = max(r0, self.edges[k]), min(r1, self.edges[k + 1])
+                if b > a:
+                    self._accumulate(k, Z[a - r0 : b - r0], Y[a - r0 : b - r0])
         self.row = r1
+
+    def _accumulate(self, k, z, y):
+        G, ZtY = reservoir.accumulate_gram(z, y)
+        yty = np.einsum("ij,ij->j", y, y)
+        if self.blocks[k] is None:
+            self.blocks[k] = [G, ZtY, yty]
+        else:
+            self.blocks[k][0] += G
+            self.blocks[k][1] += ZtY
+            self.blocks[k][2] += yty
 
     def sums(self):
         return [tuple(b) for b in self.blocks if b is not None]
+
+
+def _row_labels(folds, rows_per_sequence):
+    """The block of each readout row (rows sequence-major), or None without folds."""
+    return None if folds is None else np.repeat(folds, rows_per_sequence)
 
 
 class ESNRegressor(SequenceRegressorMixin, _BaseESN):
@@ -606,7 +626,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     # ------------------------------------------------------------------ fit
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y=None):
+    def fit(self, X, y=None, groups=None):
         """Fit the readout.
 
         Parameters
@@ -622,6 +642,17 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             ``(n_future, n_features)`` or ``(n_sequences, n_future, n_features)``
             (with ``known_future``: ``(n_sequences, H, n_forecast_channels)``).
 
+        groups : array-like of shape (n_sequences,), default=None
+            Group of each training sequence (the trial or recording a window was cut
+            from). With ``alpha="auto"`` the held-out blocks are then whole groups
+            (:class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)``
+            splits) instead of ``cv`` contiguous blocks: windows cut from one recording
+            overlap, and a held-out window whose neighbours were fitted makes the
+            weaker penalty (and the model's first steps, against repeating the last
+            frame) look better than they are on a new recording. Ignored with a numeric
+            ``alpha`` or a single group. In a search, route it with scikit-learn's
+            metadata routing (``set_fit_request(groups=True)``).
+
         Returns
         -------
         self : object
@@ -634,13 +665,14 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 f"horizon={self.horizon!r}, strategy={self.strategy!r}, alpha={self.alpha!r}."
             )
         S, P, targets, y_1d = self._validate_fit_data(X, y)
+        folds = self._group_folds(groups, S.shape[0])
         C = S.shape[2]
         tc = self._check_time_constants()
         rng = self._rng()
         self._draw_reservoir(C, rng, tc)
         if self.horizon is None:
             self._fit_standardizer(S.reshape(-1, C))
-            readout = self._fit_regression(self._standardize(S), targets, rng)
+            readout = self._fit_regression(self._standardize(S), targets, rng, folds)
             self.readout_ = readout[:, 0] if y_1d else readout
             self.n_outputs_ = targets.shape[2]
             return self
@@ -648,9 +680,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         U = self._standardize(S)
         self.n_outputs_ = self.output_channels_.size
         if self._direct:
-            self._fit_direct(U, P, rng)
+            self._fit_direct(U, P, rng, folds)
         else:
-            self._fit_recursive(U, P, rng)
+            self._fit_recursive(U, P, rng, folds)
         return self
 
     def _teacher_forced_rows(self, U, targets, rng, sums):
@@ -681,9 +713,11 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 Z[:, 1 + N :] = Uc[:, w:].reshape(m, C)
             sums.add(Z, targets[start : start + per_chunk, w:].reshape(m, K))
 
-    def _fit_regression(self, U, targets, rng):
+    def _fit_regression(self, U, targets, rng, folds=None):
         n, T, _ = U.shape
-        sums = _BlockSums(n * max(T - self.n_warmup, 0), self._n_blocks())
+        rows_per_sequence = max(T - self.n_warmup, 0)
+        sums = _BlockSums(n * rows_per_sequence, self._n_blocks(),
+                          _row_labels(folds, rows_per_sequence))
         self._teacher_forced_rows(U, targets, rng, sums)
         return self._solve_readout(sums.sums(), "training steps")
 
@@ -691,22 +725,27 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         return self.cv if isinstance(self.alpha, str) else 1
 
     # ---------------------------------------------------------------- recursive
-    def _fit_recursive(self, U, P, rng):
+    def _fit_recursive(self, U, P, rng, folds=None):
         n, L, C = U.shape
         inputs, nxt = U[:, :-1], U[:, 1:]
         targets = nxt - inputs if self.target == "delta" else nxt
         rows_per_sequence = max(L - 1 - self.n_warmup, 0)
         if isinstance(self.alpha, str) and P is not None and n >= 2:
             # held-out error of the open-loop forecast: blocks of whole sequences
-            edges = _BlockSums(n, self.cv).edges
+            if folds is None:
+                edges = _BlockSums(n, self.cv).edges
+                members = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+            else:
+                members = [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
             seq_blocks = []
-            for a, b in zip(edges[:-1], edges[1:], strict=True):
-                part = _BlockSums((b - a) * rows_per_sequence, 1)
-                self._teacher_forced_rows(inputs[a:b], targets[a:b], rng, part)
-                seq_blocks.append((slice(a, b), part.sums()[0]))
+            for rows in members:
+                part = _BlockSums(len(inputs[rows]) * rows_per_sequence, 1)
+                self._teacher_forced_rows(inputs[rows], targets[rows], rng, part)
+                seq_blocks.append((rows, part.sums()[0]))
             readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
         else:
-            sums = _BlockSums(n * rows_per_sequence, self._n_blocks())
+            sums = _BlockSums(n * rows_per_sequence, self._n_blocks(),
+                              _row_labels(folds, rows_per_sequence))
             self._teacher_forced_rows(inputs, targets, rng, sums)
             readout = self._solve_readout(sums.sums(), "training steps")
         self.readout_ = self._with_identity(readout)
@@ -917,14 +956,14 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
             fut = fut - U[:, t - 1 : t, outputs]
         return fut.reshape(fut.shape[0], -1)
 
-    def _fit_direct(self, U, P, rng):
+    def _fit_direct(self, U, P, rng, folds=None):
         n, L, C = U.shape
         H = self.horizon
         self.n_readout_frames_ = self.n_readout_frames
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
         known = self.known_future_
-        sums = _BlockSums(n * steps.size, self._n_blocks())
+        sums = _BlockSums(n * steps.size, self._n_blocks(), _row_labels(folds, steps.size))
         per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         for s in range(0, n, per_chunk):

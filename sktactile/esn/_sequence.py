@@ -214,7 +214,7 @@ class _SequenceSummaryESN(_BaseESN):
         parts.append(U.mean(axis=1))
         return np.concatenate(parts, axis=1)
 
-    def _fit_readout(self, Z, Y):
+    def _fit_readout(self, Z, Y, folds=None):
         """Ridge readout of the rows ``Z = [1, F]`` to ``Y``; returns it and the fold sums.
 
         With more features than sequences (the model space of a few hundred sequences)
@@ -231,20 +231,24 @@ class _SequenceSummaryESN(_BaseESN):
             _, sv, Vt = np.linalg.svd(F, full_matrices=False)
             basis = Vt[sv > sv[0] * max(F.shape) * np.finfo(float).eps].T
             Z = np.concatenate([Z[:, :1], F @ basis], axis=1)
-        blocks = self._fold_blocks(Z, Y)
+        blocks = self._fold_blocks(Z, Y, folds)
         readout = self._solve_readout(blocks, "training sequences")
         if basis is not None:
             readout = np.concatenate([readout[:1], basis @ readout[1:]])
         return readout, Z, blocks
 
-    def _fold_blocks(self, Z, Y):
-        """Per-fold Gram sums over an interleaved random split (sequences are samples)."""
-        n = Z.shape[0]
+    def _fold_rows(self, n, folds=None):
+        """Rows of each held-out fold: whole groups (``folds``) or an interleaved random split."""
+        if folds is not None:
+            return [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
         n_folds = min(self.cv, n) if isinstance(self.alpha, str) else 1
         order = self._rng().permutation(n)
+        return [np.sort(order[k::n_folds]) for k in range(n_folds)]
+
+    def _fold_blocks(self, Z, Y, folds=None):
+        """Per-fold Gram sums (sequences are samples; see :meth:`_fold_rows`)."""
         blocks = []
-        for k in range(n_folds):
-            rows = np.sort(order[k::n_folds])
+        for rows in self._fold_rows(Z.shape[0], folds):
             z, y = Z[rows], Y[rows]
             blocks.append((z.T @ z, z.T @ y, float(np.einsum("ij,ij->", y, y))))
         return blocks
@@ -374,7 +378,7 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         return tags
 
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y):
+    def fit(self, X, y, groups=None):
         """Fit the readout on the summaries of the training sequences.
 
         Parameters
@@ -383,6 +387,15 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
             Training sequences (2-D: sequences of one step).
         y : array-like of shape (n_sequences,)
             One label per sequence.
+        groups : array-like of shape (n_sequences,), default=None
+            Group of each sequence (the trial or subject it comes from). With
+            ``alpha="auto"`` whole groups are held out to choose the ridge strength and
+            the temperature (:class:`~sklearn.model_selection.GroupKFold` with
+            ``min(cv, n_groups)`` splits) instead of an interleaved random split:
+            overlapping windows of one trial resemble each other, and a held-out window
+            whose neighbours were fitted favours too weak a penalty. Ignored with a
+            numeric ``alpha`` or a single group; in a search, route it with
+            ``set_fit_request(groups=True)``.
 
         Returns
         -------
@@ -407,6 +420,7 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
                 f"ESNClassifier needs samples of at least 2 classes in the data, but the data "
                 f"contain only one class: {self.classes_[0]!r}."
             )
+        folds = self._group_folds(groups, X3.shape[0])
         codes = encoder.transform(y)
         K = self.classes_.size
         Y = -np.ones((codes.size, K))
@@ -414,11 +428,11 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         if K == 2:
             Y = Y[:, 1:]
         Z = self._features(X3, self._setup(X3))
-        self.readout_, Zr, blocks = self._fit_readout(Z, Y)
-        self.temperature_ = self._fit_temperature(Zr, codes, blocks)
+        self.readout_, Zr, blocks = self._fit_readout(Z, Y, folds)
+        self.temperature_ = self._fit_temperature(Zr, codes, blocks, folds)
         return self
 
-    def _fit_temperature(self, Z, codes, blocks):
+    def _fit_temperature(self, Z, codes, blocks, folds=None):
         """Temperature minimising the log-loss of held-out (or training) decisions.
 
         ``Z`` and ``blocks`` are the rows and fold sums the readout was solved on.
@@ -426,11 +440,9 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         G_all = sum(b[0] for b in blocks)
         Z_all = sum(b[1] for b in blocks)
         if len(blocks) >= 2:
-            n_folds = len(blocks)
-            order = self._rng().permutation(Z.shape[0])
             D = np.empty((Z.shape[0], self.readout_.shape[1]))
-            for k, (G_k, Zy_k, _) in enumerate(blocks):
-                rows = np.sort(order[k::n_folds])
+            for rows, (G_k, Zy_k, _) in zip(self._fold_rows(Z.shape[0], folds), blocks,
+                                            strict=True):
                 W = reservoir.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
                 D[rows] = Z[rows] @ W
         else:
@@ -603,7 +615,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         return tags
 
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y):
+    def fit(self, X, y, groups=None):
         """Fit the readout on the summaries of the training sequences.
 
         Parameters
@@ -612,6 +624,9 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
             Training sequences.
         y : array-like of shape (n_sequences,) or (n_sequences, n_outputs)
             One value (or vector) per sequence.
+        groups : array-like of shape (n_sequences,), default=None
+            Group of each sequence; with ``alpha="auto"`` whole groups are held out (as
+            in :meth:`ESNClassifier.fit`).
 
         Returns
         -------
@@ -626,9 +641,10 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
                 f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
                 f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
             )
+        folds = self._group_folds(groups, X3.shape[0])
         Z = self._features(X3, self._setup(X3))
         Y = y.reshape(y.shape[0], -1)
-        readout = self._fit_readout(Z, Y)[0]
+        readout = self._fit_readout(Z, Y, folds)[0]
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
         return self
 
