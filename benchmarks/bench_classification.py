@@ -24,7 +24,9 @@ Models on the same arrays: ``ESNClassifier`` tuned (200 units, ``alpha="auto"``,
 optional ``Differencer``: the differencing step on or off, the ``summary`` (mean state or
 reservoir model space), ``leak_rate`` and ``input_scaling`` picked from a 2 x 2 x 3 x 3 grid
 by ``GridSearchCV`` on the training split,
-folds by trial or subject where the set has them, else 3 stratified folds);
+folds by trial or subject where the set has them, else 3 stratified folds; the ESN's
+own held-out choice of ``alpha`` then also holds out whole trials or subjects: the groups
+reach its ``fit`` through scikit-learn's metadata routing);
 ``ESNClassifier(200)`` with its defaults (the model space), one fit; MiniRocket (sktime's ``MiniRocketMultivariate`` + scikit-learn's
 ``RidgeClassifierCV``, the reference setting of the MiniRocket paper); a logistic
 regression on per-channel summary features (mean, std, min, max, first and last value,
@@ -150,8 +152,14 @@ def esn_model(groups):
 
 
 def run_esn(Xtr, ytr, Xte, groups):
+    import sklearn
+
     t0 = time.perf_counter()
-    model = esn_model(groups).fit(Xtr, ytr, groups=groups)
+    with sklearn.config_context(enable_metadata_routing=True):
+        # the groups reach the splitter and the ESN's own held-out choice of alpha
+        model = esn_model(groups)
+        model.estimator.named_steps["esn"].set_fit_request(groups=groups is not None)
+        model.fit(Xtr, ytr, **({} if groups is None else {"groups": groups}))
     t1 = time.perf_counter()
     proba = model.predict_proba(Xte)
     pred = model.classes_[proba.argmax(axis=1)]
