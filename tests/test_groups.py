@@ -1,0 +1,159 @@
+"""``fit(..., groups=...)`` across the ESN family: alpha="auto" holds out whole groups."""
+
+import warnings
+
+import numpy as np
+import pytest
+import sklearn
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.model_selection import GridSearchCV, GroupKFold
+from sklearn.pipeline import Pipeline
+
+from sktactile.datasets._synthetic import make_quasi_periodic
+from sktactile.esn import AudioESNForecaster, ESNClassifier, ESNRegressor, ESNSequenceRegressor
+from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.model_selection import PSOSearchCV
+
+
+@pytest.fixture(scope="module")
+def windows():
+    trials = make_quasi_periodic(4, 400, n_channels=3, rate=50, period=1.0, random_state=0)
+    X, y = [], []
+    for tr in trials:
+        for s in range(0, 400 - 60, 12):
+            X.append(tr[s : s + 40])
+            y.append(tr[s + 40 : s + 60])
+    return np.asarray(X), np.asarray(y)
+
+
+def _group_brute_force(make, X, y, groups, alphas, n_splits, *, score=None):
+    """Held-out squared error of each alpha over GroupKFold's folds, by refitting."""
+    score = score or (lambda est, Xh, yh: np.sum((est.predict(Xh) - yh) ** 2))
+    folds = list(GroupKFold(n_splits=n_splits).split(X, groups=groups))
+    errors = np.zeros(len(alphas))
+    for i, a in enumerate(alphas):
+        for train, held_out in folds:
+            est = make(a).fit(X[train], y[train])
+            errors[i] += score(est, X[held_out], y[held_out])
+    return errors
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive", None])
+def test_regressor_groups_hold_out_whole_groups_like_brute_force(windows, strategy):
+    X, y = windows
+    groups = np.arange(X.shape[0]) % 3  # interleaved: no contiguous block is one group
+    alphas = np.logspace(-3, 4, 8)
+    if strategy is None:  # sequence regression: one target per step
+        y = X[:, :, :1] ** 2
+        common = dict(n_reservoir=25, horizon=None, standardize=False, random_state=0)
+    else:
+        common = dict(n_reservoir=25, horizon=20, strategy=strategy, standardize=False,
+                      random_state=0)
+    auto = ESNRegressor(alpha="auto", alphas=alphas, cv=5, **common).fit(X, y, groups=groups)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ForecastDivergenceWarning)
+        brute = _group_brute_force(lambda a: ESNRegressor(alpha=a, **common), X, y, groups,
+                                   alphas, 3)
+    assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
+    assert auto.alpha_ == alphas[np.argmin(brute)]
+    # the contiguous blocks of the same data score the alphas otherwise
+    plain = ESNRegressor(alpha="auto", alphas=alphas, cv=3, **common).fit(X, y)
+    assert not np.allclose(plain.alpha_errors_, auto.alpha_errors_)
+
+
+def test_groups_as_the_contiguous_blocks_give_the_same_fit(windows):
+    X, y = windows
+    n = 3 * (X.shape[0] // 3)
+    X, y = X[:n], y[:n]
+    blocks = np.repeat(np.arange(3), n // 3)
+    for make in (lambda: ESNRegressor(20, horizon=20, alpha_per_step=True, random_state=0,
+                                      cv=3),
+                 lambda: AudioESNForecaster(20, horizon=5, random_state=0, cv=3)):
+        target = y if isinstance(make(), ESNRegressor) else y[:, :5]
+        plain = make().fit(X, target)
+        grouped = make().fit(X, target, groups=100 + blocks)
+        assert_array_equal(np.asarray(plain.alpha_), np.asarray(grouped.alpha_))
+        assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-12, atol=1e-12)
+
+
+def test_groups_ignored_with_one_group_or_a_numeric_alpha(windows):
+    X, y = windows
+    g = np.arange(X.shape[0]) % 4
+    for est in (ESNRegressor(20, horizon=20, random_state=0),
+                ESNClassifier(20, summary="mean", random_state=0)):
+        target = y if isinstance(est, ESNRegressor) else g % 2
+        plain = sklearn.clone(est).fit(X, target).predict(X)
+        one = sklearn.clone(est).fit(X, target, groups=np.zeros(X.shape[0])).predict(X)
+        assert_array_equal(plain, one)
+        fixed = sklearn.clone(est).set_params(alpha=1.0)
+        assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
+                           sklearn.clone(fixed).fit(X, target, groups=g).predict(X))
+
+
+@pytest.mark.parametrize("make", [
+    lambda: ESNRegressor(10, horizon=20),
+    lambda: AudioESNForecaster(10, horizon=5),
+    lambda: ESNClassifier(10),
+    lambda: ESNSequenceRegressor(10),
+])
+def test_groups_of_the_wrong_length_raise_before_any_work(windows, make):
+    X, y = windows
+    est = make()
+    target = {ESNRegressor: y, AudioESNForecaster: y[:, :5]}.get(
+        type(est), np.arange(X.shape[0]) % 2)
+    with pytest.raises(ValueError, match=rf"groups must hold one label per training "
+                                         rf"sequence of X: shape \({X.shape[0]},\); got \(3,\)"):
+        est.fit(X, target, groups=[0, 1, 2])
+    assert not hasattr(est, "W_")
+
+
+def test_sequence_estimators_hold_out_whole_groups_like_brute_force(windows):
+    X, _ = windows
+    n = X.shape[0]
+    groups = np.arange(n) % 4
+    alphas = np.logspace(-3, 3, 7)
+    common = dict(n_reservoir=30, summary="mean", standardize=False, random_state=0)
+    # sequence-to-value: the mean square of the first channel
+    y = np.mean(X[:, :, 0] ** 2, axis=1)
+    auto = ESNSequenceRegressor(alpha="auto", alphas=alphas, **common).fit(X, y, groups=groups)
+    brute = _group_brute_force(lambda a: ESNSequenceRegressor(alpha=a, **common), X, y,
+                               groups, alphas, 4)
+    assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
+    assert auto.alpha_ == alphas[np.argmin(brute)]
+    # classification: the +-1 coding of three classes, scored on the decision function
+    labels = np.digitize(y, np.quantile(y, [1 / 3, 2 / 3]))
+    clf = ESNClassifier(alpha="auto", alphas=alphas, **common).fit(X, labels, groups=groups)
+
+    def coded_error(est, Xh, yh):
+        code = -np.ones((yh.size, 3))
+        code[np.arange(yh.size), yh] = 1.0
+        return np.sum((est.decision_function(Xh) - code) ** 2)
+
+    brute = _group_brute_force(lambda a: ESNClassifier(alpha=a, **common), X, labels, groups,
+                               alphas, 4, score=coded_error)
+    assert_allclose(clf.alpha_errors_, brute, rtol=1e-6)
+    assert clf.alpha_ == alphas[np.argmin(brute)]
+    assert_allclose(clf.predict_proba(X).sum(axis=1), 1.0, rtol=1e-12)
+
+
+def test_groups_reach_the_estimator_through_metadata_routing(windows):
+    X, y = windows
+    groups = np.arange(X.shape[0]) % 4
+    with sklearn.config_context(enable_metadata_routing=True):
+        est = ESNRegressor(20, horizon=20, alpha_per_step=True, random_state=0)
+        search = PSOSearchCV(est.set_fit_request(groups=True), {"leak_rate": (0.2, 1.0)},
+                             n_particles=2, n_iter=1, cv=GroupKFold(2), random_state=0)
+        search.fit(X, y, groups=groups)
+        labels = (np.arange(X.shape[0]) // 4) % 2  # both classes in every group
+        pipe = Pipeline([("esn", ESNClassifier(20, random_state=0).set_fit_request(groups=True))])
+        grid = GridSearchCV(pipe, {"esn__leak_rate": [0.3, 1.0]}, cv=GroupKFold(2))
+        grid.fit(X, labels, groups=groups)
+    # the refits saw the groups: equal to a grouped fit, not to an ungrouped one
+    best = ESNRegressor(20, horizon=20, alpha_per_step=True, random_state=0,
+                        **search.best_params_)
+    assert_array_equal(search.best_estimator_.alpha_, best.fit(X, y, groups=groups).alpha_)
+    assert not np.array_equal(search.best_estimator_.alpha_,
+                              sklearn.clone(best).fit(X, y).alpha_)
+    clf = ESNClassifier(20, random_state=0, **{"leak_rate": grid.best_params_["esn__leak_rate"]})
+    assert_allclose(grid.best_estimator_.predict_proba(X),
+                    clf.fit(X, labels, groups=groups).predict_proba(X), rtol=1e-12)
