@@ -6,7 +6,7 @@ import numpy as np
 from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from sktactile.esn._base import SequenceRegressorMixin, _BaseESN
+from sktactile.esn._base import SequenceRegressorMixin, _BaseESN, fold_members
 from sktactile.esn._reservoir import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._tags import set_sequence_tags
@@ -299,9 +299,8 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         Z = self._features(X3)
         blocks = [
             (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
-            for b in (_contiguous(n, self.cv if isinstance(self.alpha, str) else 1)
-                      if folds is None else
-                      [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)])
+            for b in (fold_members(folds) if folds is not None
+                      else _contiguous(n, self.cv if isinstance(self.alpha, str) else 1))
         ]
         self.readout_ = self._solve_readout(blocks, "training windows")
         self.channels_ = channels

@@ -19,6 +19,11 @@ from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions
 
 
+def fold_members(folds):
+    """Indices of the sequences of each fold, from the fold of each sequence."""
+    return [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
+
+
 class _BaseESN(BaseEstimator):
     """Shared machinery of the echo state network estimators (not public)."""
 

@@ -8,7 +8,7 @@ from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from sktactile.esn import _reservoir as reservoir
-from sktactile.esn._base import SequenceRegressorMixin, _BaseESN
+from sktactile.esn._base import SequenceRegressorMixin, _BaseESN, fold_members
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
@@ -736,7 +736,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 edges = _BlockSums(n, self.cv).edges
                 members = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
             else:
-                members = [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
+                members = fold_members(folds)
             seq_blocks = []
             for rows in members:
                 part = _BlockSums(len(inputs[rows]) * rows_per_sequence, 1)

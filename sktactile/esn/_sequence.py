@@ -18,7 +18,7 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_data
 
 from sktactile.esn import _reservoir as reservoir
-from sktactile.esn._base import _BaseESN
+from sktactile.esn._base import _BaseESN, fold_members
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
 
@@ -240,7 +240,7 @@ class _SequenceSummaryESN(_BaseESN):
     def _fold_rows(self, n, folds=None):
         """Rows of each held-out fold: whole groups (``folds``) or an interleaved random split."""
         if folds is not None:
-            return [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
+            return fold_members(folds)
         n_folds = min(self.cv, n) if isinstance(self.alpha, str) else 1
         order = self._rng().permutation(n)
         return [np.sort(order[k::n_folds]) for k in range(n_folds)]
