@@ -57,7 +57,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     cv : int, default=5
         Number of contiguous blocks of training windows held out in turn by
-        ``alpha="auto"``.
+        ``alpha="auto"`` (with ``fit``'s ``groups``: the most folds of whole groups).
 
     horizon : int, default=10
         Tactile steps forecast at once, used when ``y`` is 3-D (a future).

@@ -247,7 +247,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     cv : int, default=5
         Number of contiguous blocks of training sequences (or of training steps, for
-        one sequence) held out in turn by ``alpha="auto"``.
+        one sequence) held out in turn by ``alpha="auto"`` (with ``fit``'s ``groups``:
+        the most folds of whole groups).
 
     n_warmup : int, default=0
         Steps at the start of each training sequence whose states are discarded before

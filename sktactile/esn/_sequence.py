@@ -288,7 +288,8 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     alphas : array-like, default=None
         Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
     cv : int, default=5
-        Random folds of the training sequences held out by ``alpha="auto"``.
+        Random folds of the training sequences held out by ``alpha="auto"`` (with
+        ``fit``'s ``groups``: the most folds of whole groups).
     n_warmup : int, default=0
         First steps of each sequence left out of the mean state.
     summary : {"mean", "last", "last+mean", "model_space"}, default="model_space"
@@ -559,7 +560,8 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
     alphas : array-like, default=None
         Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
     cv : int, default=5
-        Random folds of the training sequences held out by ``alpha="auto"``.
+        Random folds of the training sequences held out by ``alpha="auto"`` (with
+        ``fit``'s ``groups``: the most folds of whole groups).
     n_warmup : int, default=0
         First steps of each sequence left out of the mean state.
     summary : {"mean", "last", "last+mean", "model_space"}, default="mean"
