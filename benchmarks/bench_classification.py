@@ -40,6 +40,7 @@ import time
 import warnings
 
 import numpy as np
+import sklearn
 from sklearn.linear_model import LogisticRegression, RidgeClassifierCV
 from sklearn.model_selection import GridSearchCV, GroupKFold, cross_val_score
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -152,8 +153,6 @@ def esn_model(groups):
 
 
 def run_esn(Xtr, ytr, Xte, groups):
-    import sklearn
-
     t0 = time.perf_counter()
     with sklearn.config_context(enable_metadata_routing=True):
         # the groups reach the splitter and the ESN's own held-out choice of alpha

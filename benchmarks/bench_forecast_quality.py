@@ -50,6 +50,7 @@ import time
 import warnings
 
 import numpy as np
+import sklearn
 from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.model_selection import GroupKFold
 
@@ -188,8 +189,6 @@ def _error(task, y, pred, scale):
 
 def _tune(estimator, space, train, X, y, scoring, budget, seed=0):
     """PSOSearchCV by group; the groups also reach estimators whose ``fit`` takes them."""
-    import sklearn
-
     search = PSOSearchCV(estimator, space, n_particles=budget[0], n_iter=budget[1],
                          scoring=scoring, cv=GroupKFold(n_splits=2), error_score=-np.inf,
                          random_state=seed)

@@ -740,8 +740,9 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 members = fold_members(folds)
             seq_blocks = []
             for rows in members:
-                part = _BlockSums(len(inputs[rows]) * rows_per_sequence, 1)
-                self._teacher_forced_rows(inputs[rows], targets[rows], rng, part)
+                held_in, held_targets = inputs[rows], targets[rows]
+                part = _BlockSums(len(held_in) * rows_per_sequence, 1)
+                self._teacher_forced_rows(held_in, held_targets, rng, part)
                 seq_blocks.append((rows, part.sums()[0]))
             readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
         else:
