@@ -219,7 +219,7 @@ def test_readout_in_the_row_space_equals_the_full_problem(rng, alpha):
     Z = clf._features(X)
     assert Z.shape[1] > Z.shape[0]  # 1 + 12 * 13 + 3 features, 30 sequences
     Y = np.where(y[:, None] == clf.classes_[None, :], 1.0, -1.0)
-    blocks = clf._fold_blocks(Z, Y)
+    blocks = clf._fold_blocks(Z, Y, clf._fold_rows(Z.shape[0]))
     G, ZtY = sum(b[0] for b in blocks), sum(b[1] for b in blocks)
     full = reservoir.ridge_solve(G, ZtY, clf.alpha_)
     assert_allclose(clf.readout_, full, rtol=1e-6, atol=1e-9)

@@ -141,11 +141,6 @@ class _BlockSums:
         return [tuple(b) for b in self.blocks if b is not None]
 
 
-def _row_labels(folds, rows_per_sequence):
-    """The block of each readout row (rows sequence-major), or None without folds."""
-    return None if folds is None else np.repeat(folds, rows_per_sequence)
-
-
 class ESNRegressor(SequenceRegressorMixin, _BaseESN):
     """Echo state network regressor and open-loop forecaster.
 
@@ -716,14 +711,16 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     def _fit_regression(self, U, targets, rng, folds=None):
         n, T, _ = U.shape
-        rows_per_sequence = max(T - self.n_warmup, 0)
-        sums = _BlockSums(n * rows_per_sequence, self._n_blocks(),
-                          _row_labels(folds, rows_per_sequence))
+        sums = self._block_sums(n, max(T - self.n_warmup, 0), folds)
         self._teacher_forced_rows(U, targets, rng, sums)
         return self._solve_readout(sums.sums(), "training steps")
 
-    def _n_blocks(self):
-        return self.cv if isinstance(self.alpha, str) else 1
+    def _block_sums(self, n, rows_per_sequence, folds):
+        """Fold sums of ``n`` sequences' readout rows (sequence-major): ``cv`` contiguous
+        blocks for ``alpha="auto"`` (one for a number), or each row in its sequence's fold.
+        """
+        return _BlockSums(n * rows_per_sequence, self.cv if isinstance(self.alpha, str) else 1,
+                          None if folds is None else np.repeat(folds, rows_per_sequence))
 
     # ---------------------------------------------------------------- recursive
     def _fit_recursive(self, U, P, rng, folds=None):
@@ -746,8 +743,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
                 seq_blocks.append((rows, part.sums()[0]))
             readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
         else:
-            sums = _BlockSums(n * rows_per_sequence, self._n_blocks(),
-                              _row_labels(folds, rows_per_sequence))
+            sums = self._block_sums(n, rows_per_sequence, folds)
             self._teacher_forced_rows(inputs, targets, rng, sums)
             readout = self._solve_readout(sums.sums(), "training steps")
         self.readout_ = self._with_identity(readout)
@@ -965,7 +961,7 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
         known = self.known_future_
-        sums = _BlockSums(n * steps.size, self._n_blocks(), _row_labels(folds, steps.size))
+        sums = self._block_sums(n, steps.size, folds)
         per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         for s in range(0, n, per_chunk):

@@ -215,7 +215,7 @@ class _SequenceSummaryESN(_BaseESN):
         return np.concatenate(parts, axis=1)
 
     def _fit_readout(self, Z, Y, folds=None):
-        """Ridge readout of the rows ``Z = [1, F]`` to ``Y``; returns it and the fold sums.
+        """Ridge readout of the rows ``Z = [1, F]`` to ``Y``, with the folds it held out.
 
         With more features than sequences (the model space of a few hundred sequences)
         the readout is solved in the row space of ``F``: ``F = U S V^T`` (thin SVD),
@@ -223,7 +223,7 @@ class _SequenceSummaryESN(_BaseESN):
         every training fold's solution (a combination of its rows) are unchanged by this
         rotation, so the readout, the held-out errors and ``alpha_`` are those of the full
         problem, at ``n_sequences**2 * n_features`` cost instead of ``n_features**3``.
-        Also returns the rows the readout was solved on and their fold sums.
+        Returns ``(readout, rows solved on, each fold's row indices, fold sums)``.
         """
         F = Z[:, 1:]
         basis = None
@@ -231,11 +231,12 @@ class _SequenceSummaryESN(_BaseESN):
             _, sv, Vt = np.linalg.svd(F, full_matrices=False)
             basis = Vt[sv > sv[0] * max(F.shape) * np.finfo(float).eps].T
             Z = np.concatenate([Z[:, :1], F @ basis], axis=1)
-        blocks = self._fold_blocks(Z, Y, folds)
+        fold_rows = self._fold_rows(Z.shape[0], folds)
+        blocks = self._fold_blocks(Z, Y, fold_rows)
         readout = self._solve_readout(blocks, "training sequences")
         if basis is not None:
             readout = np.concatenate([readout[:1], basis @ readout[1:]])
-        return readout, Z, blocks
+        return readout, Z, fold_rows, blocks
 
     def _fold_rows(self, n, folds=None):
         """Rows of each held-out fold: whole groups (``folds``) or an interleaved random split."""
@@ -245,10 +246,10 @@ class _SequenceSummaryESN(_BaseESN):
         order = self._rng().permutation(n)
         return [np.sort(order[k::n_folds]) for k in range(n_folds)]
 
-    def _fold_blocks(self, Z, Y, folds=None):
-        """Per-fold Gram sums (sequences are samples; see :meth:`_fold_rows`)."""
+    def _fold_blocks(self, Z, Y, fold_rows):
+        """Per-fold Gram sums over the row indices of each fold (see :meth:`_fold_rows`)."""
         blocks = []
-        for rows in self._fold_rows(Z.shape[0], folds):
+        for rows in fold_rows:
             z, y = Z[rows], Y[rows]
             blocks.append((z.T @ z, z.T @ y, float(np.einsum("ij,ij->", y, y))))
         return blocks
@@ -429,21 +430,21 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         if K == 2:
             Y = Y[:, 1:]
         Z = self._features(X3, self._setup(X3))
-        self.readout_, Zr, blocks = self._fit_readout(Z, Y, folds)
-        self.temperature_ = self._fit_temperature(Zr, codes, blocks, folds)
+        self.readout_, Zr, fold_rows, blocks = self._fit_readout(Z, Y, folds)
+        self.temperature_ = self._fit_temperature(Zr, codes, fold_rows, blocks)
         return self
 
-    def _fit_temperature(self, Z, codes, blocks, folds=None):
+    def _fit_temperature(self, Z, codes, fold_rows, blocks):
         """Temperature minimising the log-loss of held-out (or training) decisions.
 
-        ``Z`` and ``blocks`` are the rows and fold sums the readout was solved on.
+        ``Z``, ``fold_rows`` and ``blocks``: the rows the readout was solved on, each
+        fold's row indices and its sums.
         """
         G_all = sum(b[0] for b in blocks)
         Z_all = sum(b[1] for b in blocks)
         if len(blocks) >= 2:
             D = np.empty((Z.shape[0], self.readout_.shape[1]))
-            for rows, (G_k, Zy_k, _) in zip(self._fold_rows(Z.shape[0], folds), blocks,
-                                            strict=True):
+            for rows, (G_k, Zy_k, _) in zip(fold_rows, blocks, strict=True):
                 W = reservoir.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
                 D[rows] = Z[rows] @ W
         else:
