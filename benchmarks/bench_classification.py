@@ -22,7 +22,9 @@ Tasks, each with a train and a test split that share no trial or subject:
 
 Models on the same arrays: ``ESNClassifier`` tuned (200 units, ``alpha="auto"``, behind an
 optional ``Differencer``: the differencing step on or off, the ``summary`` (mean state or
-reservoir model space), ``leak_rate`` and ``input_scaling`` picked from a 2 x 2 x 3 x 3 grid
+reservoir model space), ``leak_rate``, ``input_scaling``, ``time_constants`` (one leak
+rate, or three groups leaking at 1, 1/3 and 1/10 of it) and, for the model space, its
+ridge ``model_space_alpha`` (1 or 30), picked from the 108 settings of that grid
 by ``GridSearchCV`` on the training split,
 folds by trial or subject where the set has them, else 3 stratified folds; the ESN's
 own held-out choice of ``alpha`` then also holds out whole trials or subjects: the groups
@@ -50,6 +52,8 @@ from sktactile.esn import ESNClassifier
 from sktactile.preprocessing import Differencer
 
 MATERIALS = ("water", "slurry", "rice", "gummies")
+# three time-constant groups: units leaking at leak_rate, leak_rate / 3 and leak_rate / 10
+TIME_CONSTANTS = (1.0, 0.33, 0.1)
 
 
 # ----------------------------------------------------------------------------- data
@@ -147,7 +151,11 @@ def summary_features(X):
 def esn_model(groups):
     model = Pipeline([("diff", "passthrough"), ("esn", ESNClassifier(200, random_state=0))])
     grid = {"diff": ["passthrough", Differencer()], "esn__summary": ["mean", "model_space"],
-            "esn__leak_rate": [0.1, 0.3, 1.0], "esn__input_scaling": [0.1, 0.5, 2.0]}
+            "esn__leak_rate": [0.1, 0.3, 1.0], "esn__input_scaling": [0.1, 0.5, 2.0],
+            "esn__time_constants": [None, TIME_CONSTANTS]}
+    # the model space's own ridge strength is a grid option of that summary only
+    grid = [{**grid, "esn__summary": ["mean"]},
+            {**grid, "esn__summary": ["model_space"], "esn__model_space_alpha": [1.0, 30.0]}]
     cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
     return GridSearchCV(model, grid, cv=cv)
 
