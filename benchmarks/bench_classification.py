@@ -2,7 +2,9 @@
 
 Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_classification.py``
 (``--quick``: the simulated set only at 4 x 4, fewer windows; ``--choose-defaults``: the
-training-split study behind ``ESNClassifier``'s defaults, 12 settings on the five sets).
+training-split study behind ``ESNClassifier``'s defaults, 12 settings on the five sets;
+``--seed-spread``: the training-split study behind the grid's time constants and
+model-space ridge, the touch set's accuracy over reservoir seeds).
 
 Tasks, each with a train and a test split that share no trial or subject:
 
@@ -264,15 +266,61 @@ def choose_defaults():
                       flush=True)
 
 
+def seed_spread():
+    """Training splits only: the touch set's accuracy over reservoir seeds, per setting.
+
+    Cross-validated (folds by trial) accuracy of ``ESNClassifier(200)`` behind the
+    differencing step for seeds 0-3: the defaults, with three time-constant groups, with
+    the model space's ridge at 30, and with both; then the mean over seeds 0-2 of the
+    defaults and of both on each of the five training splits (is it a better default?).
+    No test data is read.
+    """
+    data = load_contents(False)
+    Ttr, Mtr, ytr, gtr = data["train"]
+    sets = {"touch (diff.)": (np.diff(Ttr, axis=1), ytr, gtr), "sound": (Mtr, ytr, gtr)}
+    for name, loader in (("basic_motions", load_basic_motions),
+                         ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
+        Xtr, y, _, _, groups = loader()
+        sets[name] = (Xtr, y, groups)
+
+    def accuracy(params, X, y, groups, seed):
+        cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
+        model = ESNClassifier(200, random_state=seed, **params)
+        return cross_val_score(model, X, y, groups=groups, cv=cv).mean()
+
+    settings = {"defaults": {}, "time constants": {"time_constants": TIME_CONSTANTS},
+                "model-space ridge 30": {"model_space_alpha": 30.0},
+                "both": {"time_constants": TIME_CONSTANTS, "model_space_alpha": 30.0}}
+    print("  touch (diff.), training split, by seed:")
+    for label, params in settings.items():
+        accs = [accuracy(params, *sets["touch (diff.)"], seed) for seed in range(4)]
+        print(f"  {label:<22} " + " ".join(f"{a:.3f}" for a in accs)
+              + f"  mean {np.mean(accs):.3f}", flush=True)
+    print("  the five training splits, mean over seeds 0-2:")
+    print(f"  {'setting':<22} " + " ".join(f"{n:>15}" for n in sets) + f" {'mean':>6}")
+    for label in ("defaults", "both"):
+        accs = [np.mean([accuracy(settings[label], *data_, seed) for seed in range(3)])
+                for data_ in sets.values()]
+        print(f"  {label:<22} " + " ".join(f"{a:>15.3f}" for a in accs)
+              + f" {np.mean(accs):>6.3f}", flush=True)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--choose-defaults", action="store_true",
                         help="only the training-split study behind ESNClassifier's defaults")
+    parser.add_argument("--seed-spread", action="store_true",
+                        help="only the training-split study of the touch set's spread over "
+                             "reservoir seeds (behind the grid's time constants and "
+                             "model-space ridge)")
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=FutureWarning)
     if args.choose_defaults:
         choose_defaults()
+        return
+    if args.seed_spread:
+        seed_spread()
         return
     rows = []
     data = load_contents(args.quick)

@@ -39,7 +39,8 @@ training series); the paper's recursive ESN tuned the same way over
 one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral radius,
 input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
 ridge and its time (tuning included). After the table: the first forecast step of the
-tuned ESN against repeat-last, and how far forecasts of the default ``ESNRegressor``
+tuned ESN against repeat-last, the tuned setting's error refit with four other reservoir
+seeds (``random_state`` 1-4; the search used 0), and how far forecasts of the default ``ESNRegressor``
 (direct, and recursive) go from the training mean (in training standard deviations).
 """
 
@@ -51,7 +52,7 @@ import warnings
 
 import numpy as np
 import sklearn
-from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.model_selection import GroupKFold
 
 from sktactile.baselines import LaggedRidgeForecaster, MLPForecaster, RepeatLastForecaster
@@ -357,6 +358,14 @@ def main():
             rep = _error(task, yte[:, :1], last[:, None], scale)
             print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
                   f"(ratio {first / rep:.2f})")
+            # the reservoir is random: the tuned setting refit with other seeds
+            tuned_model = rows["esn_direct_tuned"][2]
+            spread = [_error(task, yte, clone(tuned_model).set_params(random_state=seed)
+                             .fit(Xtr, ytr, groups=train.groups).predict(Xte), scale)
+                      for seed in (1, 2, 3, 4)]
+            print("  tuned setting refit with random_state 1-4: "
+                  + " ".join(f"{e:.4f}" for e in spread)
+                  + f" (ratio to lagged ridge {min(spread) / ref:.2f}-{max(spread) / ref:.2f})")
         report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
         summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
