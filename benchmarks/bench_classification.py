@@ -270,7 +270,8 @@ def seed_spread():
     """Training splits only: the touch set's accuracy over reservoir seeds, per setting.
 
     Cross-validated (folds by trial) accuracy of ``ESNClassifier(200)`` behind the
-    differencing step for seeds 0-3: the defaults, with three time-constant groups, with
+    differencing step for seeds 0-3: the defaults, with ``leak_rate=0.1`` (the former
+    grid's choice), with three time-constant groups, with
     the model space's ridge at 30, and with both; then the mean over seeds 0-2 of the
     defaults and of both on each of the five training splits (is it a better default?).
     No test data is read.
@@ -288,7 +289,8 @@ def seed_spread():
         model = ESNClassifier(200, random_state=seed, **params)
         return cross_val_score(model, X, y, groups=groups, cv=cv).mean()
 
-    settings = {"defaults": {}, "time constants": {"time_constants": TIME_CONSTANTS},
+    settings = {"defaults": {}, "leak_rate 0.1": {"leak_rate": 0.1},
+                "time constants": {"time_constants": TIME_CONSTANTS},
                 "model-space ridge 30": {"model_space_alpha": 30.0},
                 "both": {"time_constants": TIME_CONSTANTS, "model_space_alpha": 30.0}}
     print("  touch (diff.), training split, by seed:")

@@ -363,9 +363,12 @@ def main():
             spread = [_error(task, yte, clone(tuned_model).set_params(random_state=seed)
                              .fit(Xtr, ytr, groups=train.groups).predict(Xte), scale)
                       for seed in (1, 2, 3, 4)]
+            draws = [rows["esn_direct_tuned"][0], *spread]
             print("  tuned setting refit with random_state 1-4: "
                   + " ".join(f"{e:.4f}" for e in spread)
-                  + f" (ratio to lagged ridge {min(spread) / ref:.2f}-{max(spread) / ref:.2f})")
+                  + f"; mean of the five draws {np.mean(draws):.4f} (ratio to lagged ridge "
+                  f"{np.mean(draws) / ref:.3f}; the draws {min(draws) / ref:.3f}-"
+                  f"{max(draws) / ref:.3f})")
         report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
         summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")

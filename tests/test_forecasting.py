@@ -249,6 +249,9 @@ def test_alpha_per_step_repeats_the_last_frame_where_that_is_better_held_out():
     pred = est.predict(X)
     steps = np.isinf(est.alpha_)
     assert_array_equal(pred[:, steps], np.repeat(X[:, -1:], steps.sum(), axis=1))
+    # a repeated step has no readout, hence no penalty ratio; the others keep theirs
+    assert_array_equal(np.isnan(est.input_alpha_ratio_), steps)
+    assert np.all(est.input_alpha_ratio_[~steps] > 0)
     stream = est.stream()
     for frame in X[5]:
         out = stream.update(frame)

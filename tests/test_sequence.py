@@ -91,7 +91,8 @@ def test_sequence_regressor_equals_brute_force_reference(rng):
     assert_allclose(one.predict(X), model.predict(X)[:, 0], rtol=1e-8, atol=1e-9)
 
 
-def test_model_space_equals_brute_force_reference(rng):
+@pytest.mark.parametrize("time_constants", [None, (1.0, 0.33, 0.1)])
+def test_model_space_equals_brute_force_reference(rng, time_constants):
     # the model space by hand: the training states' principal axes (scikit-learn's PCA),
     # then per sequence a ridge z[t+1] ~ z[t] with a free intercept (scikit-learn's Ridge)
     n, T, C, D = 12, 30, 2, 4
@@ -99,7 +100,11 @@ def test_model_space_equals_brute_force_reference(rng):
     y = rng.randn(n)
     model = ESNSequenceRegressor(15, summary="model_space", n_components=D,
                                  model_space_alpha=0.5, n_warmup=3, alpha=0.01,
+                                 leak_rate=0.6, time_constants=time_constants,
                                  random_state=0).fit(X, y)
+    # three groups of units leak at 1, 1/3 and 1/10 of leak_rate (the benchmark's grid)
+    expected = [0.6] if time_constants is None else [0.06, 0.198, 0.6]
+    assert_allclose(np.unique(model.leak_rates_), expected)
     U = (X - model.center_) / model.scale_
     states = reservoir.run_states_numpy(U, model.W_, model.W_in_, model.bias_,
                                         model.leak_rates_)[:, 3:]

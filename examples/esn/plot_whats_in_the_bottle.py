@@ -31,7 +31,7 @@ QUICK = os.environ.get("SKTACTILE_QUICK") == "1"
 CONTENTS = ("water", "slurry", "rice", "gummies")
 LENGTH, STRIDE = 300, 50
 
-split = {"train": ([], [], []), "test": ([], [], [])}
+split = {"train": ([], [], [], []), "test": ([], [], [], [])}
 for material in CONTENTS:
     if QUICK:
         data = fetch_bottle_rotation(material, quick=True)  # 2 trials x 2 rotations
@@ -41,12 +41,13 @@ for material in CONTENTS:
     per_step = int(data.audio_rate // data.tactile_rate)  # audio samples per tactile step
     n_trials = len(channels)
     for k in range(n_trials):
-        touch, sound, labels = split["train" if k < n_trials // 2 else "test"]
+        touch, sound, labels, trial = split["train" if k < n_trials // 2 else "test"]
         for s in range(0, channels.shape[1] - LENGTH + 1, STRIDE):
             touch.append(channels[k, s : s + LENGTH])
             sound.append(data.audio[k][s * per_step : (s + LENGTH) * per_step])
             labels.append(material)
-(touch_tr, sound_tr, y_tr), (touch_te, sound_te, y_te) = (
+            trial.append(k)
+(touch_tr, sound_tr, y_tr, trial_tr), (touch_te, sound_te, y_te, _) = (
     tuple(np.asarray(a) for a in split[name]) for name in ("train", "test")
 )
 print(f"touch {touch_tr.shape}, sound {sound_tr.shape}; {len(y_te)} test windows")
@@ -60,18 +61,21 @@ print(f"touch {touch_tr.shape}, sound {sound_tr.shape}; {len(y_te)} test windows
 # summarises the changes (by default its reservoir model space: the coefficients of a
 # small linear model of how each window's states evolve) and a ridge readout
 # classifies. The settings are those the grid search of
-# ``benchmarks/bench_classification.py`` chose on the training trials (folds by trial).
-touch_model = make_pipeline(
-    Differencer(),
-    ESNClassifier(200, leak_rate=0.1, input_scaling=0.1, random_state=0),
-)
-touch_model.fit(touch_tr, y_tr)
+# ``benchmarks/bench_classification.py`` chose on the training trials (folds by trial):
+# three groups of units with their own time constant (leaking at 1, 1/3 and 1/10 of
+# ``leak_rate``) and a stronger ridge on each window's state model. Given each window's
+# trial, the readout's ``alpha`` is chosen holding out a whole trial, not windows that
+# overlap the ones it fits.
+settings = dict(leak_rate=0.3, input_scaling=0.1, time_constants=(1.0, 0.33, 0.1),
+                model_space_alpha=30.0, random_state=0)
+touch_model = make_pipeline(Differencer(), ESNClassifier(200, **settings))
+touch_model.fit(touch_tr, y_tr, esnclassifier__groups=trial_tr)
 p_touch = touch_model.predict_proba(touch_te)
 print(f"touch: accuracy {accuracy_score(y_te, touch_model.predict(touch_te)):.3f}")
 
 # the same ESN without the differencing step reads the levels of the training trials
-raw = ESNClassifier(200, leak_rate=0.1, input_scaling=0.1, random_state=0)
-print(f"touch without the Differencer: accuracy {raw.fit(touch_tr, y_tr).score(touch_te, y_te):.3f}")
+raw = ESNClassifier(200, **settings).fit(touch_tr, y_tr, groups=trial_tr)
+print(f"touch without the Differencer: accuracy {raw.score(touch_te, y_te):.3f}")
 
 # %%
 # Sound: Mel frames
@@ -111,12 +115,13 @@ plt.show()
 # Interpretation
 # --------------
 # On the full set (4 trials x 10 rotations per content, 440 test windows) the touch
-# pipeline tells the contents apart on unseen trials with 0.993 accuracy; without the
-# differencing step the same ESN reaches 0.70, because it learns the levels of the
+# pipeline tells the contents apart on unseen trials with 1.000 accuracy; without the
+# differencing step the same ESN reaches 0.76, because it learns the levels of the
 # training trials' grasps. Sound alone is perfect here (1.000): the simulated contents
 # sound very different (sloshing water and slurry, rattling rice, bumping gummies), and
-# the combination is too (1.000). In the quick build of this
-# page (2 trials per content: one to fit, one to test, 28 windows) the touch figure is
-# lower: one training trial per content shows the classifier a single grasp.
+# the combination is too (1.000). In the quick build of this page (2 trials per
+# content: one to fit, one to test, 28 windows) touch with the differencing step still
+# reaches 1.000 and the raw levels fall to 0.57: one training trial per content shows
+# the classifier a single grasp (and with one trial, ``alpha`` is held out by windows).
 # ``benchmarks/bench_classification.py`` compares these pipelines with MiniRocket and a
 # logistic regression on the same windows.

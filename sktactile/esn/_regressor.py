@@ -331,7 +331,8 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
 
     input_alpha_ratio_ : float or ndarray of shape (horizon,)
         Direct strategy: the penalty ratio of the inputs read directly (see
-        ``input_alpha_ratio``); with ``alpha_per_step``, one per forecast step.
+        ``input_alpha_ratio``); with ``alpha_per_step``, one per forecast step (``nan``
+        where the step repeats the last frame).
 
     center_ : ndarray of shape (n_features_in_,)
         Input channel means (zeros when ``standardize=False``).
@@ -1011,7 +1012,10 @@ class ESNRegressor(SequenceRegressorMixin, _BaseESN):
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
-            self.input_alpha_ratio_ = np.repeat(self.input_alpha_ratio_, np.diff(edges))
+            # a step that repeats the last frame has no readout, so no penalty ratio
+            self.input_alpha_ratio_ = np.where(
+                np.isinf(self.alpha_), np.nan,
+                np.repeat(self.input_alpha_ratio_, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
 
