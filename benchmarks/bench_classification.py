@@ -150,16 +150,19 @@ def summary_features(X):
                           axis=1)
 
 
+def _folds(groups):
+    """The tuned ESN's folds: by trial or subject where the set has them, else 3 stratified."""
+    return 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
+
+
 def esn_model(groups):
     model = Pipeline([("diff", "passthrough"), ("esn", ESNClassifier(200, random_state=0))])
-    grid = {"diff": ["passthrough", Differencer()], "esn__summary": ["mean", "model_space"],
-            "esn__leak_rate": [0.1, 0.3, 1.0], "esn__input_scaling": [0.1, 0.5, 2.0],
-            "esn__time_constants": [None, TIME_CONSTANTS]}
+    common = {"diff": ["passthrough", Differencer()], "esn__leak_rate": [0.1, 0.3, 1.0],
+              "esn__input_scaling": [0.1, 0.5, 2.0], "esn__time_constants": [None, TIME_CONSTANTS]}
     # the model space's own ridge strength is a grid option of that summary only
-    grid = [{**grid, "esn__summary": ["mean"]},
-            {**grid, "esn__summary": ["model_space"], "esn__model_space_alpha": [1.0, 30.0]}]
-    cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
-    return GridSearchCV(model, grid, cv=cv)
+    grid = [{**common, "esn__summary": ["mean"]},
+            {**common, "esn__summary": ["model_space"], "esn__model_space_alpha": [1.0, 30.0]}]
+    return GridSearchCV(model, grid, cv=_folds(groups))
 
 
 def run_esn(Xtr, ytr, Xte, groups):
@@ -235,13 +238,8 @@ def compare(name, Xtr, ytr, Xte, yte, groups, rows):
     return esn
 
 
-def choose_defaults():
-    """The measurement behind ESNClassifier's defaults: training splits only.
-
-    Cross-validated accuracy (the folds of the tuned ESN) of 12 settings (summary x
-    input_scaling x leak_rate, 200 units) on the training split of each set (touch
-    behind the Differencer); no test data is read.
-    """
+def _training_sets():
+    """The training split of each set, ``{name: (X, y, groups)}`` (touch differenced)."""
     data = load_contents(False)
     Ttr, Mtr, ytr, gtr = data["train"]
     sets = {"touch (diff.)": (np.diff(Ttr, axis=1), ytr, gtr), "sound": (Mtr, ytr, gtr)}
@@ -249,6 +247,22 @@ def choose_defaults():
                          ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
         Xtr, y, _, _, groups = loader()
         sets[name] = (Xtr, y, groups)
+    return sets
+
+
+def _cv_accuracy(model, X, y, groups):
+    """Accuracy over the tuned ESN's folds."""
+    return cross_val_score(model, X, y, groups=groups, cv=_folds(groups)).mean()
+
+
+def choose_defaults():
+    """The measurement behind ESNClassifier's defaults: training splits only.
+
+    Cross-validated accuracy (the folds of the tuned ESN) of 12 settings (summary x
+    input_scaling x leak_rate, 200 units) on the training split of each set (touch
+    behind the Differencer); no test data is read.
+    """
+    sets = _training_sets()
     print(f"  {'summary':<12} {'scaling':>7} {'leak':>5} " + " ".join(f"{n:>15}" for n in sets)
           + f" {'mean':>6}")
     for summary in ("mean", "model_space"):
@@ -256,11 +270,7 @@ def choose_defaults():
             for leak in (1.0, 0.3):
                 model = ESNClassifier(200, summary=summary, input_scaling=scaling,
                                       leak_rate=leak, random_state=0)
-                accs = []
-                for X, y, groups in sets.values():
-                    cv = (3 if groups is None
-                          else GroupKFold(n_splits=min(3, np.unique(groups).size)))
-                    accs.append(cross_val_score(model, X, y, groups=groups, cv=cv).mean())
+                accs = [_cv_accuracy(model, *data) for data in sets.values()]
                 print(f"  {summary:<12} {scaling:>7} {leak:>5} "
                       + " ".join(f"{a:>15.3f}" for a in accs) + f" {np.mean(accs):>6.3f}",
                       flush=True)
@@ -276,18 +286,10 @@ def seed_spread():
     defaults and of both on each of the five training splits (is it a better default?).
     No test data is read.
     """
-    data = load_contents(False)
-    Ttr, Mtr, ytr, gtr = data["train"]
-    sets = {"touch (diff.)": (np.diff(Ttr, axis=1), ytr, gtr), "sound": (Mtr, ytr, gtr)}
-    for name, loader in (("basic_motions", load_basic_motions),
-                         ("japanese_vowels", load_japanese_vowels), ("watch", load_watch)):
-        Xtr, y, _, _, groups = loader()
-        sets[name] = (Xtr, y, groups)
+    sets = _training_sets()
 
     def accuracy(params, X, y, groups, seed):
-        cv = 3 if groups is None else GroupKFold(n_splits=min(3, np.unique(groups).size))
-        model = ESNClassifier(200, random_state=seed, **params)
-        return cross_val_score(model, X, y, groups=groups, cv=cv).mean()
+        return _cv_accuracy(ESNClassifier(200, random_state=seed, **params), X, y, groups)
 
     settings = {"defaults": {}, "leak_rate 0.1": {"leak_rate": 0.1},
                 "time constants": {"time_constants": TIME_CONSTANTS},
@@ -301,8 +303,8 @@ def seed_spread():
     print("  the five training splits, mean over seeds 0-2:")
     print(f"  {'setting':<22} " + " ".join(f"{n:>15}" for n in sets) + f" {'mean':>6}")
     for label in ("defaults", "both"):
-        accs = [np.mean([accuracy(settings[label], *data_, seed) for seed in range(3)])
-                for data_ in sets.values()]
+        accs = [np.mean([accuracy(settings[label], *data, seed) for seed in range(3)])
+                for data in sets.values()]
         print(f"  {label:<22} " + " ".join(f"{a:>15.3f}" for a in accs)
               + f" {np.mean(accs):>6.3f}", flush=True)
 
