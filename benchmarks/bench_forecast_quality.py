@@ -40,8 +40,9 @@ one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral rad
 input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
 ridge and its time (tuning included). After the table: the first forecast step of the
 tuned ESN against repeat-last, the tuned setting's error refit with four other reservoir
-seeds (``random_state`` 1-4; the search used 0), and how far forecasts of the default ``ESNRegressor``
-(direct, and recursive) go from the training mean (in training standard deviations).
+draws (``random_state`` 1-4; the search used 0) and the mean of the five, and how far
+forecasts of the default ``ESNRegressor`` (direct, and recursive) go from the training
+mean (in training standard deviations).
 """
 
 import argparse
