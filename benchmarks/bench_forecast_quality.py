@@ -42,7 +42,8 @@ ridge and its time (tuning included). After the table: the first forecast step o
 tuned ESN against repeat-last, the tuned setting's error refit with four other reservoir
 draws (``random_state`` 1-4; the search used 0) and the mean of the five, and how far
 forecasts of the default ``ESNRegressor`` (direct, and recursive) go from the training
-mean (in training standard deviations).
+mean (in training standard deviations), the direct one fitted with groups also at the
+four other draws.
 """
 
 import argparse
@@ -318,6 +319,15 @@ def report_defaults(task, Xtr, ytr, Xte, yte, scale, groups):
               f"(test primers and futures: {data_peak.max():.2f}; forecast beyond them by "
               f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
               "warnings")
+        if grouped:
+            # the reservoir is random: the same defaults with four other draws
+            draws = [_error(task, yte, p, scale)] + [
+                _error(task, yte, clone(default).set_params(random_state=seed)
+                       .fit(Xtr, ytr, groups=groups).predict(Xte), scale)
+                for seed in (1, 2, 3, 4)]
+            print("    the same with random_state 1-4: "
+                  + " ".join(f"{e:.4f}" for e in draws[1:])
+                  + f"; mean of the five draws {np.mean(draws):.4f}")
 
 
 def main():
