@@ -282,6 +282,13 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     return rows, (Xtr, ytr, Xte, yte, scale)
 
 
+def _other_draws(task, model, Xtr, ytr, Xte, yte, scale, groups):
+    """Test errors of ``model``'s setting refit with the reservoir draws 1-4 (and groups)."""
+    return [_error(task, yte, clone(model).set_params(random_state=seed)
+                   .fit(Xtr, ytr, groups=groups).predict(Xte), scale)
+            for seed in (1, 2, 3, 4)]
+
+
 def report_defaults(task, Xtr, ytr, Xte, yte, scale, groups):
     """Error, first step and peak (training std) of the default ``ESNRegressor``.
 
@@ -320,11 +327,8 @@ def report_defaults(task, Xtr, ytr, Xte, yte, scale, groups):
               f"at most {np.max(peak(p) - data_peak):.2f}), {len(caught)} divergence "
               "warnings")
         if grouped:
-            # the reservoir is random: the same defaults with four other draws
-            draws = [_error(task, yte, p, scale)] + [
-                _error(task, yte, clone(default).set_params(random_state=seed)
-                       .fit(Xtr, ytr, groups=groups).predict(Xte), scale)
-                for seed in (1, 2, 3, 4)]
+            draws = [_error(task, yte, p, scale),
+                     *_other_draws(task, default, Xtr, ytr, Xte, yte, scale, groups)]
             print("    the same with random_state 1-4: "
                   + " ".join(f"{e:.4f}" for e in draws[1:])
                   + f"; mean of the five draws {np.mean(draws):.4f}")
@@ -369,11 +373,8 @@ def main():
             rep = _error(task, yte[:, :1], last[:, None], scale)
             print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
                   f"(ratio {first / rep:.2f})")
-            # the reservoir is random: the tuned setting refit with other seeds
-            tuned_model = rows["esn_direct_tuned"][2]
-            spread = [_error(task, yte, clone(tuned_model).set_params(random_state=seed)
-                             .fit(Xtr, ytr, groups=train.groups).predict(Xte), scale)
-                      for seed in (1, 2, 3, 4)]
+            spread = _other_draws(task, rows["esn_direct_tuned"][2], Xtr, ytr, Xte, yte, scale,
+                                  train.groups)
             draws = [rows["esn_direct_tuned"][0], *spread]
             print("  tuned setting refit with random_state 1-4: "
                   + " ".join(f"{e:.4f}" for e in spread)
