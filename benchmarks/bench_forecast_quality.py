@@ -39,11 +39,13 @@ training series); the paper's recursive ESN tuned the same way over
 one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral radius,
 input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
 ridge and its time (tuning included). After the table: the first forecast step of the
-tuned ESN against repeat-last, the tuned setting's error refit with four other reservoir
-draws (``random_state`` 1-4; the search used 0) and the mean of the five, and how far
+tuned ESN against repeat-last; each random model (the MLP and the three ESNs) refit with
+four other draws of its random weights (``random_state``, or reservoirpy's ``seed``, 1-4;
+the searches and the table use 0) at the same setting, and the mean of the five; how far
 forecasts of the default ``ESNRegressor`` (direct, and recursive) go from the training
 mean (in training standard deviations), the direct one fitted with groups also at the
-four other draws.
+four other draws. The summary gives the table twice: at draw 0, and with each random
+model's mean over its five draws.
 """
 
 import argparse
@@ -55,6 +57,7 @@ import warnings
 import numpy as np
 import sklearn
 from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import GroupKFold
 
 from sktactile.baselines import LaggedRidgeForecaster, MLPForecaster, RepeatLastForecaster
@@ -282,11 +285,26 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     return rows, (Xtr, ytr, Xte, yte, scale)
 
 
-def _other_draws(task, model, Xtr, ytr, Xte, yte, scale, groups):
-    """Test errors of ``model``'s setting refit with the reservoir draws 1-4 (and groups)."""
-    return [_error(task, yte, clone(model).set_params(random_state=seed)
-                   .fit(Xtr, ytr, groups=groups).predict(Xte), scale)
-            for seed in (1, 2, 3, 4)]
+# the random models, and the parameter that draws their random weights
+_SEED_PARAMS = {"mlp_30": "random_state", "esn_direct_tuned": "random_state",
+                "esn_recursive_tuned": "random_state", "reservoirpy_tuned": "seed"}
+
+
+def _other_draws(task, model, Xtr, ytr, Xte, yte, scale, groups, seed_param="random_state"):
+    """Test errors of ``model``'s setting refit with the random draws 1-4.
+
+    The groups reach ``fit`` where it takes them, as in the search's refit.
+    """
+    fit_kw = {"groups": groups} if "groups" in inspect.signature(model.fit).parameters else {}
+    errors = []
+    for seed in (1, 2, 3, 4):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ForecastDivergenceWarning)
+            warnings.simplefilter("ignore", ConvergenceWarning)  # the MLP's Adam solver
+            warnings.simplefilter("ignore", RuntimeWarning)
+            refit = clone(model).set_params(**{seed_param: seed}).fit(Xtr, ytr, **fit_kw)
+            errors.append(_error(task, yte, refit.predict(Xte), scale))
+    return errors
 
 
 def report_defaults(task, Xtr, ytr, Xte, yte, scale, groups):
@@ -373,24 +391,33 @@ def main():
             rep = _error(task, yte[:, :1], last[:, None], scale)
             print(f"  first step: tuned direct ESN {first:.4f} vs repeat-last {rep:.4f} "
                   f"(ratio {first / rep:.2f})")
-            spread = _other_draws(task, rows["esn_direct_tuned"][2], Xtr, ytr, Xte, yte, scale,
-                                  train.groups)
-            draws = [rows["esn_direct_tuned"][0], *spread]
-            print("  tuned setting refit with random_state 1-4: "
-                  + " ".join(f"{e:.4f}" for e in spread)
-                  + f"; mean of the five draws {np.mean(draws):.4f} (ratio to lagged ridge "
-                  f"{np.mean(draws) / ref:.3f}; the draws {min(draws) / ref:.3f}-"
+        means = {}
+        for name, (err, _, model, _) in rows.items():
+            if name not in _SEED_PARAMS:
+                means[name] = err  # deterministic
+                continue
+            param = _SEED_PARAMS[name]
+            draws = [err, *_other_draws(task, model, Xtr, ytr, Xte, yte, scale, train.groups,
+                                        param)]
+            means[name] = float(np.mean(draws))
+            print(f"  {name} refit with {param} 1-4: "
+                  + " ".join(f"{e:.4f}" for e in draws[1:])
+                  + f"; mean of the five draws {means[name]:.4f} (ratio to lagged ridge "
+                  f"{means[name] / ref:.3f}; the draws {min(draws) / ref:.3f}-"
                   f"{max(draws) / ref:.3f})")
         report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
-        summary.append((task, {k: v[0] for k, v in rows.items()}, ref))
+        summary.append((task, {k: v[0] for k, v in rows.items()}, means, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
-    print("\n== summary: error (ratio to the lagged ridge) ==")
-    names = sorted({k for _, r, _ in summary for k in r})
-    print("  " + "task".ljust(12) + "".join(n[:20].rjust(22) for n in names))
-    for task, r, ref in summary:
-        cells = "".join((f"{r[n]:.3f} ({r[n] / ref:.2f})" if n in r else "-").rjust(22)
-                        for n in names)
-        print("  " + task.ljust(12) + cells)
+    for title, which in (("error (ratio to the lagged ridge)", 1),
+                         ("the random models' mean over their five draws (ratio)", 2)):
+        print(f"\n== summary: {title} ==")
+        names = sorted({k for entry in summary for k in entry[which]})
+        print("  " + "task".ljust(12) + "".join(n[:20].rjust(22) for n in names))
+        for entry in summary:
+            task, r, ref = entry[0], entry[which], entry[3]
+            cells = "".join((f"{r[n]:.3f} ({r[n] / ref:.2f})" if n in r else "-").rjust(22)
+                            for n in names)
+            print("  " + task.ljust(12) + cells)
 
 
 if __name__ == "__main__":
