@@ -16,9 +16,9 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import check_array, check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from sktactile.esn import _reservoir as reservoir
-from sktactile.esn._base import SequenceRegressorMixin
-from sktactile.esn._regressor import plan_features, split_plan
+from sktactile.esn._base import SequenceRegressorMixin, split_plan
+from sktactile.esn._direct import plan_features
+from sktactile.utils import _ridge as ridge
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
@@ -295,7 +295,6 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Fitted estimator.
         """
         from sktactile.esn import ESNRegressor
-        from sktactile.esn._regressor import _BlockSums
 
         # validation and the primer/future join are the ESN's (one set of rules)
         proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
@@ -321,12 +320,12 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         U = (S - self.center_) / self.scale_
         out, known = self.output_channels_, self.known_future_
         steps = np.arange(first, L - H + 1)
-        grid = (reservoir.default_alphas() if self.alphas is None
+        grid = (ridge.default_alphas() if self.alphas is None
                 else np.asarray(self.alphas, dtype=float).ravel())
         errors = np.full((lags.size, grid.size), np.inf)
         candidates = []
         for i, k in enumerate(lags):
-            sums = _BlockSums(n * steps.size, self.cv)
+            sums = ridge.BlockSums(n * steps.size, self.cv)
             Z, Y = [], []
             for t in steps:
                 plan = U[:, t : t + H][:, :, known] if known.size else None
@@ -340,7 +339,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             sums.add(Z, Y)
             blocks = sums.sums()
             if len(blocks) >= 2:
-                errors[i] = reservoir.ridge_cv_errors(blocks, grid)
+                errors[i] = ridge.ridge_cv_errors(blocks, grid)
             candidates.append(blocks)
         if np.all(~np.isfinite(errors)):
             raise ValueError(
@@ -352,7 +351,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self.n_lags_ = int(lags[i])
         self.alpha_ = float(grid[j])
         self.cv_errors_ = errors
-        self.coef_ = reservoir.ridge_solve(
+        self.coef_ = ridge.ridge_solve(
             sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
         )
         self.n_weights_ = int(self.coef_.size)

@@ -83,29 +83,8 @@ def test_unit_leak_rates_groups_are_equal_sized(n, g):
     assert counts.max() - counts.min() <= 1
 
 
-def test_ridge_solve_matches_closed_form_and_leaves_bias_unpenalized(rng):
-    Z = np.c_[np.ones(200), rng.normal(size=(200, 5))]
-    Y = Z @ rng.normal(size=(6, 2)) + 5.0 + 0.1 * rng.normal(size=(200, 2))
-    alpha = 3.0
-    W = reservoir.ridge_solve(Z.T @ Z, Z.T @ Y, alpha)
-    P = np.eye(6)
-    P[0, 0] = 0
-    assert_allclose(W, np.linalg.solve(Z.T @ Z + alpha * P, Z.T @ Y), rtol=1e-10)
-    # adding a constant to the targets only moves the (unpenalised) bias
-    W2 = reservoir.ridge_solve(Z.T @ Z, Z.T @ (Y + 100.0), alpha)
-    assert_allclose(W2[1:], W[1:], atol=1e-9)
-    assert_allclose(W2[0] - W[0], 100.0, rtol=1e-9)
 
 
-def test_ridge_solve_falls_back_on_singular_system(rng):
-    # duplicated feature and no regularisation: singular normal equations
-    a = rng.normal(size=(100, 1))
-    Z = np.c_[np.ones(100), a, a]
-    Y = 2.0 * a + 1.0
-    W = reservoir.ridge_solve(Z.T @ Z, Z.T @ Y, 0.0)
-    assert np.all(np.isfinite(W))
-    assert_allclose(Z @ W, Y, atol=1e-8)
-    assert_allclose(W[1], W[2], rtol=1e-6)  # minimum-norm solution splits the weight
 
 
 def test_numba_and_numpy_kernels_agree(windows, seed):
@@ -238,10 +217,13 @@ def test_round_trip_predicts_identically(windows, seed, dump, tmp_path):
     )
 
 
-@pytest.mark.parametrize("strategy", ["direct", "recursive"])
-def test_stream_gives_what_predict_gives(windows, seed, strategy):
+@pytest.mark.parametrize(("strategy", "rank"), [
+    ("direct", "auto"), ("direct", 3), ("direct", None), ("recursive", "auto"),
+])
+def test_stream_gives_what_predict_gives(windows, seed, strategy, rank):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, readout_rank=rank,
+                       random_state=seed).fit(X, y)
     stream = esn.stream()
     for frame in X[0]:
         forecast = stream.update(frame)
@@ -257,10 +239,13 @@ def test_stream_gives_what_predict_gives(windows, seed, strategy):
     assert_allclose(forecast, esn.predict(X[1:2])[0], rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("strategy", ["direct", "recursive"])
-def test_stream_other_horizon_and_regression(windows, seed, rng, strategy):
+@pytest.mark.parametrize(("strategy", "rank"), [
+    ("direct", 3), ("direct", None), ("recursive", "auto"),
+])
+def test_stream_other_horizon_and_regression(windows, seed, rng, strategy, rank):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, readout_rank=rank,
+                       random_state=seed).fit(X, y)
     s = esn.stream(horizon=5)
     for frame in X[0]:
         f5 = s.update(frame)

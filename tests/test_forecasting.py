@@ -12,10 +12,9 @@ from sklearn.preprocessing import FunctionTransformer
 from sktactile.baselines import LaggedRidgeForecaster, RepeatLastForecaster
 from sktactile.datasets._synthetic import make_quasi_periodic
 from sktactile.esn import ESNRegressor
-from sktactile.esn import _reservoir as reservoir
-from sktactile.esn._regressor import _BlockSums
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.model_selection import PSOSearchCV
+from sktactile.utils._ridge import BlockSums, default_alphas, ridge_solve
 
 
 def _cut(trials, n_primer, horizon, stride):
@@ -53,28 +52,10 @@ def periodic():
 
 
 # ------------------------------------------------------------------ alpha choice
-def test_ridge_cv_errors_equal_brute_force(rng):
-    n, D, M = 150, 8, 5
-    F = rng.randn(n, D) * rng.uniform(0.1, 3, D) + 2
-    Z = np.c_[np.ones(n), F]
-    Y = F @ rng.randn(D, M) + rng.randn(n, M) + 5
-    blocks = reservoir.contiguous_blocks(n, 4)
-    folds = [(Z[b].T @ Z[b], Z[b].T @ Y[b], float((Y[b] ** 2).sum())) for b in blocks]
-    alphas = np.logspace(-3, 3, 7)
-    brute = []
-    for a in alphas:
-        total = 0.0
-        for b in blocks:
-            keep = np.ones(n, bool)
-            keep[b] = False
-            W = reservoir.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
-            total += np.sum((Y[b] - Z[b] @ W) ** 2)
-        brute.append(total)
-    assert_allclose(reservoir.ridge_cv_errors(folds, alphas), brute, rtol=1e-9)
 
 
 def _brute_force_alpha_errors(make, X, y, alphas, n_blocks):
-    edges = _BlockSums(X.shape[0], n_blocks).edges
+    edges = BlockSums(X.shape[0], n_blocks).edges
     errors = []
     for a in alphas:
         total = 0.0
@@ -91,8 +72,9 @@ def _brute_force_alpha_errors(make, X, y, alphas, n_blocks):
 def test_auto_alpha_matches_brute_force_search(periodic, strategy):
     X, y, _ = periodic
     alphas = np.logspace(-4, 4, 9)
+    # the full-rank readout: alpha is chosen for it (the rank after it)
     common = dict(n_reservoir=30, horizon=30, strategy=strategy, standardize=False,
-                  random_state=0)
+                  readout_rank=None, random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=4, **common).fit(X, y)
     with warnings.catch_warnings():
         # some small alphas diverge in the brute-force refits; that is what they are scored on
@@ -112,43 +94,109 @@ def test_auto_alpha_needs_two_blocks():
         ESNRegressor(10, horizon=5, n_readout_frames=0).fit(X[:, :35], X[:, 35:])
 
 
-def test_ridge_cv_errors_per_group_of_columns_equal_brute_force(rng):
-    n, D, M = 120, 6, 6
-    F = rng.randn(n, D) * rng.uniform(0.1, 3, D) + 1
-    Z = np.c_[np.ones(n), F]
-    Y = F @ rng.randn(D, M) + rng.randn(n, M) * np.arange(1, M + 1)
-    blocks = reservoir.contiguous_blocks(n, 3)
-    folds = [(Z[b].T @ Z[b], Z[b].T @ Y[b], (Y[b] ** 2).sum(axis=0)) for b in blocks]
-    alphas = np.logspace(-2, 4, 7)
-    groups = [np.array([0]), np.array([1, 2]), np.array([3, 4, 5])]
-    brute = np.zeros((alphas.size, len(groups)))
-    for i, a in enumerate(alphas):
-        for b in blocks:
-            keep = np.ones(n, bool)
-            keep[b] = False
-            W = reservoir.ridge_solve(Z[keep].T @ Z[keep], Z[keep].T @ Y[keep], a)
-            sq = ((Y[b] - Z[b] @ W) ** 2).sum(axis=0)
-            brute[i] += [sq[g].sum() for g in groups]
-    errors = reservoir.ridge_cv_errors(folds, alphas, groups)
-    assert_allclose(errors, brute, rtol=1e-9)
-    assert_allclose(errors.sum(axis=1), reservoir.ridge_cv_errors(folds, alphas), rtol=1e-9)
-    scalar = [(G, ZY, float(np.sum(yy))) for G, ZY, yy in folds]
-    with pytest.raises(ValueError, match="yty_k per column"):
-        reservoir.ridge_cv_errors(scalar, alphas, groups)
+# ------------------------------------------------------------------ readout rank
+def _naive_direct_rows(est, X, y):
+    """The direct readout's rows by hand: [1, states at the delays, last frames] -> deltas."""
+    n, P, C = X.shape
+    a, W, W_in, b = est.leak_rates_, est.W_, est.W_in_, est.bias_
+    x, states = np.zeros((n, est.n_reservoir)), []
+    for t in range(P):
+        x = (1 - a) * x + a * np.tanh(X[:, t] @ W_in.T + x @ W.T + b)
+        states.append(x)
+    k = est.n_readout_frames_
+    Z = np.hstack([np.ones((n, 1))] + [states[P - 1 - d] for d in est.state_delays_]
+                  + [X[:, P - k :].reshape(n, -1)])
+    return Z, (y - X[:, -1:]).reshape(n, -1)
 
 
-def test_ridge_solve_weights_scale_the_penalty_of_each_feature(rng):
-    Z = np.c_[np.ones(50), rng.randn(50, 3)]
-    Y = rng.randn(50, 2)
-    G, ZY = Z.T @ Z, Z.T @ Y
-    w = np.array([1.0, 1.0, 0.1, 10.0])
-    expected = np.linalg.solve(G + 2.0 * np.diag([0.0, 1.0, 0.1, 10.0]), ZY)
-    assert_allclose(reservoir.ridge_solve(G, ZY, 2.0, weights=w), expected, rtol=1e-10)
+def test_reduced_rank_readout_equals_the_brute_force_reduced_rank_fit(periodic):
+    X, y, _ = periodic
+    common = dict(n_reservoir=15, horizon=30, state_delays=[0, 7], n_readout_frames=2,
+                  alpha=3.0, standardize=False, random_state=0)
+    full = ESNRegressor(readout_rank=None, **common).fit(X, y)
+    Z, Y = _naive_direct_rows(full, X, y)
+    W = np.linalg.solve(Z.T @ Z + 3.0 * np.diag(np.r_[0.0, np.ones(Z.shape[1] - 1)]), Z.T @ Y)
+    assert full.readout_basis_ is None and full.readout_rank_ == Z.shape[1]
+    assert_allclose(full.readout_, W, rtol=1e-7, atol=1e-9)
+    _, _, vt = np.linalg.svd(Z @ W, full_matrices=False)
+    for r in (1, 4):
+        low = ESNRegressor(readout_rank=r, **common).fit(X, y)
+        assert low.readout_.shape == (Z.shape[1], r) and low.readout_basis_.shape == (r, 120)
+        assert_allclose(low.readout_ @ low.readout_basis_, W @ vt[:r].T @ vt[:r],
+                        rtol=1e-7, atol=1e-9)
+        assert_allclose(low.predict(X), X[:, -1:] + (Z @ W @ vt[:r].T @ vt[:r]).reshape(y.shape),
+                        rtol=1e-7, atol=1e-9)
+    # a rank at least the readout's own gives the full readout
+    same = ESNRegressor(readout_rank=Z.shape[1], **common).fit(X, y)
+    assert same.readout_basis_ is None
+    assert_array_equal(same.predict(X), full.predict(X))
+
+
+@pytest.mark.parametrize("by_groups", [False, True])
+def test_auto_rank_matches_brute_force_search(periodic, by_groups):
+    X, y, g = periodic
+    ranks = np.array([1, 4, 8, 16, 24, 500])
+    common = dict(n_reservoir=30, horizon=30, standardize=False, random_state=0)
+    groups = g if by_groups else None
+    auto = ESNRegressor(readout_ranks=ranks, cv=4, **common).fit(X, y, groups=groups)
+    if by_groups:
+        folds = [held for _, held in GroupKFold(n_splits=4).split(X, groups=g)]
+    else:
+        edges = BlockSums(X.shape[0], 4).edges
+        folds = [np.arange(lo, hi) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+    brute = np.zeros(ranks.size)
+    for i, r in enumerate(ranks):
+        for held in folds:
+            keep = np.setdiff1d(np.arange(X.shape[0]), held)
+            # the alpha is chosen first (full rank), then the rank at that alpha
+            est = ESNRegressor(alpha=auto.alpha_, readout_rank=int(r), **common)
+            est.fit(X[keep], y[keep])
+            brute[i] += np.sum((est.predict(X[held]) - y[held]) ** 2)
+    assert_allclose(auto.readout_rank_errors_, brute, rtol=1e-6)
+    # a rank below the readout's own (120 columns) forecasts better than the full readout
+    assert auto.readout_rank_ == ranks[np.argmin(brute)] < 120
+    assert np.min(brute) < brute[-1]
+    # the largest rank is the full readout: its held-out error is the chosen alpha's
+    assert_allclose(brute[-1], np.min(auto.alpha_errors_), rtol=1e-6)
+    fixed = ESNRegressor(alpha=auto.alpha_, readout_rank=auto.readout_rank_, **common)
+    assert_allclose(auto.predict(X), fixed.fit(X, y).predict(X), rtol=1e-9, atol=1e-9)
+
+
+def test_size_attributes_count_the_fitted_arrays(periodic):
+    import pickle
+
+    X, y, _ = periodic
+    sizes = {}
+    for rank in (None, 4):
+        est = ESNRegressor(40, horizon=30, readout_rank=rank, random_state=0).fit(X, y)
+        basis = est.readout_basis_
+        assert est.n_weights_ == est.readout_.size + (0 if basis is None else basis.size)
+        arrays = [v for k, v in vars(est).items()
+                  if k.endswith("_") and not k.startswith("_") and isinstance(v, np.ndarray)]
+        assert est.nbytes_ == sum(a.nbytes for a in arrays)
+        # the pickle is the arrays and a little more
+        assert est.nbytes_ < len(pickle.dumps(est)) < est.nbytes_ + 20_000
+        sizes[rank] = est.n_weights_
+    D = 1 + 8 * 40 + 4 * 4
+    assert sizes[None] == D * 120 and sizes[4] == 4 * (D + 120)
+
+
+def test_readout_rank_errors(periodic):
+    X, y, _ = periodic
+    with pytest.raises(ValueError, match="readout_ranks must be a non-empty array of integers"):
+        ESNRegressor(10, horizon=5, readout_ranks=[2.5]).fit(X, y[:, :5])
+    with pytest.raises(ValueError, match='readout_rank="auto" holds out blocks'):
+        ESNRegressor(10, horizon=5, alpha=1.0, n_readout_frames=0).fit(X[:1], y[:1, :5])
+    with pytest.raises(ValueError, match="readout_rank"):
+        ESNRegressor(10, horizon=5, readout_rank=0).fit(X, y[:, :5])
+    # with a number (or None) nothing is held out: a few windows are enough
+    few = ESNRegressor(10, horizon=5, alpha=1.0, readout_rank=2).fit(X[:3], y[:3, :5])
+    assert few.readout_rank_ == 2 and not hasattr(few, "readout_rank_errors_")
 
 
 def _per_step_brute_force(make, X, y, alphas, n_blocks):
     """Held-out squared error of each alpha and forecast step, by refitting."""
-    edges = _BlockSums(X.shape[0], n_blocks).edges
+    edges = BlockSums(X.shape[0], n_blocks).edges
     errors = np.zeros((len(alphas), y.shape[1]))
     for i, a in enumerate(alphas):
         for lo, hi in zip(edges[:-1], edges[1:], strict=True):
@@ -163,7 +211,7 @@ def test_input_alpha_ratio_auto_matches_brute_force_and_penalises_the_frames(per
     X, y, _ = periodic
     alphas = np.logspace(-2, 4, 7)
     common = dict(n_reservoir=20, horizon=12, state_delays=2, n_readout_frames=3,
-                  standardize=False, random_state=0)
+                  standardize=False, readout_rank=None, random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=3, input_alpha_ratio="auto",
                         **common).fit(X, y[:, :12])
     ratios = (1.0, 0.1, 0.01)
@@ -197,7 +245,7 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
     X, y, _ = periodic
     alphas = np.logspace(-2, 5, 8)
     common = dict(n_reservoir=20, horizon=12, state_delays=2, input_alpha_ratio=1.0,
-                  standardize=False, random_state=0)
+                  standardize=False, readout_rank=None, random_state=0)
     est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
                        **common).fit(X, y[:, :12])
     edges = [0, 1, 2, 4, 8, 12]  # steps 1, 2, 3-4, 5-8, 9-12
@@ -234,7 +282,8 @@ def test_alpha_per_step_repeats_the_last_frame_where_that_is_better_held_out():
         ar[:, t] = 0.9 * ar[:, t - 1] + rng.randn(60, 2)
     X, y = ar[:, :32], ar[:, 32:]
     alphas = np.logspace(-2, 3, 6)
-    common = dict(n_reservoir=30, horizon=8, standardize=False, random_state=0)
+    common = dict(n_reservoir=30, horizon=8, standardize=False, readout_rank=None,
+                  random_state=0)
     est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
                        **common).fit(X, y)
     edges = [0, 1, 2, 4, 8]
@@ -458,7 +507,7 @@ def test_repeat_last_and_lagged_ridge(periodic):
     ridge = LaggedRidgeForecaster(horizon=30, lags=(1, 2, 8), cv=4).fit(X[train], y[train])
     assert ridge.cv_errors_.shape == (3, 21)
     i, j = np.unravel_index(np.argmin(ridge.cv_errors_), ridge.cv_errors_.shape)
-    assert ridge.n_lags_ == (1, 2, 8)[i] and ridge.alpha_ == reservoir.default_alphas()[j]
+    assert ridge.n_lags_ == (1, 2, 8)[i] and ridge.alpha_ == default_alphas()[j]
     # a periodic signal needs more than one frame to tell its phase
     assert ridge.n_lags_ > 1
     assert ridge.score(X[test], y[test]) > rep.score(X[test], y[test]) + 0.5
@@ -468,7 +517,7 @@ def test_lagged_ridge_choice_against_brute_force(periodic):
     X, y, _ = periodic
     alphas = np.logspace(-2, 2, 5)
     ridge = LaggedRidgeForecaster(horizon=30, lags=(2, 4), alphas=alphas, cv=3).fit(X, y)
-    edges = _BlockSums(X.shape[0], 3).edges
+    edges = BlockSums(X.shape[0], 3).edges
     for i, k in enumerate((2, 4)):
         brute = []
         for a in alphas:
@@ -481,7 +530,7 @@ def test_lagged_ridge_choice_against_brute_force(periodic):
                 Zk = np.c_[np.ones(keep.sum()),
                            ((X[keep][:, -k:] - ridge.center_) / ridge.scale_).reshape(keep.sum(), -1)]
                 Yk = ((y[keep] - X[keep][:, -1:]) / ridge.scale_).reshape(keep.sum(), -1)
-                W = reservoir.ridge_solve(Zk.T @ Zk, Zk.T @ Yk, a)
+                W = ridge_solve(Zk.T @ Zk, Zk.T @ Yk, a)
                 Zh = np.c_[np.ones(hi - lo),
                            ((X[lo:hi, -k:] - ridge.center_) / ridge.scale_).reshape(hi - lo, -1)]
                 Yh = ((y[lo:hi] - X[lo:hi, -1:]) / ridge.scale_).reshape(hi - lo, -1)

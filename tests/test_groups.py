@@ -48,7 +48,7 @@ def test_regressor_groups_hold_out_whole_groups_like_brute_force(windows, strate
         common = dict(n_reservoir=25, horizon=None, standardize=False, random_state=0)
     else:
         common = dict(n_reservoir=25, horizon=20, strategy=strategy, standardize=False,
-                      random_state=0)
+                      readout_rank=None, random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=5, **common).fit(X, y, groups=groups)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
@@ -66,17 +66,23 @@ def test_groups_as_the_contiguous_blocks_give_the_same_fit(windows):
     n = 3 * (X.shape[0] // 3)
     X, y = X[:n], y[:n]
     blocks = np.repeat(np.arange(3), n // 3)
-    for make in (lambda: ESNRegressor(20, horizon=20, alpha_per_step=True, random_state=0,
-                                      cv=3),
-                 lambda: AudioESNForecaster(20, horizon=5, random_state=0, cv=3)):
+    for make in (lambda **kw: ESNRegressor(20, horizon=20, alpha_per_step=True,
+                                           random_state=0, cv=3, **kw),
+                 lambda **kw: AudioESNForecaster(20, horizon=5, random_state=0, cv=3, **kw)):
         target = y if isinstance(make(), ESNRegressor) else y[:, :5]
-        plain = make().fit(X, target)
-        grouped = make().fit(X, target, groups=100 + blocks)
+        plain = make(readout_rank=None).fit(X, target)
+        grouped = make(readout_rank=None).fit(X, target, groups=100 + blocks)
         assert_array_equal(np.asarray(plain.alpha_), np.asarray(grouped.alpha_))
         assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-12, atol=1e-12)
+        # the rank chosen over the same folds: the same rank, forecasts equal to rounding
+        # (the sums of the rows are added in another order, and the reduction amplifies it)
+        plain, grouped = make().fit(X, target), make().fit(X, target, groups=100 + blocks)
+        assert plain.readout_rank_ == grouped.readout_rank_ < min(plain.readout_.shape[0], 20)
+        assert_allclose(plain.readout_rank_errors_, grouped.readout_rank_errors_, rtol=1e-9)
+        assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-8, atol=1e-8)
 
 
-def test_groups_ignored_with_one_group_or_a_numeric_alpha(windows):
+def test_groups_ignored_with_one_group_or_nothing_held_out(windows):
     X, y = windows
     g = np.arange(X.shape[0]) % 4
     for est in (ESNRegressor(20, horizon=20, random_state=0),
@@ -85,9 +91,16 @@ def test_groups_ignored_with_one_group_or_a_numeric_alpha(windows):
         plain = sklearn.clone(est).fit(X, target).predict(X)
         one = sklearn.clone(est).fit(X, target, groups=np.zeros(X.shape[0])).predict(X)
         assert_array_equal(plain, one)
-        fixed = sklearn.clone(est).set_params(alpha=1.0)
+        # nothing chosen by held-out error: a numeric alpha (and rank)
+        numeric = {"readout_rank": 6} if isinstance(est, ESNRegressor) else {}
+        fixed = sklearn.clone(est).set_params(alpha=1.0, **numeric)
         assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
                            sklearn.clone(fixed).fit(X, target, groups=g).predict(X))
+    # a numeric alpha with readout_rank="auto": the rank is held out by whole groups
+    rank_only = ESNRegressor(20, horizon=20, alpha=1.0, random_state=0)
+    by_blocks = sklearn.clone(rank_only).fit(X, y)
+    by_groups = sklearn.clone(rank_only).fit(X, y, groups=g)
+    assert not np.allclose(by_blocks.readout_rank_errors_, by_groups.readout_rank_errors_)
 
 
 @pytest.mark.parametrize("make", [

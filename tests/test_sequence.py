@@ -13,6 +13,7 @@ from sklearn.pipeline import make_pipeline
 from sktactile.esn import ESNClassifier, ESNSequenceRegressor
 from sktactile.esn import _reservoir as reservoir
 from sktactile.preprocessing import MelSpectrogram, TekscanLayout, TekscanSectioner
+from sktactile.utils import _ridge as ridge
 
 
 def _oscillations(rng, n_per_class=30, n_steps=60, n_channels=3, freqs=(1.0, 2.0, 3.0)):
@@ -172,7 +173,7 @@ def test_auto_alpha_sequence_regressor_beats_the_mean(rng):
     amp = rng.uniform(0.5, 2.0, size=n)
     X = amp[:, None, None] * np.sin(np.arange(T) * 0.3)[None, :, None] + 0.1 * rng.randn(n, T, 1)
     model = ESNSequenceRegressor(40, random_state=0).fit(X[:80], amp[:80])
-    assert model.alpha_ in reservoir.default_alphas()
+    assert model.alpha_ in ridge.default_alphas()
     assert model.score(X[80:], amp[80:]) > 0.9
 
 
@@ -226,10 +227,10 @@ def test_readout_in_the_row_space_equals_the_full_problem(rng, alpha):
     Y = np.where(y[:, None] == clf.classes_[None, :], 1.0, -1.0)
     blocks = clf._fold_blocks(Z, Y, clf._fold_rows(Z.shape[0]))
     G, ZtY = sum(b[0] for b in blocks), sum(b[1] for b in blocks)
-    full = reservoir.ridge_solve(G, ZtY, clf.alpha_)
+    full = ridge.ridge_solve(G, ZtY, clf.alpha_)
     assert_allclose(clf.readout_, full, rtol=1e-6, atol=1e-9)
     if alpha == "auto":
-        errors = reservoir.ridge_cv_errors(blocks, reservoir.default_alphas())
+        errors = ridge.ridge_cv_errors(blocks, ridge.default_alphas())
         assert_allclose(clf.alpha_errors_, errors, rtol=1e-6)
     proba = clf.predict_proba(X)
     assert_allclose(proba.sum(axis=1), 1.0, rtol=0, atol=1e-12)

@@ -6,8 +6,13 @@ import numpy as np
 from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
-from sktactile.esn._base import SequenceRegressorMixin, _BaseESN, fold_members
-from sktactile.esn._reservoir import contiguous_blocks as _contiguous
+from sktactile.esn._base import (
+    READOUT_RANK_CONSTRAINTS,
+    SequenceRegressorMixin,
+    _BaseESN,
+    fold_members,
+)
+from sktactile.utils._ridge import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_3d_input
@@ -57,7 +62,8 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     cv : int, default=5
         Number of contiguous blocks of training windows held out in turn by
-        ``alpha="auto"`` (with ``fit``'s ``groups``: the most folds of whole groups).
+        ``alpha="auto"`` and ``readout_rank="auto"`` (with ``fit``'s ``groups``: the most
+        folds of whole groups).
 
     horizon : int, default=10
         Tactile steps forecast at once, used when ``y`` is 3-D (a future).
@@ -71,6 +77,17 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         Indices along the last axis of a 3-D ``y`` of the tactile channels to predict
         (e.g. ``(0, 1, 2)``, the palm's CoP x, CoP y and force among the 39 sectioner
         channels); None: every channel of ``y``.
+
+    readout_rank : int, "auto" or None, default="auto"
+        Rank of the readout from the features to the targets (``horizon * n_channels``
+        for a 3-D ``y``), as :class:`~sktactile.esn.ESNRegressor`'s direct readout: the
+        ridge readout projected on the leading principal directions of its fitted values
+        and kept as two factors (``readout_``, ``readout_basis_``); ``"auto"`` chooses it
+        from ``readout_ranks`` by the held-out error of ``alpha="auto"``'s blocks; None:
+        the full readout.
+
+    readout_ranks : array-like of int, default=None
+        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, 8, 16, 32, 64)``.
 
     standardize : bool, default=True
         Centre and scale each Mel band with its training mean and standard deviation
@@ -93,10 +110,28 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
     leak_rates_ : ndarray of shape (n_reservoir,)
         Leaking rate of each unit.
 
-    readout_ : ndarray of shape (1 + n_reservoir + n_readout_frames_ * n_features_in_, n_targets)
+    readout_ : ndarray of shape (1 + n_reservoir + n_readout_frames_ * n_features_in_, readout_rank_)
         Ridge readout; rows are the bias, the final state and the last frames (oldest
-        first); columns are the flattened targets (``horizon * n_channels`` for 3-D ``y``,
-        step-major).
+        first); columns are its components (the prediction is ``features @ readout_ @
+        readout_basis_``) or, for a full-rank readout (``readout_basis_`` None), the
+        flattened targets (``horizon * n_channels`` for 3-D ``y``, step-major).
+
+    readout_basis_ : ndarray of shape (readout_rank_, n_targets) or None
+        The readout's components in target space (orthonormal rows); None for a
+        full-rank readout.
+
+    readout_rank_ : int
+        Rank of the readout (``min(n_features, n_targets)`` for a full one).
+
+    readout_rank_errors_ : ndarray of shape (n_ranks,)
+        Held-out squared error of each rank of ``readout_ranks``; only with
+        ``readout_rank="auto"``.
+
+    n_weights_ : int
+        Readout weights fitted to the data.
+
+    nbytes_ : int
+        Bytes of the fitted arrays: about the size of the pickled model.
 
     center_, scale_ : ndarray of shape (n_features_in_,)
         Band means and scales (zeros and ones with ``standardize=False``).
@@ -155,6 +190,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         "horizon": [Interval(Integral, 1, None, closed="left")],
         "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
         "channels": [None, "array-like"],
+        **READOUT_RANK_CONSTRAINTS,
     }
 
     def __init__(
@@ -172,6 +208,8 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         horizon=10,
         n_readout_frames=1,
         channels=None,
+        readout_rank="auto",
+        readout_ranks=None,
         standardize=True,
         random_state=None,
     ):
@@ -187,11 +225,16 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         self.horizon = horizon
         self.n_readout_frames = n_readout_frames
         self.channels = channels
+        self.readout_rank = readout_rank
+        self.readout_ranks = readout_ranks
         self.standardize = standardize
         self.random_state = random_state
 
     def __sklearn_tags__(self):
         return set_sequence_tags(super().__sklearn_tags__(), target_required=True)
+
+    def _chooses_from_data(self):
+        return isinstance(self.alpha, str) or self.readout_rank == "auto"
 
     # ------------------------------------------------------------------ validation
     def _validate_X(self, X, *, reset):
@@ -300,11 +343,15 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         blocks = [
             (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
             for b in (fold_members(folds) if folds is not None
-                      else _contiguous(n, self.cv if isinstance(self.alpha, str) else 1))
+                      else _contiguous(n, self._n_blocks()))
         ]
-        self.readout_ = self._solve_readout(blocks, "training windows")
+        solve, _ = self._choose_ridge(blocks, "training windows")
+        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
+        self.readout_, self.readout_basis_ = self._fit_readout_rank(
+            blocks, solve, readout, "training windows")
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
+        self._set_size()
         return self
 
     def _features(self, X3):
@@ -337,7 +384,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         """
         check_is_fitted(self)
         X3 = self._validate_X(X, reset=False)
-        Yp = self._features(X3) @ self.readout_
+        Yp = self._apply_readout(self._features(X3))
         return Yp.reshape((X3.shape[0],) + self._out_shape)
 
     def _score_select(self, y_true, y_pred):

@@ -15,6 +15,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.utils import check_random_state
 
 from sktactile.esn import _reservoir as reservoir
+from sktactile.utils import _ridge as ridge
 from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions
 
@@ -22,6 +23,50 @@ from sktactile.utils._sklearn_compat import Interval, StrOptions
 def fold_members(folds):
     """Indices of the sequences of each fold, from the fold of each sequence."""
     return [np.flatnonzero(folds == k) for k in range(int(folds.max()) + 1)]
+
+
+def as_sequences(arr, name):
+    """(T, C) -> (1, T, C); (n, T, C) unchanged; anything else is an error."""
+    if arr.ndim == 2:
+        return arr[None], True
+    if arr.ndim == 3:
+        return arr, False
+    raise ValueError(
+        f"{name} must be 2-D (n_steps, n_channels) for one sequence or 3-D (n_sequences, "
+        f"n_steps, n_channels) for a batch; got an array with {arr.ndim} dimensions of shape "
+        f"{arr.shape}."
+    )
+
+
+def split_plan(X3, horizon, known, *, where):
+    """Primer (n, P, C) and plan (n, horizon, n_known) of ``X3`` with known future channels.
+
+    ``X3`` holds each primer followed by ``horizon`` steps of the plan; only the ``known``
+    channels are read there. Shared by every forecaster that takes ``known_future``.
+    """
+    H = horizon
+    if X3.shape[1] <= H:
+        raise ValueError(
+            f"With known_future, X holds the primer followed by horizon={H} steps of the "
+            f"plan; got {X3.shape[1]} steps {where}, so no primer is left."
+        )
+    primer, plan = X3[:, :-H], X3[:, -H:][:, :, known]
+    if not np.all(np.isfinite(primer)):
+        raise ValueError(f"The primers of X {where} contain NaN or infinity.")
+    if not np.all(np.isfinite(plan)):
+        raise ValueError(
+            f"The plan of the known_future channels {known.tolist()} (the last "
+            f"horizon={H} steps of X) {where} contains NaN or infinity."
+        )
+    return primer, plan
+
+
+# The parameters of the factored readout of the estimators that forecast many steps at
+# once from one readout (the direct strategy, the audio ESN).
+READOUT_RANK_CONSTRAINTS = {
+    "readout_rank": [None, Interval(Integral, 1, None, closed="left"), StrOptions({"auto"})],
+    "readout_ranks": [None, "array-like"],
+}
 
 
 class _BaseESN(BaseEstimator):
@@ -122,14 +167,23 @@ class _BaseESN(BaseEstimator):
         return out
 
     # ------------------------------------------------------------------ readout
+    def _chooses_from_data(self):
+        """Whether fit holds out blocks of rows to choose something (``alpha="auto"``)."""
+        return isinstance(self.alpha, str)
+
+    def _n_blocks(self):
+        """Blocks of training rows kept apart: ``cv`` when something is chosen, else 1."""
+        return self.cv if self._chooses_from_data() else 1
+
     def _group_folds(self, groups, n_sequences):
         """Held-out fold of each training sequence given its group, or None.
 
-        With ``alpha="auto"`` and at least two groups, whole groups are held out:
-        :class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)`` splits.
-        None (the estimator's own blocks) without ``groups``, with a numeric ``alpha``
-        (nothing is held out) or with a single group (nothing to keep apart). Checked
-        before any work: one label per training sequence.
+        When fit chooses something by held-out error (``alpha="auto"``, or a rank with
+        ``readout_rank="auto"``) and there are at least two groups, whole groups are held
+        out: :class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)``
+        splits. None (the estimator's own blocks) without ``groups``, when nothing is
+        held out or with a single group (nothing to keep apart). Checked before any
+        work: one label per training sequence.
         """
         if groups is None:
             return None
@@ -139,7 +193,7 @@ class _BaseESN(BaseEstimator):
                 f"groups must hold one label per training sequence of X: shape "
                 f"({n_sequences},); got {labels.shape} (a 2-D X is one sequence)."
             )
-        if not isinstance(self.alpha, str):
+        if not self._chooses_from_data():
             return None
         codes = np.unique(labels, return_inverse=True)[1].ravel()
         n_groups = int(codes.max()) + 1
@@ -155,7 +209,7 @@ class _BaseESN(BaseEstimator):
 
     def _alpha_grid(self):
         if self.alphas is None:
-            return reservoir.default_alphas()
+            return ridge.default_alphas()
         grid = np.asarray(self.alphas, dtype=float).ravel()
         if grid.size == 0 or not np.all(np.isfinite(grid)) or np.any(grid < 0):
             raise ValueError(
@@ -167,36 +221,49 @@ class _BaseESN(BaseEstimator):
                        zero_candidate=False):
         """Ridge readout from per-block sums ``[(G_k, ZtY_k, yty_k), ...]``.
 
-        With a numeric ``alpha`` the blocks are summed and solved once. With
-        ``alpha="auto"`` each alpha of the grid is scored by its held-out squared error
-        over the blocks (:func:`~sktactile.esn._reservoir.ridge_cv_errors`), the best is
-        stored in ``alpha_`` (and the errors in ``alpha_errors_``), then solved on all
-        rows. ``groups`` (column indices of the targets, one array per group; only with
-        ``alpha="auto"``) gives each group the alpha of least held-out error on its own
-        columns: ``alpha_`` is then one per group. ``penalty_weights`` (candidates of
-        shape ``(n_candidates, n_features)``, each entry > 0, the bias's unused) makes
-        the penalty of feature ``f`` ``alpha * w[f]``: with ``alpha="auto"`` every
-        candidate is scored with every alpha and the best pair taken (per group), with
-        a number there must be one candidate; ``(readout, chosen candidate)`` is then
-        returned (one index per group with ``groups``). ``alpha_errors_`` has the shape
-        ``([n_candidates,] n_alphas [, n_groups])``, the first axis only with more than
-        one candidate. ``zero_candidate`` (only with ``alpha="auto"``) also scores the
-        zero readout, bias included (held-out error: the held-out targets' sum of
-        squares); where it wins (per group) those readout columns are 0 and the alpha
-        is ``inf``. With fewer than two blocks there is
-        nothing to hold out: the error says so.
+        The choice of :meth:`_choose_ridge`, solved on all rows. Returns the readout
+        and, with ``penalty_weights``, the chosen candidate (one per group with
+        ``groups``).
         """
-        G = sum(b[0] for b in blocks)
-        ZtY = sum(b[1] for b in blocks)
-        weights = (np.ones((1, G.shape[0])) if penalty_weights is None
+        solve, choice = self._choose_ridge(blocks, rows_name, groups, penalty_weights,
+                                           zero_candidate)
+        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
+        return readout if penalty_weights is None else (readout, choice)
+
+    def _choose_ridge(self, blocks, rows_name, groups=None, penalty_weights=None,
+                      zero_candidate=False):
+        """Choose the ridge strength from per-block sums; return ``(solve, choice)``.
+
+        ``solve(G, ZtY)`` solves the readout with what was chosen, on any sums (all
+        blocks, or all but one for a held-out error); ``choice`` is the chosen
+        candidate of ``penalty_weights`` (0 without; one per group with ``groups``).
+
+        With a numeric ``alpha`` nothing is chosen. With ``alpha="auto"`` each alpha of
+        the grid is scored by its held-out squared error over the blocks
+        (:func:`~sktactile.utils._ridge.ridge_cv_errors`); the best is stored in
+        ``alpha_`` (and the errors in ``alpha_errors_``). ``groups`` (column indices of
+        the targets, one array per group; only with ``alpha="auto"``) gives each group
+        the alpha of least held-out error on its own columns: ``alpha_`` is then one per
+        group. ``penalty_weights`` (candidates of shape ``(n_candidates, n_features)``,
+        each entry > 0, the bias's unused) makes the penalty of feature ``f``
+        ``alpha * w[f]``: with ``alpha="auto"`` every candidate is scored with every
+        alpha and the best pair taken (per group), with a number there must be one
+        candidate. ``alpha_errors_`` has the shape ``([n_candidates,] n_alphas [,
+        n_groups])``, the first axis only with more than one candidate.
+        ``zero_candidate`` (only with ``alpha="auto"``) also scores the zero readout,
+        bias included (held-out error: the held-out targets' sum of squares); where it
+        wins (per group) those readout columns are 0 and the alpha is ``inf``. With
+        fewer than two blocks there is nothing to hold out: the error says so.
+        """
+        n_features = blocks[0][0].shape[0]
+        weights = (np.ones((1, n_features)) if penalty_weights is None
                    else np.asarray(penalty_weights, dtype=float))
         if not isinstance(self.alpha, str):
             if weights.shape[0] != 1:
                 raise ValueError("a numeric alpha takes one set of penalty weights")
             self.alpha_ = float(self.alpha)
             self.__dict__.pop("alpha_errors_", None)  # from an earlier fit with "auto"
-            readout = reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[0])
-            return readout if penalty_weights is None else (readout, 0)
+            return _RidgeChoice([None], [self.alpha_], [weights[0]]).solve, 0
         if len(blocks) < 2:
             raise ValueError(
                 f'alpha="auto" holds out blocks of {rows_name} to choose the ridge '
@@ -215,7 +282,7 @@ class _BaseESN(BaseEstimator):
                 (G_k * d[:, None] * d[None, :], Z_k * d[:, None], yty_k)
                 for G_k, Z_k, yty_k in blocks
             ]
-            errors.append(reservoir.ridge_cv_errors(scaled, grid, groups))
+            errors.append(ridge.ridge_cv_errors(scaled, grid, groups))
         errors = np.stack(errors)  # (n_candidates, n_alphas[, n_groups])
         self.alpha_errors_ = errors if errors.shape[0] > 1 else errors[0]
         flat = errors.reshape(errors.shape[0] * grid.size, -1)
@@ -229,15 +296,91 @@ class _BaseESN(BaseEstimator):
             alpha = np.where(zero < flat[best, np.arange(best.size)], np.inf, alpha)
         if groups is None:
             self.alpha_ = float(alpha[0])
-            readout = (np.zeros_like(ZtY) if np.isinf(self.alpha_) else
-                       reservoir.ridge_solve(G, ZtY, self.alpha_, weights=weights[choice[0]]))
-            return readout if penalty_weights is None else (readout, int(choice[0]))
+            return _RidgeChoice([None], [self.alpha_], [weights[choice[0]]]).solve, \
+                int(choice[0])
         self.alpha_ = alpha
+        return _RidgeChoice(groups, alpha, weights[choice]).solve, choice
+
+    def _rank_grid(self):
+        if self.readout_ranks is None:
+            return ridge.default_ranks()
+        grid = np.asarray(self.readout_ranks).ravel()
+        if (grid.size == 0 or not np.issubdtype(grid.dtype, np.integer)
+                or np.any(grid < 1)):
+            raise ValueError(
+                f"readout_ranks must be a non-empty array of integers >= 1; got "
+                f"{self.readout_ranks!r}."
+            )
+        return grid.astype(int)
+
+    def _fit_readout_rank(self, blocks, solve, readout, rows_name):
+        """Reduce the rank of a readout fitted on ``blocks`` (``readout_rank``).
+
+        Returns ``(readout_, readout_basis_)``: the weights from the features to the
+        components and the components in target space (None for a full-rank readout,
+        whose ``readout_`` is the dense matrix). ``readout_rank="auto"`` takes the rank
+        of ``readout_ranks`` of least held-out error over the same blocks as the alpha
+        (:func:`~sktactile.utils._ridge.rank_cv_errors`; each block's readout solved by
+        ``solve`` on the others, with the alpha already chosen), stored with its
+        errors in ``readout_rank_errors_``. Sets ``readout_rank_``.
+        """
+        D, K = readout.shape
+        full = min(D, K)
+        rank = self.readout_rank
+        self.__dict__.pop("readout_rank_errors_", None)  # from an earlier fit with "auto"
+        if rank == "auto":
+            ranks = self._rank_grid()
+            if len(blocks) < 2:
+                raise ValueError(
+                    f'readout_rank="auto" holds out blocks of {rows_name} to choose the '
+                    f"rank of the readout, but the training data have only {len(blocks)} "
+                    f"such block (n_samples = {len(blocks)}); give more training data or "
+                    "set readout_rank to a number (or None for a full-rank readout)."
+                )
+            self.readout_rank_errors_ = ridge.rank_cv_errors(blocks, solve, ranks)
+            rank = int(ranks[int(np.argmin(self.readout_rank_errors_))])
+        if rank is None or rank >= full:
+            self.readout_rank_ = int(full)
+            return readout, None
+        left, basis = ridge.reduced_rank(sum(b[0] for b in blocks), readout, rank)
+        self.readout_rank_ = int(basis.shape[0])
+        return left, basis
+
+    def _apply_readout(self, Z):
+        """The readout of the feature rows Z: ``Z @ readout_`` (then ``@ readout_basis_``)."""
+        out = Z @ self.readout_
+        basis = getattr(self, "readout_basis_", None)
+        return out if basis is None else out @ basis
+
+    def _set_size(self):
+        """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array)."""
+        basis = getattr(self, "readout_basis_", None)
+        self.n_weights_ = int(self.readout_.size + (0 if basis is None else basis.size))
+        self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
+                               if k.endswith("_") and not k.startswith("_")
+                               and isinstance(v, np.ndarray)))
+
+
+class _RidgeChoice:
+    """A chosen ridge readout: per group of target columns, an alpha and penalty weights.
+
+    ``groups`` ``[None]`` means all columns; an alpha of ``inf`` makes those columns 0
+    (the zero readout).
+    """
+
+    def __init__(self, groups, alphas, weights):
+        self.groups, self.alphas, self.weights = groups, alphas, weights
+
+    def solve(self, G, ZtY):
+        if self.groups == [None]:
+            a = self.alphas[0]
+            return (np.zeros_like(ZtY) if np.isinf(a)
+                    else ridge.ridge_solve(G, ZtY, a, weights=self.weights[0]))
         readout = np.zeros_like(ZtY)
-        for g, a, c in zip(groups, alpha, choice, strict=True):
+        for g, a, w in zip(self.groups, self.alphas, self.weights, strict=True):
             if np.isfinite(a):
-                readout[:, g] = reservoir.ridge_solve(G, ZtY[:, g], a, weights=weights[c])
-        return readout if penalty_weights is None else (readout, choice)
+                readout[:, g] = ridge.ridge_solve(G, ZtY[:, g], a, weights=w)
+        return readout
 
 
 class SequenceRegressorMixin(RegressorMixin):

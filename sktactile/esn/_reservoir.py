@@ -1,7 +1,8 @@
-"""Reservoir core: weight initialisation, state-update kernels and the ridge readout.
+"""Reservoir core: weight initialisation and the state-update and rollout kernels.
 
 Everything here is plain arrays in, arrays out, so that the estimators in
-``sktactile.esn`` stay thin. Notation follows Lukoševičius (2012), "A practical guide
+``sktactile.esn`` stay thin (the ridge readout's linear algebra is
+:mod:`sktactile.utils._ridge`). Notation follows Lukoševičius (2012), "A practical guide
 to applying echo state networks":
 
 .. math::
@@ -21,10 +22,8 @@ Two kernel families compute the same recursion:
 """
 
 import functools
-import warnings
 
 import numpy as np
-import scipy.linalg
 from scipy.sparse.linalg import ArpackNoConvergence, eigs
 
 from sktactile.utils._threads import limit_blas_threads
@@ -266,61 +265,6 @@ def numba_kernels():
     return None if mod is None else {name: getattr(mod, name) for name in _KERNEL_NAMES}
 
 
-# ----------------------------------------------------------------------------- readout
-# Up to this many readout features the dense solves run on one BLAS thread: a few
-# milliseconds each, where more threads gain nothing on an idle machine and, beside
-# other busy processes, spin-wait: a 214 x 214 eigh took 1.3 s with two threads and
-# 0.02 s with one on the 2-core machine with a benchmark running beside it.
-_ONE_THREAD_MAX_FEATURES = 1024
-
-
-def _solve_threads(n_features):
-    return 1 if n_features <= _ONE_THREAD_MAX_FEATURES else None
-
-
-def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
-    """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
-
-    ``G = Z^T Z`` is the Gram matrix of the features ``Z = [1, x, u]``; ``P`` is the
-    diagonal of ``weights`` (None: ones) except for the first ``n_unpenalized`` entries,
-    which are 0 (the bias is not penalised).
-    Features are equilibrated (Jacobi scaling) and the system solved by Cholesky through
-    :func:`scipy.linalg.solve`; when LAPACK reports the matrix singular or
-    ill-conditioned, the minimum-norm least-squares solution (:func:`scipy.linalg.lstsq`,
-    SVD based) is used instead.
-    """
-    D = G.shape[0]
-    A = G.copy()
-    pen = np.full(D, float(alpha))
-    if weights is not None:
-        pen *= weights
-    pen[:n_unpenalized] = 0.0
-    A[np.diag_indices(D)] += pen
-    d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
-    A_s = A / d[:, None] / d[None, :]
-    B_s = ZtY / d[:, None]
-    with limit_blas_threads(_solve_threads(D)):
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
-                W_s = scipy.linalg.solve(A_s, B_s, assume_a="pos", check_finite=False)
-        except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
-            W_s = scipy.linalg.lstsq(A_s, B_s, check_finite=False, lapack_driver="gelsd")[0]
-    return W_s / d[:, None]
-
-
-def accumulate_gram(features, targets, G=None, ZtY=None):
-    """Add ``features^T features`` and ``features^T targets`` to running sums."""
-    with limit_blas_threads(None):
-        g = features.T @ features
-        zy = features.T @ targets
-    if G is None:
-        return g, zy
-    G += g
-    ZtY += zy
-    return G, ZtY
-
-
 def blend_kernels():
     """Numba kernels of the blended rollout, or None without Numba.
 
@@ -331,100 +275,3 @@ def blend_kernels():
     """
     mod = _kernels_module()
     return None if mod is None else {name: getattr(mod, name) for name in _BLEND_NAMES}
-
-
-# ----------------------------------------------------------------------------- alpha choice
-def default_alphas():
-    """The grid of ridge strengths searched by ``alpha="auto"``: 1e-4 ... 1e6."""
-    return np.logspace(-4, 6, 21)
-
-
-def ridge_cv_errors(folds, alphas, groups=None):
-    """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
-
-    ``folds`` holds, per block of training rows, ``(G_k, ZtY_k, yty_k)``: the Gram matrix
-    ``Z_k^T Z_k`` of the features ``Z = [1, F]`` (first column the bias, unpenalised), the
-    cross products ``Z_k^T Y_k`` and the sum of ``Y_k**2`` (a number, or one per target
-    column). For each block ``k`` the readout is solved on all the other blocks
-    (``G - G_k``) and its squared error on block ``k`` is computed from block ``k``'s
-    sums alone: no row is touched again, and each alpha costs a few operations on
-    ``D x D`` arrays after one eigendecomposition per block.
-
-    With the bias unpenalised, the readout of the training rows is
-    ``W_F = V diag(1 / (e + alpha)) V^T B`` (``V, e`` the eigenvectors and eigenvalues of
-    the centred Gram matrix of ``F``, ``B`` the centred cross products) and
-    ``b = ybar - mbar W_F``; the held-out error
-    ``|Y_k - Z_k W|^2 = yty_k - 2 tr(W^T Z_k^T Y_k) + tr(W^T G_k W)`` is expanded in the
-    eigenbasis. The error of a group of target columns is the same sum over its columns
-    only (``yty_k`` must then be given per column).
-
-    Parameters
-    ----------
-    folds : list of tuple
-        ``(G_k, ZtY_k, yty_k)`` per block of rows.
-    alphas : array-like of shape (n_alphas,)
-        Ridge strengths.
-    groups : list of array-like of int, default=None
-        Column indices of the targets, one array per group whose error is wanted
-        separately (each group can then take its own alpha); None: one error over all
-        columns.
-
-    Returns
-    -------
-    errors : ndarray of shape (n_alphas,) or (n_alphas, n_groups)
-        Sum over blocks of the held-out squared error (of each group).
-    """
-    alphas = np.asarray(alphas, dtype=float)
-    G_all = sum(f[0] for f in folds)
-    Z_all = sum(f[1] for f in folds)
-    if groups is not None and any(np.ndim(f[2]) == 0 for f in folds):
-        raise ValueError("errors per group of columns need yty_k per column")
-    cols = [slice(None)] if groups is None else [np.asarray(g, dtype=int) for g in groups]
-    errors = np.zeros((alphas.size, len(cols)))
-    with limit_blas_threads(_solve_threads(G_all.shape[0])):
-        for G_k, Z_k, yty_k in folds:
-            G = G_all - G_k
-            Zy = Z_all - Z_k
-            n = G[0, 0]
-            if n <= 0:
-                raise ValueError("every training fold needs at least one row")
-            s, FtF = G[1:, 0], G[1:, 1:]
-            z0, FtY = Zy[0], Zy[1:]
-            mbar, ybar = s / n, z0 / n
-            S = FtF - np.outer(s, s) / n
-            B = FtY - np.outer(s, z0) / n
-            e, V = np.linalg.eigh((S + S.T) / 2)
-            e = np.clip(e, 0.0, None)
-            Q = V.T @ B
-            VF_k = V.T @ Z_k[1:]
-            c = V.T @ mbar
-            n_k, s_k, H_k = G_k[0, 0], G_k[1:, 0], G_k[1:, 1:]
-            z0_k = Z_k[0]
-            t_k = V.T @ s_k
-            Hv = V.T @ H_k @ V
-            yty_k = np.asarray(yty_k, dtype=float)
-            for j, g in enumerate(cols):
-                Q_g = Q[:, g]
-                QQ = Q_g @ Q_g.T
-                qy = Q_g @ ybar[g]
-                u = np.einsum("ij,ij->i", Q_g, VF_k[:, g])
-                qz0 = Q_g @ z0_k[g]
-                yz = float(ybar[g] @ z0_k[g])
-                yy = float(ybar[g] @ ybar[g])
-                yty = float(np.sum(yty_k if yty_k.ndim == 0 else yty_k[g]))
-                for i, a in enumerate(alphas):
-                    r = 1.0 / (e + a) if a > 0 else np.where(e > 1e-12 * e.max(), 1.0 / e, 0.0)
-                    cr = c * r
-                    QQcr = QQ @ cr
-                    cross = yz - cr @ qz0 + r @ u
-                    bb = yy - 2.0 * cr @ qy + cr @ QQcr
-                    bs = np.sum(r * t_k * (qy - QQcr))
-                    quad = np.sum((r[:, None] * QQ * r[None, :]) * Hv)
-                    errors[i, j] += yty - 2.0 * cross + n_k * bb + 2.0 * bs + quad
-    return errors[:, 0] if groups is None else errors
-
-
-def contiguous_blocks(n_rows, n_blocks):
-    """Split ``range(n_rows)`` into ``min(n_blocks, n_rows)`` contiguous slices."""
-    edges = np.linspace(0, n_rows, min(n_blocks, n_rows) + 1).round().astype(int)
-    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]

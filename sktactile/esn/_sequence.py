@@ -19,6 +19,7 @@ from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_dat
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import _BaseESN, fold_members
+from sktactile.utils import _ridge as ridge
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
 
@@ -335,6 +336,12 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Variance of the training states along each axis (``summary="model_space"`` only).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Input standardisation.
+    n_weights_ : int
+        Readout weights fitted to the data (``readout_.size``).
+
+    nbytes_ : int
+        Bytes of the fitted arrays: about the size of the pickled model.
+
     n_features_in_ : int
         Number of input channels.
     feature_names_in_ : ndarray
@@ -432,6 +439,7 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Z = self._features(X3, self._setup(X3))
         self.readout_, Zr, fold_rows, blocks = self._fit_readout(Z, Y, folds)
         self.temperature_ = self._fit_temperature(Zr, codes, fold_rows, blocks)
+        self._set_size()
         return self
 
     def _fit_temperature(self, Z, codes, fold_rows, blocks):
@@ -445,10 +453,10 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         if len(blocks) >= 2:
             D = np.empty((Z.shape[0], self.readout_.shape[1]))
             for rows, (G_k, Zy_k, _) in zip(fold_rows, blocks, strict=True):
-                W = reservoir.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
+                W = ridge.ridge_solve(G_all - G_k, Z_all - Zy_k, self.alpha_)
                 D[rows] = Z[rows] @ W
         else:
-            D = Z @ reservoir.ridge_solve(G_all, Z_all, self.alpha_)
+            D = Z @ ridge.ridge_solve(G_all, Z_all, self.alpha_)
         temps = np.logspace(-2, 3, 51)
         losses = [_log_loss(_proba(D, t), codes) for t in temps]
         return float(temps[int(np.argmin(losses))])
@@ -590,6 +598,12 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         only).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Input standardisation.
+    n_weights_ : int
+        Readout weights fitted to the data (``readout_.size``).
+
+    nbytes_ : int
+        Bytes of the fitted arrays: about the size of the pickled model.
+
     n_features_in_ : int
         Number of input channels.
     feature_names_in_ : ndarray
@@ -649,6 +663,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         Y = y.reshape(y.shape[0], -1)
         readout = self._fit_readout(Z, Y, folds)[0]
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
+        self._set_size()
         return self
 
     def predict(self, X):

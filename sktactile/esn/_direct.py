@@ -1,0 +1,242 @@
+"""The direct strategy of ESNRegressor: one readout from the primer to all forecast steps.
+
+The readout's features are the reservoir state at ``state_delays_`` before the end of the
+primer, the last ``n_readout_frames_`` frames and the plan of the ``known_future``
+channels; its targets are the ``horizon * n_outputs`` future values (or their change
+from the last frame). The ridge solution is reduced to ``readout_rank_`` components
+(:func:`~sktactile.utils._ridge.reduced_rank`): ``readout_`` maps the features to the
+components and ``readout_basis_`` the components to the forecast steps.
+
+:class:`DirectStrategy` holds the fit and the forecast (a mixin of
+:class:`~sktactile.esn.ESNRegressor`), :class:`DirectStream` the real-time forecast.
+"""
+
+from numbers import Integral
+
+import numpy as np
+
+from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._stream import ESNStream
+
+# Elements of the targets block accumulated at once by the direct readout.
+_DIRECT_CHUNK = 4_000_000
+# Steps of the plan of known future channels read by a direct readout (equally spaced over
+# the horizon): enough to follow a motion over a few seconds, few enough to keep the
+# readout small.
+_PLAN_POINTS = 30
+_INPUT_ALPHA_RATIOS = (1.0, 0.1, 0.01)
+
+
+def plan_features(plan, degree):
+    """Readout features of the plan of known future channels (standardised).
+
+    ``plan`` (m, H, n_known) is sampled at ``min(H, 30)`` equally spaced steps and
+    expanded into its powers ``1 .. degree`` (so a readout can learn a smooth nonlinear
+    response to the planned motion, e.g. to the sine of a planned angle); returns
+    ``(m, n_points * n_known * degree)``.
+    """
+    m, H, _ = plan.shape
+    idx = np.linspace(0, H - 1, min(H, _PLAN_POINTS)).round().astype(int)
+    p = plan[:, idx].reshape(m, -1)
+    return np.concatenate([p**d for d in range(1, degree + 1)], axis=1)
+
+
+def step_block_edges(horizon):
+    """Edges of the blocks of forecast steps 1, 2, 3-4, 5-8, ...: block i is steps
+    ``edges[i] .. edges[i + 1] - 1`` (0-based)."""
+    edges = [0]
+    while edges[-1] < horizon:
+        edges.append(min(horizon, max(1, 2 * edges[-1])))
+    return np.array(edges)
+
+
+class DirectStrategy:
+    """The direct strategy's fit and forecast (a mixin of ESNRegressor)."""
+
+    def _check_state_delays(self, T):
+        """The delays of ``state_delays`` (largest first), for training primers of T steps
+        (T is only read by an int ``state_delays``)."""
+        if isinstance(self.state_delays, Integral) and not isinstance(self.state_delays, bool):
+            n = int(self.state_delays)
+            return np.unique(np.arange(n) * T // n)[::-1].astype(np.intp)
+        d = np.atleast_1d(np.asarray(self.state_delays))
+        if (
+            d.ndim != 1 or d.size == 0 or not np.issubdtype(d.dtype, np.integer)
+            or d.min() < 0 or np.unique(d).size != d.size
+        ):
+            raise ValueError(
+                f"state_delays must be distinct integers >= 0 (steps before the end of "
+                f"the primer); got {self.state_delays!r}."
+            )
+        return np.sort(d)[::-1].astype(np.intp)
+
+    def _check_primer_length(self, T, where):
+        """Raise if primers of T steps are too short for the direct readout's reads."""
+        k, d = self.n_readout_frames_, int(self.state_delays_[0])
+        if T < k or T <= d:
+            raise ValueError(
+                f"The direct readout reads the last n_readout_frames={k} frames and the "
+                f"state {d} steps before the end of each primer (state_delays); got "
+                f"primers of {T} steps {where}: give longer primers or lower "
+                "n_readout_frames / state_delays."
+            )
+
+    def _direct_start(self, P, L):
+        """First and last step t at which a direct sample is cut from a sequence of L."""
+        k = self.n_readout_frames
+        H = self.horizon
+        if P is None:
+            # a list of delays is checked (and its largest read) before the start is known;
+            # an int spreads over the steps before the first forecast
+            spread = isinstance(self.state_delays, Integral) and not isinstance(
+                self.state_delays, bool
+            )
+            d = 0 if spread else int(self._check_state_delays(None)[0])
+            first = max(self.n_warmup, k, d + 1, 1)
+        else:
+            first = P
+        self.state_delays_ = self._check_state_delays(first)
+        self._check_primer_length(first, "in fit")
+        if first + H > L:
+            raise ValueError(
+                f"The direct strategy learns from steps followed by horizon={H} steps; the "
+                f"training sequences have {L} steps, {first} of which come before the first "
+                "forecast (the primer, or n_warmup and n_readout_frames without y): give "
+                "futures y of at least horizon steps, or longer sequences."
+            )
+        return first, L - H
+
+    def _direct_features(self, x, U, t, plan):
+        """Rows [1, x, last k frames, plan]; x (m, n_delays * N): the states read at t."""
+        m = x.shape[0]
+        k = self.n_readout_frames_
+        C = U.shape[2]
+        parts = [np.ones((m, 1)), x]
+        if k:
+            parts.append(U[:, t - k : t].reshape(m, k * C))
+        if plan is not None and plan.size:
+            parts.append(plan_features(plan, self.known_future_degree))
+        return np.concatenate(parts, axis=1)
+
+    def _direct_targets(self, U, t):
+        outputs = self.output_channels_
+        fut = U[:, t : t + self.horizon][:, :, outputs]
+        if self.target == "delta":
+            fut = fut - U[:, t - 1 : t, outputs]
+        return fut.reshape(fut.shape[0], -1)
+
+    def _fit_direct(self, U, P, rng, folds=None):
+        n, L, C = U.shape
+        H = self.horizon
+        self.n_readout_frames_ = self.n_readout_frames
+        first, last = self._direct_start(P, L)
+        steps = np.arange(first, last + 1)
+        known = self.known_future_
+        sums = self._block_sums(n, steps.size, folds)
+        per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        for s in range(0, n, per_chunk):
+            Uc = U[s : s + per_chunk]
+            if steps.size == 1 and not self.state_delays_[0]:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
+                )[:, None]
+            else:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
+                )
+            # rows ordered sequence-major, so blocks of rows are blocks of sequences
+            Z = []
+            Y = []
+            for t in steps:
+                plan = Uc[:, t : t + H][:, :, known] if known.size else None
+                if states.shape[1] == 1:
+                    x = states[:, 0]
+                else:
+                    x = states[:, t - 1 - self.state_delays_].reshape(len(Uc), -1)
+                Z.append(self._direct_features(x, Uc, t, plan))
+                Y.append(self._direct_targets(Uc, t))
+            Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
+            Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
+            sums.add(Z, Y)
+        n_features = Z.shape[1]
+        # the frames and the plan follow the bias and the states
+        n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
+        if isinstance(self.input_alpha_ratio, str):
+            auto = isinstance(self.alpha, str) and n_inputs
+            ratios = np.array(_INPUT_ALPHA_RATIOS if auto else (1.0,))
+        else:
+            ratios = np.array([float(self.input_alpha_ratio)])
+        weights = np.ones((ratios.size, n_features))
+        weights[:, n_features - n_inputs :] = ratios[:, None]
+        groups = edges = None
+        if self.alpha_per_step:
+            edges = step_block_edges(H)
+            n_out = self.n_outputs_
+            groups = [np.arange(a * n_out, b * n_out)
+                      for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        blocks = sums.sums()
+        solve, choice = self._choose_ridge(
+            blocks, "training windows", groups, penalty_weights=weights,
+            zero_candidate=self.alpha_per_step and self.target == "delta",
+        )
+        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
+        self.readout_, self.readout_basis_ = self._fit_readout_rank(
+            blocks, solve, readout, "training windows")
+        self.input_alpha_ratio_ = ratios[choice]
+        if self.alpha_per_step:
+            self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
+            # a step that repeats the last frame has no readout, so no penalty ratio
+            self.input_alpha_ratio_ = np.where(
+                np.isinf(self.alpha_), np.nan,
+                np.repeat(self.input_alpha_ratio_, np.diff(edges)))
+        else:
+            self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
+
+    def _forecast_direct(self, X3, plan):
+        """Standardised-to-units forecast of the direct readout after each primer of X3."""
+        outputs = self.output_channels_
+        T = X3.shape[1]
+        self._check_primer_length(T, "in predict")
+        U = self._standardize(X3)
+        x = self._states_at(U, T - self.state_delays_)
+        Z = self._direct_features(x, U, T, plan)
+        out = self._apply_readout(Z).reshape(U.shape[0], self.horizon, outputs.size)
+        if self.target == "delta":
+            out += U[:, -1:, outputs]
+        return out * self.scale_[outputs] + self.center_[outputs]
+
+
+class DirectStream(ESNStream):
+    """The stream of the direct strategy: the readout of the features after each frame."""
+
+    def __init__(self, estimator, horizon):
+        super().__init__(estimator, horizon)
+        # the readout's columns of the first `horizon` steps only (they are step-major)
+        n_cols = horizon * estimator.n_outputs_
+        left, basis = estimator.readout_, estimator.readout_basis_
+        if basis is None:
+            self._left, self._basis = np.ascontiguousarray(left[:, :n_cols]), None
+        else:
+            self._left, self._basis = left, np.ascontiguousarray(basis[:, :n_cols])
+        self._degree = estimator.known_future_degree
+        self._delta = estimator.target == "delta"
+
+    def _plan_steps(self):
+        return self._est.horizon
+
+    def _forecast(self, u, plan_std):
+        x = self._x if self._past.shape[0] == 1 else self._past[-1 - self._delays].ravel()
+        parts = [np.ones(1), x]
+        if self._k:
+            parts.append(self._frames[-self._k :].ravel())
+        if plan_std is not None:
+            parts.append(plan_features(plan_std[None], self._degree)[0])
+        out = np.concatenate(parts) @ self._left
+        if self._basis is not None:
+            out = out @ self._basis
+        outputs = self._outputs
+        out = out.reshape(self.horizon, outputs.size)
+        if self._delta:
+            out = out + u[outputs]
+        return out * self._scale[outputs] + self._center[outputs]

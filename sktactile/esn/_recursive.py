@@ -1,0 +1,291 @@
+"""The recursive strategy of ESNRegressor (the paper's): one-step readout, open-loop rollout.
+
+The readout maps ``[1, x(t), u(t)]`` to the next frame (or its change), is fitted on
+teacher-forced states, and is rolled out by feeding each prediction back as the next
+input. :class:`RecursiveStrategy` holds the teacher-forced rows (shared with sequence
+regression), the fit with its alpha chosen by the open-loop error, the rollout (with the
+blending of known futures and of :class:`~sktactile.fusion.WeightedFusion`'s audio
+forecasts) and the divergence guard; :class:`RecursiveStream` the real-time rollout.
+"""
+
+import warnings
+
+import numpy as np
+
+from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._base import fold_members
+from sktactile.esn._stream import ESNStream
+from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.utils import _ridge as ridge
+
+# A forecast farther than this many training standard deviations from the training mean
+# is reported as diverged (ForecastDivergenceWarning).
+_DIVERGENCE_STD = 10.0
+
+
+def peak(a):
+    """Largest absolute value of each row (window) of ``a``: shape ``a.shape[:1]``."""
+    flat = a.reshape(a.shape[0], -1)
+    return np.maximum(flat.max(axis=1), -flat.min(axis=1))
+
+
+class RecursiveStrategy:
+    """The recursive strategy's fit, rollout and divergence guard (a mixin of ESNRegressor)."""
+
+    def _teacher_forced_rows(self, U, targets, rng, sums):
+        """Add the rows ``[1, x(t), u(t)] -> target(t)`` of every sequence to ``sums``."""
+        n, T, C = U.shape
+        N = self.n_reservoir
+        w = self.n_warmup
+        if w >= T:
+            raise ValueError(
+                f"n_warmup={self.n_warmup} must be smaller than the number of training steps "
+                f"of each sequence, which is {T} (n_samples = {T}); lower n_warmup or give "
+                "longer sequences."
+            )
+        K = targets.shape[2]
+        D = 1 + N + (C if self.skip_connections else 0)
+        per_chunk = max(1, reservoir._CHUNK_ROWS // T)
+        for start in range(0, n, per_chunk):
+            Uc = U[start : start + per_chunk]
+            states = reservoir.run_states_numpy(
+                Uc, self.W_, self.W_in_, self.bias_, self.leak_rates_,
+                noise=self.noise, rng=rng,
+            )
+            m = Uc.shape[0] * (T - w)
+            Z = np.empty((m, D))
+            Z[:, 0] = 1.0
+            Z[:, 1 : 1 + N] = states[:, w:].reshape(m, N)
+            if self.skip_connections:
+                Z[:, 1 + N :] = Uc[:, w:].reshape(m, C)
+            sums.add(Z, targets[start : start + per_chunk, w:].reshape(m, K))
+
+    def _fit_recursive(self, U, P, rng, folds=None):
+        n, L, C = U.shape
+        inputs, nxt = U[:, :-1], U[:, 1:]
+        targets = nxt - inputs if self.target == "delta" else nxt
+        rows_per_sequence = max(L - 1 - self.n_warmup, 0)
+        if isinstance(self.alpha, str) and P is not None and n >= 2:
+            # held-out error of the open-loop forecast: blocks of whole sequences
+            if folds is None:
+                edges = ridge.BlockSums(n, self.cv).edges
+                members = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+            else:
+                members = fold_members(folds)
+            seq_blocks = []
+            for rows in members:
+                held_in, held_targets = inputs[rows], targets[rows]
+                part = ridge.BlockSums(len(held_in) * rows_per_sequence, 1)
+                self._teacher_forced_rows(held_in, held_targets, rng, part)
+                seq_blocks.append((rows, part.sums()[0]))
+            readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
+        else:
+            sums = self._block_sums(n, rows_per_sequence, folds)
+            self._teacher_forced_rows(inputs, targets, rng, sums)
+            readout = self._solve_readout(sums.sums(), "training steps")
+        self.readout_ = self._with_identity(readout)
+        self._check_closed_loop(U, P)
+
+    def _with_identity(self, readout):
+        """Add the last frame to a delta readout (rows for the inputs are made if needed)."""
+        if self.target != "delta":
+            return readout
+        N = self.n_reservoir
+        C = self.n_features_in_
+        if readout.shape[0] == 1 + N:
+            readout = np.vstack([readout, np.zeros((C, readout.shape[1]))])
+        readout = readout.copy()
+        readout[1 + N :] += np.eye(C)
+        return readout
+
+    def _recursive_alpha_by_forecast(self, U, P, seq_blocks):
+        """Choose alpha by the open-loop error on held-out blocks of whole sequences."""
+        grid = self._alpha_grid()
+        if len(seq_blocks) < 2:
+            raise ValueError(
+                'alpha="auto" holds out blocks of training sequences to choose the ridge '
+                f"strength, but there is only {len(seq_blocks)}; give more sequences or set "
+                "alpha to a number."
+            )
+        G_all = sum(b[1][0] for b in seq_blocks)
+        Z_all = sum(b[1][1] for b in seq_blocks)
+        H = min(self.horizon, U.shape[1] - P)
+        outputs = self.output_channels_
+        errors = np.zeros(grid.size)
+        for rows, (G_k, Z_k, _) in seq_blocks:
+            primer, truth = U[rows, :P], U[rows, P : P + H][:, :, outputs]
+            plan = U[rows, P : P + H][:, :, self.known_future_]
+            for i, a in enumerate(grid):
+                readout = self._with_identity(ridge.ridge_solve(G_all - G_k, Z_all - Z_k, a))
+                with np.errstate(over="ignore", invalid="ignore"):
+                    pred = self._rollout(primer, H, readout, plan)[:, :, outputs]
+                    err = float(np.sum((pred - truth) ** 2))
+                errors[i] += err if np.isfinite(err) else np.inf
+        best = int(np.argmin(errors))
+        self.alpha_ = float(grid[best])
+        self.alpha_errors_ = errors
+        return ridge.ridge_solve(G_all, Z_all, self.alpha_)
+
+    def _check_closed_loop(self, U, P):
+        """Warn at fit when the rollout from training primers diverges."""
+        m = min(U.shape[0], reservoir._NUMBA_MAX_BATCH)
+        start = P if P is not None else max(1, U.shape[1] // 2)
+        plan = None
+        if self.known_future_.size:
+            H = min(self.horizon, U.shape[1] - start)
+            plan = U[:m, start : start + H][:, :, self.known_future_]
+        else:
+            H = self.horizon
+        if H < 1:
+            return
+        with np.errstate(over="ignore", invalid="ignore"):
+            pred = self._rollout(U[:m, :start], H, self.readout_, plan)
+        self._warn_if_diverged(pred, "on its training primers", peak(U[:m, :start]))
+
+    def _plan_blend(self, plan, horizon):
+        """Blend targets and weights that feed the plan of the known channels (or None)."""
+        if plan is None or not plan.shape[-1]:
+            return None, None
+        n, C = plan.shape[0], self.n_features_in_
+        targets = np.zeros((n, horizon, C))
+        targets[:, :, self.known_future_] = plan[:, :horizon]
+        weights = np.zeros((horizon, C))
+        weights[:, self.known_future_] = 1.0
+        return targets, weights
+
+    def _rollout(self, U, horizon, readout=None, plan=None, *, targets=None, weights=None):
+        """Standardised recursive forecast (n, horizon, C) after each standardised primer.
+
+        The ESN family's one open-loop rollout: the readout of a step ``h`` below
+        ``targets.shape[1]`` is pulled to ``targets[:, h]`` by ``weights[h]`` (per channel,
+        in ``[0, 1]``) before it is fed back (see
+        :func:`~sktactile.esn._reservoir.rollout_numpy`); the plan of the
+        ``known_future`` channels is fed so (weight 1), and
+        :class:`~sktactile.fusion.WeightedFusion` blends its audio forecasts so.
+        """
+        readout = self._readout_2d() if readout is None else readout
+        if targets is None:
+            targets, weights = self._plan_blend(plan, horizon)
+        x = self._final_states(np.ascontiguousarray(U))
+        return self._rollout_from(x, U[:, -1], horizon, readout, targets, weights)
+
+    def _rollout_from(self, x, u, horizon, readout=None, targets=None, weights=None):
+        """The rollout of :meth:`_rollout` from primed states ``x`` after inputs ``u``."""
+        W, W_in, leak = self.W_, self.W_in_, self.leak_rates_
+        readout = self._readout_2d() if readout is None else readout
+        F, f = reservoir.closed_loop_matrix(W, W_in, self.bias_, readout)
+        n, C = u.shape
+        out = np.empty((n, horizon, C))
+        if targets is None:
+            targets = np.empty((n, 0, C))
+            weights = np.empty((0, C))
+        kernels = reservoir.blend_kernels()
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
+            for i in range(n):
+                kernels["blend_rollout"](x[i], np.ascontiguousarray(u[i]), F, f, leak, W_in,
+                                         np.ascontiguousarray(targets[i]), weights, out[i])
+            return out
+        for s in range(0, n, reservoir._BATCH):
+            sl = slice(s, s + reservoir._BATCH)
+            reservoir.rollout_numpy(x[sl], u[sl], F, f, leak, horizon, out=out[sl],
+                                    targets=targets[sl], weights=weights, W_in=W_in)
+        return out
+
+    def _warn_if_diverged(self, pred_std, where, primer_peak):
+        """Warn when a standardised forecast went far out: more than 10 training std from
+        the training mean, and more than twice as far as its own primer went.
+
+        ``primer_peak`` (n_windows,): how far each primer went (see :func:`peak`), so that
+        a primer measured far from the training data (a re-grasp, a heavier load) is not
+        taken for divergence when its forecast stays there. Reductions per window, a small
+        cost next to the rollout; NaN warns.
+        """
+        if not pred_std.size:
+            return
+        far = peak(pred_std.reshape(primer_peak.size, -1))
+        limit = np.maximum(_DIVERGENCE_STD, 2.0 * primer_peak)
+        bad = ~(far <= limit)
+        if bad.any():
+            worst = float(np.max(far[bad]))
+            warnings.warn(
+                f"The recursive forecast {where} reaches {worst:.3g} training standard "
+                f"deviations from the training mean (more than {_DIVERGENCE_STD:g}, and more "
+                "than twice as far as its primer): the closed loop is unstable. Use "
+                "alpha='auto' or a larger alpha, a smaller "
+                "spectral_radius or input_scaling, target='delta', or strategy='direct' "
+                "(no feedback loop).",
+                ForecastDivergenceWarning,
+                stacklevel=3,
+            )
+
+    def _forecast_recursive(self, X3, plan):
+        """The rollout of ``horizon`` steps after each primer of X3, in the input's units."""
+        H = self.horizon
+        outputs = self.output_channels_
+        if plan is None and X3.shape[0] > reservoir._NUMBA_MAX_BATCH:
+            return self._forecast_large_batch(X3, H)
+        U = self._standardize(X3)
+        pred = self._rollout(U, H, self.readout_, plan)
+        self._warn_if_diverged(pred, "in predict", peak(U))
+        out = pred[:, :, outputs]
+        return out * self.scale_[outputs] + self.center_[outputs]
+
+    def _forecast_large_batch(self, X3, horizon):
+        # The standardisation is folded into the input weights, so the primers are read
+        # once; the rollout writes standardised forecasts (checked for divergence), mapped
+        # to the input's units in place.
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        F, f = reservoir.closed_loop_matrix(W, W_in, b, self.readout_)
+        n, _, C = X3.shape
+        out = np.empty((n, horizon, C))
+        W_in_raw = W_in / self.scale_
+        b_raw = b - W_in_raw @ self.center_
+        for s in range(0, n, reservoir._BATCH):
+            Xc = X3[s : s + reservoir._BATCH]
+            x = reservoir.run_states_numpy(Xc, W, W_in_raw, b_raw, leak, last_only=True)
+            u = (Xc[:, -1] - self.center_) / self.scale_
+            reservoir.rollout_numpy(x, u, F, f, leak, horizon, out=out[s : s + reservoir._BATCH])
+        # how far each primer went, from its per-channel extremes (no standardised copy)
+        hi = (X3.max(axis=1) - self.center_) / self.scale_
+        lo = (X3.min(axis=1) - self.center_) / self.scale_
+        self._warn_if_diverged(out, "in predict", np.maximum(hi.max(axis=1), -lo.min(axis=1)))
+        out *= self.scale_
+        out += self.center_
+        return out
+
+
+class RecursiveStream(ESNStream):
+    """The stream of the recursive strategy: the open-loop rollout after each frame."""
+
+    def __init__(self, estimator, horizon):
+        super().__init__(estimator, horizon)
+        self._F, self._f = reservoir.closed_loop_matrix(
+            self._W, self._W_in, self._b, estimator._readout_2d()
+        )
+
+    def _rollout(self, u, targets=None, weights=None):
+        """Standardised recursive forecast (horizon, C) from the current state.
+
+        ``targets`` (n_blend, C) and ``weights`` (n_blend, C) blend the first steps as in
+        :meth:`ESNRegressor._rollout` (used by the plan and by
+        :class:`~sktactile.fusion.FusionStream`).
+        """
+        C = self._n_features
+        out = np.empty((self.horizon, C))
+        if targets is None:
+            self._kernels["rollout"](self._x, u, self._F, self._f, self._leak, out)
+        else:
+            reservoir.blend_kernels()["blend_rollout"](
+                self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, out
+            )
+        self._est._warn_if_diverged(out, "in stream", peak(u[None]))
+        return out
+
+    def _forecast(self, u, plan_std):
+        targets = weights = None
+        if plan_std is not None:
+            blend_targets, weights = self._est._plan_blend(plan_std[None], self.horizon)
+            targets = blend_targets[0]
+        outputs = self._outputs
+        out = self._rollout(u, targets, weights)[:, outputs]
+        return out * self._scale[outputs] + self._center[outputs]

@@ -1,0 +1,133 @@
+"""ESNStream: the real-time driver of a fitted ESNRegressor, one frame at a time.
+
+What every mode shares lives here (the reservoir state, the last frames and past states,
+checks of a frame and of a plan); what a forecast is made of lives with its strategy:
+``_direct.DirectStream``, ``_recursive.RecursiveStream``, and
+``_regressor.RegressionStream`` for sequence regression.
+"""
+
+import numpy as np
+
+from sktactile.esn import _reservoir as reservoir
+
+
+class ESNStream:
+    """Real-time driver of a fitted :class:`ESNRegressor` (see :meth:`ESNRegressor.stream`).
+
+    Parameters
+    ----------
+    estimator : ESNRegressor
+        A fitted estimator.
+    horizon : int or None
+        Steps forecast at each update (None for sequence regression).
+
+    Attributes
+    ----------
+    n_seen : int
+        Frames received since creation or the last :meth:`reset`.
+    state : ndarray of shape (n_reservoir,)
+        Current reservoir state (a copy).
+    """
+
+    def __init__(self, estimator, horizon):
+        self._est = estimator
+        self._W = estimator.W_
+        self._W_in = estimator.W_in_
+        self._b = estimator.bias_
+        self._leak = estimator.leak_rates_
+        self._center = estimator.center_
+        self._scale = estimator.scale_
+        self._n_features = estimator.n_features_in_
+        self._k = getattr(estimator, "n_readout_frames_", 0)
+        # states kept for the direct readout: _past[-1 - d] is the state d steps ago
+        self._delays = getattr(estimator, "state_delays_", np.zeros(1, dtype=np.intp))
+        self._known = getattr(estimator, "known_future_", np.empty(0, dtype=np.intp))
+        self._outputs = getattr(estimator, "output_channels_", None)
+        self._kernels = reservoir.numba_kernels()
+        self.horizon = horizon
+        self.reset()
+
+    def reset(self):
+        """Forget every frame: zero state."""
+        self._x = np.zeros(self._W.shape[0])
+        self._tmp = np.empty_like(self._x)
+        self._frames = np.zeros((max(self._k, 1), self._n_features))
+        self._past = np.zeros((int(self._delays[0]) + 1, self._W.shape[0]))
+        self.n_seen = 0
+        return self
+
+    @property
+    def state(self):
+        """The current reservoir state (a copy), shape (n_reservoir,)."""
+        return self._x.copy()
+
+    def _plan_steps(self):
+        """Steps of the plan that :meth:`update` takes with ``known_future``."""
+        return self.horizon
+
+    def _check_plan(self, plan):
+        if not self._known.size:
+            if plan is not None:
+                raise ValueError("plan is only taken by estimators fitted with known_future.")
+            return None
+        H = self._plan_steps()
+        if plan is None:
+            raise ValueError(
+                f"This estimator reads the plan of the known_future channels "
+                f"{self._known.tolist()}: call update(frame, plan) with plan of shape "
+                f"({H}, {self._known.size})."
+            )
+        plan = np.asarray(plan, dtype=np.float64)
+        if plan.ndim == 1 and self._known.size == 1:
+            plan = plan[:, None]
+        if plan.shape != (H, self._known.size) or not np.all(np.isfinite(plan)):
+            raise ValueError(
+                f"plan must be a finite array of shape ({H}, {self._known.size}); got "
+                f"{plan.shape}."
+            )
+        return (plan - self._center[self._known]) / self._scale[self._known]
+
+    def _advance(self, frame):
+        """Check, standardise and feed one measured frame; return it standardised."""
+        u = np.asarray(frame, dtype=np.float64)
+        if u.shape != (self._n_features,):
+            raise ValueError(
+                f"frame must have shape ({self._n_features},); got {u.shape}."
+            )
+        if not np.all(np.isfinite(u)):
+            raise ValueError("frame contains NaN or infinity.")
+        u = (u - self._center) / self._scale
+        self._kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
+        self._x[:] = self._tmp
+        self._frames[:-1] = self._frames[1:]
+        self._frames[-1] = u
+        if self._past.shape[0] > 1:
+            self._past[:-1] = self._past[1:]
+            self._past[-1] = self._x
+        self.n_seen += 1
+        return u
+
+    def update(self, frame, plan=None):
+        """Advance by one measured frame and return the forecast from there.
+
+        Parameters
+        ----------
+        frame : array-like of shape (n_features,)
+            The newest measured frame.
+        plan : array-like of shape (horizon, n_known), default=None
+            The known future of the ``known_future`` channels after this frame (only
+            for estimators fitted with ``known_future``).
+
+        Returns
+        -------
+        forecast : ndarray of shape (horizon, n_outputs_), or (n_outputs,) without horizon
+            The forecast from this frame on (in the input's units), or, for sequence
+            regression, the prediction for this frame.
+        """
+        plan_std = self._check_plan(plan)
+        u = self._advance(frame)
+        return self._forecast(u, plan_std)
+
+    def _forecast(self, u, plan_std):
+        """The output after the frame ``u`` (standardised) was fed: set by each mode."""
+        raise NotImplementedError

@@ -1,0 +1,336 @@
+"""Ridge readouts from sums over blocks of rows: solve, held-out errors, reduced rank.
+
+The library's one module of ridge linear algebra, shared by the ESN family and the
+baselines. A readout maps the features ``Z = [1, F]`` of a row (first column the bias,
+never penalised) to its targets ``Y``. Everything here works on sums over blocks of rows,
+``(Z_k^T Z_k, Z_k^T Y_k, sum of Y_k**2 per target column)``, so the rows are read once:
+
+* :func:`ridge_solve`: the readout for one ridge strength (a penalty weight per feature);
+* :func:`ridge_cv_errors`: the held-out squared error of each ridge strength, each block
+  held out in turn, in closed form (no second pass over the rows);
+* :func:`reduced_rank`: the readout projected on the ``r`` leading principal directions
+  of its fitted values (reduced-rank ridge regression), as two factors;
+  :func:`rank_cv_errors`: the held-out squared error of each rank, from the same sums;
+* :class:`BlockSums`: the sums, accumulated per block of rows.
+"""
+
+import warnings
+
+import numpy as np
+import scipy.linalg
+
+from sktactile.utils._threads import limit_blas_threads
+
+# Up to this many readout features the dense solves run on one BLAS thread: a few
+# milliseconds each, where more threads gain nothing on an idle machine and, beside
+# other busy processes, spin-wait: a 214 x 214 eigh took 1.3 s with two threads and
+# 0.02 s with one on the 2-core machine with a benchmark running beside it.
+_ONE_THREAD_MAX_FEATURES = 1024
+# Products of more multiply-adds than this (a direct readout's features by its
+# horizon * channels targets) run on every BLAS thread: there the work between two
+# synchronisations is large.
+_ONE_THREAD_MAX_FLOPS = 2e8
+
+
+def _solve_threads(n_features, n_targets=1):
+    small = (n_features <= _ONE_THREAD_MAX_FEATURES
+             and n_features * n_features * n_targets <= _ONE_THREAD_MAX_FLOPS)
+    return 1 if small else None
+
+
+def _product_threads(flops):
+    return 1 if flops <= _ONE_THREAD_MAX_FLOPS else None
+
+
+def default_alphas():
+    """The grid of ridge strengths searched by ``alpha="auto"``: 1e-4 ... 1e6."""
+    return np.logspace(-4, 6, 21)
+
+
+def default_ranks():
+    """The ranks searched by ``readout_rank="auto"``: 1, 2, 4, ..., 64."""
+    return 2 ** np.arange(7)
+
+
+def contiguous_blocks(n_rows, n_blocks):
+    """Split ``range(n_rows)`` into ``min(n_blocks, n_rows)`` contiguous slices."""
+    edges = np.linspace(0, n_rows, min(n_blocks, n_rows) + 1).round().astype(int)
+    return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
+
+
+def accumulate_gram(features, targets, G=None, ZtY=None):
+    """Add ``features^T features`` and ``features^T targets`` to running sums."""
+    with limit_blas_threads(None):
+        g = features.T @ features
+        zy = features.T @ targets
+    if G is None:
+        return g, zy
+    G += g
+    ZtY += zy
+    return G, ZtY
+
+
+class BlockSums:
+    """Gram sums of readout rows, kept per block of rows (for held-out choices).
+
+    The blocks are ``n_blocks`` contiguous runs of rows, or, given ``labels`` (the block
+    of each row, ``0 .. n_blocks - 1``), the rows of each label. Each block holds
+    ``[Z^T Z, Z^T Y, sum of Y**2 per target column]``; rows are added in order with
+    :meth:`add`.
+    """
+
+    def __init__(self, n_rows, n_blocks, labels=None):
+        self.labels = labels
+        if labels is not None:
+            n_blocks = int(labels.max()) + 1 if labels.size else 1
+            self.edges = None
+        else:
+            self.edges = np.linspace(0, n_rows, max(1, min(n_blocks, n_rows)) + 1).round()
+            self.edges = self.edges.astype(int)
+            n_blocks = len(self.edges) - 1
+        self.blocks = [None] * n_blocks
+        self.row = 0
+
+    def add(self, Z, Y):
+        """Add the rows ``Z`` (features) and ``Y`` (targets) that follow the last ones."""
+        r0, r1 = self.row, self.row + Z.shape[0]
+        if self.labels is not None:
+            lab = self.labels[r0:r1]
+            for k in np.unique(lab):
+                rows = lab == k
+                self._accumulate(k, Z[rows], Y[rows])
+        else:
+            for k in range(len(self.blocks)):
+                a, b = max(r0, self.edges[k]), min(r1, self.edges[k + 1])
+                if b > a:
+                    self._accumulate(k, Z[a - r0 : b - r0], Y[a - r0 : b - r0])
+        self.row = r1
+
+    def _accumulate(self, k, z, y):
+        G, ZtY = accumulate_gram(z, y)
+        yty = np.einsum("ij,ij->j", y, y)
+        if self.blocks[k] is None:
+            self.blocks[k] = [G, ZtY, yty]
+        else:
+            self.blocks[k][0] += G
+            self.blocks[k][1] += ZtY
+            self.blocks[k][2] += yty
+
+    def sums(self):
+        """The blocks that received rows, as ``(G_k, ZtY_k, yty_k)`` tuples."""
+        return [tuple(b) for b in self.blocks if b is not None]
+
+
+def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
+    """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
+
+    ``G = Z^T Z`` is the Gram matrix of the features ``Z = [1, x, u]``; ``P`` is the
+    diagonal of ``weights`` (None: ones) except for the first ``n_unpenalized`` entries,
+    which are 0 (the bias is not penalised).
+    Features are equilibrated (Jacobi scaling) and the system solved by Cholesky through
+    :func:`scipy.linalg.solve`; when LAPACK reports the matrix singular or
+    ill-conditioned, the minimum-norm least-squares solution (:func:`scipy.linalg.lstsq`,
+    SVD based) is used instead.
+    """
+    D = G.shape[0]
+    A = G.copy()
+    pen = np.full(D, float(alpha))
+    if weights is not None:
+        pen *= weights
+    pen[:n_unpenalized] = 0.0
+    A[np.diag_indices(D)] += pen
+    d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
+    A_s = A / d[:, None] / d[None, :]
+    B_s = ZtY / d[:, None]
+    with limit_blas_threads(_solve_threads(D, int(np.prod(ZtY.shape[1:])))):
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+                W_s = scipy.linalg.solve(A_s, B_s, assume_a="pos", check_finite=False)
+        except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
+            W_s = scipy.linalg.lstsq(A_s, B_s, check_finite=False, lapack_driver="gelsd")[0]
+    return W_s / d[:, None]
+
+
+def ridge_cv_errors(folds, alphas, groups=None):
+    """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
+
+    ``folds`` holds, per block of training rows, ``(G_k, ZtY_k, yty_k)``: the Gram matrix
+    ``Z_k^T Z_k`` of the features ``Z = [1, F]`` (first column the bias, unpenalised), the
+    cross products ``Z_k^T Y_k`` and the sum of ``Y_k**2`` (a number, or one per target
+    column). For each block ``k`` the readout is solved on all the other blocks
+    (``G - G_k``) and its squared error on block ``k`` is computed from block ``k``'s
+    sums alone: no row is touched again, and each alpha costs a few operations on
+    ``D x D`` arrays after one eigendecomposition per block.
+
+    With the bias unpenalised, the readout of the training rows is
+    ``W_F = V diag(1 / (e + alpha)) V^T B`` (``V, e`` the eigenvectors and eigenvalues of
+    the centred Gram matrix of ``F``, ``B`` the centred cross products) and
+    ``b = ybar - mbar W_F``; the held-out error
+    ``|Y_k - Z_k W|^2 = yty_k - 2 tr(W^T Z_k^T Y_k) + tr(W^T G_k W)`` is expanded in the
+    eigenbasis, for every alpha at once. The error of a group of target columns is the
+    same sum over its columns only (``yty_k`` must then be given per column).
+
+    Parameters
+    ----------
+    folds : list of tuple
+        ``(G_k, ZtY_k, yty_k)`` per block of rows.
+    alphas : array-like of shape (n_alphas,)
+        Ridge strengths.
+    groups : list of array-like of int, default=None
+        Column indices of the targets, one array per group whose error is wanted
+        separately (each group can then take its own alpha); None: one error over all
+        columns.
+
+    Returns
+    -------
+    errors : ndarray of shape (n_alphas,) or (n_alphas, n_groups)
+        Sum over blocks of the held-out squared error (of each group).
+    """
+    alphas = np.asarray(alphas, dtype=float)
+    G_all = sum(f[0] for f in folds)
+    Z_all = sum(f[1] for f in folds)
+    if groups is not None and any(np.ndim(f[2]) == 0 for f in folds):
+        raise ValueError("errors per group of columns need yty_k per column")
+    cols = [slice(None)] if groups is None else [np.asarray(g, dtype=int) for g in groups]
+    errors = np.zeros((alphas.size, len(cols)))
+    D, K = G_all.shape[0], Z_all.shape[1]
+    big = _product_threads(D * D * K)
+    for G_k, Z_k, yty_k in folds:
+        with limit_blas_threads(_solve_threads(D)):
+            G = G_all - G_k
+            Zy = Z_all - Z_k
+            n = G[0, 0]
+            if n <= 0:
+                raise ValueError("every training fold needs at least one row")
+            s, FtF = G[1:, 0], G[1:, 1:]
+            z0, FtY = Zy[0], Zy[1:]
+            mbar, ybar = s / n, z0 / n
+            S = FtF - np.outer(s, s) / n
+            e, V = np.linalg.eigh((S + S.T) / 2)
+            e = np.clip(e, 0.0, None)
+        with limit_blas_threads(big):
+            Q = V.T @ (FtY - np.outer(s, z0) / n)
+            VF_k = V.T @ Z_k[1:]
+        with limit_blas_threads(_solve_threads(D)):
+            c = V.T @ mbar
+            n_k, s_k, H_k = G_k[0, 0], G_k[1:, 0], G_k[1:, 1:]
+            z0_k = Z_k[0]
+            t_k = V.T @ s_k
+            Hv = V.T @ H_k @ V
+            # 1 / (e + alpha) for every alpha (columns); alpha = 0: the pseudo-inverse
+            R = np.empty((e.size, alphas.size))
+            pos = alphas > 0
+            R[:, pos] = 1.0 / (e[:, None] + alphas[None, pos])
+            R[:, ~pos] = np.where(e > 1e-12 * e.max(), 1.0 / np.where(e > 0, e, 1.0), 0.0)[:, None]
+            CR = c[:, None] * R
+        yty_k = np.asarray(yty_k, dtype=float)
+        for j, g in enumerate(cols):
+            Q_g = Q[:, g]
+            with limit_blas_threads(big if groups is None else _product_threads(Q_g.size * D)):
+                QQ = Q_g @ Q_g.T
+            with limit_blas_threads(_solve_threads(D)):
+                qy = Q_g @ ybar[g]
+                u = np.einsum("ij,ij->i", Q_g, VF_k[:, g])
+                qz0 = Q_g @ z0_k[g]
+                yz = float(ybar[g] @ z0_k[g])
+                yy = float(ybar[g] @ ybar[g])
+                yty = float(np.sum(yty_k if yty_k.ndim == 0 else yty_k[g]))
+                QQCR = QQ @ CR
+                cross = yz - CR.T @ qz0 + R.T @ u
+                bb = yy - 2.0 * (CR.T @ qy) + np.einsum("ia,ia->a", CR, QQCR)
+                bs = np.einsum("ia,ia->a", R * t_k[:, None], qy[:, None] - QQCR)
+                quad = np.einsum("ia,ia->a", R, (QQ * Hv) @ R)
+                errors[:, j] += yty - 2.0 * cross + n_k * bb + 2.0 * bs + quad
+    return errors[:, 0] if groups is None else errors
+
+
+# ----------------------------------------------------------------------------- reduced rank
+def reduced_rank(G, W, rank):
+    """The readout ``W`` projected on the ``rank`` leading directions of its fitted values.
+
+    ``G = Z^T Z`` is the Gram matrix of the training features. The fitted values
+    ``Z W`` (rows by target columns) have the principal directions ``v_1, v_2, ...`` in
+    target space (the eigenvectors of ``W^T G W``, by decreasing eigenvalue); the
+    reduced-rank readout is ``W V_r V_r^T``, the ridge readout whose fitted values are
+    their best rank-``r`` approximation (reduced-rank ridge regression). Computed on
+    ``D x D`` arrays (``D`` features) from ``W W^T``, never on the ``K x K`` target
+    covariance.
+
+    Parameters
+    ----------
+    G : ndarray of shape (D, D)
+        Gram matrix of the features.
+    W : ndarray of shape (D, K)
+        Readout.
+    rank : int
+        Rank wanted; fewer directions are kept where the fitted values have lower rank
+        (none for a zero readout).
+
+    Returns
+    -------
+    left : ndarray of shape (D, r)
+        ``W V_r``: the weights from the features to the ``r`` components.
+    basis : ndarray of shape (r, K)
+        ``V_r^T``: the components in target space (orthonormal rows).
+    """
+    D, K = W.shape
+    with limit_blas_threads(_solve_threads(D)):
+        lam, U_g = np.linalg.eigh((G + G.T) / 2)
+        R = np.sqrt(np.clip(lam, 0.0, None))[:, None] * U_g.T  # R^T R = G
+    with limit_blas_threads(_product_threads(D * D * K)):
+        WWt = W @ W.T
+    with limit_blas_threads(_solve_threads(D)):
+        C = R @ WWt @ R.T  # E E^T with E = R W: the fitted values' Gram, in feature space
+        s2, U = np.linalg.eigh((C + C.T) / 2)
+        s2, U = s2[::-1], U[:, ::-1]
+        keep = int(np.sum(s2 > max(s2[0], 0.0) * D * np.finfo(float).eps)) if s2.size else 0
+        r = min(int(rank), keep)
+        M = R.T @ (U[:, :r] / np.sqrt(np.maximum(s2[:r], np.finfo(float).tiny)))
+    with limit_blas_threads(_product_threads(D * K * r)):
+        basis = M.T @ W  # V_r^T = S^-1 U_r^T R W
+        left = W @ basis.T
+    return left, basis
+
+
+def rank_cv_errors(folds, solve, ranks):
+    """Held-out squared errors of the reduced-rank readout for each rank.
+
+    For each block ``k`` of ``folds`` (``(G_k, ZtY_k, yty_k)``, as for
+    :func:`ridge_cv_errors`), the readout ``solve(G - G_k, ZtY - ZtY_k)`` of the other
+    blocks is reduced to each rank by :func:`reduced_rank` (on those blocks' Gram
+    matrix) and its squared error on block ``k`` computed from block ``k``'s sums:
+    ``yty_k - 2 tr(W_r^T Z_k^T Y_k) + tr(W_r^T G_k W_r)``; the ranks are nested, so one
+    reduction to the largest serves them all.
+
+    Parameters
+    ----------
+    folds : list of tuple
+        ``(G_k, ZtY_k, yty_k)`` per block of rows.
+    solve : callable
+        ``solve(G, ZtY) -> W``, the full-rank readout (with the chosen ridge strengths).
+    ranks : array-like of int
+        Ranks (>= 1).
+
+    Returns
+    -------
+    errors : ndarray of shape (n_ranks,)
+        Sum over blocks of the held-out squared error.
+    """
+    ranks = np.asarray(ranks, dtype=int)
+    G_all = sum(f[0] for f in folds)
+    Z_all = sum(f[1] for f in folds)
+    errors = np.zeros(ranks.size)
+    for G_k, Z_k, yty_k in folds:
+        left, basis = reduced_rank(G_all - G_k, solve(G_all - G_k, Z_all - Z_k),
+                                   int(ranks.max()))
+        D, K = Z_k.shape
+        with limit_blas_threads(_product_threads(D * K * basis.shape[0])):
+            P = Z_k @ basis.T  # the held-out cross products in the components
+        with limit_blas_threads(_solve_threads(D)):
+            # the error of the first r components, for every r from 0
+            cross = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, P)])
+            quad = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, G_k @ left)])
+        r = np.minimum(ranks, basis.shape[0])
+        errors += float(np.sum(yty_k)) - 2.0 * cross[r] + quad[r]
+    return errors
