@@ -22,6 +22,7 @@ Figures printed:
 """
 
 import argparse
+import pickle
 import time
 
 import numpy as np
@@ -68,6 +69,55 @@ def median_time(fn, repeats):
         fn()
         times.append(time.perf_counter() - t0)
     return float(np.median(times))
+
+
+def water_windows():
+    """The main job's split: the simulated water set, trials 0-1 fit, 2-3 held out."""
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.preprocessing import TekscanSectioner
+
+    b = fetch_bottle_rotation("water", n_trials=4, n_rotations=3, random_state=0)
+    ch = TekscanSectioner().fit_transform(b.tactile)
+    return (make_windows(ch[:2], n_primer=150, horizon=300, stride=5),
+            make_windows(ch[2:], n_primer=150, horizon=300, stride=5))
+
+
+# The defaults (the main job's 30-unit ESN and ESNRegressor(horizon=300)), each beside the
+# same model with the dense readout that was the default before the compact one, and the
+# paper's recursive ESN.
+DEFAULTS = {
+    "ESNRegressor(30), direct": lambda: ESNRegressor(30, horizon=300, random_state=0),
+    "  the same, dense readout (30)": lambda: ESNRegressor(30, horizon=300, readout_rank=None,
+                                                           random_state=0),
+    "ESNRegressor(100), direct": lambda: ESNRegressor(horizon=300, random_state=0),
+    "  the same, dense readout (100)": lambda: ESNRegressor(horizon=300, readout_rank=None,
+                                                            random_state=0),
+    "ESNRegressor(30), recursive (paper's)": lambda: ESNRegressor(
+        30, horizon=300, strategy="recursive", target="absolute", n_warmup=50, random_state=0),
+}
+
+
+def size_and_latency(est, X, X4000):
+    """Rank, readout weights, pickled bytes and latencies of a fitted forecaster."""
+    est.predict(X[:2])  # compile the kernels once
+    one = median_time(lambda: est.predict(X[:1]), 300)
+    stream = est.stream()
+    for frame in X[0]:
+        stream.update(frame)
+    times = []
+    for frame in np.concatenate([X[1], X[2]]):
+        t0 = time.perf_counter()
+        stream.update(frame)
+        times.append(time.perf_counter() - t0)
+    return {
+        "rank": getattr(est, "readout_rank_", "-"),
+        "weights": est.n_weights_,
+        "bytes": len(pickle.dumps(est)),
+        "one": one,
+        "stream": float(np.median(times)),
+        "stream_p90": float(np.percentile(times, 90)),
+        "batch": median_time(lambda: est.predict(X4000), 3),
+    }
 
 
 def main():
@@ -132,51 +182,36 @@ def main():
         )
         print(f"reservoirpy per window         : {t_rpy / n_windows * 1e3:8.3f} ms")
 
-    # ---------------------------------------------------------------- 2. latency
-    one = X[:1]
-    t_one = median_time(lambda: esn.predict(one), 300)
-    stream = esn.stream()
-    for frame in X[0]:
-        stream.update(frame)
-    frames = X[1]
-    times = []
-    for frame in frames:
-        t0 = time.perf_counter()
-        stream.update(frame)
-        times.append(time.perf_counter() - t0)
-    t_stream = float(np.median(times))
-    print("\n== 2. latency (medians) ==")
-    print(
-        f"predict, one window (1, 150, 39) -> (1, 300, 39) : {t_one * 1e3:6.3f} ms (goal <= 1 ms)"
-    )
-    print(
-        f"stream().update(frame), 300-step forecast      : {t_stream * 1e3:6.3f} ms "
-        "(goal <= 0.5 ms)"
-    )
-
-    # the default direct strategy: one readout product after the primer, no rollout
-    direct = ESNRegressor(30, connectivity=0.1, spectral_radius=0.9, leak_rate=0.5,
-                          input_scaling=0.3, horizon=horizon, random_state=0)
-    direct.fit(X[:2000], y[:2000])
-    direct.predict(X[:2])
-    t_direct = median_time(lambda: direct.predict(X), 3)
-    t_direct_one = median_time(lambda: direct.predict(one), 300)
-    dstream = direct.stream()
-    for frame in X[0]:
-        dstream.update(frame)
-    times = []
-    for frame in frames:
-        t0 = time.perf_counter()
-        dstream.update(frame)
-        times.append(time.perf_counter() - t0)
-    print("\n== 2b. the direct strategy (default), same windows and units ==")
-    print(f"predict, 4000 windows                          : {t_direct:8.3f} s "
-          f"(recursive {t_sk:.3f} s, ratio {t_sk / t_direct:.2f}x)")
+    # ---------------------------------------------------------------- 2. size and latency
+    print("\n== 2. size and latency of the defaults: 39 channels, 150-step primer, 300-step "
+          "forecast, fitted on the main job's water windows ==")
+    train, test = water_windows()
+    X4000 = np.resize(test.X, (n_windows,) + test.X.shape[1:])
+    rows = {}
+    for name, make in DEFAULTS.items():
+        est = make().fit(train.X, train.y)
+        rows[name] = size_and_latency(est, test.X, X4000)
+    print(f"  {'model':<40} {'rank':>5} {'weights':>10} {'pickled':>9} {'1 window':>9} "
+          f"{'stream':>9} {'4000 windows':>12}")
+    for name, r in rows.items():
+        print(f"  {name:<40} {r['rank']:>5} {r['weights']:>10,} {r['bytes'] / 1e6:>6.2f} MB "
+              f"{r['one'] * 1e3:>6.3f} ms {r['stream'] * 1e3:>6.3f} ms {r['batch']:>10.3f} s")
+    print("  (medians: predict on one window, one stream update with its 300-step forecast; "
+          "stream 90th percentiles: "
+          + ", ".join(f"{r['stream_p90'] * 1e3:.3f}" for r in rows.values()) + " ms)")
+    for units, goals in ((30, (0.3, 0.5, None)), (100, (0.5, 1.0, 5.0))):
+        compact, dense = rows[f"ESNRegressor({units}), direct"], rows[f"  the same, dense readout"
+                                                                       f" ({units})"]
+        print(f"  {units} units, compact / dense readout: weights "
+              f"{compact['weights'] / dense['weights']:.3f} (goal <= 0.1), pickled "
+              f"{compact['bytes'] / dense['bytes']:.3f}, one window "
+              f"{compact['one'] / dense['one']:.2f}, stream {compact['stream'] / dense['stream']:.2f}"
+              f"; goals: stream <= {goals[0]} ms, one window <= {goals[1]} ms"
+              + (f", pickled <= {goals[2]} MB" if goals[2] else ""))
     if rpy is not None:
-        print(f"  against reservoirpy's step loop              : ratio {t_rpy / t_direct:.1f}x")
-    print(f"predict, one window                            : {t_direct_one * 1e3:6.3f} ms")
-    print(f"stream().update(frame), 300-step forecast      : "
-          f"{float(np.median(times)) * 1e3:6.3f} ms")
+        t_main = rows["ESNRegressor(30), direct"]["batch"]
+        print(f"  reservoirpy's step loop (section 1) / the 30-unit direct default, 4000 windows: "
+              f"{t_rpy / t_main:.1f}x (goal >= 30x)")
 
     # ---------------------------------------------------------------- 3. Mackey-Glass
     series = make_mackey_glass(10_500, n_discard=200)

@@ -43,8 +43,9 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
 
     # the library's default forecaster: direct strategy, ridge alpha chosen from the data
     esn = make_esn({}, random_state, strategy="direct").fit(train.X, train.y)
-    _log(f"fitted the 30-unit ESN (direct strategy, alpha {esn.alpha_:g} chosen by "
-         f"cross-validation, {esn.readout_.size} readout weights)", t0)
+    _log(f"fitted the 30-unit ESN (direct strategy; alpha {esn.alpha_:g} and readout rank "
+         f"{esn.readout_rank_} chosen by cross-validation: {esn.n_weights_} readout weights)",
+         t0)
     esn.predict(test.X[:1])  # compiles the Numba kernels on first use (cached on disk)
     t1 = time.perf_counter()
     pred = esn.predict(test.X)

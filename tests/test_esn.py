@@ -87,6 +87,25 @@ def test_unit_leak_rates_groups_are_equal_sized(n, g):
 
 
 
+def test_numba_tanh_is_numpys_within_two_ulp():
+    import numba
+
+    from sktactile.esn import _kernels
+
+    @numba.njit
+    def apply(v, out):
+        for i in range(v.size):
+            out[i] = _kernels.tanh(v[i])
+
+    v = np.concatenate([np.linspace(-25, 25, 100_001), np.logspace(-300, 1.5, 2000),
+                        -np.logspace(-300, 1.5, 2000), [0.0, 20.0, -20.0, 1e300, -1e300]])
+    out = np.empty_like(v)
+    apply(v, out)
+    ref = np.tanh(v)
+    assert np.max(np.abs(out - ref) / np.maximum(np.abs(ref), np.finfo(float).tiny)) < 5e-16
+    assert_array_equal(out[-5:], [0.0, 1.0, -1.0, 1.0, -1.0])
+
+
 def test_numba_and_numpy_kernels_agree(windows, seed):
     X, y, _ = windows
     esn = ESNRegressor(30, horizon=40, strategy="recursive", target="absolute",

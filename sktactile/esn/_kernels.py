@@ -10,19 +10,40 @@ Notation as in :mod:`sktactile.esn._reservoir`: state ``x`` (N,), input ``u`` (C
 rollout uses the folded closed-loop map ``FT, f`` of ``closed_loop_matrix``.
 """
 
+import math
+
 import numba
 import numpy as np
 
-jit = numba.njit(cache=True, fastmath=True, nogil=True)
+# error_model="numpy": a division by zero gives inf (no per-division check, which would
+# keep LLVM from vectorising the loops that divide, the tanh's among them).
+jit = numba.njit(cache=True, fastmath=True, nogil=True, error_model="numpy")
+
+# tanh through exp(2|v|) = 2**n exp(r), |r| <= ln2 / 2 (Cody-Waite reduction: ln 2 in two
+# parts), exp(r) - 1 by its Taylor series to r**13 (error < 1e-17 there), and
+# tanh = (e**y - 1) / (e**y + 1). Plain arithmetic, so LLVM vectorises it in a loop over
+# the units (AVX2 / AVX-512: about 1.3 ns a value, against 20 ns for libm's expm1 or tanh);
+# within 2 ulp of numpy.tanh, exact at 0 and at saturation (|v| >= 20 gives +-1.0). The
+# reduction must not be reassociated: no "reassoc" among its fast-math flags.
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e00
+_C = tuple(1.0 / math.factorial(k) for k in range(1, 14))
 
 
-@jit
+@numba.njit(cache=True, nogil=True, error_model="numpy",
+            fastmath={"nnan", "ninf", "nsz", "arcp", "contract", "afn"})
 def tanh(v):
-    # libm's tanh is not vectorised and costs ~25 ns; through expm1 it is ~4x faster,
-    # accurate to a few ulp, and exact at saturation (|v| >= 20 gives +-1.0).
-    v = min(max(v, -20.0), 20.0)
-    e = np.expm1(2.0 * v)
-    return e / (e + 2.0)
+    y = 2.0 * min(abs(v), 20.0)
+    k = np.int64(y * _INV_LN2 + 0.5)  # y >= 0: round to nearest
+    n = np.float64(k)
+    r = (y - n * _LN2_HI) - n * _LN2_LO
+    c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13 = _C
+    q = r * (c1 + r * (c2 + r * (c3 + r * (c4 + r * (c5 + r * (c6 + r * (c7 + r * (
+        c8 + r * (c9 + r * (c10 + r * (c11 + r * (c12 + r * c13))))))))))))
+    p = np.float64(np.int64(1) << k)  # 2**n, exact (n <= 58)
+    em1 = p * q + (p - 1.0)  # exp(y) - 1, precise for small y too
+    return math.copysign(em1 / (em1 + 2.0), v)
 
 
 @jit
@@ -36,7 +57,10 @@ def advance(x, u, W, W_in, b, leak, x_new):
             s += W_in[i, j] * u[j]
         for j in range(N):
             s += W[i, j] * x[j]
-        x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * tanh(s)
+        x_new[i] = s
+    # the leaky tanh in a loop of its own, so that it is vectorised over the units
+    for i in range(N):
+        x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * tanh(x_new[i])
 
 
 @jit
@@ -95,12 +119,12 @@ def blend_rollout(x0, u0, FT, f, leak, W_in, targets, weights, out):
                 acc[c] += delta[c]
         out[h, :] = acc[:C]
         if h + 1 < H:
-            for i in range(N):
-                p = acc[C + i]
-                if blended:
+            if blended:
+                for i in range(N):
                     for c in range(C):
-                        p += W_in[i, c] * delta[c]
-                s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(p)
+                        acc[C + i] += W_in[i, c] * delta[c]
+            for i in range(N):
+                s[i] = (1.0 - leak[i]) * s[i] + leak[i] * tanh(acc[C + i])
             s[N:] = acc[:C]
 
 
