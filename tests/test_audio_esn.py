@@ -34,8 +34,12 @@ def naive_forecast(model, X3):
         x = (1 - a) * x + a * np.tanh(U[:, t] @ model.W_in_.T + x @ model.W_.T + model.bias_)
     k = model.n_readout_frames_
     Z = np.hstack([np.ones((U.shape[0], 1)), x, U[:, U.shape[1] - k :].reshape(U.shape[0], -1)])
-    basis = model.readout_basis_
-    return Z @ (model.readout_ if basis is None else model.readout_ @ basis)
+    W = model.readout_ if model.readout_basis_ is None else model.readout_ @ model.readout_basis_
+    phi = model.horizon_basis_
+    if phi is None:
+        return Z @ W
+    return np.einsum("hk,nkc->nhc", phi, (Z @ W).reshape(len(Z), phi.shape[1], -1)).reshape(
+        len(Z), -1)
 
 
 def test_shapes_follow_y(rng):
@@ -92,7 +96,7 @@ def test_predict_matches_reference_recursion(rng, n):
 def test_readout_is_ridge_on_final_state(rng):
     X, y = heard_future(rng, n=60)
     model = AudioESNForecaster(n_reservoir=10, alpha=0.5, n_readout_frames=0, readout_rank=None,
-                               random_state=0)
+                               horizon_rank=None, random_state=0)
     model.fit(X, y)
     U = (X - model.center_) / model.scale_
     x = np.zeros((60, 10))
@@ -106,7 +110,7 @@ def test_readout_is_ridge_on_final_state(rng):
     assert model.readout_basis_ is None and model.readout_rank_ == 11
     # rank 2: the ridge readout projected on the two leading directions of its fitted values
     low = AudioESNForecaster(n_reservoir=10, alpha=0.5, n_readout_frames=0, readout_rank=2,
-                             random_state=0).fit(X, y)
+                             horizon_rank=None, random_state=0).fit(X, y)
     _, _, vt = np.linalg.svd(Z @ expected, full_matrices=False)
     assert low.readout_.shape == (11, 2) and low.readout_basis_.shape == (2, 30)
     np.testing.assert_allclose(low.readout_ @ low.readout_basis_, expected @ vt[:2].T @ vt[:2],

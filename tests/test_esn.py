@@ -214,8 +214,9 @@ def test_deterministic_for_random_state(windows):
 
 def test_training_noise_changes_readout_only_at_training(windows, seed):
     X, y, _ = windows
-    clean = ESNRegressor(30, horizon=10, random_state=seed).fit(X, y)
-    noisy = ESNRegressor(30, noise=0.1, horizon=10, random_state=seed).fit(X, y)
+    dense = dict(readout_rank=None, horizon_rank=None)
+    clean = ESNRegressor(30, horizon=10, random_state=seed, **dense).fit(X, y)
+    noisy = ESNRegressor(30, noise=0.1, horizon=10, random_state=seed, **dense).fit(X, y)
     assert_array_equal(clean.W_, noisy.W_)  # same reservoir
     assert not np.allclose(clean.readout_, noisy.readout_)
     assert_array_equal(noisy.predict(X), noisy.predict(X))  # no noise at prediction

@@ -74,7 +74,7 @@ def test_auto_alpha_matches_brute_force_search(periodic, strategy):
     alphas = np.logspace(-4, 4, 9)
     # the full-rank readout: alpha is chosen for it (the rank after it)
     common = dict(n_reservoir=30, horizon=30, strategy=strategy, standardize=False,
-                  readout_rank=None, random_state=0)
+                  readout_rank=None, horizon_rank=None, random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=4, **common).fit(X, y)
     with warnings.catch_warnings():
         # some small alphas diverge in the brute-force refits; that is what they are scored on
@@ -113,53 +113,83 @@ def test_reduced_rank_readout_equals_the_brute_force_reduced_rank_fit(periodic):
     X, y, _ = periodic
     common = dict(n_reservoir=15, horizon=30, state_delays=[0, 7], n_readout_frames=2,
                   alpha=3.0, standardize=False, random_state=0)
-    full = ESNRegressor(readout_rank=None, **common).fit(X, y)
+    full = ESNRegressor(readout_rank=None, horizon_rank=None, **common).fit(X, y)
     Z, Y = _naive_direct_rows(full, X, y)
     W = np.linalg.solve(Z.T @ Z + 3.0 * np.diag(np.r_[0.0, np.ones(Z.shape[1] - 1)]), Z.T @ Y)
-    assert full.readout_basis_ is None and full.readout_rank_ == Z.shape[1]
+    assert full.readout_basis_ is None and full.horizon_basis_ is None
+    assert (full.readout_rank_, full.horizon_rank_) == (Z.shape[1], 30)
     assert_allclose(full.readout_, W, rtol=1e-7, atol=1e-9)
     _, _, vt = np.linalg.svd(Z @ W, full_matrices=False)
     for r in (1, 4):
-        low = ESNRegressor(readout_rank=r, **common).fit(X, y)
+        low = ESNRegressor(readout_rank=r, horizon_rank=None, **common).fit(X, y)
         assert low.readout_.shape == (Z.shape[1], r) and low.readout_basis_.shape == (r, 120)
         assert_allclose(low.readout_ @ low.readout_basis_, W @ vt[:r].T @ vt[:r],
                         rtol=1e-7, atol=1e-9)
         assert_allclose(low.predict(X), X[:, -1:] + (Z @ W @ vt[:r].T @ vt[:r]).reshape(y.shape),
                         rtol=1e-7, atol=1e-9)
     # a rank at least the readout's own gives the full readout
-    same = ESNRegressor(readout_rank=Z.shape[1], **common).fit(X, y)
+    same = ESNRegressor(readout_rank=Z.shape[1], horizon_rank=None, **common).fit(X, y)
     assert same.readout_basis_ is None
     assert_array_equal(same.predict(X), full.predict(X))
+    # the shapes over the steps: the leading directions of the 30-step fitted values of
+    # every channel at once, then the coordinates on them reduced to 6 components
+    F = (Z @ W).reshape(-1, 30, 4)
+    _, _, shapes = np.linalg.svd(F.transpose(0, 2, 1).reshape(-1, 30), full_matrices=False)
+    phi = shapes[:5].T  # (30, 5)
+    coords = np.einsum("dhc,hk->dkc", W.reshape(-1, 30, 4), phi).reshape(Z.shape[1], -1)
+    _, _, vt = np.linalg.svd(Z @ coords, full_matrices=False)
+    expected = np.einsum("dkc,hk->dhc", (coords @ vt[:6].T @ vt[:6]).reshape(-1, 5, 4), phi)
+    both = ESNRegressor(readout_rank=6, horizon_rank=5, **common).fit(X, y)
+    assert both.horizon_basis_.shape == (30, 5) and both.readout_basis_.shape == (6, 20)
+    assert (both.readout_rank_, both.horizon_rank_) == (6, 5)
+    # the shapes and components are those of the SVD up to sign: compare their products
+    assert_allclose(both.horizon_basis_ @ both.horizon_basis_.T, phi @ phi.T, atol=1e-8)
+    assert_allclose(both.predict(X), X[:, -1:] + (Z @ expected.reshape(Z.shape[1], -1)).reshape(
+        y.shape), rtol=1e-7, atol=1e-8)
+    assert both.n_weights_ == Z.shape[1] * 6 + 6 * 20 + 30 * 5
 
 
 @pytest.mark.parametrize("by_groups", [False, True])
 def test_auto_rank_matches_brute_force_search(periodic, by_groups):
     X, y, g = periodic
-    ranks = np.array([1, 4, 8, 16, 24, 500])
-    common = dict(n_reservoir=30, horizon=30, standardize=False, random_state=0)
+    ranks, horizon_ranks = np.array([2, 8, 500]), np.array([3, 10])
+    common = dict(n_reservoir=20, horizon=30, standardize=False, random_state=0)
     groups = g if by_groups else None
-    auto = ESNRegressor(readout_ranks=ranks, cv=4, **common).fit(X, y, groups=groups)
+    auto = ESNRegressor(readout_ranks=ranks, horizon_ranks=horizon_ranks, cv=4,
+                        **common).fit(X, y, groups=groups)
     if by_groups:
         folds = [held for _, held in GroupKFold(n_splits=4).split(X, groups=g)]
     else:
         edges = BlockSums(X.shape[0], 4).edges
         folds = [np.arange(lo, hi) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
-    brute = np.zeros(ranks.size)
-    for i, r in enumerate(ranks):
-        for held in folds:
-            keep = np.setdiff1d(np.arange(X.shape[0]), held)
-            # the alpha is chosen first (full rank), then the rank at that alpha
-            est = ESNRegressor(alpha=auto.alpha_, readout_rank=int(r), **common)
-            est.fit(X[keep], y[keep])
-            brute[i] += np.sum((est.predict(X[held]) - y[held]) ** 2)
+    brute = np.zeros((horizon_ranks.size, ranks.size))
+    weights = np.zeros_like(brute)
+    for i, k in enumerate(horizon_ranks):
+        for j, r in enumerate(ranks):
+            # the alpha is chosen first (for the full readout), then the factors at it
+            make = lambda k=k, r=r: ESNRegressor(alpha=auto.alpha_, readout_rank=int(r),  # noqa: E731
+                                                 horizon_rank=int(k), **common)
+            weights[i, j] = make().fit(X, y).n_weights_
+            for held in folds:
+                keep = np.setdiff1d(np.arange(X.shape[0]), held)
+                est = make().fit(X[keep], y[keep])
+                brute[i, j] += np.sum((est.predict(X[held]) - y[held]) ** 2)
     assert_allclose(auto.readout_rank_errors_, brute, rtol=1e-6)
-    # a rank below the readout's own (120 columns) forecasts better than the full readout
-    assert auto.readout_rank_ == ranks[np.argmin(brute)] < 120
-    assert np.min(brute) < brute[-1]
-    # the largest rank is the full readout: its held-out error is the chosen alpha's
-    assert_allclose(brute[-1], np.min(auto.alpha_errors_), rtol=1e-6)
-    fixed = ESNRegressor(alpha=auto.alpha_, readout_rank=auto.readout_rank_, **common)
+    # the fewest weights among the pairs within 0.1 % of the least error
+    near = brute <= brute.min() * (1 + 1e-3)
+    i, j = np.unravel_index(np.argmin(np.where(near, weights, np.inf)), brute.shape)
+    assert (auto.horizon_rank_, auto.readout_rank_) == (horizon_ranks[i], min(ranks[j], 40))
+    fixed = ESNRegressor(alpha=auto.alpha_, readout_rank=int(ranks[j]),
+                         horizon_rank=int(horizon_ranks[i]), **common)
     assert_allclose(auto.predict(X), fixed.fit(X, y).predict(X), rtol=1e-9, atol=1e-9)
+    # a factored readout forecasts better held out than the full one
+    full = ESNRegressor(alpha=auto.alpha_, readout_rank=None, horizon_rank=None, **common)
+    full_error = 0.0
+    for held in folds:
+        keep = np.setdiff1d(np.arange(X.shape[0]), held)
+        full_error += np.sum((full.fit(X[keep], y[keep]).predict(X[held]) - y[held]) ** 2)
+    assert_allclose(full_error, np.min(auto.alpha_errors_), rtol=1e-6)
+    assert brute.min() < full_error
 
 
 def test_size_attributes_count_the_fitted_arrays(periodic):
@@ -167,30 +197,59 @@ def test_size_attributes_count_the_fitted_arrays(periodic):
 
     X, y, _ = periodic
     sizes = {}
-    for rank in (None, 4):
-        est = ESNRegressor(40, horizon=30, readout_rank=rank, random_state=0).fit(X, y)
-        basis = est.readout_basis_
-        assert est.n_weights_ == est.readout_.size + (0 if basis is None else basis.size)
+    for ranks in ((None, None), (4, None), (4, 5)):
+        est = ESNRegressor(40, horizon=30, readout_rank=ranks[0], horizon_rank=ranks[1],
+                           random_state=0).fit(X, y)
+        factors = [a for a in (est.readout_, est.readout_basis_, est.horizon_basis_)
+                   if a is not None]
+        assert est.n_weights_ == sum(a.size for a in factors)
         arrays = [v for k, v in vars(est).items()
                   if k.endswith("_") and not k.startswith("_") and isinstance(v, np.ndarray)]
         assert est.nbytes_ == sum(a.nbytes for a in arrays)
         # the pickle is the arrays and a little more
         assert est.nbytes_ < len(pickle.dumps(est)) < est.nbytes_ + 20_000
-        sizes[rank] = est.n_weights_
+        sizes[ranks] = est.n_weights_
     D = 1 + 8 * 40 + 4 * 4
-    assert sizes[None] == D * 120 and sizes[4] == 4 * (D + 120)
+    assert sizes[None, None] == D * 120 and sizes[4, None] == 4 * (D + 120)
+    assert sizes[4, 5] == 4 * (D + 5 * 4) + 30 * 5
+
+
+def test_float32_readout_forecasts_as_float64_within_1e5_of_the_scale(periodic):
+    import pickle
+
+    X, y, _ = periodic
+    double = ESNRegressor(40, horizon=30, random_state=0).fit(X, y)
+    single = ESNRegressor(40, horizon=30, readout_dtype=np.float32, random_state=0).fit(X, y)
+    factors = [a for a in (single.readout_, single.readout_basis_, single.horizon_basis_)
+               if a is not None]
+    assert all(a.dtype == np.float32 for a in factors)
+    assert single.readout_rank_ == double.readout_rank_
+    pred = single.predict(X)
+    assert pred.dtype == np.float64
+    assert np.max(np.abs(pred - double.predict(X)) / double.scale_) < 1e-5
+    assert len(pickle.dumps(single)) < 0.6 * len(pickle.dumps(double))
+    stream = single.stream()
+    for frame in X[2]:
+        out = stream.update(frame)
+    # single precision: equal to predict up to its rounding (BLAS sums a batch otherwise)
+    assert_allclose(out, single.predict(X[2:3])[0], rtol=1e-6, atol=1e-6)
+    with pytest.raises(ValueError, match="readout_dtype must be 'float64' or 'float32'"):
+        ESNRegressor(10, horizon=5, readout_dtype=int).fit(X, y[:, :5])
 
 
 def test_readout_rank_errors(periodic):
     X, y, _ = periodic
     with pytest.raises(ValueError, match="readout_ranks must be a non-empty array of integers"):
         ESNRegressor(10, horizon=5, readout_ranks=[2.5]).fit(X, y[:, :5])
-    with pytest.raises(ValueError, match='readout_rank="auto" holds out blocks'):
+    with pytest.raises(ValueError, match="horizon_ranks must be a non-empty array of integers"):
+        ESNRegressor(10, horizon=5, horizon_ranks=[0, 2]).fit(X, y[:, :5])
+    with pytest.raises(ValueError, match='horizon_rank="auto" and readout_rank="auto" holds out'):
         ESNRegressor(10, horizon=5, alpha=1.0, n_readout_frames=0).fit(X[:1], y[:1, :5])
     with pytest.raises(ValueError, match="readout_rank"):
         ESNRegressor(10, horizon=5, readout_rank=0).fit(X, y[:, :5])
     # with a number (or None) nothing is held out: a few windows are enough
-    few = ESNRegressor(10, horizon=5, alpha=1.0, readout_rank=2).fit(X[:3], y[:3, :5])
+    few = ESNRegressor(10, horizon=5, alpha=1.0, readout_rank=2, horizon_rank=None).fit(
+        X[:3], y[:3, :5])
     assert few.readout_rank_ == 2 and not hasattr(few, "readout_rank_errors_")
 
 
@@ -211,7 +270,8 @@ def test_input_alpha_ratio_auto_matches_brute_force_and_penalises_the_frames(per
     X, y, _ = periodic
     alphas = np.logspace(-2, 4, 7)
     common = dict(n_reservoir=20, horizon=12, state_delays=2, n_readout_frames=3,
-                  standardize=False, readout_rank=None, random_state=0)
+                  standardize=False, readout_rank=None, horizon_rank=None,
+                  random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=3, input_alpha_ratio="auto",
                         **common).fit(X, y[:, :12])
     ratios = (1.0, 0.1, 0.01)
@@ -245,7 +305,8 @@ def test_alpha_per_step_chooses_each_block_of_steps_by_its_own_error(periodic):
     X, y, _ = periodic
     alphas = np.logspace(-2, 5, 8)
     common = dict(n_reservoir=20, horizon=12, state_delays=2, input_alpha_ratio=1.0,
-                  standardize=False, readout_rank=None, random_state=0)
+                  standardize=False, readout_rank=None, horizon_rank=None,
+                  random_state=0)
     est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
                        **common).fit(X, y[:, :12])
     edges = [0, 1, 2, 4, 8, 12]  # steps 1, 2, 3-4, 5-8, 9-12
@@ -283,7 +344,7 @@ def test_alpha_per_step_repeats_the_last_frame_where_that_is_better_held_out():
     X, y = ar[:, :32], ar[:, 32:]
     alphas = np.logspace(-2, 3, 6)
     common = dict(n_reservoir=30, horizon=8, standardize=False, readout_rank=None,
-                  random_state=0)
+                  horizon_rank=None, random_state=0)
     est = ESNRegressor(alpha="auto", alphas=alphas, cv=3, alpha_per_step=True,
                        **common).fit(X, y)
     edges = [0, 1, 2, 4, 8]
@@ -572,7 +633,7 @@ def test_state_delays_read_the_past_of_the_primer():
     # future step h is the frame 59 - h steps before the primer's end
     delays = ESNRegressor(state_delays=list(range(30, 60)), **short).fit(X[:80], y[:80])
     assert_array_equal(delays.state_delays_, np.arange(59, 29, -1))
-    assert delays.readout_.shape == (1 + 30 * 20, 30)
+    assert delays.readout_.shape[0] == 1 + 30 * 20
 
     def err(est):
         return np.sqrt(np.mean((est.predict(X[80:]) - y[80:]) ** 2))

@@ -48,7 +48,7 @@ def test_regressor_groups_hold_out_whole_groups_like_brute_force(windows, strate
         common = dict(n_reservoir=25, horizon=None, standardize=False, random_state=0)
     else:
         common = dict(n_reservoir=25, horizon=20, strategy=strategy, standardize=False,
-                      readout_rank=None, random_state=0)
+                      readout_rank=None, horizon_rank=None, random_state=0)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=5, **common).fit(X, y, groups=groups)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
@@ -70,8 +70,8 @@ def test_groups_as_the_contiguous_blocks_give_the_same_fit(windows):
                                            random_state=0, cv=3, **kw),
                  lambda **kw: AudioESNForecaster(20, horizon=5, random_state=0, cv=3, **kw)):
         target = y if isinstance(make(), ESNRegressor) else y[:, :5]
-        plain = make(readout_rank=None).fit(X, target)
-        grouped = make(readout_rank=None).fit(X, target, groups=100 + blocks)
+        plain = make(readout_rank=None, horizon_rank=None).fit(X, target)
+        grouped = make(readout_rank=None, horizon_rank=None).fit(X, target, groups=100 + blocks)
         assert_array_equal(np.asarray(plain.alpha_), np.asarray(grouped.alpha_))
         assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-12, atol=1e-12)
         # the rank chosen over the same folds: the same rank, forecasts equal to rounding
@@ -92,7 +92,8 @@ def test_groups_ignored_with_one_group_or_nothing_held_out(windows):
         one = sklearn.clone(est).fit(X, target, groups=np.zeros(X.shape[0])).predict(X)
         assert_array_equal(plain, one)
         # nothing chosen by held-out error: a numeric alpha (and rank)
-        numeric = {"readout_rank": 6} if isinstance(est, ESNRegressor) else {}
+        numeric = ({"readout_rank": 6, "horizon_rank": 4} if isinstance(est, ESNRegressor)
+                   else {})
         fixed = sklearn.clone(est).set_params(alpha=1.0, **numeric)
         assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
                            sklearn.clone(fixed).fit(X, target, groups=g).predict(X))

@@ -7,7 +7,7 @@ from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from sktactile.esn._base import (
-    READOUT_RANK_CONSTRAINTS,
+    READOUT_CONSTRAINTS,
     SequenceRegressorMixin,
     _BaseESN,
     fold_members,
@@ -79,15 +79,31 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         channels); None: every channel of ``y``.
 
     readout_rank : int, "auto" or None, default="auto"
-        Rank of the readout from the features to the targets (``horizon * n_channels``
-        for a 3-D ``y``), as :class:`~sktactile.esn.ESNRegressor`'s direct readout: the
-        ridge readout projected on the leading principal directions of its fitted values
-        and kept as two factors (``readout_``, ``readout_basis_``); ``"auto"`` chooses it
-        from ``readout_ranks`` by the held-out error of ``alpha="auto"``'s blocks; None:
-        the full readout.
+        Rank of the readout, factored as :class:`~sktactile.esn.ESNRegressor`'s direct
+        readout: for a 3-D ``y``, the ``horizon * n_channels`` target columns projected
+        on ``horizon_rank`` shapes over the steps, then the coordinates reduced to
+        ``readout_rank`` components (``readout_``, ``readout_basis_``,
+        ``horizon_basis_``); ``"auto"`` chooses the pair from the grids by the held-out
+        error of ``alpha="auto"``'s blocks (the fewest weights within 0.1 % of the
+        least error); None: no reduction.
 
     readout_ranks : array-like of int, default=None
-        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, 8, 16, 32, 64)``.
+        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
+
+    horizon_rank : int, "auto" or None, default="auto"
+        Shapes over the ``horizon`` steps of a 3-D ``y`` (see ``readout_rank``); None
+        or ``horizon`` or more: no projection. Unused for 1-D and 2-D ``y``.
+
+    horizon_ranks : array-like of int, default=None
+        Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
+        32)``, those below ``horizon``.
+
+    readout_dtype : {"float64", "float32"} or numpy type, default="float64"
+        The precision of the readout's weights (``readout_``, ``readout_basis_``) and
+        of its product in ``predict`` and in each stream update; the readout is solved
+        in float64 either way. ``"float32"`` halves the readout's bytes, speeds its
+        product up and moves the forecasts by a few 1e-6 of the channels' training
+        standard deviations at most (on the main job's windows: 3e-6, median 1e-7).
 
     standardize : bool, default=True
         Centre and scale each Mel band with its training mean and standard deviation
@@ -112,20 +128,30 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     readout_ : ndarray of shape (1 + n_reservoir + n_readout_frames_ * n_features_in_, readout_rank_)
         Ridge readout; rows are the bias, the final state and the last frames (oldest
-        first); columns are its components (the prediction is ``features @ readout_ @
-        readout_basis_``) or, for a full-rank readout (``readout_basis_`` None), the
-        flattened targets (``horizon * n_channels`` for 3-D ``y``, step-major).
+        first); columns are its components (``features @ readout_ @ readout_basis_``
+        are the coordinates, expanded over ``horizon_basis_``) or, without reduction,
+        the coordinates themselves (the flattened targets, ``horizon * n_channels``
+        step-major for a 3-D ``y``, without projection).
 
-    readout_basis_ : ndarray of shape (readout_rank_, n_targets) or None
-        The readout's components in target space (orthonormal rows); None for a
-        full-rank readout.
+    readout_basis_ : ndarray of shape (readout_rank_, n_coordinates) or None
+        The readout's components in the coordinates of the targets (orthonormal rows);
+        None without reduction.
+
+    horizon_basis_ : ndarray of shape (horizon, horizon_rank_) or None
+        Shapes over the steps of a 3-D ``y``'s targets (orthonormal columns); None
+        without projection.
 
     readout_rank_ : int
-        Rank of the readout (``min(n_features, n_targets)`` for a full one).
+        Rank of the readout (the number of coordinates or features, whichever is
+        smaller, without reduction).
 
-    readout_rank_errors_ : ndarray of shape (n_ranks,)
-        Held-out squared error of each rank of ``readout_ranks``; only with
-        ``readout_rank="auto"``.
+    horizon_rank_ : int
+        Shapes over the steps (``horizon`` without projection; 1 for 1-D and 2-D
+        ``y``).
+
+    readout_rank_errors_ : ndarray of shape (n_horizon_ranks, n_ranks)
+        Held-out squared error of each pair of the grids; only with
+        ``readout_rank="auto"`` or ``horizon_rank="auto"``.
 
     n_weights_ : int
         Readout weights fitted to the data.
@@ -190,7 +216,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         "horizon": [Interval(Integral, 1, None, closed="left")],
         "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
         "channels": [None, "array-like"],
-        **READOUT_RANK_CONSTRAINTS,
+        **READOUT_CONSTRAINTS,
     }
 
     def __init__(
@@ -210,6 +236,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         channels=None,
         readout_rank="auto",
         readout_ranks=None,
+        horizon_rank="auto",
+        horizon_ranks=None,
+        readout_dtype="float64",
         standardize=True,
         random_state=None,
     ):
@@ -227,6 +256,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         self.channels = channels
         self.readout_rank = readout_rank
         self.readout_ranks = readout_ranks
+        self.horizon_rank = horizon_rank
+        self.horizon_ranks = horizon_ranks
+        self.readout_dtype = readout_dtype
         self.standardize = standardize
         self.random_state = random_state
 
@@ -234,7 +266,7 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         return set_sequence_tags(super().__sklearn_tags__(), target_required=True)
 
     def _chooses_from_data(self):
-        return isinstance(self.alpha, str) or self.readout_rank == "auto"
+        return isinstance(self.alpha, str) or self._chooses_readout_factors()
 
     # ------------------------------------------------------------------ validation
     def _validate_X(self, X, *, reset):
@@ -347,8 +379,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         ]
         solve, _ = self._choose_ridge(blocks, "training windows")
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
-        self.readout_, self.readout_basis_ = self._fit_readout_rank(
-            blocks, solve, readout, "training windows")
+        self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
+            blocks, solve, readout, "training windows", out_shape[-1] if len(out_shape) == 2
+            else readout.shape[1])
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
         self._set_size()

@@ -63,9 +63,12 @@ def split_plan(X3, horizon, known, *, where):
 
 # The parameters of the factored readout of the estimators that forecast many steps at
 # once from one readout (the direct strategy, the audio ESN).
-READOUT_RANK_CONSTRAINTS = {
+READOUT_CONSTRAINTS = {
     "readout_rank": [None, Interval(Integral, 1, None, closed="left"), StrOptions({"auto"})],
     "readout_ranks": [None, "array-like"],
+    "horizon_rank": [None, Interval(Integral, 1, None, closed="left"), StrOptions({"auto"})],
+    "horizon_ranks": [None, "array-like"],
+    "readout_dtype": [StrOptions({"float64", "float32"}), type],
 }
 
 
@@ -170,6 +173,10 @@ class _BaseESN(BaseEstimator):
     def _chooses_from_data(self):
         """Whether fit holds out blocks of rows to choose something (``alpha="auto"``)."""
         return isinstance(self.alpha, str)
+
+    def _chooses_readout_factors(self):
+        """Whether ``readout_rank`` or ``horizon_rank`` is ``"auto"``."""
+        return "auto" in (self.readout_rank, self.horizon_rank)
 
     def _n_blocks(self):
         """Blocks of training rows kept apart: ``cv`` when something is chosen, else 1."""
@@ -301,64 +308,114 @@ class _BaseESN(BaseEstimator):
         self.alpha_ = alpha
         return _RidgeChoice(groups, alpha, weights[choice]).solve, choice
 
-    def _rank_grid(self):
-        if self.readout_ranks is None:
-            return ridge.default_ranks()
-        grid = np.asarray(self.readout_ranks).ravel()
-        if (grid.size == 0 or not np.issubdtype(grid.dtype, np.integer)
-                or np.any(grid < 1)):
+    def _int_grid(self, name, default):
+        values = getattr(self, name)
+        if values is None:
+            return default
+        grid = np.asarray(values).ravel()
+        if grid.size == 0 or not np.issubdtype(grid.dtype, np.integer) or np.any(grid < 1):
             raise ValueError(
-                f"readout_ranks must be a non-empty array of integers >= 1; got "
-                f"{self.readout_ranks!r}."
+                f"{name} must be a non-empty array of integers >= 1; got {values!r}."
             )
-        return grid.astype(int)
+        return np.unique(grid).astype(int)
 
-    def _fit_readout_rank(self, blocks, solve, readout, rows_name):
-        """Reduce the rank of a readout fitted on ``blocks`` (``readout_rank``).
+    def _fit_factored_readout(self, blocks, solve, readout, rows_name, n_channels):
+        """Factor a readout fitted on ``blocks`` (``horizon_rank``, ``readout_rank``).
 
-        Returns ``(readout_, readout_basis_)``: the weights from the features to the
-        components and the components in target space (None for a full-rank readout,
-        whose ``readout_`` is the dense matrix). ``readout_rank="auto"`` takes the rank
-        of ``readout_ranks`` of least held-out error over the same blocks as the alpha
-        (:func:`~sktactile.utils._ridge.rank_cv_errors`; each block's readout solved by
-        ``solve`` on the others, with the alpha already chosen), stored with its
-        errors in ``readout_rank_errors_``. Sets ``readout_rank_``.
+        ``readout`` (D, n_steps * n_channels) has step-major columns. Its columns are
+        projected on the ``horizon_rank`` leading shapes over the steps and reduced to
+        ``readout_rank`` components (:func:`~sktactile.utils._ridge.factored_readout`).
+        With ``"auto"`` the pair is chosen from the grids by held-out error over the
+        same blocks as the alpha (:func:`~sktactile.utils._ridge.factored_cv_errors`;
+        each block's readout solved by ``solve`` on the others, with the alpha already
+        chosen): the pair with the fewest weights among those within
+        ``_RANK_TOLERANCE`` of the least error. Sets ``readout_rank_``,
+        ``horizon_rank_`` and (with "auto") ``readout_rank_errors_``; returns
+        ``(readout_, readout_basis_, horizon_basis_)`` in ``readout_dtype``.
         """
+        dtype = np.dtype(self.readout_dtype)
+        if dtype not in (np.float64, np.float32):
+            raise ValueError(
+                f"readout_dtype must be 'float64' or 'float32'; got {self.readout_dtype!r}."
+            )
         D, K = readout.shape
-        full = min(D, K)
-        rank = self.readout_rank
+        H = K // n_channels
         self.__dict__.pop("readout_rank_errors_", None)  # from an earlier fit with "auto"
-        if rank == "auto":
-            ranks = self._rank_grid()
+        auto = [p for p in ("horizon_rank", "readout_rank") if getattr(self, p) == "auto"]
+        # a horizon rank of H steps or more projects on every step: no projection
+        if self.horizon_rank == "auto":
+            ks = [k for k in self._int_grid("horizon_ranks", ridge.default_horizon_ranks())
+                  if k < H] or [None]
+        else:
+            ks = [None if self.horizon_rank is None or self.horizon_rank >= H
+                  else int(self.horizon_rank)]
+        full = D + K  # a rank no readout reaches: no reduction
+        if self.readout_rank == "auto":
+            ranks = self._int_grid("readout_ranks", ridge.default_ranks())
+        else:
+            ranks = np.array([full if self.readout_rank is None else int(self.readout_rank)])
+        k, rank = ks[0], int(ranks[0])
+        if auto:
             if len(blocks) < 2:
+                named = " and ".join(f'{p}="auto"' for p in auto)
                 raise ValueError(
-                    f'readout_rank="auto" holds out blocks of {rows_name} to choose the '
-                    f"rank of the readout, but the training data have only {len(blocks)} "
-                    f"such block (n_samples = {len(blocks)}); give more training data or "
-                    "set readout_rank to a number (or None for a full-rank readout)."
+                    f"{named} holds out blocks of {rows_name} to choose the readout's "
+                    f"factors, but the training data have only {len(blocks)} such block "
+                    f"(n_samples = {len(blocks)}); give more training data or set "
+                    f"{' and '.join(auto)} to a number (or None: no reduction)."
                 )
-            self.readout_rank_errors_ = ridge.rank_cv_errors(blocks, solve, ranks)
-            rank = int(ranks[int(np.argmin(self.readout_rank_errors_))])
-        if rank is None or rank >= full:
-            self.readout_rank_ = int(full)
-            return readout, None
-        left, basis = ridge.reduced_rank(sum(b[0] for b in blocks), readout, rank)
-        self.readout_rank_ = int(basis.shape[0])
-        return left, basis
+            errors = ridge.factored_cv_errors(blocks, solve, n_channels, ks, ranks)
+            self.readout_rank_errors_ = errors
+            sizes = np.array([[_factored_weights(D, H, n_channels, kk, r) for r in ranks]
+                              for kk in ks])
+            near = errors <= errors.min() + _RANK_TOLERANCE * abs(errors.min())
+            i, j = np.unravel_index(np.argmin(np.where(near, sizes, np.inf)), sizes.shape)
+            k, rank = ks[i], int(ranks[j])
+        coords = (H if k is None else k) * n_channels
+        reduce = None if rank >= min(D, coords) else rank
+        left, basis, phi = ridge.factored_readout(sum(b[0] for b in blocks), readout,
+                                                  n_channels, k, reduce)
+        self.horizon_rank_ = int(H if phi is None else phi.shape[1])
+        self.readout_rank_ = int(min(D, coords) if basis is None else basis.shape[0])
+        cast = (lambda a: None if a is None else a.astype(dtype, copy=False))
+        return cast(left), cast(basis), cast(phi)
 
     def _apply_readout(self, Z):
-        """The readout of the feature rows Z: ``Z @ readout_`` (then ``@ readout_basis_``)."""
-        out = Z @ self.readout_
+        """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
+        ``@ readout_basis_``, expanded over ``horizon_basis_`` (in the readout's
+        precision)."""
+        out = Z.astype(self.readout_.dtype, copy=False) @ self.readout_
         basis = getattr(self, "readout_basis_", None)
-        return out if basis is None else out @ basis
+        if basis is not None:
+            out = out @ basis
+        phi = getattr(self, "horizon_basis_", None)
+        if phi is not None:
+            out = ridge.from_horizon_basis(out, phi, out.shape[1] // phi.shape[1])
+        return out.astype(np.float64, copy=False)
 
     def _set_size(self):
         """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array)."""
-        basis = getattr(self, "readout_basis_", None)
-        self.n_weights_ = int(self.readout_.size + (0 if basis is None else basis.size))
+        factors = [self.readout_, getattr(self, "readout_basis_", None),
+                   getattr(self, "horizon_basis_", None)]
+        self.n_weights_ = int(sum(a.size for a in factors if a is not None))
         self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
                                if k.endswith("_") and not k.startswith("_")
                                and isinstance(v, np.ndarray)))
+
+
+# Held-out errors this close to the least (relative) count as equal: of those factored
+# readouts, the one with the fewest weights is taken.
+_RANK_TOLERANCE = 1e-3
+
+
+def _factored_weights(D, H, C, horizon_rank, rank):
+    """Weights of a factored readout of D features and H steps of C channels."""
+    k = H if horizon_rank is None else min(horizon_rank, H)
+    coords = k * C
+    shapes = 0 if horizon_rank is None else H * k
+    if rank >= min(D, coords):
+        return D * coords + shapes
+    return rank * (D + coords) + shapes
 
 
 class _RidgeChoice:

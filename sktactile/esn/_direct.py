@@ -181,8 +181,8 @@ class DirectStrategy:
             zero_candidate=self.alpha_per_step and self.target == "delta",
         )
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
-        self.readout_, self.readout_basis_ = self._fit_readout_rank(
-            blocks, solve, readout, "training windows")
+        self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
+            blocks, solve, readout, "training windows", self.n_outputs_)
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
@@ -215,7 +215,11 @@ class DirectStream(ESNStream):
         # the readout's columns of the first `horizon` steps only (they are step-major)
         n_cols = horizon * estimator.n_outputs_
         left, basis = estimator.readout_, estimator.readout_basis_
-        if basis is None:
+        phi = estimator.horizon_basis_
+        self._phi = None if phi is None else np.ascontiguousarray(phi[:horizon])
+        if phi is not None:  # the steps come from the shapes: every coordinate is needed
+            self._left, self._basis = left, basis
+        elif basis is None:
             self._left, self._basis = np.ascontiguousarray(left[:, :n_cols]), None
         else:
             self._left, self._basis = left, np.ascontiguousarray(basis[:, :n_cols])
@@ -232,11 +236,13 @@ class DirectStream(ESNStream):
             parts.append(self._frames[-self._k :].ravel())
         if plan_std is not None:
             parts.append(plan_features(plan_std[None], self._degree)[0])
-        out = np.concatenate(parts) @ self._left
+        out = np.concatenate(parts).astype(self._left.dtype, copy=False) @ self._left
         if self._basis is not None:
             out = out @ self._basis
         outputs = self._outputs
-        out = out.reshape(self.horizon, outputs.size)
+        if self._phi is not None:
+            out = self._phi @ out.reshape(-1, outputs.size)
+        out = out.reshape(self.horizon, outputs.size).astype(np.float64, copy=False)
         if self._delta:
             out = out + u[outputs]
         return out * self._scale[outputs] + self._center[outputs]

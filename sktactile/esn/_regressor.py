@@ -15,7 +15,7 @@ from sklearn.utils.validation import check_is_fitted, validate_data
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import (
-    READOUT_RANK_CONSTRAINTS,
+    READOUT_CONSTRAINTS,
     SequenceRegressorMixin,
     _BaseESN,
     as_sequences,
@@ -176,25 +176,46 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         as the sine of a planned angle); 1 reads the plan linearly.
 
     readout_rank : int, "auto" or None, default="auto"
-        Direct strategy: the rank of the readout from its features to the
-        ``horizon * n_outputs`` future values. The ridge readout is projected on the
-        ``r`` leading principal directions of its fitted values on the training windows
-        (reduced-rank ridge regression) and kept as two factors, ``readout_`` (features
-        to ``r`` components) and ``readout_basis_`` (components to forecast steps):
-        ``r * (n_features + horizon * n_outputs)`` weights instead of
-        ``n_features * horizon * n_outputs``, and as many fewer operations in
-        ``predict`` and in each stream update. The future of a few hundred steps of
-        slowly varying channels has few degrees of freedom: a low rank loses little,
-        and held out it often forecasts better than the full readout. ``"auto"``: the
-        rank of ``readout_ranks`` of least held-out error over the same blocks (or
-        groups) as ``alpha="auto"``, at the alpha chosen for the full readout (the
-        errors come from the same Gram matrices; each block adds one solve and one
-        reduction); an int: that rank; None: the full (dense) readout. The
-        recursive strategy and sequence regression read out ``n_outputs`` columns and
-        are always full rank. See the user guide's real-time page for the sizes.
+        Direct strategy: the rank of the readout. The ridge readout from the features
+        to the ``horizon * n_outputs`` future values is factored in two steps: its
+        columns are projected on ``horizon_rank`` shapes over the steps, then the
+        coordinates are reduced to the ``readout_rank`` leading principal directions
+        of their fitted values on the training windows (reduced-rank ridge
+        regression). The forecast is ``features @ readout_ @ readout_basis_``
+        expanded over ``horizon_basis_``: about ``readout_rank * (n_features +
+        horizon_rank * n_outputs)`` weights instead of ``n_features * horizon *
+        n_outputs``, and as many fewer operations in ``predict`` and in each stream
+        update. A few hundred future steps of slowly varying, correlated channels
+        have few degrees of freedom: the factored readout loses little and, held out,
+        often forecasts better than the full one. ``"auto"``: the pair
+        (``horizon_rank``, ``readout_rank``) of the grids with the fewest weights among
+        those whose held-out error is within 0.1 % of the least, over the same blocks
+        (or groups) as ``alpha="auto"`` and at the alpha chosen for the full readout
+        (each block adds one solve and one factoring, from the same Gram matrices); an
+        int: that rank; None: no reduction. The recursive strategy and sequence
+        regression read out ``n_outputs`` columns and are never factored. See the
+        user guide's real-time page for the sizes.
 
     readout_ranks : array-like of int, default=None
-        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, 8, 16, 32, 64)``.
+        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
+
+    horizon_rank : int, "auto" or None, default="auto"
+        Direct strategy: the number of shapes over the horizon that every channel's
+        forecast is a combination of: the leading principal directions over the steps
+        of the readout's fitted values, pooled over the channels (``horizon_basis_``);
+        ``"auto"``: chosen with ``readout_rank`` (see there); None, or ``horizon`` or
+        more: every step is its own coordinate (no projection).
+
+    horizon_ranks : array-like of int, default=None
+        Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
+        32)``, those below ``horizon``.
+
+    readout_dtype : {"float64", "float32"} or numpy type, default="float64"
+        Direct strategy: the precision of the readout's weights (``readout_``, ``readout_basis_``) and
+        of its product in ``predict`` and in each stream update; the readout is solved
+        in float64 either way. ``"float32"`` halves the readout's bytes, speeds its
+        product up and moves the forecasts by a few 1e-6 of the channels' training
+        standard deviations at most (on the main job's windows: 3e-6, median 1e-7).
 
     standardize : bool, default=True
         Centre and scale each input channel with the training mean and standard
@@ -222,30 +243,43 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         Ridge readout. Sequence regression and the recursive strategy: shape
         ``(1 + n_reservoir [+ n_features_in_], n_outputs_)``, rows the bias, the states
         and (with skip connections) the inputs; with ``target="delta"`` the identity
-        that adds the last frame is included. Direct strategy: rows the bias, the states
-        at ``state_delays_``, the last frames (oldest first) and the plan features of the
-        ``known_future`` channels; columns the ``readout_rank_`` components (the
-        forecast is ``features @ readout_ @ readout_basis_``), or, for a full-rank
-        readout (``readout_basis_`` None), the ``horizon * n_outputs_`` targets,
-        step-major, in standardised units.
+        that adds the last frame is included. Direct strategy: shape ``(n_features,
+        readout_rank_)``, rows the bias, the states at ``state_delays_``, the last
+        frames (oldest first) and the plan features of the ``known_future`` channels,
+        columns the readout's components; without reduction (``readout_basis_`` None)
+        the columns are the coordinates of the forecast themselves (``horizon_rank_ *
+        n_outputs_``, or the ``horizon * n_outputs_`` targets, step-major, without
+        ``horizon_basis_``), in standardised units.
 
-    readout_basis_ : ndarray of shape (readout_rank_, horizon * n_outputs_) or None
-        Direct strategy: the readout's components in forecast space (orthonormal rows;
-        columns the targets, step-major, in standardised units); None for a full-rank
-        readout and in the other modes.
+    readout_basis_ : ndarray of shape (readout_rank_, horizon_rank_ * n_outputs_) or None
+        Direct strategy: the components in the coordinates of the forecast
+        (orthonormal rows; columns shape-major); None without reduction and in the
+        other modes.
+
+    horizon_basis_ : ndarray of shape (horizon, horizon_rank_) or None
+        Direct strategy: the shapes over the steps (orthonormal columns) that each
+        channel's coordinates weigh: the standardised forecast of a window is
+        ``horizon_basis_ @ (features @ readout_ @ readout_basis_).reshape(horizon_rank_,
+        n_outputs_)``; None without projection and in the other modes.
 
     readout_rank_ : int
-        Direct strategy: the rank of the readout (``readout_rank``, or the one chosen by
-        ``readout_rank="auto"``; ``min(n_features, horizon * n_outputs_)`` for a full
-        readout, fewer where the fitted values have lower rank).
+        Direct strategy: the rank of the readout (``readout_rank``, or the one chosen;
+        fewer where the fitted values have lower rank; without reduction the number of
+        coordinates or features, whichever is smaller).
 
-    readout_rank_errors_ : ndarray of shape (n_ranks,)
-        Held-out squared error (standardised units) of each rank of ``readout_ranks``;
-        only with ``readout_rank="auto"`` (direct strategy).
+    horizon_rank_ : int
+        Direct strategy: the number of shapes over the horizon (``horizon`` without
+        projection).
+
+    readout_rank_errors_ : ndarray of shape (n_horizon_ranks, n_ranks)
+        Held-out squared error (standardised units) of each pair of the grids (rows
+        ``horizon_ranks`` below ``horizon``, or the one horizon rank given; columns
+        ``readout_ranks``, or the one rank given); only with ``readout_rank="auto"`` or
+        ``horizon_rank="auto"`` (direct strategy).
 
     n_weights_ : int
-        Readout weights fitted to the data (``readout_.size``, plus
-        ``readout_basis_.size`` for a factored readout).
+        Readout weights fitted to the data (``readout_.size``, plus the sizes of
+        ``readout_basis_`` and ``horizon_basis_`` for a factored readout).
 
     nbytes_ : int
         Bytes of the fitted arrays (readout, reservoir weights, standardisation): about
@@ -363,7 +397,7 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         "state_delays": [Interval(Integral, 1, None, closed="left"), "array-like"],
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
-        **READOUT_RANK_CONSTRAINTS,
+        **READOUT_CONSTRAINTS,
     }
 
     def __init__(
@@ -393,6 +427,9 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         known_future_degree=3,
         readout_rank="auto",
         readout_ranks=None,
+        horizon_rank="auto",
+        horizon_ranks=None,
+        readout_dtype="float64",
         standardize=True,
         random_state=None,
     ):
@@ -420,6 +457,9 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         self.known_future_degree = known_future_degree
         self.readout_rank = readout_rank
         self.readout_ranks = readout_ranks
+        self.horizon_rank = horizon_rank
+        self.horizon_ranks = horizon_ranks
+        self.readout_dtype = readout_dtype
         self.standardize = standardize
         self.random_state = random_state
 
@@ -436,7 +476,7 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         return self.horizon is not None and self.strategy == "direct"
 
     def _chooses_from_data(self):
-        return isinstance(self.alpha, str) or (self._direct and self.readout_rank == "auto")
+        return isinstance(self.alpha, str) or (self._direct and self._chooses_readout_factors())
 
     # ------------------------------------------------------------------ validation
     def _validate_X(self, X, *, reset):
@@ -604,7 +644,8 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
             )
         S, P, targets, y_1d = self._validate_fit_data(X, y)
         # the factored readout of an earlier direct fit, gone before another mode's fit
-        for name in ("readout_basis_", "readout_rank_", "readout_rank_errors_"):
+        for name in ("readout_basis_", "horizon_basis_", "readout_rank_", "horizon_rank_",
+                     "readout_rank_errors_"):
             self.__dict__.pop(name, None)
         folds = self._group_folds(groups, S.shape[0])
         C = S.shape[2]

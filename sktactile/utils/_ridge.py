@@ -48,8 +48,13 @@ def default_alphas():
 
 
 def default_ranks():
-    """The ranks searched by ``readout_rank="auto"``: 1, 2, 4, ..., 64."""
-    return 2 ** np.arange(7)
+    """The ranks searched by ``readout_rank="auto"``: 1, 2, 4, ..., 128."""
+    return 2 ** np.arange(8)
+
+
+def default_horizon_ranks():
+    """The horizon ranks searched by ``horizon_rank="auto"``: 2, 4, 8, 16, 32."""
+    return 2 ** np.arange(1, 6)
 
 
 def contiguous_blocks(n_rows, n_blocks):
@@ -245,17 +250,82 @@ def ridge_cv_errors(folds, alphas, groups=None):
     return errors[:, 0] if groups is None else errors
 
 
-# ----------------------------------------------------------------------------- reduced rank
-def reduced_rank(G, W, rank):
+# ----------------------------------------------------------------------------- factored readout
+def gram_root(G):
+    """``R`` with ``R^T R = G`` for a symmetric positive semi-definite ``G`` (by eigh)."""
+    with limit_blas_threads(_solve_threads(G.shape[0])):
+        lam, U = np.linalg.eigh((G + G.T) / 2)
+        return np.sqrt(np.clip(lam, 0.0, None))[:, None] * U.T
+
+
+def _leading(C, n):
+    """The ``n`` leading eigenvectors of ``C`` with their eigenvalues, fewer where the
+    rest are zero (to rounding)."""
+    s2, U = np.linalg.eigh((C + C.T) / 2)
+    s2, U = s2[::-1], U[:, ::-1]
+    keep = int(np.sum(s2 > max(s2[0], 0.0) * C.shape[0] * np.finfo(float).eps)) if s2.size else 0
+    r = min(int(n), keep)
+    return s2[:r], U[:, :r]
+
+
+def _principal_directions(E, n):
+    """The ``n`` leading right singular vectors of ``E`` (D, K): ``(K, r)``, ``r <= n``.
+
+    From the smaller of the two Gram matrices, ``E^T E`` (K by K) or ``E E^T`` (D by D).
+    """
+    D, K = E.shape
+    with limit_blas_threads(_product_threads(D * min(D, K) * max(D, K))):
+        C = E.T @ E if K <= D else E @ E.T
+    with limit_blas_threads(_solve_threads(C.shape[0])):
+        s2, U = _leading(C, n)
+    if K <= D:
+        return U
+    with limit_blas_threads(_product_threads(D * K * max(1, U.shape[1]))):
+        return (E.T @ U) / np.sqrt(np.maximum(s2, np.finfo(float).tiny))
+
+
+def horizon_basis(E, n_channels, rank):
+    """The leading shapes over the steps of the fitted values, shared by the channels.
+
+    ``E = R W`` (D, n_steps * n_channels, step-major columns) with ``R^T R = G``, the
+    Gram matrix of the training features: the fitted values of channel ``c`` over the
+    steps are ``Z W_c``, and their Gram matrix over the steps is ``E_c^T E_c``. The
+    shapes are the eigenvectors of ``sum_c E_c^T E_c`` (steps by steps) by decreasing
+    eigenvalue: the principal directions over the steps of every channel's fitted
+    values at once. Returns ``Phi`` of shape ``(n_steps, k)``, orthonormal columns,
+    ``k <= rank``.
+    """
+    D = E.shape[0]
+    H = E.shape[1] // n_channels
+    with limit_blas_threads(_product_threads(D * H * E.shape[1])):
+        Et = E.reshape(D, H, n_channels).transpose(1, 0, 2).reshape(H, -1)
+        M = Et @ Et.T
+    with limit_blas_threads(_solve_threads(H)):
+        return _leading(M, rank)[1]
+
+
+def to_horizon_basis(W, phi, n_channels):
+    """Step-major columns (D, n_steps * C) -> their coordinates on ``phi``: (D, k * C)."""
+    D = W.shape[0]
+    return np.matmul(phi.T, W.reshape(D, -1, n_channels)).reshape(D, -1)
+
+
+def from_horizon_basis(Wc, phi, n_channels):
+    """Coordinates on ``phi`` (rows, k * C) -> step-major columns (rows, n_steps * C)."""
+    m = Wc.shape[0]
+    return np.matmul(phi, Wc.reshape(m, -1, n_channels)).reshape(m, -1)
+
+
+def reduced_rank(G, W, rank, R=None):
     """The readout ``W`` projected on the ``rank`` leading directions of its fitted values.
 
-    ``G = Z^T Z`` is the Gram matrix of the training features. The fitted values
-    ``Z W`` (rows by target columns) have the principal directions ``v_1, v_2, ...`` in
-    target space (the eigenvectors of ``W^T G W``, by decreasing eigenvalue); the
-    reduced-rank readout is ``W V_r V_r^T``, the ridge readout whose fitted values are
-    their best rank-``r`` approximation (reduced-rank ridge regression). Computed on
-    ``D x D`` arrays (``D`` features) from ``W W^T``, never on the ``K x K`` target
-    covariance.
+    ``G = Z^T Z`` is the Gram matrix of the training features (``R``, with
+    ``R^T R = G``, may be given instead of being computed). The fitted values ``Z W``
+    (rows by target columns) have the principal directions ``v_1, v_2, ...`` in target
+    space (the eigenvectors of ``W^T G W``, by decreasing eigenvalue); the reduced-rank
+    readout is ``W V_r V_r^T``, the ridge readout whose fitted values are their best
+    rank-``r`` approximation (reduced-rank ridge regression). Computed from ``E = R W``
+    (``Z W = Q E`` for an orthonormal ``Q``), on the smaller of its two Gram matrices.
 
     Parameters
     ----------
@@ -266,6 +336,8 @@ def reduced_rank(G, W, rank):
     rank : int
         Rank wanted; fewer directions are kept where the fitted values have lower rank
         (none for a zero readout).
+    R : ndarray of shape (D, D), default=None
+        A root of ``G`` (:func:`gram_root`).
 
     Returns
     -------
@@ -275,62 +347,104 @@ def reduced_rank(G, W, rank):
         ``V_r^T``: the components in target space (orthonormal rows).
     """
     D, K = W.shape
-    with limit_blas_threads(_solve_threads(D)):
-        lam, U_g = np.linalg.eigh((G + G.T) / 2)
-        R = np.sqrt(np.clip(lam, 0.0, None))[:, None] * U_g.T  # R^T R = G
+    R = gram_root(G) if R is None else R
     with limit_blas_threads(_product_threads(D * D * K)):
-        WWt = W @ W.T
-    with limit_blas_threads(_solve_threads(D)):
-        C = R @ WWt @ R.T  # E E^T with E = R W: the fitted values' Gram, in feature space
-        s2, U = np.linalg.eigh((C + C.T) / 2)
-        s2, U = s2[::-1], U[:, ::-1]
-        keep = int(np.sum(s2 > max(s2[0], 0.0) * D * np.finfo(float).eps)) if s2.size else 0
-        r = min(int(rank), keep)
-        M = R.T @ (U[:, :r] / np.sqrt(np.maximum(s2[:r], np.finfo(float).tiny)))
-    with limit_blas_threads(_product_threads(D * K * r)):
-        basis = M.T @ W  # V_r^T = S^-1 U_r^T R W
-        left = W @ basis.T
-    return left, basis
+        E = R @ W
+    V = _principal_directions(E, rank)
+    with limit_blas_threads(_product_threads(D * K * max(1, V.shape[1]))):
+        return W @ V, np.ascontiguousarray(V.T)
 
 
-def rank_cv_errors(folds, solve, ranks):
-    """Held-out squared errors of the reduced-rank readout for each rank.
+def factored_readout(G, W, n_channels, horizon_rank, rank):
+    """The readout ``W`` (step-major columns) in factored form.
+
+    ``W ~ from_horizon_basis(left @ basis, Phi)``: its columns projected on the
+    ``horizon_rank`` leading shapes over the steps (:func:`horizon_basis`; None: no
+    projection, ``Phi`` None), then reduced to ``rank`` (:func:`reduced_rank` of the
+    coordinates; None: no reduction, ``basis`` None and ``left`` the coordinates).
+
+    Returns
+    -------
+    left : ndarray of shape (D, r) or (D, k * C)
+    basis : ndarray of shape (r, k * C), or None
+    phi : ndarray of shape (n_steps, k), or None
+    """
+    R = gram_root(G)
+    phi = None
+    if horizon_rank is not None:
+        with limit_blas_threads(_product_threads(W.shape[0] * W.size)):
+            E = R @ W
+        phi = horizon_basis(E, n_channels, horizon_rank)
+        W = to_horizon_basis(W, phi, n_channels)
+    if rank is None:
+        return W, None, phi
+    left, basis = reduced_rank(G, W, rank, R)
+    return left, basis, phi
+
+
+def factored_cv_errors(folds, solve, n_channels, horizon_ranks, ranks):
+    """Held-out squared errors of the factored readout for each horizon rank and rank.
 
     For each block ``k`` of ``folds`` (``(G_k, ZtY_k, yty_k)``, as for
     :func:`ridge_cv_errors`), the readout ``solve(G - G_k, ZtY - ZtY_k)`` of the other
-    blocks is reduced to each rank by :func:`reduced_rank` (on those blocks' Gram
-    matrix) and its squared error on block ``k`` computed from block ``k``'s sums:
-    ``yty_k - 2 tr(W_r^T Z_k^T Y_k) + tr(W_r^T G_k W_r)``; the ranks are nested, so one
-    reduction to the largest serves them all.
+    blocks is factored as by :func:`factored_readout` (its shapes over the steps and
+    its components found on those blocks alone) and its squared error on block ``k``
+    computed from block ``k``'s sums:
+    ``yty_k - 2 tr(W_r^T Z_k^T Y_k) + tr(W_r^T G_k W_r)``. The shapes and the
+    components are nested (orthonormal, by decreasing variance), so one factoring to the
+    largest rank serves every rank of a horizon rank, and the leading shapes of the
+    largest horizon rank serve the others.
 
     Parameters
     ----------
     folds : list of tuple
         ``(G_k, ZtY_k, yty_k)`` per block of rows.
     solve : callable
-        ``solve(G, ZtY) -> W``, the full-rank readout (with the chosen ridge strengths).
+        ``solve(G, ZtY) -> W``, the full readout (with the chosen ridge strengths).
+    n_channels : int
+        Channels of the step-major target columns.
+    horizon_ranks : list of int, or [None]
+        Horizon ranks (>= 1); ``[None]``: no projection on shapes over the steps.
     ranks : array-like of int
         Ranks (>= 1).
 
     Returns
     -------
-    errors : ndarray of shape (n_ranks,)
+    errors : ndarray of shape (n_horizon_ranks, n_ranks)
         Sum over blocks of the held-out squared error.
     """
     ranks = np.asarray(ranks, dtype=int)
     G_all = sum(f[0] for f in folds)
     Z_all = sum(f[1] for f in folds)
-    errors = np.zeros(ranks.size)
+    errors = np.zeros((len(horizon_ranks), ranks.size))
+    projected = horizon_ranks[0] is not None
     for G_k, Z_k, yty_k in folds:
-        left, basis = reduced_rank(G_all - G_k, solve(G_all - G_k, Z_all - Z_k),
-                                   int(ranks.max()))
-        D, K = Z_k.shape
-        with limit_blas_threads(_product_threads(D * K * basis.shape[0])):
-            P = Z_k @ basis.T  # the held-out cross products in the components
-        with limit_blas_threads(_solve_threads(D)):
-            # the error of the first r components, for every r from 0
-            cross = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, P)])
-            quad = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, G_k @ left)])
-        r = np.minimum(ranks, basis.shape[0])
-        errors += float(np.sum(yty_k)) - 2.0 * cross[r] + quad[r]
+        G = G_all - G_k
+        W = solve(G, Z_all - Z_k)
+        D = W.shape[0]
+        R = gram_root(G)
+        with limit_blas_threads(_product_threads(D * W.size)):
+            E = R @ W
+        if projected:
+            phi = horizon_basis(E, n_channels, max(horizon_ranks))
+            # coordinates on the leading shapes: the first k * C columns are those of k
+            W, Z_k, E = (to_horizon_basis(a, phi, n_channels) for a in (W, Z_k, E))
+        for i, k in enumerate(horizon_ranks):
+            cols = slice(None) if k is None else slice(0, min(k, phi.shape[1]) * n_channels)
+            V = _principal_directions(E[:, cols], int(ranks.max()))
+            with limit_blas_threads(_product_threads(D * W[:, cols].size)):
+                left = W[:, cols] @ V
+                P = Z_k[:, cols] @ V  # the held-out cross products in the components
+            with limit_blas_threads(_solve_threads(D)):
+                # the error of the first r components, for every r from 0
+                cross = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, P)])
+                quad = np.cumsum(np.r_[0.0, np.einsum("ir,ir->r", left, G_k @ left)])
+            r = np.minimum(ranks, V.shape[1])
+            errors[i] += float(np.sum(yty_k)) - 2.0 * cross[r] + quad[r]
     return errors
+
+
+def rank_cv_errors(folds, solve, ranks):
+    """Held-out squared errors of the reduced-rank readout for each rank (no shapes over
+    the steps): :func:`factored_cv_errors` with ``horizon_ranks=[None]``."""
+    return factored_cv_errors(folds, solve, 1, [None], ranks)[0]
