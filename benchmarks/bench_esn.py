@@ -97,6 +97,43 @@ DEFAULTS = {
 }
 
 
+def warm_up(train, n_primer):
+    """When a stream is warm: a held-out water trial fed frame by frame from a reset.
+
+    At frame t the stream's forecast is ``predict`` on all the frames since the reset;
+    the model was fitted on primers of ``n_primer`` frames from a zero state. Printed: the
+    stream's palm CoP error over the 300 steps against the truth, and (from t =
+    n_primer) how far it is from ``predict`` on the last ``n_primer`` frames, the
+    training condition.
+    """
+    from sktactile.datasets import fetch_bottle_rotation
+    from sktactile.metrics import cop_error
+    from sktactile.preprocessing import TekscanSectioner
+
+    b = fetch_bottle_rotation("water", n_trials=4, n_rotations=3, random_state=0)
+    trial = TekscanSectioner().fit_transform(b.tactile)[2]  # a held-out trial
+    print("\n== 2c. when a stream is warm: a held-out trial from a reset, 30-unit default ==")
+    for name, est in (("direct", ESNRegressor(30, horizon=300, random_state=0)),
+                      ("recursive", ESNRegressor(30, horizon=300, strategy="recursive",
+                                                 random_state=0))):
+        est.fit(train.X, train.y)
+        stream = est.stream()
+        rows = []
+        for t, frame in enumerate(trial[:-300], start=1):
+            forecast = stream.update(frame)
+            if t in (1, 5, 10, 25, 50, 100, 150, 200, 300, 450, 600):
+                truth = trial[t : t + 300]
+                err = float(cop_error(truth[None], forecast[None], sections="palm"))
+                gap = "-"
+                if t >= n_primer:
+                    ref = est.predict(trial[t - n_primer : t][None])[0]
+                    gap = f"{np.max(np.abs(forecast - ref) / est.scale_):.2e}"
+                rows.append(f"{t}: {err:.2f} mm ({gap})")
+        print(f"  {name}: frames since reset: palm CoP error (largest gap to predict on the "
+              f"last {n_primer} frames, in training std)")
+        print("    " + ", ".join(rows))
+
+
 def size_and_latency(est, X, X4000):
     """Rank, readout weights, pickled bytes and latencies of a fitted forecaster."""
     est.predict(X[:2])  # compile the kernels once
@@ -212,6 +249,9 @@ def main():
         t_main = rows["ESNRegressor(30), direct"]["batch"]
         print(f"  reservoirpy's step loop (section 1) / the 30-unit direct default, 4000 windows: "
               f"{t_rpy / t_main:.1f}x (goal >= 30x)")
+
+    # ---------------------------------------------------------------- 2c. warm-up
+    warm_up(train, test.X.shape[1])
 
     # ---------------------------------------------------------------- 3. Mackey-Glass
     series = make_mackey_glass(10_500, n_discard=200)

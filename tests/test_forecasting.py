@@ -131,11 +131,14 @@ def test_reduced_rank_readout_equals_the_brute_force_reduced_rank_fit(periodic):
     same = ESNRegressor(readout_rank=Z.shape[1], horizon_rank=None, **common).fit(X, y)
     assert same.readout_basis_ is None
     assert_array_equal(same.predict(X), full.predict(X))
-    # the shapes over the steps: the leading directions of the 30-step fitted values of
-    # every channel at once, then the coordinates on them reduced to 6 components
-    F = (Z @ W).reshape(-1, 30, 4)
-    _, _, shapes = np.linalg.svd(F.transpose(0, 2, 1).reshape(-1, 30), full_matrices=False)
-    phi = shapes[:5].T  # (30, 5)
+    # the shapes over the steps: the first step, then the leading directions of the
+    # later steps' fitted values of every channel at once; then the coordinates on
+    # them reduced to 6 components
+    F = (Z @ W).reshape(-1, 30, 4)[:, 1:]
+    _, _, shapes = np.linalg.svd(F.transpose(0, 2, 1).reshape(-1, 29), full_matrices=False)
+    phi = np.zeros((30, 5))
+    phi[0, 0] = 1.0
+    phi[1:, 1:] = shapes[:4].T
     coords = np.einsum("dhc,hk->dkc", W.reshape(-1, 30, 4), phi).reshape(Z.shape[1], -1)
     _, _, vt = np.linalg.svd(Z @ coords, full_matrices=False)
     expected = np.einsum("dkc,hk->dhc", (coords @ vt[:6].T @ vt[:6]).reshape(-1, 5, 4), phi)
@@ -147,6 +150,14 @@ def test_reduced_rank_readout_equals_the_brute_force_reduced_rank_fit(periodic):
     assert_allclose(both.predict(X), X[:, -1:] + (Z @ expected.reshape(Z.shape[1], -1)).reshape(
         y.shape), rtol=1e-7, atol=1e-8)
     assert both.n_weights_ == Z.shape[1] * 6 + 6 * 20 + 30 * 5
+    # the first step is a shape of its own: projected on the shapes alone, it is the
+    # full readout's
+    shapes_only = ESNRegressor(readout_rank=None, horizon_rank=5, **common).fit(X, y)
+    assert_allclose(shapes_only.predict(X)[:, 0], full.predict(X)[:, 0], rtol=1e-9, atol=1e-9)
+    # a rank that would not save weights is not applied: the coordinates are kept whole
+    wide = ESNRegressor(readout_rank=19, horizon_rank=5, **common).fit(X, y)
+    assert wide.readout_basis_ is None and wide.readout_.shape == (Z.shape[1], 20)
+    assert wide.readout_rank_ == 20
 
 
 @pytest.mark.parametrize("by_groups", [False, True])
@@ -155,8 +166,8 @@ def test_auto_rank_matches_brute_force_search(periodic, by_groups):
     ranks, horizon_ranks = np.array([2, 8, 500]), np.array([3, 10])
     common = dict(n_reservoir=20, horizon=30, standardize=False, random_state=0)
     groups = g if by_groups else None
-    auto = ESNRegressor(readout_ranks=ranks, horizon_ranks=horizon_ranks, cv=4,
-                        **common).fit(X, y, groups=groups)
+    auto = ESNRegressor(readout_rank="auto", readout_ranks=ranks, horizon_rank="auto",
+                        horizon_ranks=horizon_ranks, cv=4, **common).fit(X, y, groups=groups)
     if by_groups:
         folds = [held for _, held in GroupKFold(n_splits=4).split(X, groups=g)]
     else:
@@ -239,12 +250,17 @@ def test_float32_readout_forecasts_as_float64_within_1e5_of_the_scale(periodic):
 
 def test_readout_rank_errors(periodic):
     X, y, _ = periodic
+    auto = dict(readout_rank="auto", horizon_rank="auto")
     with pytest.raises(ValueError, match="readout_ranks must be a non-empty array of integers"):
-        ESNRegressor(10, horizon=5, readout_ranks=[2.5]).fit(X, y[:, :5])
+        ESNRegressor(10, horizon=5, readout_ranks=[2.5], **auto).fit(X, y[:, :5])
     with pytest.raises(ValueError, match="horizon_ranks must be a non-empty array of integers"):
-        ESNRegressor(10, horizon=5, horizon_ranks=[0, 2]).fit(X, y[:, :5])
+        ESNRegressor(10, horizon=5, horizon_ranks=[0, 2], **auto).fit(X, y[:, :5])
     with pytest.raises(ValueError, match='horizon_rank="auto" and readout_rank="auto" holds out'):
-        ESNRegressor(10, horizon=5, alpha=1.0, n_readout_frames=0).fit(X[:1], y[:1, :5])
+        ESNRegressor(10, horizon=5, alpha=1.0, n_readout_frames=0, **auto).fit(X[:1], y[:1, :5])
+    # the defaults choose nothing: a numeric alpha is fitted on one window (and a rank of
+    # 128 saves nothing on 20 coordinates)
+    one = ESNRegressor(10, horizon=5, alpha=1.0, n_readout_frames=0).fit(X[:1], y[:1, :5])
+    assert one.readout_basis_ is None and one.readout_rank_ == 20
     with pytest.raises(ValueError, match="readout_rank"):
         ESNRegressor(10, horizon=5, readout_rank=0).fit(X, y[:, :5])
     # with a number (or None) nothing is held out: a few windows are enough

@@ -76,7 +76,9 @@ def test_groups_as_the_contiguous_blocks_give_the_same_fit(windows):
         assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-12, atol=1e-12)
         # the rank chosen over the same folds: the same rank, forecasts equal to rounding
         # (the sums of the rows are added in another order, and the reduction amplifies it)
-        plain, grouped = make().fit(X, target), make().fit(X, target, groups=100 + blocks)
+        auto = dict(readout_rank="auto", horizon_rank="auto")
+        plain = make(**auto).fit(X, target)
+        grouped = make(**auto).fit(X, target, groups=100 + blocks)
         assert plain.readout_rank_ == grouped.readout_rank_ < min(plain.readout_.shape[0], 20)
         assert_allclose(plain.readout_rank_errors_, grouped.readout_rank_errors_, rtol=1e-9)
         assert_allclose(plain.predict(X), grouped.predict(X), rtol=1e-8, atol=1e-8)
@@ -98,7 +100,7 @@ def test_groups_ignored_with_one_group_or_nothing_held_out(windows):
         assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
                            sklearn.clone(fixed).fit(X, target, groups=g).predict(X))
     # a numeric alpha with readout_rank="auto": the rank is held out by whole groups
-    rank_only = ESNRegressor(20, horizon=20, alpha=1.0, random_state=0)
+    rank_only = ESNRegressor(20, horizon=20, alpha=1.0, readout_rank="auto", random_state=0)
     by_blocks = sklearn.clone(rank_only).fit(X, y)
     by_groups = sklearn.clone(rank_only).fit(X, y, groups=g)
     assert not np.allclose(by_blocks.readout_rank_errors_, by_groups.readout_rank_errors_)

@@ -78,19 +78,20 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         (e.g. ``(0, 1, 2)``, the palm's CoP x, CoP y and force among the 39 sectioner
         channels); None: every channel of ``y``.
 
-    readout_rank : int, "auto" or None, default="auto"
+    readout_rank : int, "auto" or None, default=128
         Rank of the readout, factored as :class:`~sktactile.esn.ESNRegressor`'s direct
         readout: for a 3-D ``y``, the ``horizon * n_channels`` target columns projected
         on ``horizon_rank`` shapes over the steps, then the coordinates reduced to
         ``readout_rank`` components (``readout_``, ``readout_basis_``,
-        ``horizon_basis_``); ``"auto"`` chooses the pair from the grids by the held-out
-        error of ``alpha="auto"``'s blocks (the fewest weights within 0.1 % of the
-        least error); None: no reduction.
+        ``horizon_basis_``), where that saves weights; ``"auto"`` chooses the pair from
+        the grids by the held-out error of ``alpha="auto"``'s blocks (the fewest weights
+        within 0.1 % of the least error); None: no reduction. With the paper's 10 steps
+        and the defaults nothing is reduced: the readout is small already.
 
     readout_ranks : array-like of int, default=None
         Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
 
-    horizon_rank : int, "auto" or None, default="auto"
+    horizon_rank : int, "auto" or None, default=16
         Shapes over the ``horizon`` steps of a 3-D ``y`` (see ``readout_rank``); None
         or ``horizon`` or more: no projection. Unused for 1-D and 2-D ``y``.
 
@@ -234,9 +235,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         horizon=10,
         n_readout_frames=1,
         channels=None,
-        readout_rank="auto",
+        readout_rank=128,
         readout_ranks=None,
-        horizon_rank="auto",
+        horizon_rank=16,
         horizon_ranks=None,
         readout_dtype="float64",
         standardize=True,

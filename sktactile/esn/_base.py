@@ -372,13 +372,14 @@ class _BaseESN(BaseEstimator):
             i, j = np.unravel_index(np.argmin(np.where(near, sizes, np.inf)), sizes.shape)
             k, rank = ks[i], int(ranks[j])
         coords = (H if k is None else k) * n_channels
-        reduce = None if rank >= min(D, coords) else rank
+        # a reduction that would not save weights is not made
+        reduce = None if rank * (D + coords) >= D * coords else rank
         left, basis, phi = ridge.factored_readout(sum(b[0] for b in blocks), readout,
                                                   n_channels, k, reduce)
         self.horizon_rank_ = int(H if phi is None else phi.shape[1])
         self.readout_rank_ = int(min(D, coords) if basis is None else basis.shape[0])
-        cast = (lambda a: None if a is None else a.astype(dtype, copy=False))
-        return cast(left), cast(basis), cast(phi)
+        return tuple(None if a is None else a.astype(dtype, copy=False)
+                     for a in (left, basis, phi))
 
     def _apply_readout(self, Z):
         """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
@@ -413,9 +414,7 @@ def _factored_weights(D, H, C, horizon_rank, rank):
     k = H if horizon_rank is None else min(horizon_rank, H)
     coords = k * C
     shapes = 0 if horizon_rank is None else H * k
-    if rank >= min(D, coords):
-        return D * coords + shapes
-    return rank * (D + coords) + shapes
+    return min(rank * (D + coords), D * coords) + shapes
 
 
 class _RidgeChoice:

@@ -175,36 +175,41 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         so that it can learn a smooth nonlinear response to the planned motion (such
         as the sine of a planned angle); 1 reads the plan linearly.
 
-    readout_rank : int, "auto" or None, default="auto"
+    readout_rank : int, "auto" or None, default=128
         Direct strategy: the rank of the readout. The ridge readout from the features
         to the ``horizon * n_outputs`` future values is factored in two steps: its
         columns are projected on ``horizon_rank`` shapes over the steps, then the
-        coordinates are reduced to the ``readout_rank`` leading principal directions
-        of their fitted values on the training windows (reduced-rank ridge
-        regression). The forecast is ``features @ readout_ @ readout_basis_``
-        expanded over ``horizon_basis_``: about ``readout_rank * (n_features +
-        horizon_rank * n_outputs)`` weights instead of ``n_features * horizon *
-        n_outputs``, and as many fewer operations in ``predict`` and in each stream
-        update. A few hundred future steps of slowly varying, correlated channels
-        have few degrees of freedom: the factored readout loses little and, held out,
-        often forecasts better than the full one. ``"auto"``: the pair
-        (``horizon_rank``, ``readout_rank``) of the grids with the fewest weights among
-        those whose held-out error is within 0.1 % of the least, over the same blocks
-        (or groups) as ``alpha="auto"`` and at the alpha chosen for the full readout
-        (each block adds one solve and one factoring, from the same Gram matrices); an
-        int: that rank; None: no reduction. The recursive strategy and sequence
-        regression read out ``n_outputs`` columns and are never factored. See the
-        user guide's real-time page for the sizes.
+        coordinates on the shapes are reduced to the ``readout_rank`` leading principal
+        directions of their fitted values on the training windows (reduced-rank ridge
+        regression; a reduction that would not save weights is not made). The
+        forecast is ``features @ readout_ @ readout_basis_`` expanded over
+        ``horizon_basis_``: about ``readout_rank * (n_features + horizon_rank *
+        n_outputs)`` weights instead of ``n_features * horizon * n_outputs``, and as
+        many fewer operations in ``predict`` and in each stream update. The defaults
+        (16 shapes, rank 128) keep 1.9 % of the full readout's weights for
+        ``ESNRegressor(horizon=300)`` on 39 channels, and forecast as well as the full
+        readout on every task of ``benchmarks/bench_forecast_quality.py`` (see the
+        user guide). ``"auto"``: the pair (``horizon_rank``, ``readout_rank``) of the
+        grids with the fewest weights among those whose held-out error is within
+        0.1 % of the least, over the same blocks (or groups) as ``alpha="auto"`` and
+        at the alpha chosen for the full readout (each block adds one solve and one
+        factoring, from the same Gram matrices); held out over few blocks (two
+        trials) it chooses smaller factors than the whole training set supports.
+        None: no reduction. The recursive strategy and sequence regression read out
+        ``n_outputs`` columns and are never factored.
 
     readout_ranks : array-like of int, default=None
         Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
 
-    horizon_rank : int, "auto" or None, default="auto"
+    horizon_rank : int, "auto" or None, default=16
         Direct strategy: the number of shapes over the horizon that every channel's
-        forecast is a combination of: the leading principal directions over the steps
-        of the readout's fitted values, pooled over the channels (``horizon_basis_``);
-        ``"auto"``: chosen with ``readout_rank`` (see there); None, or ``horizon`` or
-        more: every step is its own coordinate (no projection).
+        forecast is a combination of (``horizon_basis_``). The first step is a shape
+        of its own (the smallest change from the last frame weighs little in the
+        steps' variance, yet it is what a controller reads first); the others are the
+        leading principal directions over the later steps of the readout's fitted
+        values, pooled over the channels. ``"auto"``: chosen with ``readout_rank`` (see
+        there); None, or ``horizon`` or more: every step is its own coordinate (no
+        projection).
 
     horizon_ranks : array-like of int, default=None
         Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
@@ -425,9 +430,9 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         state_delays=8,
         known_future=None,
         known_future_degree=3,
-        readout_rank="auto",
+        readout_rank=128,
         readout_ranks=None,
-        horizon_rank="auto",
+        horizon_rank=16,
         horizon_ranks=None,
         readout_dtype="float64",
         standardize=True,

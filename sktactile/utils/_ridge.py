@@ -290,18 +290,24 @@ def horizon_basis(E, n_channels, rank):
     ``E = R W`` (D, n_steps * n_channels, step-major columns) with ``R^T R = G``, the
     Gram matrix of the training features: the fitted values of channel ``c`` over the
     steps are ``Z W_c``, and their Gram matrix over the steps is ``E_c^T E_c``. The
-    shapes are the eigenvectors of ``sum_c E_c^T E_c`` (steps by steps) by decreasing
-    eigenvalue: the principal directions over the steps of every channel's fitted
-    values at once. Returns ``Phi`` of shape ``(n_steps, k)``, orthonormal columns,
-    ``k <= rank``.
+    shapes are the first step itself, then the eigenvectors of ``sum_c E_c^T E_c`` over
+    the later steps by decreasing eigenvalue: the principal directions over the steps of
+    every channel's fitted values at once. Returns ``Phi`` of shape ``(n_steps, k)``,
+    orthonormal columns, ``k <= rank``.
     """
     D = E.shape[0]
     H = E.shape[1] // n_channels
     with limit_blas_threads(_product_threads(D * H * E.shape[1])):
         Et = E.reshape(D, H, n_channels).transpose(1, 0, 2).reshape(H, -1)
         M = Et @ Et.T
+    # the first step is a shape of its own: the smallest change from the last frame, it
+    # weighs little in the steps' variance, yet it is what a controller reads first
+    phi = np.zeros((H, min(rank, H)))
+    phi[0, 0] = 1.0
     with limit_blas_threads(_solve_threads(H)):
-        return _leading(M, rank)[1]
+        later = _leading(M[1:, 1:], min(rank, H) - 1)[1]
+    phi[1:, 1 : 1 + later.shape[1]] = later
+    return phi[:, : 1 + later.shape[1]]
 
 
 def to_horizon_basis(W, phi, n_channels):
