@@ -11,12 +11,20 @@ Figures printed:
    strategy (``strategy="recursive"``, the paper's rollout). Seconds for all
    windows with sktactile's ``predict``, a naive batched NumPy loop and reservoirpy
    (reset, run the primer, then ``step`` 299 times per window); ratios.
-2. Latency: one window ``(1, 150, 39)`` through ``predict``; one ``stream().update``
-   with a 300-step forecast (medians). 2b. The same figures for the default direct
-   strategy (the throughput and latency goals stated for it by its own figures).
+2. Size and latency of the defaults, fitted on the main job's split of the simulated
+   water set (39 channels, 150-step primers, 300-step forecasts): the main job's 30-unit
+   ``ESNRegressor(30, horizon=300)`` and ``ESNRegressor(horizon=300)`` (100 units), each
+   beside the same model with the full (dense) readout, and the paper's recursive ESN:
+   readout rank, readout weights, pickled bytes, ``predict`` on one window, one
+   ``stream().update`` with its 300-step forecast (medians; 90th percentiles after),
+   ``predict`` on 4000 windows; the ratios compact / dense against the goals, and
+   reservoirpy's step loop (section 1) against the 30-unit direct default. 2c. When a
+   stream is warm: a held-out trial fed frame by frame from a reset.
 3. Mackey-Glass (tau=17, 500 units, leak 0.5, spectral radius 0.99, input scaling 0.5,
    connectivity 0.1, alpha 1e-8, warm-up 100, 10,000 training steps, 500 generated):
-   NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds.
+   NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds,
+   for the recursive strategy; the same reservoirs forecasting by the direct strategy
+   (``alpha="auto"``, 500 steps, the default factored readout and the full one).
    sktactile standardises the input itself; reservoirpy gets the series rescaled to
    [-1, 1] as in its tutorials.
 """
@@ -286,14 +294,31 @@ def main():
             model.fit(norm[:-1], norm[1:], warmup=100)
             gen = (reservoirpy_forecast(model, norm[None], 500)[0] + 1) / 2 * (hi - lo) + lo
             theirs.append(np.sqrt(np.mean((gen[:84] - test[:84]) ** 2)) / std)
+    # the direct strategy on the same task: the same reservoirs, alpha="auto", every step
+    # of the series with 500 after it is a training window
+    direct = {"direct, default readout": {}, "direct, full readout":
+              {"readout_rank": None, "horizon_rank": None}}
+    direct_errors = {name: [] for name in direct}
+    for seed in range(5):
+        for name, extra in direct.items():
+            mg = ESNRegressor(500, leak_rate=0.5, spectral_radius=0.99, input_scaling=0.5,
+                              connectivity=0.1, n_warmup=100, horizon=500, random_state=seed,
+                              **extra).fit(train)
+            pred = mg.predict(train)
+            direct_errors[name].append(np.sqrt(np.mean((pred[:84] - test[:84]) ** 2)) / std)
     print("\n== 3. Mackey-Glass, NRMSE over 84 generated steps, median of 5 seeds ==")
     print(
-        f"sktactile   : {np.median(ours):.3e}  per seed {np.round(ours, 6).tolist()} (goal <= 7e-4)"
+        f"sktactile recursive  : {np.median(ours):.3e}  per seed {np.round(ours, 6).tolist()} "
+        "(goal <= 7e-4)"
     )
+    for name, errors in direct_errors.items():
+        print(f"sktactile {name:<11}: {np.median(errors):.3e}  per seed "
+              f"{np.round(errors, 6).tolist()} (ratio to recursive "
+              f"{np.median(errors) / np.median(ours):.2f}x)")
     if theirs:
         print(
-            f"reservoirpy : {np.median(theirs):.3e}  per seed {np.round(theirs, 6).tolist()} "
-            f"(ratio {np.median(theirs) / np.median(ours):.2f}x)"
+            f"reservoirpy          : {np.median(theirs):.3e}  per seed "
+            f"{np.round(theirs, 6).tolist()} (ratio {np.median(theirs) / np.median(ours):.2f}x)"
         )
 
 

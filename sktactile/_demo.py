@@ -17,6 +17,17 @@ def _log(msg, t0):
     print(f"[{time.perf_counter() - t0:6.1f} s] {msg}", flush=True)
 
 
+def _one_window_ms(model, X1, repeats=50):
+    """Median time of ``model.predict`` on one window, in ms."""
+    model.predict(X1)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        model.predict(X1)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times)) * 1e3
+
+
 def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water"):
     """Run the forecasting demo and return its errors as a dict."""
     from sktactile.baselines import (
@@ -43,31 +54,35 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
 
     # the library's default forecaster: direct strategy, ridge alpha chosen from the data
     esn = make_esn({}, random_state, strategy="direct").fit(train.X, train.y)
-    _log(f"fitted the 30-unit ESN (direct strategy; alpha {esn.alpha_:g} and readout rank "
-         f"{esn.readout_rank_} chosen by cross-validation: {esn.n_weights_} readout weights)",
-         t0)
+    _log(f"fitted the 30-unit ESN (direct strategy, alpha {esn.alpha_:g} chosen by "
+         f"cross-validation; readout factored into {esn.horizon_rank_} shapes over the "
+         f"horizon and rank {esn.readout_rank_}: {esn.n_weights_:,} weights)", t0)
     esn.predict(test.X[:1])  # compiles the Numba kernels on first use (cached on disk)
     t1 = time.perf_counter()
     pred = esn.predict(test.X)
     per_window = (time.perf_counter() - t1) / len(test.X)
     _log(f"forecast {len(test.X)} windows 300 steps ahead ({per_window * 1e3:.2f} ms each)", t0)
 
-    linear = LinearExtrapolationForecaster(1, horizon=300).fit(train.X).predict(test.X)
-    last = RepeatLastForecaster(horizon=300).fit(train.X).predict(test.X)
-    ridge = LaggedRidgeForecaster(horizon=300).fit(train.X, train.y).predict(test.X)
-    results = {
-        "esn_30": palm_errors(test.y, pred),
-        "lagged_ridge": palm_errors(test.y, ridge),
-        "repeat_last": palm_errors(test.y, last),
-        "linear_10ms": palm_errors(test.y, linear),
+    models = {
+        "esn_30": esn,
+        "lagged_ridge": LaggedRidgeForecaster(horizon=300).fit(train.X, train.y),
+        "repeat_last": RepeatLastForecaster(horizon=300).fit(train.X),
+        "linear_10ms": LinearExtrapolationForecaster(1, horizon=300).fit(train.X),
     }
+    preds = {name: pred if name == "esn_30" else m.predict(test.X) for name, m in models.items()}
+    results = {name: {**palm_errors(test.y, p), "weights": int(models[name].n_weights_),
+                      "one_window_ms": _one_window_ms(models[name], test.X[:1])}
+               for name, p in preds.items()}
+    last, ridge = preds["repeat_last"], preds["lagged_ridge"]
     first = {name: palm_errors(test.y[:, :1], p[:, :1])["cop_error_mm"]
              for name, p in (("esn_30", pred), ("repeat_last", last))}
-    print("\nPalm errors over the 300 forecast steps (mean +- std over windows and steps):")
-    print(f"  {'model':<12} {'CoP (mm)':>16} {'force (N)':>16}")
+    print("\nPalm errors over the 300 forecast steps (mean +- std over windows and steps), "
+          "readout weights and the time of predict on one window:")
+    print(f"  {'model':<12} {'CoP (mm)':>16} {'force (N)':>16} {'weights':>10} {'1 window':>10}")
     for name, r in results.items():
         print(f"  {name:<12} {r['cop_error_mm']:8.2f} +- {r['cop_error_std']:5.2f} "
-              f"{r['force_error_n']:8.2f} +- {r['force_error_std']:5.2f}")
+              f"{r['force_error_n']:8.2f} +- {r['force_error_std']:5.2f} "
+              f"{r['weights']:>10,} {r['one_window_ms']:>7.3f} ms")
     print(f"ESN / repeat-last on the palm CoP: "
           f"{results['esn_30']['cop_error_mm'] / results['repeat_last']['cop_error_mm']:.2f}; "
           f"first step: ESN {first['esn_30']:.2f} mm, repeat-last {first['repeat_last']:.2f} mm")
