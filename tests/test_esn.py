@@ -237,13 +237,15 @@ def test_round_trip_predicts_identically(windows, seed, dump, tmp_path):
     )
 
 
-@pytest.mark.parametrize(("strategy", "rank"), [
-    ("direct", "auto"), ("direct", 3), ("direct", None), ("recursive", "auto"),
+@pytest.mark.parametrize(("strategy", "ranks"), [
+    ("direct", {}), ("direct", {"readout_rank": 3, "horizon_rank": 5}),
+    ("direct", {"readout_rank": 3, "horizon_rank": None}),
+    ("direct", {"readout_rank": None, "horizon_rank": None}),
+    ("direct", {"readout_rank": "auto", "horizon_rank": "auto"}), ("recursive", {}),
 ])
-def test_stream_gives_what_predict_gives(windows, seed, strategy, rank):
+def test_stream_gives_what_predict_gives(windows, seed, strategy, ranks):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, strategy=strategy, readout_rank=rank,
-                       random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed, **ranks).fit(X, y)
     stream = esn.stream()
     for frame in X[0]:
         forecast = stream.update(frame)
@@ -259,13 +261,13 @@ def test_stream_gives_what_predict_gives(windows, seed, strategy, rank):
     assert_allclose(forecast, esn.predict(X[1:2])[0], rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize(("strategy", "rank"), [
-    ("direct", 3), ("direct", None), ("recursive", "auto"),
+@pytest.mark.parametrize(("strategy", "ranks"), [
+    ("direct", {}), ("direct", {"readout_rank": 3, "horizon_rank": 5}),
+    ("direct", {"readout_rank": None, "horizon_rank": None}), ("recursive", {}),
 ])
-def test_stream_other_horizon_and_regression(windows, seed, rng, strategy, rank):
+def test_stream_other_horizon_and_regression(windows, seed, rng, strategy, ranks):
     X, y, _ = windows
-    esn = ESNRegressor(30, horizon=40, strategy=strategy, readout_rank=rank,
-                       random_state=seed).fit(X, y)
+    esn = ESNRegressor(30, horizon=40, strategy=strategy, random_state=seed, **ranks).fit(X, y)
     s = esn.stream(horizon=5)
     for frame in X[0]:
         f5 = s.update(frame)

@@ -214,8 +214,9 @@ class DirectStream(ESNStream):
         super().__init__(estimator, horizon)
         # the readout's columns of the first `horizon` steps only (they are step-major)
         n_cols = horizon * estimator.n_outputs_
-        left, basis = estimator.readout_, estimator.readout_basis_
-        phi = estimator.horizon_basis_
+        left = estimator.readout_
+        basis = getattr(estimator, "readout_basis_", None)
+        phi = getattr(estimator, "horizon_basis_", None)
         self._phi = None if phi is None else np.ascontiguousarray(phi[:horizon])
         if phi is not None:  # the steps come from the shapes: every coordinate is needed
             self._left, self._basis = left, basis
