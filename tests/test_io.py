@@ -201,22 +201,24 @@ def test_recording_into_layout_and_sectioner(tmp_path):
     rec = read_tekscan(path)
     mask = np.array([[0, 0, 0, -1], [1, 1, 1, 1], [1, 1, 1, 1]])
     layout = layout_from_recording(rec, mask, ["a", "b"])
-    taxels = tekscan_to_taxels(rec, layout)
+    taxels = tekscan_to_taxels(rec, layout, units="native")  # the counts, as recorded
     assert taxels.shape == (2, 11)
-    out = TekscanSectioner(layout).fit_transform(taxels)
+    out = TekscanSectioner(layout, newtons_per_count=0.007).fit_transform(taxels)
     np.testing.assert_allclose(out[0, 3:], [1.5 * 5.0, 1.5 * 4.6, 10 * 0.007])
     np.testing.assert_allclose(out[1, :3], [0.5 * 5.0, 0.5 * 4.6, 20 * 0.007])
     # a mask that puts a taxel on the B cell is refused, or zeroed on request
     bad = np.zeros((3, 4), dtype=int)
     bad_layout = layout_from_recording(rec, bad, ["all"])
-    with pytest.raises(ValueError, match=r"1 taxel\(s\) .* 'B' cells .*\(0, 3\)"):
-        tekscan_to_taxels(rec, bad_layout)
-    assert np.all(np.isfinite(tekscan_to_taxels(rec, bad_layout, nan_policy="zero")))
+    with pytest.raises(ValueError, match=r"1 taxel\(s\) .* 'B' cells .*\(0, 3\).*"
+                                         r"nan_policy='zero'"):
+        tekscan_to_taxels(rec, bad_layout, units="native")
+    assert np.all(np.isfinite(tekscan_to_taxels(rec, bad_layout, nan_policy="zero",
+                                                units="native")))
     # the default mask: every non-B cell in one section
     whole = layout_from_recording(rec)
     assert whole.n_taxels == 11 and whole.section_names == ("sensor",)
     with pytest.raises(ValueError, match=r"grid is \(3, 4\)"):
-        tekscan_to_taxels(rec, TekscanLayout.allegro())
+        tekscan_to_taxels(rec.frames, TekscanLayout.allegro())
 
 
 def test_huge_header_sizes_fail_before_allocating():
@@ -414,7 +416,8 @@ def test_calibration_load_comes_out_in_newtons(tmp_path):
     write_tekscan(path, frames, row_spacing=5.08, spacing_unit="cm", units="KPa")
     rec = read_tekscan(path)
     layout = layout_from_recording(rec)
-    with pytest.raises(ValueError, match=r"in 'KPa' \(pressure\), not raw counts: .*0.007"):
+    with pytest.raises(ValueError, match=r"in 'KPa' \(pressure\), not raw counts: pass "
+                                         r'units="newtons"'):
         tekscan_to_taxels(rec, layout)
     taxels = tekscan_to_taxels(rec, layout, units="newtons")
     force = TekscanSectioner(layout, newtons_per_count=1.0).fit_transform(taxels)[:, 2]
@@ -431,7 +434,17 @@ def test_raw_counts_need_a_calibration(tmp_path):
         tekscan_to_newtons(rec)
     np.testing.assert_allclose(tekscan_to_newtons(rec, newtons_per_count=0.007), 0.7)
     layout = layout_from_recording(rec)
-    np.testing.assert_allclose(tekscan_to_taxels(rec, layout), [[100.0, 100.0]])
+    # the rule for raw counts read from a file: no calibration is assumed (not even the
+    # sectioner's 0.007 N per count): the units are said, and newtons need the calibration
+    with pytest.raises(ValueError, match=r"raw.asf holds raw counts \(UNITS 'RAW'\): .*"
+                                         r"never assumes .*units=\"newtons\", "
+                                         r"newtons_per_count=.*units=\"native\""):
+        tekscan_to_taxels(rec, layout)
+    np.testing.assert_allclose(tekscan_to_taxels(rec, layout, units="native"), [[100.0, 100.0]])
+    # a bare array has no units: it is taken as it is
+    np.testing.assert_allclose(tekscan_to_taxels(rec.frames, layout), [[100.0, 100.0]])
+    with pytest.raises(ValueError, match=r"newtons_per_count must be > 0, got -1"):
+        tekscan_to_newtons(rec, newtons_per_count=-1)
     np.testing.assert_allclose(
         tekscan_to_taxels(rec, layout, units="newtons", newtons_per_count=0.01), [[1.0, 1.0]])
     write_tekscan(path, np.ones((1, 1, 2)), units="kPa")

@@ -108,14 +108,18 @@ def test_dropped_frames_raise_or_are_filled_in(tmp_path):
     frames = np.arange(5, dtype=float)[:, None, None] * np.ones((5, 1, 2))
     write_tekscan(tmp_path / "g.asf", frames[[0, 1, 3, 4]], frame_numbers=[1, 2, 4, 5],
                   units="N", header={"END_FRAME": 5})
-    with pytest.warns(TekscanFrameWarning), pytest.raises(
-            ValueError, match=r"g.asf: 1 frame\(s\) missing .*frame_gaps='interpolate'"):
+    # the loader reports the gaps itself: an error, or one warning naming what it did
+    with pytest.raises(ValueError, match=r"g.asf: 1 frame\(s\) missing and 0 repeated .*"
+                                         r"\(first: 1 after frame 2, line \d+\).*"
+                                         r"frame_gaps='interpolate'"):
         load_recording(tmp_path / "g.asf")
-    with pytest.warns(TekscanFrameWarning):
+    with pytest.warns(TekscanFrameWarning, match=r"filled in by linear interpolation "
+                                                 r"\(frame_gaps='interpolate'\)") as caught:
         filled = load_recording(tmp_path / "g.asf", frame_gaps="interpolate")
+    assert len(caught) == 1
     np.testing.assert_allclose(filled.tactile[0, :, 0], [0, 1, 2, 3, 4])
     assert filled.metadata[0]["interpolated_frames"] == [2]
-    with pytest.warns(TekscanFrameWarning):
+    with pytest.warns(TekscanFrameWarning, match=r"kept as read \(frame_gaps='keep'\)"):
         kept = load_recording(tmp_path / "g.asf", frame_gaps="keep")
     assert kept.tactile.shape == (1, 4, 2)
 

@@ -91,8 +91,9 @@ def test_cli_on_recordings_without_audio(tmp_path, capsys):
     ("empty", r"data: no recordings"),
     ("short_audio", r"trial1.wav: the audio is shorter than the touch"),
     ("layouts", r"trial1.asf: the recording's grid is \(5, 6\)"),
-    ("short_trial", r"trial0.asf: 100 frames, shorter than one window of n_primer \+ horizon"),
-    ("one_trial", r"trial0.asf: one trial only"),
+    ("short_trial", r"trial0.asf: 100 frames, shorter than one window of --n-primer \+ "
+                    r"--horizon = 50 \+ 60 frames; .*lower --n-primer / --horizon"),
+    ("one_trial", r"trial0.asf: one trial only; .*--split-seconds"),
 ])
 def test_cli_bad_input_names_the_file(tmp_path, capsys, case, message):
     folder = tmp_path / "data"

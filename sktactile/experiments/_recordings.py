@@ -9,6 +9,8 @@ overall and by forecast step. The building blocks are those of the simulated stu
 are new here.
 """
 
+import math
+import numbers
 import os
 import time
 
@@ -17,6 +19,10 @@ import numpy as np
 from sktactile.experiments import _studies
 from sktactile.experiments._reproduce import _versions, pyplot, write_results
 from sktactile.metrics import cop_error, force_error
+from sktactile.utils._options import spell
+
+# the audio study's Mel spectrogram of each primer's audio
+_MEL = {"window_length": 0.1, "overlap": 0.5, "n_mels": 32}
 
 
 def _section_errors(y_true, y_pred, layout):
@@ -63,6 +69,104 @@ def _baselines(cfg, horizon, random_state):
     return models
 
 
+def _window_length(value, default, keyword):
+    """``n_primer`` / ``horizon``: a positive whole number of frames (None: the paper's)."""
+    if value is None:
+        return default
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise ValueError(f"{spell(keyword)} must be a whole number of frames >= 1, got "
+                         f"{value!r}.")
+    return int(value)
+
+
+def _shortest(horizon, random_state):
+    """Shortest primer and window (frames) that the study's ESNs can learn from.
+
+    Read from their parameters: the direct ESN reads the last ``n_readout_frames`` frames
+    of each primer (and the states ``state_delays`` steps before its end: an int spreads
+    them over the primer); the recursive ESN learns one step ahead on primer and future
+    after ``n_warmup`` steps.
+    """
+    recursive = _studies.make_esn({"horizon": horizon}, random_state)
+    direct = _studies.make_esn({"horizon": horizon}, random_state, strategy="direct")
+    delays = direct.state_delays
+    reach = 0 if isinstance(delays, numbers.Integral) else int(np.max(delays)) + 1
+    return max(direct.n_readout_frames, reach, 2), recursive.n_warmup + 2
+
+
+def _trial_labels(data):
+    """Each trial's file, with its part when a recording was split."""
+    labels = []
+    for files, meta in zip(data.filenames, data.metadata, strict=True):
+        split = meta.get("split")
+        labels.append(files["tactile"] if split is None else
+                      f"{files['tactile']} (part {split['part']} of {split['n_parts']})")
+    return labels
+
+
+def _one_trial_message(data, label, window):
+    n = int(data.lengths[0])
+    rate = data.tactile_rate
+    split = data.metadata[0].get("split")
+    head = (f"{label}: one trial only; the studies train on the first half of the trials and "
+            "test on the others, so they need at least 2")
+    if split is not None:
+        return (f"{head}: {spell('split_seconds')} cut the recording into one trial of "
+                f"{split['n_frames']} frames: give a shorter length.")
+    if n < 2 * window:
+        return (f"{head}: add recordings to the folder; this one ({n} frames) is shorter "
+                f"than two windows of {spell('n_primer')} + {spell('horizon')} = {window} "
+                f"frames, so cutting it into trials ({spell('split_seconds')}) also needs "
+                "shorter windows.")
+    k = min(4, n // window)
+    seconds = math.floor(n / k / rate * 10) / 10
+    if round(seconds * rate) < window:
+        seconds = window / rate
+    parts = n // round(seconds * rate)
+    return (f"{head}: add recordings to the folder, or cut this one into trials of a given "
+            f"length with {spell('split_seconds')} (e.g. {spell('split_seconds', seconds)}: "
+            f"{parts} trials of {round(seconds * rate)} frames).")
+
+
+def _fusion_cv(n_train):
+    """The folds in which the fusion fits the audio forecaster out of sample."""
+    from sklearn.model_selection import KFold
+
+    return KFold(max(2, n_train))
+
+
+def _check_windows(train, n_train, cfg, has_audio, n_primer, horizon):
+    """Every fit of the study gets at least 2 training windows (checked before any fit).
+
+    The direct ESN (and the untuned audio ESN) choose their ridge ``alpha`` by held-out
+    error over blocks of training windows, so every fit needs 2 windows or more: on all
+    the training windows, in each fold of the tuning searches, and in each fold in which
+    the fusion fits its audio forecaster.
+    """
+    folds = []
+    n = len(train.X)
+    if cfg["tune"] is not None:
+        cv, fit_kw = _studies.trial_cv(train.groups)
+        folds.append(("each fold of the tuning", cv, fit_kw))
+    if has_audio:
+        folds.append(("each fold of the audio-tactile fusion", _fusion_cv(n_train), {}))
+    shortfalls = [] if n >= 2 else ["the models need at least 2 to learn from"]
+    for what, cv, fit_kw in folds:
+        if n < cv.get_n_splits():
+            shortfalls.append(f"{what} needs at least {cv.get_n_splits()} in all")
+            continue
+        fewest = min(len(tr) for tr, _ in cv.split(np.zeros(n), **fit_kw))
+        if fewest < 2:
+            shortfalls.append(f"{what} leaves {fewest} to learn from (2 needed)")
+    if shortfalls:
+        raise ValueError(
+            f"the {n_train} training trial(s) give {n} window(s) of {spell('n_primer')} + "
+            f"{spell('horizon')} = {n_primer} + {horizon} frames (one every {cfg['stride']} "
+            f"frames): {'; '.join(shortfalls)}. Lower {spell('n_primer')} or "
+            f"{spell('horizon')}, or record longer or more trials."
+        )
+
+
 def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_state=0,
                      verbose=False):
     """Forecasting comparison and, with audio, the fusion study on loaded recordings.
@@ -70,8 +174,9 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     Parameters
     ----------
     data : Bunch
-        From :func:`sktactile.io.load_recordings` (newtons per sensel), 2 trials or more:
-        the first half of the trials trains, the rest tests (the paper's split by trial).
+        From :func:`sktactile.io.load_recordings` (newtons per sensel), 2 trials or more
+        (``split_seconds`` cuts one long recording into trials): the first half of the
+        trials trains, the rest tests (the paper's split by trial).
     mode : {"quick", "full", "smoke"}, default="quick"
         Run size (window stride, tuning budget, baseline iterations).
     n_primer, horizon : int, default=None
@@ -87,25 +192,54 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
         fused model (``audio_target="delta"``), per section, with the fused model's CoP
         error on the first section paired against the tactile forecast (95 % interval from
         a bootstrap over test trials).
+
+    Raises
+    ------
+    ValueError
+        Before any model is fitted: a single trial, trials shorter than one window,
+        windows too short for the ESNs, or too few training windows for a fit (each
+        message names the setting to change).
     """
     from sktactile.preprocessing import TekscanSectioner, make_windows
 
     cfg = _studies.CONFIGS[mode]
-    n_primer = _studies.N_PRIMER if n_primer is None else int(n_primer)
-    horizon = _studies.HORIZON if horizon is None else int(horizon)
+    n_primer = _window_length(n_primer, _studies.N_PRIMER, "n_primer")
+    horizon = _window_length(horizon, _studies.HORIZON, "horizon")
     layout = data.layout
-    names = [f["tactile"] for f in data.filenames]
+    names = _trial_labels(data)
+    window = n_primer + horizon
     if len(names) < 2:
-        raise ValueError(f"{names[0]}: one trial only; the studies train on half of the trials "
-                         "and test on the others (at least 2 trials).")
+        raise ValueError(_one_trial_message(data, names[0], window))
+    min_primer, min_window = _shortest(horizon, random_state)
+    if n_primer < min_primer or window < min_window:
+        raise ValueError(
+            f"windows of {spell('n_primer')} + {spell('horizon')} = {n_primer} + {horizon} "
+            f"frames are too short for the ESNs: the direct ESN reads the last "
+            f"{min_primer} frames of each primer ({spell('n_primer')} >= {min_primer}), the "
+            f"recursive one learns after a warm-up of {min_window - 2} frames "
+            f"({spell('n_primer')} + {spell('horizon')} >= {min_window})."
+        )
+    if data.audio is not None:
+        shortest_audio = math.ceil(_MEL["window_length"] * data.tactile_rate - 1e-9)
+        if n_primer < shortest_audio or horizon < _studies.AUDIO_HORIZON:
+            raise ValueError(
+                f"windows of {spell('n_primer')} + {spell('horizon')} = {n_primer} + "
+                f"{horizon} frames are too short for the audio study: its Mel frames are "
+                f"{_MEL['window_length']} s of the primer's audio ({spell('n_primer')} >= "
+                f"{shortest_audio}) and it forecasts {_studies.AUDIO_HORIZON} steps "
+                f"({spell('horizon')} >= {_studies.AUDIO_HORIZON}); or leave the audio out "
+                f"({spell('audio', False)})."
+            )
     sectioner = TekscanSectioner(layout, newtons_per_count=data.newtons_per_count)
     channels = [sectioner.fit_transform(t) for t in data.tactile]
-    for name, ch in zip(names, channels, strict=True):
-        if ch.shape[0] < n_primer + horizon:
+    for name, ch, meta in zip(names, channels, data.metadata, strict=True):
+        if ch.shape[0] < window:
+            longer = (f", a longer {spell('split_seconds')}" if "split" in meta else "")
             raise ValueError(
-                f"{name}: {ch.shape[0]} frames, shorter than one window of n_primer + horizon "
-                f"= {n_primer} + {horizon} frames; record longer trials or lower them "
-                "(--n-primer, --horizon)."
+                f"{name}: {ch.shape[0]} frames, shorter than one window of "
+                f"{spell('n_primer')} + {spell('horizon')} = {n_primer} + {horizon} frames; "
+                f"record longer trials{longer} or lower {spell('n_primer')} / "
+                f"{spell('horizon')}."
             )
     n_train = _studies.n_train_trials(len(channels))
     rate = data.tactile_rate
@@ -113,6 +247,7 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
           "tactile_rate": rate}
     train = make_windows(channels[:n_train], **kw)
     test = make_windows(channels[n_train:], **kw)
+    _check_windows(train, n_train, cfg, data.audio is not None, n_primer, horizon)
     _studies.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
           f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
     # scored on every section: a custom layout names its own sections
@@ -151,7 +286,6 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
 
 def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, random_state,
                  verbose):
-    from sklearn.model_selection import KFold
     from sklearn.pipeline import make_pipeline
 
     from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
@@ -163,14 +297,14 @@ def _audio_study(data, channels, n_train, cfg, esn_params, n_primer, horizon, ra
           "n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"]}
     train = make_audio_tactile_windows(channels[:n_train], audio[:n_train], **kw)
     test = make_audio_tactile_windows(channels[n_train:], audio[n_train:], **kw)
-    mel = MelSpectrogram(sample_rate=data.audio_rate, window_length=0.1, overlap=0.5, n_mels=32)
+    mel = MelSpectrogram(sample_rate=data.audio_rate, **_MEL)
     audio_model = make_pipeline(mel, _studies.tune_audio(train, mel, cfg, audio_target="delta",
                                                   random_state=random_state, verbose=verbose))
     tactile = _studies.make_esn({**esn_params, "horizon": horizon}, random_state)
     p_tactile = tactile.fit(train.X.tactile, train.y).predict(test.X.tactile)
     # the paper's recursive ESN: the blend is fed back into its rollout
     rollout = _studies.make_esn({**esn_params, "horizon": horizon}, random_state)
-    fusion = WeightedFusion(rollout, audio_model, cv=KFold(max(2, n_train)), audio_target="delta",
+    fusion = WeightedFusion(rollout, audio_model, cv=_fusion_cv(n_train), audio_target="delta",
                             random_state=random_state).fit(train.X, train.y)
     pred = fusion.predict(test.X)
     layout = data.layout
@@ -211,7 +345,8 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
         Window lengths in frames (the paper's 150 and 300 by default).
     **load_kw
         Passed to :func:`~sktactile.io.load_recordings` (``newtons_per_count``,
-        ``audio_offset``, ``audio_rate``, ``frame_gaps``, ...).
+        ``audio``, ``audio_offset``, ``audio_rate``, ``frame_gaps``, ``split_seconds``,
+        ...).
 
     Returns
     -------
@@ -223,6 +358,8 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
 
     if mode not in _studies.CONFIGS:
         raise ValueError(f"mode must be one of {sorted(_studies.CONFIGS)}; got {mode!r}.")
+    n_primer = _window_length(n_primer, _studies.N_PRIMER, "n_primer")
+    horizon = _window_length(horizon, _studies.HORIZON, "horizon")
     _studies.start_clock()
     t0 = time.perf_counter()
     _studies.log(verbose, f"reproduce ({mode}) on the recordings in {data_dir}")
@@ -231,8 +368,7 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
     results = {
         "config": {"mode": mode, "random_state": random_state, "source": "recordings",
                    "data_dir": os.fspath(data_dir),
-                   "n_primer": _studies.N_PRIMER if n_primer is None else int(n_primer),
-                   "horizon": _studies.HORIZON if horizon is None else int(horizon),
+                   "n_primer": n_primer, "horizon": horizon,
                    "errors": "per section of the recordings' layout: CoP (mm, Euclidean) and "
                              "force (N, absolute), mean and std over test windows and steps"},
         "versions": _versions(),

@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from sktactile.experiments import _studies
+from sktactile.utils._options import spell
 
 
 def _versions():
@@ -79,8 +80,8 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
         of their layout (``studies`` does not apply).
     data_options : dict, default=None
         With ``data``: ``n_primer``, ``horizon`` and the options of
-        :func:`~sktactile.io.load_recordings` (``newtons_per_count``, ``audio_offset``,
-        ``audio_rate``, ``frame_gaps``, ...).
+        :func:`~sktactile.io.load_recordings` (``newtons_per_count``, ``audio``,
+        ``audio_offset``, ``audio_rate``, ``frame_gaps``, ``split_seconds``, ...).
 
     Returns
     -------
@@ -89,9 +90,10 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
     """
     if data is not None:
         if studies is not None:
-            raise ValueError("studies selects the simulated studies; on recordings (data=...) "
-                             "the forecasting comparison runs, and the audio study where the "
-                             "trials have audio.")
+            raise ValueError(f"{spell('studies')} selects the simulated studies; on "
+                             f"recordings ({spell('data')}) the forecasting comparison runs, "
+                             "and the audio study where the trials have audio: leave "
+                             f"{spell('studies')} out.")
         from sktactile.experiments._recordings import reproduce_recordings
 
         return reproduce_recordings(data, output, mode=mode, random_state=random_state,

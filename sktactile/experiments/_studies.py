@@ -42,6 +42,7 @@ CONFIGS = {
 }
 
 N_PRIMER, HORIZON, RATE = 150, 300, 100
+AUDIO_HORIZON = 10  # steps of the audio forecaster's one-shot forecast (the paper's 10)
 
 # Used when a configuration does not tune (smoke tests): a plain, untuned setting.
 DEFAULT_ESN_PARAMS = {
@@ -166,11 +167,18 @@ def plan_windows(channels, wrist_angle, cfg):
     return tuple(out)
 
 
-def _trial_cv(groups):
-    """Two folds by trial (GroupKFold) for the tuning searches; KFold with one trial."""
+def trial_cv(groups):
+    """The tuning searches' folds and the fit keywords that go with them.
+
+    Two folds by trial (``GroupKFold``, fitted with ``groups``) when the training windows
+    come from two trials or more; ``KFold(2)`` over the windows of a single trial, fitted
+    without ``groups`` (which it would ignore, with a warning). Returns ``(cv, fit_kw)``.
+    """
     from sklearn.model_selection import GroupKFold, KFold
 
-    return GroupKFold(n_splits=2) if np.unique(groups).size >= 2 else KFold(2)
+    if np.unique(groups).size >= 2:
+        return GroupKFold(n_splits=2), {"groups": groups}
+    return KFold(2), {}
 
 
 def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=0,
@@ -200,17 +208,17 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
     space.pop("connectivity")  # fixed at 0.1 for the paper's 30-unit ESN
     if strategy == "direct":
         space.pop("alpha")
+    cv, fit_kw = trial_cv(train.groups)
     search = PSOSearchCV(
         make_esn({}, random_state, strategy=strategy, **extra), space,
         n_particles=cfg["tune"]["n_particles"],
         n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections=sections),
-        cv=_trial_cv(train.groups), refit=False, random_state=random_state,
-        error_score=np.nan,
+        cv=cv, refit=False, random_state=random_state, error_score=np.nan,
     )
     with warnings.catch_warnings():
         # candidates whose closed loop diverges are scored as they are (and lose)
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
-        search.fit(train.X, train.y, groups=train.groups)
+        search.fit(train.X, train.y, **fit_kw)
     best = {k: float(v) for k, v in search.best_params_.items()}
     log(verbose, f"  PSO best {sections or 'mean'} CoP error {-search.best_score_:.2f} mm "
         f"({strategy}) with {best}")
@@ -232,7 +240,7 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     from sktactile.esn import AudioESNForecaster
     from sktactile.model_selection import PSOSearchCV, audio_esn_space
 
-    base = AudioESNForecaster(n_reservoir=100, horizon=10, channels=(0, 1, 2),
+    base = AudioESNForecaster(n_reservoir=100, horizon=AUDIO_HORIZON, channels=(0, 1, 2),
                               random_state=random_state)
     if cfg["tune"] is None:
         return base
@@ -241,10 +249,11 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     space["alpha"] = (1e-6, 1e4, "log")
     frames = mel.fit_transform(train.X.clips(0))
     y = train.y - train.X.tactile[:, -1:, :] if audio_target == "delta" else train.y
+    cv, fit_kw = trial_cv(train.groups)
     search = PSOSearchCV(base, space, n_particles=cfg["tune"]["n_particles"],
-                         n_iter=cfg["tune"]["n_iter"], cv=_trial_cv(train.groups),
-                         refit=False, random_state=random_state, error_score=np.nan)
-    search.fit(frames, y[:, : base.horizon], groups=train.groups)
+                         n_iter=cfg["tune"]["n_iter"], cv=cv, refit=False,
+                         random_state=random_state, error_score=np.nan)
+    search.fit(frames, y[:, : base.horizon], **fit_kw)
     best = search.best_params_
     log(verbose, f"  audio PSO best R2 {search.best_score_:.3f} with "
         + ", ".join(f"{k}={np.round(v, 4).tolist()}" for k, v in best.items()))

@@ -12,6 +12,7 @@ from sklearn.utils import Bunch
 
 from sktactile.io._units import AREA_MM2, LENGTH_MM, newtons_per_unit, unit_kind
 from sktactile.utils._files import atomic_write
+from sktactile.utils._options import spell
 
 
 class TekscanFrameWarning(UserWarning):
@@ -271,6 +272,11 @@ def read_tekscan(path, *, shape_from="header"):
     >>> rec.frames[1].tolist(), rec.time.tolist(), rec.row_spacing
     ([[1.0, 2.0], [nan, 3.0]], [0.0, 0.01], 4.6)
     """
+    return _read(path, shape_from=shape_from)
+
+
+def _read(path, *, shape_from="header", warn_gaps=True):
+    """:func:`read_tekscan`; ``warn_gaps=False`` for a caller that reports gaps itself."""
     if shape_from not in ("header", "data"):
         raise ValueError(f'shape_from must be "header" or "data", got {shape_from!r}.')
     if hasattr(path, "read"):
@@ -279,11 +285,12 @@ def read_tekscan(path, *, shape_from="header"):
             text = text.decode("latin-1")
         name = getattr(path, "name", None)
         lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
-        return _parse(lines, name if isinstance(name, str) else None, shape_from=shape_from)
+        return _parse(lines, name if isinstance(name, str) else None, shape_from=shape_from,
+                      warn_gaps=warn_gaps)
     name = os.fspath(path)
     with open(name, encoding="latin-1", newline=None) as f:
         lines = f.read().split("\n")
-    return _parse(lines, name, shape_from=shape_from)
+    return _parse(lines, name, shape_from=shape_from, warn_gaps=warn_gaps)
 
 
 def _is_data_row(s):
@@ -291,7 +298,7 @@ def _is_data_row(s):
     return c in _DATA_START and (c != "B" or len(s) == 1 or s[1] in ", \t")
 
 
-def _parse(lines, path=None, *, shape_from="header"):
+def _parse(lines, path=None, *, shape_from="header", warn_gaps=True):
     n_lines = len(lines)
     header_end = next(
         (i for i, raw in enumerate(lines) if raw.strip().rstrip(",").strip() == "ASCII_DATA @@"),
@@ -362,8 +369,8 @@ def _parse(lines, path=None, *, shape_from="header"):
             if key not in parsed:
                 raise _error(
                     path, header_end + 1,
-                    f"the header before 'ASCII_DATA @@' has no {key} (read with "
-                    "shape_from='data' to take the shape from the data).",
+                    f"the header before 'ASCII_DATA @@' has no {key} (add it, or read "
+                    f"with {spell('shape_from', 'data')} to take the shape from the data).",
                 )
             if parsed[key] < 1:
                 raise _error(path, line_of[key], "ROWS and COLS must be >= 1.")
@@ -408,8 +415,8 @@ def _parse(lines, path=None, *, shape_from="header"):
     else:
         time, time_source = np.full(numbers.shape, math.nan), None
     gaps, repeats = _frame_gaps(path, numbers, frame_line, timestamps, spf, parsed, n_lines)
-    if gaps or repeats:
-        warnings.warn(_gap_message(path, gaps, repeats), TekscanFrameWarning, stacklevel=3)
+    if warn_gaps and (gaps or repeats):
+        warnings.warn(_gap_message(path, gaps, repeats), TekscanFrameWarning, stacklevel=4)
     metadata.update({f"{k}_parsed": v for k, v in parsed.items()})
     units = metadata.get("UNITS") or None
     return Bunch(
@@ -445,7 +452,7 @@ def _check_shape(path, parsed, line_of, from_data, numbers, frame_line, first_ro
         hint = ""
     else:
         rows = parsed["ROWS"]
-        hint = " (or read with shape_from='data')"
+        hint = f" (or read with {spell('shape_from', 'data')})"
     bad = np.flatnonzero(counts != rows)
     if bad.size:
         k = int(bad[0])
@@ -796,29 +803,53 @@ def tekscan_to_newtons(recording, *, newtons_per_count=None, sensel_area=None):
         if newtons_per_count is None:
             raise ValueError(
                 f"{name} holds raw counts (UNITS {units!r}): converting them to newtons needs "
-                "your sensor's calibration, newtons_per_count (e.g. 0.007 N per count for "
-                "the paper's skin)."
+                f"your sensor's calibration, {spell('newtons_per_count')} (N per count; "
+                "sktactile assumes none for counts read from a file)."
             )
         if not (np.isfinite(newtons_per_count) and newtons_per_count > 0):
-            raise ValueError(f"newtons_per_count must be > 0, got {newtons_per_count!r}.")
+            raise ValueError(f"{spell('newtons_per_count')} must be > 0, got "
+                             f"{newtons_per_count!r}.")
         return np.asarray(recording.frames, dtype=float) * float(newtons_per_count)
     if newtons_per_count is not None:
         raise ValueError(
-            f"{name} is calibrated (UNITS {units!r}, a {kind}); newtons_per_count applies "
-            "to raw counts only."
+            f"{name} is calibrated (UNITS {units!r}, a {kind}); "
+            f"{spell('newtons_per_count')} applies to raw counts only: leave it out."
         )
     if kind == "unknown":
         raise ValueError(
             f"{name} has UNITS {units!r}, which is neither raw counts, a known pressure "
-            "(kPa, MPa, Pa, psi, mmHg, N/cm2, bar, kg/cm2, ...) nor a force (N, lbf, kgf)."
+            "(kPa, MPa, Pa, psi, mmHg, N/cm2, bar, kg/cm2, ...) nor a force (N, lbf, kgf): "
+            "fix the UNITS line of the export."
         )
     area = recording.get("sensel_area", math.nan) if sensel_area is None else sensel_area
     if kind == "pressure" and not (area is not None and np.isfinite(area) and area > 0):
         raise ValueError(
             f"{name} is a pressure export (UNITS {units!r}) without SENSEL_AREA or spacings: "
-            "pass sensel_area (mm²) to convert it to newtons."
+            f"add SENSEL_AREA to its header, or pass {spell('sensel_area')} (mm²) to "
+            "convert it to newtons."
         )
     return np.asarray(recording.frames, dtype=float) * _per_unit(units, area)
+
+
+def _units_message(recording):
+    """Why ``tekscan_to_taxels`` needs ``units`` for a read recording, and what to pass."""
+    units = recording.get("units")
+    kind = unit_kind(units)
+    name = recording.get("filename") or "The recording"
+    if kind == "raw":
+        return (
+            f"{name} holds raw counts (UNITS {units!r}): their force needs your sensor's "
+            'calibration, which sktactile never assumes for a recording. Pass units="newtons", '
+            "newtons_per_count=<N per count> for newtons per sensel (then "
+            'TekscanSectioner(newtons_per_count=1.0)), or units="native" to keep the counts '
+            "(then TekscanSectioner(newtons_per_count=<N per count>))."
+        )
+    return (
+        f"{name} is in {units!r} ({kind}), not raw counts: "
+        'pass units="newtons" for newtons per sensel (then '
+        'TekscanSectioner(newtons_per_count=1.0)), or units="native" to keep the '
+        "recorded values."
+    )
 
 
 def tekscan_to_taxels(recording, layout, *, nan_policy="raise", units=None,
@@ -837,11 +868,12 @@ def tekscan_to_taxels(recording, layout, *, nan_policy="raise", units=None,
     units : {None, "native", "newtons"}, default=None
         Units of the taxels: ``"native"``, the values as recorded; ``"newtons"``, newtons
         per sensel (:func:`tekscan_to_newtons`, then use
-        ``TekscanSectioner(newtons_per_count=1.0)``). ``None``: native for raw counts
-        (and bare arrays), an error for pressure and force exports, so that their values
-        never meet the sectioner's raw-count default (0.007 N per count) silently.
+        ``TekscanSectioner(newtons_per_count=1.0)``). ``None``: native for a bare array,
+        an error for a read recording, whatever its units, so that no recording meets
+        the sectioner's default (0.007 N per count, the simulated skin's calibration)
+        silently: raw counts need your calibration (:ref:`raw_counts`).
     newtons_per_count : float, default=None
-        Calibration of raw counts, with ``units="newtons"``.
+        Calibration of raw counts (N per count), with ``units="newtons"``.
 
     Returns
     -------
@@ -857,6 +889,13 @@ def tekscan_to_taxels(recording, layout, *, nan_policy="raise", units=None,
     >>> frames = np.array([[[3.0, np.nan], [4.0, 5.0]]])
     >>> tekscan_to_taxels(frames, layout).tolist()
     [[3.0, 4.0, 5.0]]
+
+    A read raw-count recording is converted with your calibration:
+
+    >>> from sklearn.utils import Bunch
+    >>> rec = Bunch(frames=frames, units="RAW", filename="grip.asf")
+    >>> tekscan_to_taxels(rec, layout, units="newtons", newtons_per_count=0.01).tolist()
+    [[0.03, 0.04, 0.05]]
     """
     if units not in (None, "native", "newtons"):
         raise ValueError(f'units must be None, "native" or "newtons", got {units!r}.')
@@ -868,15 +907,8 @@ def tekscan_to_taxels(recording, layout, *, nan_policy="raise", units=None,
     else:
         if newtons_per_count is not None:
             raise ValueError('newtons_per_count is used with units="newtons" only.')
-        if units is None and is_recording and unit_kind(recording.get("units")) != "raw":
-            raise ValueError(
-                f"The recording is in {recording.get('units')!r} "
-                f"({unit_kind(recording.get('units'))}), not raw counts: "
-                "TekscanSectioner's default newtons_per_count (0.007 N per count) is for "
-                'raw counts. Pass units="newtons" for newtons per sensel (then '
-                'TekscanSectioner(newtons_per_count=1.0)), or units="native" to keep the '
-                "recorded values."
-            )
+        if units is None and is_recording:
+            raise ValueError(_units_message(recording))
         frames = recording.frames if is_recording else np.asarray(recording, float)
     if frames.ndim != 3:
         raise ValueError(f"frames must have shape (n_frames, rows, cols), got {frames.shape}.")
@@ -895,7 +927,8 @@ def tekscan_to_taxels(recording, layout, *, nan_policy="raise", units=None,
             rc = [tuple(int(v) for v in divmod(int(c), layout.grid_shape[1])) for c in cells[:5]]
             raise ValueError(
                 f"{cells.size} taxel(s) of the layout fall on 'B' cells outside the sensor "
-                f"(row, col: {rc}...); fix the mask or pass nan_policy='zero'."
+                f"(row, col: {rc}...); fix the mask (-1 on those cells) or pass "
+                f"{spell('nan_policy', 'zero')}."
             )
         if nan_policy != "zero":
             raise ValueError(f'nan_policy must be "raise" or "zero", got {nan_policy!r}.')
@@ -942,7 +975,9 @@ def layout_from_recording(recording, mask=None, section_names=None):
     dy = recording.row_spacing
     dx = recording.col_spacing
     if not (np.isfinite(dy) and np.isfinite(dx)):
-        raise ValueError("The recording has no ROW_SPACING/COL_SPACING: positions need them.")
+        name = recording.get("filename") or "The recording"
+        raise ValueError(f"{name} has no ROW_SPACING/COL_SPACING: the taxel positions need "
+                         "them (add both to the export's header, in mm or cm).")
     mask = np.asarray(mask)
     if mask.shape != frames.shape[1:]:
         raise ValueError(f"mask has shape {mask.shape}, the recording's grid {frames.shape[1:]}.")
