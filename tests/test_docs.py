@@ -208,3 +208,23 @@ def test_preprocessing_page_states_the_allegro_layout_of_the_code():
     assert f"palm of {rows} x {cols} taxels" in page
     assert "sheet of {} x {} cells".format(*layout.grid_shape) in page
     assert f"{layout.n_taxels}-taxel" in page
+
+
+def test_tekscan_recordings_page_runs(tmp_path, monkeypatch, capsys):
+    """Every Python block of the recordings page runs as written, one after the other,
+    and prints what its comments say."""
+    pytest.importorskip("soundfile")
+    monkeypatch.chdir(tmp_path)
+    blocks = _python_blocks("user_guide/tekscan_recordings.rst")
+    assert len(blocks) >= 5
+    namespace = {}
+    for k, block in enumerate(blocks):
+        exec(compile(block, f"tekscan_recordings.rst, block {k}", "exec"), namespace)
+        printed = capsys.readouterr().out.split()
+        # the comment line right after a print(...) holds what it prints
+        lines = block.splitlines()
+        expected = [after.strip()[2:] for before, after in zip(lines[:-1], lines[1:], strict=True)
+                    if before.startswith("print(") and after.startswith("# ")]
+        assert printed == " ".join(expected).split(), (k, printed, expected)
+    data = namespace["data"]
+    assert data.layout.section_names == ("heel", "midfoot", "forefoot", "toes")

@@ -65,10 +65,15 @@ print(f"frames {rec.frames.shape}, {rec.units}, spacing {rec.row_spacing} x "
 # layout from it and the recording's spacings, and :func:`~sktactile.io.tekscan_to_taxels`
 # cuts every frame into the layout's taxel vector. For a real hand, paint the mask once
 # (e.g. from a frame where each section is pressed in turn) and save it with your data.
+# The file holds raw counts, which no function converts with an assumed calibration
+# (:ref:`raw_counts`): ``units="native"`` keeps them as counts, and the sectioner below is
+# given the calibration of the skin that made them, the simulated skin's 0.007 N per
+# count.
 mask = np.full(rec.frames.shape[1:], -1)
 mask.flat[sheet_layout.grid_index] = sheet_layout.section_index
 layout = layout_from_recording(rec, mask, section_names=sheet_layout.section_names)
-taxels = np.stack([tekscan_to_taxels(r, layout) for r in recordings])
+taxels = np.stack([tekscan_to_taxels(r, layout, units="native") for r in recordings])
+SIMULATED_SKIN = 0.007  # N per count: the calibration of the counts written above
 print(f"layout: {layout}; taxels {taxels.shape}; same as the simulated counts: "
       f"{np.array_equal(taxels, sim.tactile)}")
 plot_pressure_map(taxels[1, 150], layout)
@@ -80,12 +85,12 @@ plt.title("trial 1, frame 150, read from its export")
 # From here on the data are like any other: the pipeline of the forecasting example
 # (sectioner with this layout, then the ESN) is trained on the first recording and
 # forecasts 3 s ahead on the second.
-channels = TekscanSectioner(layout).fit_transform(taxels)
+channels = TekscanSectioner(layout, newtons_per_count=SIMULATED_SKIN).fit_transform(taxels)
 raw = make_windows(taxels, n_primer=150, horizon=300, stride=10)
 sec = make_windows(channels, n_primer=150, horizon=300, stride=10)
 train, test = raw.trial == 0, raw.trial == 1
 pipe = Pipeline([
-    ("sectioner", TekscanSectioner(layout)),
+    ("sectioner", TekscanSectioner(layout, newtons_per_count=SIMULATED_SKIN)),
     ("esn", ESNRegressor(200, spectral_radius=0.9, leak_rate=0.1, input_scaling=0.05,
                          alpha=10.0, noise=0.05, n_warmup=50, horizon=300,
                          random_state=0)),
@@ -106,9 +111,9 @@ plot_forecast(sec.X[test][0], sec.y[test][0], forecast[0], channel="palm_cop_x",
 # Reading an export gives back exactly the counts that were written (the check above),
 # and a layout built from a mask on the recorded grid is all the library needs to know
 # about your hand: from the taxel vectors on, recordings and simulated data go through
-# the same pipeline. Check two things on real exports: ``rec.units`` should be ``RAW``
-# for the default 0.007 N per count (a pressure export, e.g. kPa, is converted to newtons
-# with ``tekscan_to_taxels(rec, layout, units="newtons")`` and sectioned with
-# ``newtons_per_count=1.0``; without ``units=`` it is refused), and ``rec.frame_gaps``
+# the same pipeline. Check two things on real exports: ``rec.units`` says how to reach
+# newtons (raw counts with your sensor's calibration, ``newtons_per_count``; a pressure
+# export, e.g. kPa, with ``tekscan_to_taxels(rec, layout, units="newtons")`` and the
+# sectioner's ``newtons_per_count=1.0``: :ref:`raw_counts`), and ``rec.frame_gaps``
 # should be empty, since the ESN counts frames, not seconds (:ref:`tekscan_recordings`;
-# the next example, "Your own recordings", loads exports with their audio files).
+# the example "Your own recordings" loads exports with their audio files).

@@ -27,12 +27,12 @@ class TekscanSectioner(TransformerMixin, BaseEstimator):
         size (e.g. :meth:`TekscanLayout.strip` for a single strip of taxels).
     newtons_per_count : float, default=0.007
         Force (N) of one unit of ``X`` on one taxel: 0.007 for the paper's raw counts
-        (0-255); your sensor's calibration for other raw counts; ``1.0`` when ``X`` already
-        holds newtons per taxel, as :func:`sktactile.io.load_recording` returns and
-        ``tekscan_to_taxels(rec, layout, units="newtons")`` gives for pressure exports
-        (kPa, psi, ... times the sensel area). Pressure values are not counts:
-        :func:`sktactile.io.tekscan_to_taxels` refuses a pressure export unless told its
-        ``units``, so that it never meets this raw-count default silently.
+        (0-255, the simulated dataset's); your sensor's calibration for counts read from
+        its exports; ``1.0`` when ``X`` already holds newtons per taxel, as
+        :func:`sktactile.io.load_recording` returns and
+        ``tekscan_to_taxels(rec, layout, units="newtons")`` gives. A read recording
+        never meets this default silently: :func:`sktactile.io.tekscan_to_taxels` asks
+        for its ``units`` (:ref:`raw_counts`).
     noise_threshold : float, default=0
         Counts below this value are treated as zero (Tekscan's noise threshold).
     empty : {"center", "nan", "hold"}, default="center"
