@@ -137,6 +137,8 @@ def test_cli_one_long_recording_is_refused_then_split(tmp_path, capsys):
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert results["data"]["trials"] == [f"session_part{k}" for k in (1, 2, 3, 4)]
     assert results["data"]["lengths"] == [220] * 4
+    assert [part["first_frame"] for part in results["data"]["split"]] == [0, 220, 440, 660]
+    assert results["config"]["load_options"]["split_seconds"] == 2.2
     assert results["data"]["sections"] == SECTIONS
     row = results["forecasting"]["esn_30_direct"]
     assert set(row["sections"]) == set(SECTIONS) and np.isfinite(row["cop_error_mm"])
@@ -308,6 +310,11 @@ def _trigger(folder, case):
         for k in seeds:
             _write_foot(folder, f"walk{k}", seed=k)
         return ["--studies", "table3"]
+    elif case == "negative":
+        frames = _steps(300, 0)
+        frames[7, 5, 2] = -3.0
+        write_tekscan(folder / "walk0.asf", frames, units="KPa", row_spacing=5.08)
+        _write_foot(folder, "walk1", seed=1)
     elif case == "mask_names":
         for k in seeds:
             _write_foot(folder, f"walk{k}", seed=k)
@@ -340,6 +347,8 @@ def _trigger(folder, case):
     ("one_trial", r"walk0.asf: one trial only; .*--split-seconds"),
     ("studies", r"--studies selects the simulated studies; on recordings \(--data\) .* "
                 r"leave --studies out"),
+    ("negative", r"walk0.asf: negative values \(first: -3 in frame 8, row 5, column 2\); .*"
+                 r"fix the export"),
     ("mask_names", r"section_names.txt names 2 section\(s\), .*mask.npy has labels 0 \.\. 3"),
     ("mask_shape", r"mask.npy has shape \(11, 5\), the grid of .*walk0.asf is \(12, 5\)"),
 ])
@@ -375,6 +384,14 @@ def test_every_named_keyword_is_an_option_of_the_command_line():
         spelled |= set(re.findall(r"spell\(['\"](\w+)['\"]", path.read_text()))
     assert {"newtons_per_count", "frame_gaps", "split_seconds", "audio"} <= spelled
     assert spelled <= set(OPTION_NAMES), spelled - set(OPTION_NAMES)
+
+
+def test_cli_data_must_be_a_folder(tmp_path, capsys):
+    assert _run(tmp_path / "nowhere", tmp_path / "out") == 2
+    assert re.search(r"nowhere: not a folder; --data is the folder of your recordings",
+                     capsys.readouterr().err)
+    with pytest.raises(ValueError, match=r"nowhere: not a folder; folder is the folder"):
+        load_recordings(tmp_path / "nowhere")
 
 
 def test_options_of_data_need_data(capsys):

@@ -377,8 +377,13 @@ def reproduce_recordings(data_dir, output="sktactile-results", *, mode="quick", 
                  "sections": list(data.layout.section_names),
                  "n_taxels": int(data.layout.n_taxels), "files": data.filenames,
                  "units": [m["units"] for m in data.metadata],
-                 "alignment": [m["alignment"] for m in data.metadata]},
+                 "alignment": [m["alignment"] for m in data.metadata],
+                 # where each trial starts in its recording, when recordings were split
+                 "split": [m.get("split") for m in data.metadata]},
     }
+    # the loading options as given (a layout object is not written)
+    results["config"]["load_options"] = {
+        k: v for k, v in load_kw.items() if v is None or isinstance(v, str | int | float)}
     results.update(recordings_study(data, mode=mode, n_primer=n_primer, horizon=horizon,
                                     random_state=random_state, verbose=verbose))
     results["elapsed_s"] = round(time.perf_counter() - t0, 1)

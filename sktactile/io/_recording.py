@@ -223,6 +223,13 @@ def _load_trial(tactile, audio, *, layout, section_names, newtons_per_count, sen
         step = float(np.median(np.diff(time)))
     newtons = tekscan_to_newtons(rec, newtons_per_count=newtons_per_count,
                                  sensel_area=sensel_area)
+    if np.nanmin(newtons, initial=0.0) < 0:
+        k, r, c = (int(i) for i in np.argwhere(newtons < 0)[0])
+        raise ValueError(
+            f"{name}: negative values (first: {rec.frames[k, r, c]:g} in frame "
+            f"{rec.frame_numbers[k]}, row {r}, column {c}); a Tekscan export's values are "
+            ">= 0: fix the export."
+        )
     newtons, time, filled = _regularise(rec, newtons, time, step, frame_gaps, name)
     n_frames = newtons.shape[0]
     nominal = 1.0 / spf if spf else (tactile_rate if tactile_rate else math.nan)
@@ -627,7 +634,8 @@ def load_recordings(
                          f"difference), got {rate_tolerance!r}.")
     root = Path(folder)
     if not root.is_dir():
-        raise ValueError(f"{root}: not a folder of recordings ({spell('folder')}).")
+        raise ValueError(f"{root}: not a folder; {spell('folder')} is the folder of your "
+                         "recordings.")
     files = sorted(p for p in root.iterdir() if p.is_file())
     exports = [p for p in files if p.suffix.lower() in TACTILE_SUFFIXES]
     sounds = ({p.stem: p for p in files if p.suffix.lower() in AUDIO_SUFFIXES} if audio
