@@ -4,7 +4,8 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality
 (``--quick``: a smaller tuning budget and fewer windows, a few minutes;
 ``--defaults-only``: the untuned ``ESNRegressor`` beside repeat-last and the lagged
 ridge, no search; ``--direct-only``: the baselines and the tuned direct ESN, without the
-MLP, the recursive ESNs and reservoirpy).
+MLP, the recursive ESNs and reservoirpy; ``--full-readout``: the tuned direct ESN with
+the full readout, the control of the default factored one).
 
 Tasks (every series is real, recorded data shipped inside a pip package, except the
 first, simulated one):
@@ -38,7 +39,8 @@ training series); the paper's recursive ESN tuned the same way over
 ``tactile_esn_space()`` (which searches ``alpha``); reservoirpy 0.4.2's ESN (100 units, standardised input, generative
 one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral radius,
 input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
-ridge and its time (tuning included). After the table: the first forecast step of the
+ridge and its time (tuning included), and each search's chosen setting. After the
+table: the first forecast step of the
 tuned ESN against repeat-last; each random model (the MLP and the three ESNs) refit with
 four other draws of its random weights (``random_state``, or reservoirpy's ``seed``, 1-4;
 the searches and the table use 0) at the same setting, and the mean of the five; how far
@@ -226,10 +228,12 @@ def task_arrays(task, train, test):
     return Xtr, ytr, Xte, yte, scale
 
 
-def run_task(task, train, test, budget, skip_rpy, *, models="all"):
+def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=False):
     """Fit and score the models of one task.
 
     ``models="baselines"``: the cheap ones only; ``"direct"``: those and the tuned direct ESN.
+    ``full_readout``: the tuned direct ESN keeps the full (dense) readout, the control of
+    the factored one.
     """
     H = train.y.shape[1]
     plan = task == "water+plan"
@@ -262,9 +266,13 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all"):
     def tuned(strategy, sp):
         # the direct ESN chooses an alpha per block of steps (or the last frame itself)
         per_step = {"alpha_per_step": True} if strategy == "direct" else {}
+        if strategy == "direct" and full_readout:
+            per_step.update(readout_rank=None, horizon_rank=None)
         est, params = _tune(ESNRegressor(100, horizon=H, strategy=strategy, random_state=0,
                                          **known, **per_step), sp, train, Xtr, ytr, scoring,
                             budget)
+        print(f"  ({task}: the search chose {strategy} "
+              + ", ".join(f"{k}={np.round(v, 4)}" for k, v in sorted(params.items())) + ")")
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ForecastDivergenceWarning)
             return est, est.predict(Xte)
@@ -361,6 +369,10 @@ def main():
                              "ridge (minutes; no search)")
     parser.add_argument("--direct-only", action="store_true",
                         help="the baselines and the tuned direct ESN alone")
+    parser.add_argument("--full-readout", action="store_true",
+                        help="the tuned direct ESN with the full (dense) readout "
+                             "(readout_rank=None, horizon_rank=None): the control of the "
+                             "factored readout")
     parser.add_argument("--tasks", nargs="+",
                         default=["water", "water+plan", "watch", "seismogram", "weather"])
     args = parser.parse_args()
@@ -375,6 +387,7 @@ def main():
             task, train, test, budget, args.skip_reservoirpy,
             models=("baselines" if args.defaults_only
                     else "direct" if args.direct_only else "all"),
+            full_readout=args.full_readout,
         )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
         ref = rows["lagged_ridge"][0]
