@@ -36,7 +36,7 @@ through scikit-learn's metadata routing) tuned by
 ``state_delays``, ``input_alpha_ratio``; 8 particles x 4
 iterations = 32 candidates, 2-fold ``GroupKFold`` by trial or contiguous block of the
 training series); the paper's recursive ESN tuned the same way over
-``tactile_esn_space()`` (which searches ``alpha``); reservoirpy 0.4.2's ESN (100 units, standardised input, generative
+``tactile_esn_space(strategy="recursive")`` (which searches ``alpha``); reservoirpy 0.4.2's ESN (100 units, standardised input, generative
 one-step rollout) tuned by the same ``PSOSearchCV`` budget over its spectral radius,
 input scaling, leak rate and ridge. Each row prints its error, its ratio to the lagged
 ridge and its time (tuning included), and each search's chosen setting. After the
@@ -258,7 +258,7 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # the Adam solver's convergence warning
             record("mlp_30", lambda: (mlp, mlp.fit(Xtr, ytr).predict(Xte)))
-    space = tactile_esn_space()
+    space = tactile_esn_space(strategy="recursive")
     space.pop("connectivity")
     direct_space = tactile_esn_space(strategy="direct")
     direct_space.pop("connectivity")

@@ -553,6 +553,44 @@ def test_esn_windows_group_kfold():
     assert len(search.best_estimator_.time_constants) == 2
 
 
+@pytest.mark.parametrize("strategy", [None, "direct", "recursive"])
+def test_tactile_space_follows_the_strategy_of_its_estimator(strategy):
+    """The space of a strategy names parameters of the ESN of that strategy, and the
+    default space is the space of ESNRegressor's default strategy."""
+    from sktactile.esn import ESNRegressor
+    from sktactile.model_selection import check_search_space
+
+    kw = {} if strategy is None else {"strategy": strategy}
+    est = ESNRegressor(**kw)
+    space = tactile_esn_space(n_time_constant_groups=2, **kw)
+    assert set(check_search_space(space).estimator_param_names()) <= set(est.get_params())
+    if strategy is None:
+        assert space == tactile_esn_space(strategy=est.strategy, n_time_constant_groups=2)
+    # the direct readout chooses its alpha itself; the recursive closed loop searches it
+    assert ("alpha" in space) == (est.strategy == "recursive")
+    assert ("n_readout_frames" in space) == (est.strategy == "direct")
+
+
+def test_default_space_search_keeps_alpha_auto():
+    """PSOSearchCV(ESNRegressor(horizon=H), tactile_esn_space()) tunes the estimator as it
+    is: its best estimator still chooses alpha from the data."""
+    from sktactile.datasets._synthetic import make_quasi_periodic
+    from sktactile.esn import ESNRegressor
+
+    trials = make_quasi_periodic(2, 120, n_channels=2, rate=50, period=1.0, random_state=0)
+    windows = np.stack([tr[s : s + 40] for tr in trials for s in range(0, 80, 8)])
+    X, y = windows[:, :30], windows[:, 30:]
+    groups = np.repeat([0, 1], len(windows) // 2)
+    est = ESNRegressor(10, horizon=10, random_state=0)
+    search = PSOSearchCV(est, tactile_esn_space(), n_particles=2, n_iter=1, cv=GroupKFold(2),
+                         random_state=0).fit(X, y, groups=groups)
+    best = search.best_estimator_
+    assert best.strategy == "direct" and best.alpha == "auto"
+    assert "alpha" not in search.best_params_ and np.isfinite(best.alpha_)
+    assert "alpha_errors_" in vars(best)  # alpha_ was chosen by held-out error
+    assert set(search.best_params_) == set(tactile_esn_space())
+
+
 class _MeanFrameRidge(RegressorMixin, BaseEstimator):
     """Ridge on the time-averaged Mel frames (a stand-in for the audio ESN)."""
 

@@ -121,6 +121,41 @@ def test_tune_audio(smoke_results):
     assert 0.01 <= p["spectral_radius"] <= 1.0 and p["alpha"] != default.alpha
 
 
+@pytest.mark.parametrize("strategy", ["recursive", "direct"])
+def test_tune_esn_searches_the_space_of_its_strategy(monkeypatch, strategy):
+    """Each ESN of the reproduction is tuned over the space of its own strategy (without
+    the connectivity); the direct one keeps alpha="auto" and reads no more frames than its
+    primers hold; integer settings come back as integers."""
+    import sktactile.model_selection as ms
+    from sktactile.datasets._synthetic import make_quasi_periodic
+    from sktactile.preprocessing import make_windows
+
+    seen = []
+
+    class Recording(ms.PSOSearchCV):
+        def __init__(self, estimator, param_distributions, **kw):
+            seen.append((estimator, dict(param_distributions)))
+            super().__init__(estimator, param_distributions, **kw)
+
+    monkeypatch.setattr(ms, "PSOSearchCV", Recording)
+    trials = make_quasi_periodic(2, 120, random_state=0)  # (2, 120, 39)
+    # the recursive ESN learns after its n_warmup=50 steps
+    n_primer = 6 if strategy == "direct" else 60
+    train = make_windows(trials, n_primer=n_primer, horizon=10, stride=8)
+    cfg = dict(_studies.CONFIGS["smoke"], tune={"n_particles": 2, "n_iter": 1})
+    best, history = _studies.tune_esn(train, cfg, strategy=strategy, horizon=10)
+    (esn, space), = seen
+    expected = ms.tactile_esn_space(strategy=strategy)
+    del expected["connectivity"]
+    if strategy == "direct":
+        expected["n_readout_frames"] = (1, 6)  # capped at the primer's 6 frames
+    assert space == expected and esn.strategy == strategy
+    assert esn.alpha == "auto" if strategy == "direct" else "alpha" in space
+    assert set(best) == set(space) and len(history) == 2
+    assert all(type(v) is (int if isinstance(space[k][0], int) else float)
+               for k, v in best.items())
+
+
 def test_paired_difference():
     # two blocks of two windows: block means -1 and +2, the mean over windows 0.5
     a = np.array([1.0, 1.0, 5.0, 3.0])

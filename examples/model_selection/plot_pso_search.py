@@ -7,8 +7,9 @@ The paper tunes its ESNs by particle swarm optimisation (PSO) within the ranges 
 Table I. :class:`~sktactile.model_selection.PSOSearchCV` does this the scikit-learn way
 (a drop-in alternative to ``RandomizedSearchCV``), and
 :class:`~sktactile.model_selection.PSOSampler` runs the same swarm inside an optuna
-study. We tune a small ESN that forecasts the palm's CoP and force 3 s ahead with both,
-on the same search space, and compare their convergence.
+study. We tune a small ESN of the paper's kind (the recursive strategy: a one-step
+readout rolled out in closed loop) that forecasts the palm's CoP and force 3 s ahead
+with both, on the same search space, and compare their convergence.
 """
 
 # %%
@@ -18,6 +19,7 @@ on the same search space, and compare their convergence.
 # windows of a 1.5 s primer and a 3 s future. Cross-validation keeps the windows of each
 # trial together: ``GroupKFold`` with the trial as the group.
 import os
+import warnings
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -25,6 +27,7 @@ from sklearn.model_selection import GroupKFold, cross_val_score
 
 from sktactile.datasets import fetch_bottle_rotation
 from sktactile.esn import ESNRegressor
+from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.metrics import get_scorer
 from sktactile.model_selection import PSOSearchCV, tactile_esn_space
 from sktactile.preprocessing import TekscanSectioner, make_windows
@@ -42,16 +45,23 @@ print(f"windows: X {w.X.shape}, y {w.y.shape}, trials {np.unique(w.trial).tolist
 # %%
 # The search space
 # ----------------
-# :func:`~sktactile.model_selection.tactile_esn_space` holds the ranges of the paper's
-# Table I; we add the ridge penalty. Tuples ``(low, high)`` are searched on a linear
-# scale, ``(low, high, "log")`` on a log scale. The score is the mean CoP error of the
-# forecasts, negated so that greater is better (:func:`~sktactile.metrics.get_scorer`).
-space = {**tactile_esn_space(), "alpha": (1e-3, 1e2, "log")}
+# A search space follows the estimator it tunes.
+# ``tactile_esn_space(strategy="recursive")`` holds the ranges of the paper's Table I and
+# the ridge penalty ``alpha``, which the stability of the recursive closed loop depends
+# on. (The default ``tactile_esn_space()`` is that of ``ESNRegressor``'s default, direct
+# strategy: it has no ``alpha``, which that estimator chooses from the data itself.)
+# Tuples ``(low, high)`` are searched on a linear scale, ``(low, high, "log")`` on a log
+# scale. The score is the mean CoP error of the forecasts, negated so that greater is
+# better (:func:`~sktactile.metrics.get_scorer`).
+space = tactile_esn_space(strategy="recursive")
 for name, bounds in space.items():
     print(f"  {name:<16} {bounds}")
-esn = ESNRegressor(50, n_warmup=50, horizon=300, random_state=0)
+esn = ESNRegressor(50, n_warmup=50, horizon=300, strategy="recursive", random_state=0)
 scoring = get_scorer("neg_cop_error")
 cv = GroupKFold(n_splits=2)
+# Candidates whose closed loop diverges are scored as they are (and lose); the warning
+# each of them raises is not needed here.
+warnings.simplefilter("ignore", ForecastDivergenceWarning)
 
 # %%
 # PSOSearchCV
@@ -133,4 +143,6 @@ fig.tight_layout()
 # this small budget many reservoirs forecast about equally well. For a real search raise
 # ``n_particles`` and ``n_iter`` (the paper's ranges have six dimensions), use
 # ``n_jobs`` for parallel fits, or share an optuna storage between machines
-# (:ref:`model_selection`).
+# (:ref:`model_selection`). The library's default forecaster, the direct strategy, has
+# no closed loop to keep stable: tune ``ESNRegressor(horizon=300)`` with the default
+# ``tactile_esn_space()``, which leaves its ``alpha="auto"`` to choose the penalty.

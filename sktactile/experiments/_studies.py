@@ -7,6 +7,7 @@ palm section (the paper's figures are of the palm): the centre-of-pressure error
 and the 300 forecast steps, with their standard deviation over windows and steps.
 """
 
+import numbers
 import time
 import warnings
 
@@ -185,16 +186,17 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
              verbose=False, **extra):
     """Hyperparameters by PSOSearchCV on the training windows (GroupKFold by trial).
 
-    The space is :func:`~sktactile.model_selection.tactile_esn_space` (the paper's
-    Table I: spectral radius, input scaling, noise, leakage; and the ridge ``alpha``,
-    which open-loop stability depends on); the connectivity is fixed at 0.1. For
-    ``strategy="direct"`` the readout chooses its ``alpha`` itself (``"auto"``), so
-    ``alpha`` is not searched, and its other readout settings (``state_delays``,
-    ``n_readout_frames``, ``input_alpha_ratio``) keep the library's defaults: the search
-    is over the paper's Table I only. The score is the CoP error of ``sections`` (None: every
-    section). ``extra`` goes to :func:`make_esn` (``known_future``, ``horizon``).
-    Without a tuning budget in ``cfg`` the untuned :data:`DEFAULT_ESN_PARAMS` are used
-    (without ``alpha`` for the direct strategy).
+    The space is :func:`~sktactile.model_selection.tactile_esn_space` of the strategy
+    tuned, without the connectivity (fixed at 0.1 for the paper's 30-unit ESN). For the
+    paper's ``strategy="recursive"``: the paper's Table I (spectral radius, input
+    scaling, noise, leakage) and the ridge ``alpha``, which open-loop stability depends
+    on. For ``strategy="direct"``: Table I and the direct readout's settings
+    (``n_readout_frames``, the number of ``state_delays``, ``input_alpha_ratio``); no
+    ``alpha``, which the readout chooses itself (``"auto"``). ``n_readout_frames`` is
+    searched up to the training primers' length. The score is the CoP error of
+    ``sections`` (None: every section). ``extra`` goes to :func:`make_esn`
+    (``known_future``, ``horizon``). Without a tuning budget in ``cfg`` the untuned
+    :data:`DEFAULT_ESN_PARAMS` are used (without ``alpha`` for the direct strategy).
     """
     if cfg["tune"] is None:
         params = dict(DEFAULT_ESN_PARAMS)
@@ -204,13 +206,17 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
     from sktactile.metrics import get_scorer
     from sktactile.model_selection import PSOSearchCV, tactile_esn_space
 
-    space = tactile_esn_space()
+    space = tactile_esn_space(strategy=strategy)
     space.pop("connectivity")  # fixed at 0.1 for the paper's 30-unit ESN
-    if strategy == "direct":
-        space.pop("alpha")
+    esn = make_esn({}, random_state, strategy=strategy, **extra)
+    if "n_readout_frames" in space:
+        # the frames a readout reads come from the primer (X holds the plan after it)
+        n_primer = train.X.shape[1] - (esn.horizon if esn.known_future is not None else 0)
+        low, high = space["n_readout_frames"]
+        space["n_readout_frames"] = (low, max(low, min(high, n_primer)))
     cv, fit_kw = trial_cv(train.groups)
     search = PSOSearchCV(
-        make_esn({}, random_state, strategy=strategy, **extra), space,
+        esn, space,
         n_particles=cfg["tune"]["n_particles"],
         n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections=sections),
         cv=cv, refit=False, random_state=random_state, error_score=np.nan,
@@ -219,7 +225,9 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
         # candidates whose closed loop diverges are scored as they are (and lose)
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
         search.fit(train.X, train.y, **fit_kw)
-    best = {k: float(v) for k, v in search.best_params_.items()}
+    # plain numbers for results.json: the integer settings stay integers
+    best = {k: int(v) if isinstance(v, numbers.Integral) else float(v)
+            for k, v in search.best_params_.items()}
     log(verbose, f"  PSO best {sections or 'mean'} CoP error {-search.best_score_:.2f} mm "
         f"({strategy}) with {best}")
     history = [float(v) for v in np.maximum.accumulate(

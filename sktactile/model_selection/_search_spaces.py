@@ -9,8 +9,8 @@ _EPS_TIME_CONSTANT = 0.01
 _EPS_SCALING = 1e-4
 
 
-def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=""):
-    """Search space of the tactile ESN (the paper's Table I).
+def tactile_esn_space(*, n_time_constant_groups=0, strategy="direct", prefix=""):
+    """Search space of the tactile ESN (the paper's Table I), for one forecasting strategy.
 
     ================  ===========================  ==========================
     parameter         paper range                  here
@@ -21,18 +21,24 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
     leak_rate         0 - 1                        ``(0.01, 1.0)``
     time_constants    0 - 1 (per group)            ``(0.01, 1.0)`` per group
     connectivity      (no range given)             ``(0.01, 1.0, "log")``
-    alpha             (not tuned in the paper)     ``(1e-4, 1e4, "log")``
     ================  ===========================  ==========================
 
-    The ridge ``alpha`` is searched too: the open-loop stability of the recursive
-    strategy depends on it (a small ``alpha`` can make the closed loop diverge).
-    ``strategy="direct"`` gives the space of the direct strategy (the default of
-    :class:`~sktactile.esn.ESNRegressor`): no ``alpha`` (its readout chooses it from the
-    data at each fit, ``alpha="auto"``), ``n_readout_frames`` in ``(1, 16)``, the
-    number of last frames its readout reads, ``state_delays`` in ``(1, 16)``, the
-    number of reservoir states it reads spread over the primer, and
-    ``input_alpha_ratio`` in ``(1e-3, 1, "log")``, the penalty of the frames' weights
-    relative to the states'.
+    The space follows the estimator it tunes: the default, ``strategy="direct"``, is the
+    space of :class:`~sktactile.esn.ESNRegressor`'s default (direct) strategy, so that
+    ``PSOSearchCV(ESNRegressor(horizon=H), tactile_esn_space())`` tunes the estimator as
+    it is. Beside Table I it searches the direct readout's settings:
+    ``n_readout_frames`` in ``(1, 16)``, the number of last frames the readout reads,
+    ``state_delays`` in ``(1, 16)``, the number of reservoir states it reads spread over
+    the primer, and ``input_alpha_ratio`` in ``(1e-3, 1, "log")``, the penalty of the
+    frames' weights relative to the states'. It has no ``alpha``: the estimator's
+    ``alpha="auto"`` chooses the ridge strength from the data at each fit, and a
+    searched ``alpha`` would replace that choice by a fixed number.
+
+    ``strategy="recursive"`` gives the space of the paper's recursive strategy
+    (``ESNRegressor(strategy="recursive")``): Table I and the ridge ``alpha`` in
+    ``(1e-4, 1e4, "log")`` (not tuned in the paper), because the open-loop stability of
+    the recursive rollout depends on it (a small ``alpha`` can make the closed loop
+    diverge), and the search scores the rollout itself.
 
     The paper's lower bound 0 for the leakage and the time constants is replaced by 0.01:
     an ESN with leak rate or time constant 0 never updates its state. The paper lists the
@@ -46,8 +52,9 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
         ``time_constants`` parameter is not searched; with ``k > 0`` the keys
         ``time_constants[0]`` ... ``time_constants[k-1]`` are added and passed to the
         estimator as one tuple of ``k`` values in ``(0, 1]``.
-    strategy : {"recursive", "direct"}, default="recursive"
-        The forecasting strategy of the estimator searched (see above).
+    strategy : {"direct", "recursive"}, default="direct"
+        The forecasting strategy of the estimator searched (see above): the default is
+        that of :class:`~sktactile.esn.ESNRegressor`.
     prefix : str, default=""
         Prepended to every key, e.g. ``"esn__"`` for a Pipeline step named ``esn``.
 
@@ -58,11 +65,18 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
 
     Examples
     --------
+    >>> from sktactile.esn import ESNRegressor
     >>> from sktactile.model_selection import tactile_esn_space
-    >>> sorted(tactile_esn_space(strategy="direct"))[:3]
+    >>> space = tactile_esn_space()                    # for ESNRegressor's default strategy
+    >>> sorted(space)[:3]
     ['connectivity', 'input_alpha_ratio', 'input_scaling']
-    >>> tactile_esn_space(strategy="direct")["n_readout_frames"]
-    (1, 16)
+    >>> space["n_readout_frames"], "alpha" in space
+    ((1, 16), False)
+    >>> ESNRegressor().strategy
+    'direct'
+    >>> recursive = tactile_esn_space(strategy="recursive")  # ESNRegressor(strategy="recursive")
+    >>> recursive["alpha"]
+    (0.0001, 10000.0, 'log')
     >>> space = tactile_esn_space(n_time_constant_groups=2)
     >>> space["input_scaling"]
     (0.0001, 10.0, 'log')
@@ -74,7 +88,7 @@ def tactile_esn_space(*, n_time_constant_groups=0, strategy="recursive", prefix=
             f"n_time_constant_groups must be an integer >= 0, got {n_time_constant_groups!r}."
         )
     if strategy not in ("recursive", "direct"):
-        raise ValueError(f"strategy must be 'recursive' or 'direct', got {strategy!r}.")
+        raise ValueError(f"strategy must be 'direct' or 'recursive', got {strategy!r}.")
     space = {
         "spectral_radius": (0.01, 1.0),
         "input_scaling": (_EPS_SCALING, 10.0, "log"),
