@@ -141,22 +141,6 @@ def _fetch(home, **kw):
     return fetch_bottle_rotation("rice", data_home=home, **kw)
 
 
-@pytest.fixture
-def stand_in_simulator(monkeypatch):
-    """make_bottle_rotation without MuJoCo: seeded random trials of the same shapes."""
-    from sktactile.datasets import _bottle_rotation
-
-    def run_trial(material, seed, n_rotations, period, amplitude_deg, grasp_torque_nm):
-        rng = np.random.default_rng(seed)
-        n = int(round(n_rotations * period * 100))
-        return {"tactile": rng.integers(0, 256, (n, 1050)).astype(np.uint8),
-                "audio": rng.standard_normal(n * 160).astype(np.float32),
-                "wrist_angle": np.linspace(0.0, amplitude_deg, n),
-                "params": {"seed": int(seed)}}
-
-    monkeypatch.setattr(_bottle_rotation, "_run_trial", run_trial)
-
-
 def test_fetch_cache_logic_without_mujoco(tmp_path, stand_in_simulator):
     # the default run's cover of the cache: the same checks on stand-in trials
     _check_cache_roundtrip(tmp_path)

@@ -1,13 +1,16 @@
 """The documentation agrees with the code: every public name in the API reference, every
-referenced label defined, every example folder and page in place.
+referenced label defined, every example folder and page in place, and every Python block
+of README.md and of the docs' pages runs.
 
-These tests read files only (no Sphinx build): the build itself is
+These tests read and run the files without Sphinx: the build itself is
 ``SKTACTILE_QUICK=1 sphinx-build -W -b html docs docs/_build/html``.
 """
 
 import ast
 import importlib
 import re
+import textwrap
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -156,33 +159,260 @@ def test_examples_have_a_title_block_and_cells(path):
     assert "Interpretation" in source, "examples end with an interpretation"
 
 
-def _python_blocks(page):
-    text = (DOCS / page).read_text(encoding="utf-8")
-    blocks = re.findall(r"^\.\. code-block:: python\n\n((?:   .*\n|\n)+)", text, flags=re.M)
-    return [re.sub(r"^   ", "", b, flags=re.M) for b in blocks]
+# ------------------------------------------------------------------------------ code blocks
+# Every Python block of README.md and of the docs' pages runs (STYLE.md: every code block a
+# user reads is run by the tests). The blocks of a page run in order in one namespace,
+# seeded with small data for the names its fragments take from the prose around them
+# (``primers``, ``futures``, ``trials``, ...): data and the robot's stand-ins only, never
+# a library name, which the blocks import themselves. A block that cannot run here is
+# marked in its page by a comment right above it, ``.. skip-test: reason`` (rst) or
+# ``<!-- skip-test: reason -->`` (markdown); SKIPPED repeats the reasons, so that every
+# skip shows in this file and none is silent. A skipped block is still compiled.
+
+_SKIP_RST = re.compile(r"^\s*\.\. skip-test:\s*(.*?)\s*$")
+_SKIP_MD = re.compile(r"^\s*<!-- skip-test:\s*(.*?)\s*-->\s*$")
+
+SKIPPED = {
+    "user_guide/esn.rst": [
+        "a PSO search: 200 cross-validated fits of a 100-unit ESN (tens of minutes)",
+    ],
+    "user_guide/model_selection.rst": [
+        "a PSO search: 300 cross-validated fits of a 200-unit ESN (tens of minutes)",
+    ],
+    "user_guide/realtime.rst": [
+        "the robot's loop: running, read_frame, predicted_slip and close_hand are the robot's",
+    ],
+}
+
+# pages whose blocks need a package that the test extra does not install
+_NEEDS = {"user_guide/data_conventions.rst": "sktime",
+          "user_guide/tekscan_recordings.rst": "soundfile"}
+
+# pages whose comment line right after a ``print(...)`` holds what it prints
+_PRINTS_CHECKED = {"user_guide/tekscan_recordings.rst"}
+
+
+@dataclass
+class _Block:
+    code: str
+    line: int  # first line of the code in its file (1-based)
+    skip: str | None
+
+
+def _indent(line):
+    return len(line) - len(line.lstrip())
+
+
+def _code_blocks(path):
+    """The Python blocks of an rst or markdown file, each with its skip reason (or None)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    markdown = path.suffix == ".md"
+    marker_re = _SKIP_MD if markdown else _SKIP_RST
+    blocks, skip, marker_line, i = [], None, None, 0
+    while i < len(lines):
+        line = lines[i]
+        marker = marker_re.match(line)
+        opening = (re.match(r"^```python\s*$", line) if markdown
+                   else re.match(r"^(\s*)\.\. code-block::\s*python\s*$", line))
+        if marker:
+            assert skip is None and marker.group(1), f"{path.name}:{i + 1}: a bad skip-test marker"
+            skip, marker_line = marker.group(1), i + 1
+        elif opening:
+            start = i + 1
+            if markdown:
+                end = next(j for j in range(start, len(lines)) if lines[j].startswith("```"))
+                body, i = lines[start:end], end
+            else:
+                end = start
+                while end < len(lines) and (not lines[end].strip()
+                                            or _indent(lines[end]) > len(opening.group(1))):
+                    end += 1
+                body, i = lines[start:end], end - 1
+                while body and (not body[0].strip() or body[0].strip().startswith(":")):
+                    body, start = body[1:], start + 1  # the directive's options
+            blocks.append(_Block(textwrap.dedent("\n".join(body)).strip("\n") + "\n", start + 1,
+                                 skip))
+            skip = None
+        elif line.strip() and skip is not None:
+            raise AssertionError(f"{path.name}:{marker_line}: a skip-test marker must stand "
+                                 "right above a Python block")
+        i += 1
+    assert skip is None, f"{path.name}:{marker_line}: a skip-test marker after the last block"
+    return blocks
+
+
+def _page_name(path):
+    return path.name if path.parent == ROOT else path.relative_to(DOCS).as_posix()
+
+
+def _code_pages():
+    pages = [ROOT / "README.md"] + sorted(_rst_files())
+    return [_page_name(p) for p in pages if _code_blocks(p)]
+
+
+def _page_path(page):
+    return ROOT / page if page == "README.md" else DOCS / page
+
+
+def _simulates(page):
+    return any(re.search(r"\b(fetch|make)_bottle_rotation\(", b.code)
+               for b in _code_blocks(_page_path(page)) if b.skip is None)
+
+
+# -- the names a page's fragments take from its prose: small real data, a few seconds a page
+def _quasi_periodic(n_trials, n_frames, n_channels=39):
+    from sktactile.datasets import make_quasi_periodic
+
+    return make_quasi_periodic(n_trials, n_frames, n_channels, period=1.0, random_state=0)
+
+
+def _forecast_windows(n_trials=2, per_trial=1, n_channels=39):
+    """Primers (n, 150, C), futures (n, 300, C) and the trial of each window."""
+    from sktactile.preprocessing import make_windows
+
+    w = make_windows(_quasi_periodic(n_trials, 450 + 20 * (per_trial - 1), n_channels),
+                     n_primer=150, horizon=300, stride=20)
+    return w.X, w.y, w.trial
+
+
+def _esn_page():
+    primers, futures, trial = _forecast_windows()
+    angle = np.sin(np.linspace(0, 2 * np.pi, 450))[None].repeat(len(primers), axis=0)
+    X = np.concatenate([primers, angle[:, :150, None]], axis=2)  # 39 channels + the angle
+    return {"primers": primers, "futures": futures, "trial": trial, "X": X,
+            "n": len(primers), "planned_angle": angle[:, 150:]}
+
+
+def _fusion_page():
+    from sklearn.utils import Bunch
+
+    rng = np.random.default_rng(0)
+    return {"channels": _quasi_periodic(2, 600),
+            "data": Bunch(audio=rng.standard_normal((2, 600 * 160)).astype(np.float32),
+                          audio_rate=16000)}
+
+
+def _realtime_page():
+    from sktactile.esn import ESNRegressor
+
+    primers, futures, _ = _forecast_windows(n_channels=3)
+    return {"esn": ESNRegressor(20, horizon=300, random_state=0).fit(primers, futures)}
+
+
+def _sequence_page():
+    rng = np.random.default_rng(0)
+    return {"taxel_windows": rng.integers(0, 256, (6, 300, 1050)).astype(np.uint8),
+            "contents": np.array(["water", "rice"] * 3),
+            "audio_clips": rng.standard_normal((6, 48000)).astype(np.float32)}
+
+
+_SEEDS = {
+    "user_guide/data_conventions.rst": lambda: {"trials": _quasi_periodic(2, 500, 3)},
+    "user_guide/esn.rst": _esn_page,
+    "user_guide/fusion.rst": _fusion_page,
+    "user_guide/model_selection.rst": dict,
+    "user_guide/preprocessing.rst": lambda: {
+        "counts": np.random.default_rng(0).integers(0, 256, (2, 5, 1050)).astype(np.uint8),
+        "trials": _quasi_periodic(4, 500, 3)},
+    "user_guide/realtime.rst": _realtime_page,
+    "user_guide/sequence_estimators.rst": _sequence_page,
+}
+
+
+# -- what a page's blocks must give, beyond running
+def _check_forecast(ns):
+    test = ns["test"]
+    assert ns["forecast"].shape == (int(np.sum(test)), 300, 39)
+    assert np.isfinite(ns["forecast"]).all()
+
+
+def _check_getting_started(ns):
+    _check_forecast(ns)
+    w, test = ns["w"], ns["test"]
+    assert ns["esn"].score(w.X[test], w.y[test]) > 0.5
+
+
+def _check_recordings(ns):
+    assert ns["data"].layout.section_names == ("heel", "midfoot", "forefoot", "toes")
+
+
+_CHECKS = {
+    "README.md": _check_forecast,
+    "index.rst": _check_forecast,
+    "getting_started.rst": _check_getting_started,
+    "user_guide/tekscan_recordings.rst": _check_recordings,
+}
+
+
+def _run_page(page, capsys):
+    """Run every block of ``page`` that is not marked skip-test, in order, in one namespace."""
+    if page in _NEEDS:
+        pytest.importorskip(_NEEDS[page])
+    blocks = _code_blocks(_page_path(page))
+    assert [b.skip for b in blocks if b.skip] == SKIPPED.get(page, []), (
+        f"the skip-test markers of {page} are not those listed in SKIPPED")
+    namespace = {"__name__": "__docs__", **_SEEDS.get(page, dict)()}
+    for k, block in enumerate(blocks):
+        code = compile(block.code, f"{page}, block {k} (line {block.line})", "exec")
+        if block.skip:
+            continue
+        capsys.readouterr()
+        exec(code, namespace)
+        if page in _PRINTS_CHECKED:
+            printed = capsys.readouterr().out.split()
+            lines = block.code.splitlines()
+            expected = [after.strip()[2:] for before, after in zip(lines[:-1], lines[1:],
+                                                                   strict=True)
+                        if before.startswith("print(") and after.startswith("# ")]
+            assert printed == " ".join(expected).split(), (page, k, printed, expected)
+    _CHECKS.get(page, lambda ns: None)(namespace)
+    return namespace
+
+
+def test_code_blocks_are_found(tmp_path):
+    """The parser finds the blocks (nested ones and their options included) and the skip
+    markers, and refuses a marker that stands above no block."""
+    page = tmp_path / "page.rst"
+    page.write_text("Text::\n\n   not python\n\n.. skip-test: a robot\n\n.. code-block:: python\n"
+                    "\n   loop()\n\n* item\n\n  .. code-block:: python\n     :caption: c\n\n"
+                    "     x = 1\n\n       # indented\n\nafter\n", encoding="utf-8")
+    assert [(b.code, b.line, b.skip) for b in _code_blocks(page)] == [
+        ("loop()\n", 9, "a robot"), ("x = 1\n\n  # indented\n", 16, None)]
+    readme = tmp_path / "README.md"
+    readme.write_text("```\npip install\n```\n<!-- skip-test: why -->\n```python\nx = 1\n```\n",
+                      encoding="utf-8")
+    assert [(b.code, b.skip) for b in _code_blocks(readme)] == [("x = 1\n", "why")]
+    page.write_text(".. skip-test: lost\n\nA paragraph.\n", encoding="utf-8")
+    with pytest.raises(AssertionError, match="must stand right above a Python block"):
+        _code_blocks(page)
+    pages = _code_pages()
+    assert {"README.md", "index.rst", "getting_started.rst", "user_guide/esn.rst"} <= set(pages)
+    assert set(SKIPPED) <= set(pages) and set(_SEEDS) <= set(pages)
+
+
+@pytest.mark.parametrize("page", _code_pages())
+def test_code_blocks_run(page, tmp_path, monkeypatch, capsys, request):
+    """Every Python block of the page runs as written (on stand-in trials where it fetches
+    the simulated dataset: the slow test below runs those on the simulation)."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("SKTACTILE_DATA", str(tmp_path / "data"))
+    if _simulates(page):
+        request.getfixturevalue("stand_in_simulator")
+    _run_page(page, capsys)
+
+
+@pytest.fixture(scope="module")
+def simulated_data_home(tmp_path_factory):
+    return tmp_path_factory.mktemp("data")
 
 
 @pytest.mark.slow  # fetch_bottle_rotation simulates the scene
-def test_index_example_runs(tmp_path, monkeypatch):
-    """The front page's code runs as written and forecasts 3 s of the 39 channels."""
-    monkeypatch.setenv("SKTACTILE_DATA", str(tmp_path))
-    (block,) = _python_blocks("index.rst")
-    namespace = {"print": lambda *args: None}
-    exec(compile(block, "index.rst", "exec"), namespace)
-    test = namespace["test"]
-    assert namespace["forecast"].shape == (int(test.sum()), 300, 39)
-    assert np.isfinite(namespace["forecast"]).all()
-
-
-def test_getting_started_first_forecast_runs():
-    blocks = [b for b in _python_blocks("getting_started.rst") if "make_quasi_periodic" in b]
-    assert len(blocks) == 1
-    namespace = {"print": lambda *args: None}
-    exec(compile(blocks[0], "getting_started.rst", "exec"), namespace)
-    w, test, esn = namespace["w"], namespace["test"], namespace["esn"]
-    assert namespace["forecast"].shape == (int(test.sum()), 300, 39)
-    assert esn.score(w.X[test], w.y[test]) > 0.5
-
+@pytest.mark.parametrize("page", [p for p in _code_pages() if _simulates(p)])
+def test_code_blocks_run_on_the_simulation(page, tmp_path, monkeypatch, capsys,
+                                           simulated_data_home):
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("SKTACTILE_DATA", str(simulated_data_home))
+    _run_page(page, capsys)
 
 @pytest.mark.parametrize("env, expected", [(None, set()), ("1", {"sklearn", "numpy", "scipy",
                                                                "librosa", "optuna", "mujoco"})])
@@ -208,23 +438,3 @@ def test_preprocessing_page_states_the_allegro_layout_of_the_code():
     assert f"palm of {rows} x {cols} taxels" in page
     assert "sheet of {} x {} cells".format(*layout.grid_shape) in page
     assert f"{layout.n_taxels}-taxel" in page
-
-
-def test_tekscan_recordings_page_runs(tmp_path, monkeypatch, capsys):
-    """Every Python block of the recordings page runs as written, one after the other,
-    and prints what its comments say."""
-    pytest.importorskip("soundfile")
-    monkeypatch.chdir(tmp_path)
-    blocks = _python_blocks("user_guide/tekscan_recordings.rst")
-    assert len(blocks) >= 5
-    namespace = {}
-    for k, block in enumerate(blocks):
-        exec(compile(block, f"tekscan_recordings.rst, block {k}", "exec"), namespace)
-        printed = capsys.readouterr().out.split()
-        # the comment line right after a print(...) holds what it prints
-        lines = block.splitlines()
-        expected = [after.strip()[2:] for before, after in zip(lines[:-1], lines[1:], strict=True)
-                    if before.startswith("print(") and after.startswith("# ")]
-        assert printed == " ".join(expected).split(), (k, printed, expected)
-    data = namespace["data"]
-    assert data.layout.section_names == ("heel", "midfoot", "forefoot", "toes")
