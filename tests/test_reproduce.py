@@ -156,6 +156,25 @@ def test_tune_esn_searches_the_space_of_its_strategy(monkeypatch, strategy):
                for k, v in best.items())
 
 
+def test_without_torch_the_lstm_rows_are_skipped_with_a_message(
+        tmp_path, monkeypatch, capsys, stand_in_simulator):
+    """``.[all]`` leaves torch out: Table III then runs without its LSTM rows and says so;
+    LSTMForecaster.fit names the extra to install."""
+    from sktactile.baselines import LSTMForecaster
+
+    monkeypatch.setitem(sys.modules, "torch", None)  # import torch raises ImportError
+    cfg = dict(_studies.CONFIGS["smoke"], stride=150)  # a few windows: every row, fast
+    rows = _studies.table3_study(cfg, _studies.DEFAULT_ESN_PARAMS, data_home=str(tmp_path))
+    models = [row["model"] for row in rows]
+    assert "mlp_30" in models and not any(m.startswith("lstm") for m in models)
+    assert ("torch is not installed: the LSTM rows are skipped (pip install "
+            "'sktactile[torch]')") in capsys.readouterr().out
+    X = np.zeros((4, 10, 3))
+    with pytest.raises(ImportError, match=r"'torch' is required for LSTMForecaster.fit but "
+                                          r"is not installed: .*sktactile\[torch\]"):
+        LSTMForecaster(4, horizon=5).fit(X, X)
+
+
 def test_paired_difference():
     # two blocks of two windows: block means -1 and +2, the mean over windows 0.5
     a = np.array([1.0, 1.0, 5.0, 3.0])
