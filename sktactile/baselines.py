@@ -184,8 +184,9 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
     change of every channel over the ``horizon`` steps from the last frame (a "direct"
     multi-step forecast). The number of frames ``k`` (``lags``) and the ridge strength
     (``alphas``) are chosen together by the held-out squared error over ``cv``
-    contiguous blocks of the training windows, from Gram matrices (each candidate is one
-    solve), as :class:`sklearn.linear_model.RidgeCV` does for ``alpha``.
+    contiguous blocks of the training windows (with ``fit``'s ``groups``: whole groups,
+    as the ESNs' ``alpha="auto"``), from Gram matrices (each candidate is one solve), as
+    :class:`sklearn.linear_model.RidgeCV` does for ``alpha``.
 
     Parameters
     ----------
@@ -194,7 +195,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
     alphas : array-like, default=None
         Candidate ridge strengths; None: ``numpy.logspace(-4, 6, 21)``.
     cv : int, default=5
-        Contiguous blocks of training windows held out in turn.
+        Number of contiguous blocks of training windows (or of the training steps of
+        each sequence of ``X``, without ``y``) held out in turn to choose the lags and
+        alpha (with ``fit``'s ``groups``: the most folds of whole groups, as
+        :class:`~sktactile.esn.ESNRegressor`'s ``cv``).
     horizon : int, default=300
         Steps to forecast.
     target : {"delta", "absolute"}, default="delta"
@@ -278,7 +282,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         return np.concatenate(parts, axis=1)
 
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, X, y=None):
+    def fit(self, X, y=None, groups=None):
         """Choose the lags and alpha, then fit the ridge.
 
         Parameters
@@ -288,6 +292,15 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         y : array-like of shape (n_windows, n_future, n_channels), default=None
             Futures; None: windows are cut from each sequence of ``X`` at every step
             with ``horizon`` steps after it.
+        groups : array-like of shape (n_windows,), default=None
+            Group of each training sequence of ``X`` (the trial or recording a window
+            was cut from). The lags and alpha are then chosen by holding out whole
+            groups (:class:`~sklearn.model_selection.GroupKFold` with ``min(cv,
+            n_groups)`` splits) instead of ``cv`` contiguous blocks, the rule of the
+            ESNs' ``fit``: overlapping windows of one recording make a held-out window's
+            fitted neighbours favour too weak a penalty and too many lags. Ignored with
+            a single group. In a search, route it with scikit-learn's metadata routing
+            (``set_fit_request(groups=True)``).
 
         Returns
         -------
@@ -299,6 +312,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         # validation and the primer/future join are the ESN's (one set of rules)
         proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
         S, P, _, _ = proto._validate_fit_data(X, y)
+        folds = ridge.group_folds(groups, S.shape[0], self.cv)
         self.n_features_in_ = proto.n_features_in_
         self.known_future_, self.output_channels_ = proto.known_future_, proto.output_channels_
         lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
@@ -325,7 +339,9 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         errors = np.full((lags.size, grid.size), np.inf)
         candidates = []
         for i, k in enumerate(lags):
-            sums = ridge.BlockSums(n * steps.size, self.cv)
+            # rows sequence-major: each sequence's rows in its group's fold
+            sums = ridge.BlockSums(n * steps.size, self.cv,
+                                   None if folds is None else np.repeat(folds, steps.size))
             Z, Y = [], []
             for t in steps:
                 plan = U[:, t : t + H][:, :, known] if known.size else None

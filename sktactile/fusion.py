@@ -13,9 +13,11 @@ Two pieces:
   fed back into the tactile reservoir.
 """
 
+import inspect
 from numbers import Integral
 
 import numpy as np
+from sklearn import config_context
 from sklearn.base import BaseEstimator, MetaEstimatorMixin, clone
 from sklearn.pipeline import Pipeline
 from sklearn.utils import Bunch, check_array, check_random_state
@@ -23,6 +25,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
+from sktactile.utils import _ridge as ridge
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 
@@ -282,6 +285,20 @@ def make_audio_tactile_windows(
 
 
 # ----------------------------------------------------------------------------- estimator
+def _fit_with_groups(estimator, X, y, groups):
+    """Fit ``estimator``, passing ``groups`` where its fit (a Pipeline's: its final step's)
+    takes them, as a meta-estimator passes ``sample_weight`` to its sub-estimators."""
+    if groups is None:
+        return estimator.fit(X, y)
+    name, final = estimator.steps[-1] if isinstance(estimator, Pipeline) else (None, estimator)
+    if final in (None, "passthrough") or "groups" not in inspect.signature(final.fit).parameters:
+        return estimator.fit(X, y)
+    kw = {"groups": groups} if name is None else {f"{name}__groups": groups}
+    # the sub-estimators get the groups from this fit, whatever their metadata requests
+    with config_context(enable_metadata_routing=False):
+        return estimator.fit(X, y, **kw)
+
+
 def _int_indices(value, name, *, low=0, high=None, allow_empty=False):
     arr = np.asarray(value)
     if arr.ndim == 0:
@@ -365,7 +382,10 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
         forecaster's in-sample forecasts of the training windows (an audio model that
         fits its training data closely then earns too much weight). An int or a splitter
         (``KFold`` without shuffling keeps neighbouring windows of a trial together):
-        out-of-fold forecasts of clones fitted on the other folds.
+        out-of-fold forecasts of clones fitted on the other folds. An int is ``cv``
+        contiguous blocks of windows (``KFold(cv)``), or, with ``fit``'s ``groups``, the
+        most folds of whole groups (``GroupKFold`` with ``min(cv, n_groups)`` splits, as
+        the ESNs hold out groups); a splitter gets the ``groups``.
 
     random_state : int, RandomState instance or None, default=None
         Seed of the default sub-estimators (given estimators are cloned unchanged).
@@ -426,7 +446,11 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
 
     Fitting: the tactile estimator is fitted on ``(X.tactile, y)``; the audio estimator on
     ``(X.clips(0), y)`` (the audio of each primer and the future after it); the weights
-    on the training windows' in-sample forecasts.
+    on the training windows' in-sample forecasts (out-of-fold ones with ``cv``).
+    ``fit(X, y, groups=...)`` passes the groups on to every fit that takes them (the
+    tactile ESN, the audio forecaster or its Pipeline's final step, and their clones
+    fitted on the folds of ``cv``), so that whatever is chosen by held-out error holds
+    out whole groups.
 
     Examples
     --------
@@ -613,7 +637,7 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
 
     # ------------------------------------------------------------------ fit
     @_fit_context(prefer_skip_nested_validation=False)
-    def fit(self, X, y):
+    def fit(self, X, y, groups=None):
         """Fit the tactile and audio forecasters and the blend weights.
 
         Parameters
@@ -623,6 +647,13 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
         y : array-like of shape (n_windows, n_future, n_channels)
             Tactile futures after each primer (``n_future`` at least the audio
             forecaster's steps).
+        groups : array-like of shape (n_windows,), default=None
+            Group of each training window (the trial it was cut from). Passed on to the
+            fits that take it (the tactile ESN's ``alpha="auto"``, the audio ESN's) and,
+            with ``cv``, the out-of-fold audio forecasts hold out whole groups (see
+            ``cv``): overlapping windows of one trial make a held-out window's fitted
+            neighbours forecast it too well. In a search, route it with scikit-learn's
+            metadata routing (``set_fit_request(groups=True)``).
 
         Returns
         -------
@@ -644,8 +675,11 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
             )
         dims = _int_indices(self.dims, "dims", high=C)
         steps = self._check_steps()
+        if groups is not None:
+            groups = np.asarray(groups)
+            ridge.group_folds(groups, n, 2)  # one label per window, checked before any fit
         tactile_est, audio_est = self._sub_estimators(X)
-        tactile_est.fit(tactile, y)
+        _fit_with_groups(tactile_est, tactile, y, groups)
         H = tactile_est.horizon
         if steps.max() >= H:
             raise ValueError(
@@ -653,7 +687,7 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
             )
         # the audio forecaster's targets: the future, or its change from the last frame
         y_audio = y - tactile[:, -1:, :] if self.audio_target == "delta" else y
-        audio_est.fit(X.clips(0), y_audio)
+        _fit_with_groups(audio_est, X.clips(0), y_audio, groups)
         self.tactile_estimator_ = tactile_est
         self.audio_estimator_ = audio_est
         self.estimators_ = [tactile_est, audio_est]
@@ -670,7 +704,7 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
                     f"forecast's); got {y.shape[1]}."
                 )
             if self.cv is not None:
-                A = self._out_of_fold_audio(audio_est, X.clips(0), y_audio)
+                A = self._out_of_fold_audio(audio_est, X.clips(0), y_audio, groups)
             A_dims = A[:, :, self.audio_columns_] + self._audio_offset(tactile)
             self.weights_ = self._fit_weights(tactile, y, A_dims)
         elif self.weights is None:
@@ -693,13 +727,22 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
             return tactile[:, -1:, self.dims_]
         return np.zeros((1, 1, self.dims_.size))
 
-    def _out_of_fold_audio(self, audio_est, clips, y):
+    def _out_of_fold_audio(self, audio_est, clips, y, groups=None):
         """Audio forecasts of each training window by a clone not fitted on its fold."""
         from sklearn.model_selection import check_cv
 
+        folds = (ridge.group_folds(groups, clips.shape[0], self.cv)
+                 if isinstance(self.cv, Integral) else None)
+        if folds is not None:  # an int cv with groups: whole groups, the ESNs' rule
+            splits = [(np.flatnonzero(folds != k), np.flatnonzero(folds == k))
+                      for k in range(int(folds.max()) + 1)]
+        else:
+            splits = check_cv(self.cv).split(clips, y, groups)
         A = None
-        for train, test in check_cv(self.cv).split(clips, y):
-            part = np.asarray(clone(audio_est).fit(clips[train], y[train]).predict(clips[test]))
+        for train, test in splits:
+            est = _fit_with_groups(clone(audio_est), clips[train], y[train],
+                                   None if groups is None else groups[train])
+            part = np.asarray(est.predict(clips[test]))
             if A is None:
                 A = np.empty((clips.shape[0],) + part.shape[1:])
             A[test] = part

@@ -1,4 +1,6 @@
-"""``fit(..., groups=...)`` across the ESN family: alpha="auto" holds out whole groups."""
+"""``fit(..., groups=...)`` across the library: whatever a fit chooses by held-out error
+(the ESNs' alpha="auto", the lagged ridge's lags and alpha, the fusion's out-of-fold audio
+forecasts) it chooses holding out whole groups, by one rule."""
 
 import warnings
 
@@ -9,6 +11,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.model_selection import GridSearchCV, GroupKFold
 from sklearn.pipeline import Pipeline
 
+from sktactile.baselines import LaggedRidgeForecaster
 from sktactile.datasets._synthetic import make_quasi_periodic
 from sktactile.esn import AudioESNForecaster, ESNClassifier, ESNRegressor, ESNSequenceRegressor
 from sktactile.exceptions import ForecastDivergenceWarning
@@ -173,3 +176,111 @@ def test_groups_reach_the_estimator_through_metadata_routing(windows):
     clf = ESNClassifier(20, random_state=0, **{"leak_rate": grid.best_params_["esn__leak_rate"]})
     assert_allclose(grid.best_estimator_.predict_proba(X),
                     clf.fit(X, labels, groups=groups).predict_proba(X), rtol=1e-12)
+
+
+def _rotations(n_windows, n_steps, n_channels, seed=0):
+    """Windows that are cyclic rotations of one random sequence: every subset of them has
+    the same channel means and deviations, so that a fit on any fold standardises as the
+    fit on all of them does (the brute force then measures the same errors)."""
+    base = np.random.default_rng(seed).standard_normal((n_steps, n_channels)).cumsum(axis=0)
+    shifts = np.random.default_rng(seed + 1).permutation(n_steps)[:n_windows]
+    return np.stack([np.roll(base, -k, axis=0) for k in shifts])
+
+
+def test_lagged_ridge_groups_hold_out_whole_groups_like_brute_force():
+    W = _rotations(18, 30, 2)
+    X, y = W[:, :20], W[:, 20:]
+    groups = np.arange(len(W)) % 3  # interleaved: no contiguous block is one group
+    lags, alphas = (1, 2, 4), np.logspace(-2, 3, 6)
+    auto = LaggedRidgeForecaster(lags, alphas=alphas, horizon=10).fit(X, y, groups=groups)
+    brute = np.zeros((len(lags), len(alphas)))
+    for train, held_out in GroupKFold(n_splits=3).split(X, groups=groups):  # min(cv=5, 3)
+        for i, k in enumerate(lags):
+            for j, a in enumerate(alphas):
+                est = LaggedRidgeForecaster(k, alphas=[a], cv=2, horizon=10).fit(X[train],
+                                                                                 y[train])
+                assert_allclose(est.scale_, auto.scale_, rtol=1e-10)
+                brute[i, j] += np.sum(((est.predict(X[held_out]) - y[held_out])
+                                       / auto.scale_) ** 2)
+    assert_allclose(auto.cv_errors_, brute, rtol=1e-6)
+    i, j = np.unravel_index(np.argmin(brute), brute.shape)
+    assert (auto.n_lags_, auto.alpha_) == (lags[i], alphas[j])
+    # contiguous blocks score the candidates otherwise; one group changes nothing
+    plain = LaggedRidgeForecaster(lags, alphas=alphas, cv=3, horizon=10).fit(X, y)
+    assert not np.allclose(plain.cv_errors_, auto.cv_errors_)
+    one = LaggedRidgeForecaster(lags, alphas=alphas, cv=3, horizon=10).fit(
+        X, y, groups=np.zeros(len(X)))
+    assert_array_equal(one.cv_errors_, plain.cv_errors_)
+    with pytest.raises(ValueError, match=r"groups must hold one label per training sequence"):
+        LaggedRidgeForecaster(horizon=10).fit(X, y, groups=[0, 1])
+
+
+def test_lagged_ridge_groups_of_sequences_without_futures(windows):
+    """Without y, windows are cut inside each sequence of X: a group labels a sequence."""
+    X, _ = windows
+    seqs = X[:12]  # (12, 40, 3) sequences, windows of 8 + 10 cut inside each
+    groups = np.repeat([0, 1, 2], 4)
+    grouped = LaggedRidgeForecaster((1, 4, 8), horizon=10, cv=3).fit(seqs, groups=groups)
+    # three groups of four consecutive sequences are the three contiguous blocks
+    plain = LaggedRidgeForecaster((1, 4, 8), horizon=10, cv=3).fit(seqs)
+    assert_allclose(grouped.cv_errors_, plain.cv_errors_, rtol=1e-9)
+    other = LaggedRidgeForecaster((1, 4, 8), horizon=10, cv=3).fit(
+        seqs, groups=np.arange(12) % 3)
+    assert not np.allclose(other.cv_errors_, plain.cv_errors_)
+
+
+@pytest.fixture(scope="module")
+def audio_tactile():
+    from sktactile.fusion import make_audio_tactile_windows
+
+    rng = np.random.RandomState(0)
+    t = np.arange(600) / 100
+    trials = np.stack([np.c_[np.sin(2 * t + p), np.cos(3 * t + p)] for p in (0, 1, 2)])
+    audio = rng.randn(3, 600 * 20) * 0.1 + np.repeat(trials[:, :, :1], 20, axis=1)[..., 0]
+    w = make_audio_tactile_windows(trials, audio, audio_rate=2000, n_primer=60, horizon=30,
+                                   stride=15)
+    return w.X, w.y, w.trial
+
+
+def _fusion(**kw):
+    from sktactile.fusion import WeightedFusion
+    from sktactile.preprocessing import MelSpectrogram
+
+    return WeightedFusion(
+        ESNRegressor(20, horizon=30, strategy="recursive", random_state=0),
+        Pipeline([("mel", MelSpectrogram(sample_rate=2000, n_mels=8)),
+                  ("esn", AudioESNForecaster(15, horizon=5, random_state=0))]),
+        dims=[0, 1], **kw)
+
+
+def test_fusion_groups_reach_the_sub_estimators_and_the_folds(audio_tactile):
+    X, y, _ = audio_tactile
+    groups = 10 * (np.arange(len(y)) % 3)  # interleaved: no contiguous block is one group
+    fusion = _fusion(cv=5).fit(X, y, groups=groups)
+    # the tactile ESN and the audio Pipeline's ESN were fitted with the groups
+    tactile = sklearn.clone(fusion.tactile_estimator).fit(X.tactile, y, groups=groups)
+    assert_array_equal(fusion.tactile_estimator_.alpha_errors_, tactile.alpha_errors_)
+    audio = sklearn.clone(fusion.audio_estimator).fit(X.clips(0), y, esn__groups=groups)
+    assert_array_equal(fusion.audio_estimator_[-1].alpha_errors_, audio[-1].alpha_errors_)
+    assert not np.array_equal(fusion.audio_estimator_[-1].alpha_errors_,
+                              sklearn.clone(fusion.audio_estimator).fit(
+                                  X.clips(0), y)[-1].alpha_errors_)
+    # an int cv holds out whole groups, GroupKFold with min(cv, n_groups) splits: the same
+    # out-of-fold forecasts, hence weights, as the splitter itself given the groups
+    by_splitter = _fusion(cv=GroupKFold(3)).fit(X, y, groups=groups)
+    assert_allclose(fusion.weights_, by_splitter.weights_, rtol=1e-12)
+    assert not np.allclose(fusion.weights_, _fusion(cv=3).fit(X, y).weights_)
+    with pytest.raises(ValueError, match="groups must hold one label per training sequence"):
+        _fusion().fit(X, y, groups=groups[:3])
+
+
+def test_fusion_groups_through_metadata_routing(audio_tactile):
+    X, y, trial = audio_tactile
+    with sklearn.config_context(enable_metadata_routing=True):
+        search = GridSearchCV(_fusion(cv=2).set_fit_request(groups=True),
+                              {"audio_target": ["absolute", "delta"]}, cv=GroupKFold(3))
+        search.fit(X, y, groups=trial)
+    best = _fusion(cv=2, **search.best_params_).fit(X, y, groups=trial)
+    assert_allclose(search.best_estimator_.weights_, best.weights_, rtol=1e-12)
+    ungrouped = _fusion(cv=2, **search.best_params_).fit(X, y)
+    assert not np.allclose(search.best_estimator_.weights_, ungrouped.weights_)

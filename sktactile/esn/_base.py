@@ -188,31 +188,13 @@ class _BaseESN(BaseEstimator):
         When fit chooses something by held-out error (``alpha="auto"``, or a rank with
         ``readout_rank="auto"``) and there are at least two groups, whole groups are held
         out: :class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)``
-        splits. None (the estimator's own blocks) without ``groups``, when nothing is
-        held out or with a single group (nothing to keep apart). Checked before any
-        work: one label per training sequence.
+        splits (:func:`~sktactile.utils._ridge.group_folds`, the rule the baselines and
+        the fusion share). None (the estimator's own blocks) without ``groups``, when
+        nothing is held out or with a single group. Checked before any work: one label
+        per training sequence.
         """
-        if groups is None:
-            return None
-        labels = np.asarray(groups)
-        if labels.ndim != 1 or labels.shape[0] != n_sequences:
-            raise ValueError(
-                f"groups must hold one label per training sequence of X: shape "
-                f"({n_sequences},); got {labels.shape} (a 2-D X is one sequence)."
-            )
-        if not self._chooses_from_data():
-            return None
-        codes = np.unique(labels, return_inverse=True)[1].ravel()
-        n_groups = int(codes.max()) + 1
-        if n_groups < 2:
-            return None
-        from sklearn.model_selection import GroupKFold
-
-        folds = np.empty(n_sequences, dtype=np.intp)
-        splitter = GroupKFold(n_splits=min(self.cv, n_groups))
-        for k, (_, held_out) in enumerate(splitter.split(codes, groups=codes)):
-            folds[held_out] = k
-        return folds
+        folds = ridge.group_folds(groups, n_sequences, self.cv)
+        return folds if self._chooses_from_data() else None
 
     def _alpha_grid(self):
         if self.alphas is None:

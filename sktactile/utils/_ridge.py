@@ -11,7 +11,8 @@ never penalised) to its targets ``Y``. Everything here works on sums over blocks
 * :func:`reduced_rank`: the readout projected on the ``r`` leading principal directions
   of its fitted values (reduced-rank ridge regression), as two factors;
   :func:`rank_cv_errors`: the held-out squared error of each rank, from the same sums;
-* :class:`BlockSums`: the sums, accumulated per block of rows.
+* :class:`BlockSums`: the sums, accumulated per block of rows;
+* :func:`group_folds`: the held-out folds of ``fit(..., groups=...)``, whole groups.
 """
 
 import warnings
@@ -61,6 +62,36 @@ def contiguous_blocks(n_rows, n_blocks):
     """Split ``range(n_rows)`` into ``min(n_blocks, n_rows)`` contiguous slices."""
     edges = np.linspace(0, n_rows, min(n_blocks, n_rows) + 1).round().astype(int)
     return [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
+
+
+def group_folds(groups, n_sequences, cv):
+    """Held-out fold of each training sequence given its group, or None.
+
+    The one rule of ``fit(..., groups=...)`` for every estimator that chooses something by
+    held-out error: whole groups are held out,
+    :class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)`` splits. None
+    (the estimator's own blocks) without ``groups`` or with a single group (nothing to
+    keep apart). Checked before any work: one label per training sequence.
+    """
+    if groups is None:
+        return None
+    labels = np.asarray(groups)
+    if labels.ndim != 1 or labels.shape[0] != n_sequences:
+        raise ValueError(
+            f"groups must hold one label per training sequence of X: shape "
+            f"({n_sequences},); got {labels.shape} (a 2-D X is one sequence)."
+        )
+    codes = np.unique(labels, return_inverse=True)[1].ravel()
+    n_groups = int(codes.max()) + 1 if codes.size else 0
+    if n_groups < 2:
+        return None
+    from sklearn.model_selection import GroupKFold
+
+    folds = np.empty(n_sequences, dtype=np.intp)
+    splitter = GroupKFold(n_splits=min(cv, n_groups))
+    for k, (_, held_out) in enumerate(splitter.split(codes, groups=codes)):
+        folds[held_out] = k
+    return folds
 
 
 def accumulate_gram(features, targets, G=None, ZtY=None):
