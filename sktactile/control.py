@@ -131,8 +131,11 @@ class SlipController:
         method; ``None``: no prediction.
     horizon : int, default=None
         Forecast steps (10 ms frames) checked by the rule; required with a forecaster.
-    n_primer : int, default=100
-        Frames the stream must have seen before its forecasts are used.
+    n_primer : int, default=150
+        Frames the stream must have seen before its forecasts are used: the primer
+        length the forecaster was fitted on. The default is the library's primer (150
+        frames, 1.5 s at 100 Hz, as :func:`~sktactile.preprocessing.make_windows`); the
+        slip study fits its forecaster on 1 s primers and passes ``n_primer=100``.
     layout : TekscanLayout, default=None
         ``None``: the Allegro layout.
     force_threshold_n, edge_threshold_mm : float, default=1.0, 5.0
@@ -153,7 +156,7 @@ class SlipController:
     (False, True)
     """
 
-    def __init__(self, forecaster=None, *, horizon=None, n_primer=100, layout=None,
+    def __init__(self, forecaster=None, *, horizon=None, n_primer=150, layout=None,
                  force_threshold_n=SLIP_FORCE_N, edge_threshold_mm=SLIP_EDGE_MM):
         self.layout = _palm_layout(layout)
         self.force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)

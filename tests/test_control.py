@@ -86,6 +86,18 @@ def test_controller_without_prediction_uses_the_measured_frame():
     assert c.n_seen == 4 and c.last_forecast is None
 
 
+def test_controller_waits_for_the_librarys_primer_by_default():
+    """The default washout is the library's 150-frame primer (make_windows' default)."""
+    import inspect
+
+    from sktactile.preprocessing import make_windows
+
+    c = SlipController(_Forecaster(slope=-1.0), horizon=3)
+    assert c.n_primer == 150 == inspect.signature(make_windows).parameters["n_primer"].default
+    assert not any(c.update([55.2, 46.0, 3.5]) for _ in range(149))
+    assert c.update([55.2, 46.0, 3.5]) is True  # frame 150: the forecast is used
+
+
 def test_controller_fires_on_the_forecast_after_the_primer():
     fc = _Forecaster(slope=-1.0)  # the force is forecast to fall by 1 N a step
     c = SlipController(fc, horizon=3, n_primer=2)

@@ -54,8 +54,10 @@ print("training recordings (frames):", [len(r) for r in recordings])
 # The forecaster
 # --------------
 # An ESN of the palm's 3 channels, fitted on windows of a 1 s primer followed by the
-# next 5 frames (50 ms): the longest horizon the controllers below use.
-windows = make_windows(recordings, n_primer=100, horizon=5, stride=5)
+# next 5 frames (50 ms): the longest horizon the controllers below use. The controllers
+# use its forecasts once the stream has seen a primer's 100 frames (``n_primer``).
+n_primer = 100
+windows = make_windows(recordings, n_primer=n_primer, horizon=5, stride=5)
 forecaster = ESNRegressor(
     200, spectral_radius=0.9, input_scaling=0.5, leak_rate=0.3, alpha=10.0, noise=0.01,
     n_warmup=50, horizon=5, random_state=0,
@@ -72,7 +74,7 @@ fig, axes = plt.subplots(2, 2, figsize=(11, 5), sharex=True)
 records = {}
 for col, (name, controller) in enumerate([
     ("no prediction", SlipController()),
-    ("50 ms forecast", SlipController(forecaster, horizon=5)),
+    ("50 ms forecast", SlipController(forecaster, horizon=5, n_primer=n_primer)),
 ]):
     records[name] = run_slip_trial(controller, seed=seed, return_trace=True)
     plot_slip_trial(records[name], axes=axes[:, col])
@@ -91,7 +93,8 @@ for name, rec in records.items():
 # slipped).
 controllers = {"no prediction": SlipController()}
 controllers.update(
-    {f"{10 * k} ms": SlipController(forecaster, horizon=k) for k in (1, 3, 5)})
+    {f"{10 * k} ms": SlipController(forecaster, horizon=k, n_primer=n_primer)
+     for k in (1, 3, 5)})
 seeds = [1001] if QUICK else [1001, 1002, 1003]
 print(f"{'controller':<15}{'early':>7}{'on time':>9}{'late':>6}   mean close time (s)")
 summary = {}

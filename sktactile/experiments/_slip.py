@@ -316,7 +316,9 @@ def fit_slip_forecaster(recordings, *, horizon, n_primer=100, stride=10, forecas
     horizon : int
         Longest forecast (frames) the study needs.
     n_primer : int, default=100
-        Primer length (frames, 1 s); must not be shorter than the ESN's ``n_warmup``.
+        Primer length (frames, 1 s: the slip study's protocol, with which its Table IV
+        in the docs' results was measured; the library's other primers are 150 frames);
+        must not be shorter than the ESN's ``n_warmup``.
     stride : int, default=10
     forecaster : ESNRegressor, default=None
         Unfitted template (cloned; its ``horizon`` is set); ``None``:
@@ -435,7 +437,10 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         forecaster trained on an empty palm forecasts an empty palm, and the rule would
         close the hand at the first frame of every trial.
     n_primer : int, default=100
-        Primer length (frames); also the washout before the controller uses forecasts.
+        Primer length (frames, 1 s: the protocol of the Table IV run in the docs'
+        results, where the library's other primers are 150 frames); also the washout
+        before the controller uses forecasts (passed to each
+        :class:`~sktactile.control.SlipController`).
     forecaster : ESNRegressor, default=None
         Unfitted template; ``None``: :func:`default_forecaster`.
     simulation_params : dict, default=None
