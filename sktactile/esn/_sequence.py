@@ -324,6 +324,9 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Ridge readout on ``[1, state summary, mean input]``.
     alpha_ : float
         Ridge strength used.
+    alpha_errors_ : ndarray of shape (n_alphas,)
+        Held-out squared error of each alpha of the grid (on the ``+-1`` targets); only
+        with ``alpha="auto"``.
     temperature_ : float
         Scale of the decision values in ``predict_proba``.
     W_in_, W_, bias_, leak_rates_ : ndarray
@@ -544,9 +547,18 @@ def _log_loss(p, codes):
 class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
     """Echo state network regressor of one value (or vector) per sequence.
 
-    As :class:`ESNClassifier`, with a ridge readout to the targets: for "how full is the
-    bottle?" or "how heavy is the object?" from a window of touch or sound.
-    (:class:`ESNRegressor` predicts one value per time step, or forecasts.)
+    The reservoir, summaries and held-out choice of ``alpha`` of :class:`ESNClassifier`,
+    with a ridge readout to the targets: for "how full is the bottle?" or "how heavy is
+    the object?" from a window of touch or sound. (:class:`ESNRegressor` predicts one
+    value per time step, or forecasts.)
+
+    Its defaults are not the classifier's: the mean summary and the reservoir defaults of
+    :class:`ESNRegressor` (``input_scaling=1.0``, ``leak_rate=1.0``). The classifier's
+    (``summary="model_space"``, ``input_scaling=0.1``, ``leak_rate=0.3``) were chosen by
+    the cross-validated accuracy of five classification sets; no study has measured them
+    for regression, and the mean summary also takes one-step sequences (2-D ``X``).
+
+    Read more in the :ref:`User Guide <sequence_estimators>`.
 
     Parameters
     ----------
@@ -591,6 +603,8 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         Ridge readout on ``[1, state summary, mean input]`` (1-D for a 1-D ``y``).
     alpha_ : float
         Ridge strength used.
+    alpha_errors_ : ndarray of shape (n_alphas,)
+        Held-out squared error of each alpha of the grid; only with ``alpha="auto"``.
     W_in_, W_, bias_, leak_rates_ : ndarray
         Reservoir weights.
     components_, states_mean_, explained_variance_ : ndarray
