@@ -22,7 +22,8 @@ Figures printed:
    stream is warm: a held-out trial fed frame by frame from a reset.
 3. Mackey-Glass (tau=17, 500 units, leak 0.5, spectral radius 0.99, input scaling 0.5,
    connectivity 0.1, alpha 1e-8, warm-up 100, 10,000 training steps, 500 generated):
-   NRMSE over the first 84 generated steps (RMSE / std of the series), median of 5 seeds,
+   NRMSE over the first 84 generated steps (RMSE / std of the series), mean of 5 reservoir
+   draws (``random_state`` / ``seed`` 0-4) with their range,
    for the recursive strategy; the same reservoirs forecasting by the direct strategy
    (``alpha="auto"``, 500 steps, the default factored readout and the full one).
    sktactile standardises the input itself; reservoirpy gets the series rescaled to
@@ -96,10 +97,10 @@ def water_windows():
 DEFAULTS = {
     "ESNRegressor(30), direct": lambda: ESNRegressor(30, horizon=300, random_state=0),
     "  the same, dense readout (30)": lambda: ESNRegressor(30, horizon=300, readout_rank=None,
-                                                           random_state=0),
+                                                           horizon_rank=None, random_state=0),
     "ESNRegressor(100), direct": lambda: ESNRegressor(horizon=300, random_state=0),
     "  the same, dense readout (100)": lambda: ESNRegressor(horizon=300, readout_rank=None,
-                                                            random_state=0),
+                                                            horizon_rank=None, random_state=0),
     "ESNRegressor(30), recursive (paper's)": lambda: ESNRegressor(
         30, horizon=300, strategy="recursive", target="absolute", n_warmup=50, random_state=0),
 }
@@ -306,21 +307,18 @@ def main():
                               **extra).fit(train)
             pred = mg.predict(train)
             direct_errors[name].append(np.sqrt(np.mean((pred[:84] - test[:84]) ** 2)) / std)
-    print("\n== 3. Mackey-Glass, NRMSE over 84 generated steps, median of 5 seeds ==")
-    print(
-        f"sktactile recursive  : {np.median(ours):.3e}  per seed {np.round(ours, 6).tolist()} "
-        "(goal <= 7e-4)"
-    )
-    for name, errors in direct_errors.items():
-        print(f"sktactile {name:<11}: {np.median(errors):.3e}  per seed "
-              f"{np.round(errors, 6).tolist()} (ratio to recursive "
-              f"{np.median(errors) / np.median(ours):.2f}x)")
-    if theirs:
-        print(
-            f"reservoirpy          : {np.median(theirs):.3e}  per seed "
-            f"{np.round(theirs, 6).tolist()} (ratio {np.median(theirs) / np.median(ours):.2f}x)"
-        )
+    def five(errors):
+        return (f"{np.mean(errors):.3e} (the draws {np.min(errors):.2e}-{np.max(errors):.2e}; "
+                f"per seed {np.round(errors, 6).tolist()})")
 
+    print("\n== 3. Mackey-Glass, NRMSE over 84 generated steps, mean of 5 reservoir draws ==")
+    print(f"sktactile recursive  : {five(ours)} (goal <= 7e-4)")
+    for name, errors in direct_errors.items():
+        print(f"sktactile {name:<11}: {five(errors)} (ratio to recursive "
+              f"{np.mean(errors) / np.mean(ours):.2f}x)")
+    if theirs:
+        print(f"reservoirpy          : {five(theirs)} (ratio "
+              f"{np.mean(theirs) / np.mean(ours):.2f}x)")
 
 if __name__ == "__main__":
     main()

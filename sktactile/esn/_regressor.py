@@ -209,7 +209,9 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         leading principal directions over the later steps of the readout's fitted
         values, pooled over the channels. ``"auto"``: chosen with ``readout_rank`` (see
         there); None, or ``horizon`` or more: every step is its own coordinate (no
-        projection).
+        projection). 16 shapes suit futures that are smooth over the horizon (touch,
+        motion, weather); a signal that oscillates many times within it needs more, or
+        the recursive strategy (see Notes).
 
     horizon_ranks : array-like of int, default=None
         Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
@@ -357,8 +359,13 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
     series of ``benchmarks/bench_forecast_quality.py`` (simulated palm CoP and real
     recorded series) and cannot diverge; the recursive strategy is the paper's, is
     needed by :class:`~sktactile.fusion.WeightedFusion` (the audio blend is fed back
-    into its rollout) and forecasts any number of steps from one fitted model. A
-    recursive rollout that goes more than 10 training standard deviations from the
+    into its rollout) and forecasts any number of steps from one fitted model. On a
+    noise-free generative task the recursive strategy is far ahead: on Mackey-Glass
+    (``benchmarks/bench_esn.py``, section 3: 500 units, NRMSE over 84 generated steps,
+    mean of five reservoir draws) it gives 2.6e-4, reservoirpy's ESN 1.1e-3, the direct
+    strategy 1.6e-2 with the full readout (``horizon_rank=None, readout_rank=None``)
+    and 0.21 with the default 16 shapes, which cannot follow a chaotic series over 500
+    steps. A recursive rollout that goes more than 10 training standard deviations from the
     training mean, and more than twice as far as its primer, raises a
     :class:`~sktactile.exceptions.ForecastDivergenceWarning`.
 
