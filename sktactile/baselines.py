@@ -18,6 +18,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
+from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
@@ -42,8 +43,8 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
     return (arr[None], True) if arr.ndim == 2 else (arr, False)
 
 
-class _ForecasterMixin(SequenceRegressorMixin):
-    """Shared validation, scoring and tags of the window forecasters."""
+class _ForecasterMixin(conformal.IntervalForecasterMixin, SequenceRegressorMixin):
+    """Shared validation, scoring, intervals and tags of the window forecasters."""
 
     # the steps every forecaster forecasts
     _parameter_constraints: dict = {"horizon": [Interval(Integral, 1, None, closed="left")]}
@@ -106,6 +107,31 @@ class _ForecasterMixin(SequenceRegressorMixin):
         out = self._forecast(X3)
         return out[0] if was_2d else out
 
+    def _refit_calibration(self, X3, Y3):
+        """Calibration from the forecasts of clones refitted without each block.
+
+        The generic fallback of the forecasters without a held-out choice of their own
+        (the MLP, the LSTM): ``cv`` contiguous blocks of training windows held out in
+        turn, each forecast by a clone fitted on the others (``cv`` more fits). None
+        with ``cv=None``, without futures ``Y3`` of ``horizon`` steps, or with fewer
+        than two blocks.
+        """
+        from sklearn.base import clone
+
+        if self.cv is None or Y3 is None or Y3.shape[1] < self.horizon:
+            return None
+        n, H = X3.shape[0], self.horizon
+        blocks = ridge.contiguous_blocks(n, self.cv)
+        if len(blocks) < 2:
+            return None
+        residuals = np.empty((n, H, Y3.shape[2]))
+        for rows in blocks:
+            train = np.ones(n, dtype=bool)
+            train[rows] = False
+            part = clone(self).set_params(cv=None).fit(X3[train], Y3[train])
+            residuals[rows] = Y3[rows, :H] - part._forecast(X3[rows])
+        return conformal.ConformalCalibration.from_residuals(residuals)
+
 
 class _UnfittedForecasterMixin(_ForecasterMixin):
     """A forecaster that learns nothing from data: ``fit`` records the channel count."""
@@ -129,10 +155,45 @@ class _UnfittedForecasterMixin(_ForecasterMixin):
         self : object
             Fitted estimator.
         """
-        X3, _, _ = self._check_fit_windows(X, y)
+        X3, Y3, _ = self._check_fit_windows(X, y)
         self.n_features_in_ = X3.shape[2]
         self.n_weights_ = self._n_weights
+        self.calibration_ = self._training_calibration(X3, Y3)
         return self
+
+    # the shortest primer the forecast reads
+    _min_primer = 1
+
+    _calibration_requirement = (
+        "nothing is fitted, so the errors of its forecasts of the training windows are "
+        "held-out errors; fit it on primers with futures y of at least horizon steps, or "
+        "on sequences longer than horizon"
+    )
+
+    def _training_calibration(self, X3, Y3):
+        """Calibration from the forecasts of the training windows (nothing is fitted).
+
+        With futures ``Y3`` of ``horizon`` steps or more, each primer and its future;
+        without, windows cut from the sequences of ``X3`` (every origin that leaves
+        ``horizon`` steps after it, evenly subsampled). None without either.
+        """
+        H, C = self.horizon, X3.shape[2]
+        p = self._min_primer
+        if Y3 is not None:
+            if Y3.shape[1] < H or X3.shape[1] < p:
+                return None
+            primers, futures = X3, Y3[:, :H]
+        else:
+            n, T, _ = X3.shape
+            t = np.arange(p, T - H + 1)
+            if not t.size:
+                return None
+            seq, origin = np.repeat(np.arange(n), t.size), np.tile(t, n)
+            pick = conformal.calibration_rows(seq.size, H * C)
+            seq, origin = seq[pick], origin[pick]
+            primers = X3[seq[:, None], origin[:, None] - p + np.arange(p)]
+            futures = X3[seq[:, None], origin[:, None] + np.arange(H)]
+        return conformal.ConformalCalibration.from_residuals(futures - self._forecast(primers))
 
 
 class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
@@ -152,6 +213,10 @@ class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
         Number of channels.
     n_weights_ : int
         Parameters fitted to data (0).
+    calibration_ : object or None
+        Interval calibration of :meth:`predict_interval` from the forecasts of the
+        training windows (nothing is fitted, so their errors are held-out errors); None
+        without futures or sequences longer than ``horizon``.
 
     See Also
     --------
@@ -227,6 +292,11 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         Number of channels.
     n_weights_ : int
         Parameters fitted to data (``coef_.size``).
+    calibration_ : object
+        Interval calibration of :meth:`predict_interval`: the held-out forecasts of the
+        training windows by the ridge of the other ``cv`` blocks, summarised (error
+        scale per step and channel, quantiles of the normalised errors per block of lead
+        times).
 
     See Also
     --------
@@ -323,9 +393,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         grid = (ridge.default_alphas() if self.alphas is None
                 else np.asarray(self.alphas, dtype=float).ravel())
         errors = np.full((lags.size, grid.size), np.inf)
-        candidates = []
+        candidates, fold_sums = [], []
         for i, k in enumerate(lags):
             sums = ridge.BlockSums(n * steps.size, self.cv)
+            fold_sums.append(sums)
             Z, Y = [], []
             for t in steps:
                 plan = U[:, t : t + H][:, :, known] if known.size else None
@@ -355,7 +426,49 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
         )
         self.n_weights_ = int(self.coef_.size)
+        self.calibration_ = self._ridge_calibration(U, steps, blocks, fold_sums[i])
         return self
+
+    _calibration_requirement = (
+        "it needs at least two blocks of training windows (cv) to hold out; give more "
+        "windows"
+    )
+
+    def _ridge_calibration(self, U, steps, blocks, sums):
+        """Calibration from held-out forecasts of the training windows.
+
+        Each kept window is forecast by the ridge of the blocks other than its own
+        (those of the lag and alpha choice), with the chosen lags and alpha:
+        ``Z_w (G - G_k + alpha I)^-1 (Z^T Y - Z_k^T Y_k)``, solved for the held-out
+        windows' features (as many right-hand sides as windows, not as target columns).
+        """
+        if len(blocks) < 2:
+            return None
+        n, H = U.shape[0], self.horizon
+        out, known = self.output_channels_, self.known_future_
+        keep = conformal.calibration_rows(n * steps.size, H * out.size)
+        seq, origin = keep // steps.size, steps[keep % steps.size]
+        fold = sums.fold_of(keep)
+        k = self.n_lags_
+        Z = np.empty((keep.size, self.coef_.shape[0]))
+        for t in np.unique(origin):
+            rows = np.flatnonzero(origin == t)
+            Ut = U[seq[rows]]
+            plan = Ut[:, t : t + H][:, :, known] if known.size else None
+            Z[rows] = self._features(Ut, t, k, plan)
+        truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, out]
+        if self.target == "delta":
+            truth = truth - U[seq, origin - 1][:, None, out]
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        residuals = np.empty((keep.size, H, out.size))
+        for j, (G_j, ZtY_j, _) in enumerate(blocks):
+            held = np.flatnonzero(fold == j)
+            if held.size:
+                T = ridge.ridge_solve(G_all - G_j, Z[held].T, self.alpha_)
+                pred = (T.T @ (Z_all - ZtY_j)).reshape(-1, H, out.size)
+                residuals[held] = truth[held] - pred
+        return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
 
     def predict(self, X):
         """Forecast ``horizon`` steps after each primer.
@@ -419,6 +532,8 @@ class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):
         Number of channels.
     n_weights_ : int
         Coefficients per channel (2).
+    calibration_ : object or None
+        Interval calibration (see :class:`RepeatLastForecaster`).
 
     Examples
     --------
@@ -439,6 +554,10 @@ class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):
     def __init__(self, window_steps=1, *, horizon=300):
         self.window_steps = window_steps
         self.horizon = horizon
+
+    @property
+    def _min_primer(self):
+        return self.window_steps + 1
 
     def _forecast(self, X3):
         k = self.window_steps + 1
@@ -477,6 +596,12 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         Epochs of the Adam solver.
     random_state : int, RandomState instance or None, default=None
         Seed of the network's initial weights and of the solver's shuffling.
+    cv : int or None, default=None
+        Contiguous blocks of training windows held out in turn to calibrate
+        :meth:`predict_interval`: each block is forecast by a clone fitted on the others
+        (``cv`` more fits; needs futures ``y`` of ``horizon`` steps). None (the default,
+        unlike the ``cv=5`` of the estimators whose held-out forecasts come with their
+        fit): no calibration, since it multiplies the fit time.
 
     Attributes
     ----------
@@ -487,6 +612,9 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
     n_features_in_ : int
     n_weights_ : int
         Weights and biases of the network.
+    calibration_ : object or None
+        Interval calibration (held-out error scale per step and channel, quantiles of
+        the normalised errors per block of lead times); None with ``cv=None``.
     """
 
     _requires_y = True
@@ -499,6 +627,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         "learning_rate_init": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "random_state": ["random_state"],
+        "cv": [None, Interval(Integral, 2, None, closed="left")],
     }
 
     def __init__(
@@ -511,6 +640,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         learning_rate_init=1e-3,
         max_iter=200,
         random_state=None,
+        cv=None,
     ):
         self.hidden_layer_sizes = hidden_layer_sizes
         self.horizon = horizon
@@ -519,6 +649,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         self.learning_rate_init = learning_rate_init
         self.max_iter = max_iter
         self.random_state = random_state
+        self.cv = cv
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -567,7 +698,12 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         self.n_primer_ = X3.shape[1]
         self.n_weights_ = int(sum(w.size for w in self.mlp_.coefs_)
                               + sum(b.size for b in self.mlp_.intercepts_))
+        self.calibration_ = self._refit_calibration(X3, Y3)
         return self
+
+    _calibration_requirement = (
+        "it calibrates by refitting on cv blocks of windows; set cv (an int)"
+    )
 
     def _forecast(self, X3):
         if X3.shape[1] != self.n_primer_:
@@ -608,6 +744,12 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
     random_state : int, RandomState instance or None, default=None
         Seed of the initial weights and of the batch order (PyTorch's global generator is
         forked and restored, not reseeded).
+    cv : int or None, default=None
+        Contiguous blocks of training windows held out in turn to calibrate
+        :meth:`predict_interval`: each block is forecast by a clone fitted on the others
+        (``cv`` more fits; needs futures ``y`` of ``horizon`` steps). None (the default,
+        unlike the ``cv=5`` of the estimators whose held-out forecasts come with their
+        fit): no calibration, since it multiplies the fit time.
 
     Attributes
     ----------
@@ -620,6 +762,9 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         Trainable parameters (PyTorch counts two bias vectors per layer).
     loss_curve_ : list of float
         Mean training loss per epoch.
+    calibration_ : object or None
+        Interval calibration (see :class:`MLPForecaster`); None with ``cv=None`` or
+        without futures ``y``.
     """
 
     _parameter_constraints: dict = {
@@ -630,6 +775,7 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         "learning_rate": [Interval(Real, 0, None, closed="neither")],
         "n_warmup": [Interval(Integral, 0, None, closed="left")],
         "random_state": ["random_state"],
+        "cv": [None, Interval(Integral, 2, None, closed="left")],
     }
 
     def __init__(
@@ -642,6 +788,7 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         learning_rate=1e-2,
         n_warmup=10,
         random_state=None,
+        cv=None,
     ):
         self.n_units = n_units
         self.horizon = horizon
@@ -650,6 +797,7 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         self.learning_rate = learning_rate
         self.n_warmup = n_warmup
         self.random_state = random_state
+        self.cv = cv
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -713,7 +861,13 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         }
         self.n_features_in_ = C
         self.n_weights_ = int(sum(p.numel() for p in params))
+        self.calibration_ = self._refit_calibration(X3, Y3)
         return self
+
+    _calibration_requirement = (
+        "it calibrates by refitting on cv blocks of windows with their futures y; set cv "
+        "(an int) and give y"
+    )
 
     def _cell(self, u, h, c):
         wt = self.weights_

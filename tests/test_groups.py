@@ -97,8 +97,15 @@ def test_groups_ignored_with_one_group_or_nothing_held_out(windows):
         numeric = ({"readout_rank": 6, "horizon_rank": 4} if isinstance(est, ESNRegressor)
                    else {})
         fixed = sklearn.clone(est).set_params(alpha=1.0, **numeric)
-        assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
-                           sklearn.clone(fixed).fit(X, target, groups=g).predict(X))
+        if isinstance(est, ESNRegressor):
+            # a forecaster holds out the groups for its interval calibration: the same
+            # readout, from the fold sums added in another order
+            assert_allclose(sklearn.clone(fixed).fit(X, target).predict(X),
+                            sklearn.clone(fixed).fit(X, target, groups=g).predict(X),
+                            rtol=1e-10, atol=1e-10)
+        else:
+            assert_array_equal(sklearn.clone(fixed).fit(X, target).predict(X),
+                               sklearn.clone(fixed).fit(X, target, groups=g).predict(X))
     # a numeric alpha with readout_rank="auto": the rank is held out by whole groups
     rank_only = ESNRegressor(20, horizon=20, alpha=1.0, readout_rank="auto", random_state=0)
     by_blocks = sklearn.clone(rank_only).fit(X, y)

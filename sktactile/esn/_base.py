@@ -182,7 +182,7 @@ class _BaseESN(BaseEstimator):
         """Blocks of training rows kept apart: ``cv`` when something is chosen, else 1."""
         return self.cv if self._chooses_from_data() else 1
 
-    def _group_folds(self, groups, n_sequences):
+    def _group_folds(self, groups, n_sequences, always=False):
         """Held-out fold of each training sequence given its group, or None.
 
         When fit chooses something by held-out error (``alpha="auto"``, or a rank with
@@ -190,7 +190,8 @@ class _BaseESN(BaseEstimator):
         out: :class:`~sklearn.model_selection.GroupKFold` with ``min(cv, n_groups)``
         splits. None (the estimator's own blocks) without ``groups``, when nothing is
         held out or with a single group (nothing to keep apart). Checked before any
-        work: one label per training sequence.
+        work: one label per training sequence. ``always``: the folds even when nothing
+        is chosen (forecasters hold them out for the interval calibration).
         """
         if groups is None:
             return None
@@ -200,7 +201,7 @@ class _BaseESN(BaseEstimator):
                 f"groups must hold one label per training sequence of X: shape "
                 f"({n_sequences},); got {labels.shape} (a 2-D X is one sequence)."
             )
-        if not self._chooses_from_data():
+        if not (always or self._chooses_from_data()):
             return None
         codes = np.unique(labels, return_inverse=True)[1].ravel()
         n_groups = int(codes.max()) + 1
@@ -437,6 +438,23 @@ class _RidgeChoice:
             if np.isfinite(a):
                 readout[:, g] = ridge.ridge_solve(G, ZtY[:, g], a, weights=w)
         return readout
+
+    def solve_projected(self, G, ZtY, project):
+        """The readout of :meth:`solve` mapped by ``project(columns, column_indices)``.
+
+        ``project`` is linear (the coordinates of a factored readout,
+        :func:`~sktactile.utils._ridge.project_columns`), so each group's columns are
+        projected before they are solved: one solve per group with as many right-hand
+        sides as coordinates, instead of one per target column.
+        """
+        groups = [np.arange(ZtY.shape[1])] if self.groups == [None] else self.groups
+        out = None
+        for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
+            part = project(ZtY[:, g], g)
+            part = (np.zeros_like(part) if np.isinf(a)
+                    else ridge.ridge_solve(G, part, a, weights=w))
+            out = part if out is None else out + part
+        return out
 
 
 class SequenceRegressorMixin(RegressorMixin):

@@ -17,6 +17,8 @@ import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._stream import ESNStream
+from sktactile.utils import _conformal as conformal
+from sktactile.utils import _ridge as ridge
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
@@ -132,7 +134,11 @@ class DirectStrategy:
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
         known = self.known_future_
-        sums = self._block_sums(n, steps.size, folds)
+        # every fit keeps `cv` blocks (or the groups' folds): the held-out forecasts of
+        # the interval calibration come from them, as alpha="auto"'s errors do
+        sums = self._block_sums(n, steps.size, folds, n_blocks=self.cv)
+        keep = conformal.calibration_rows(n * steps.size, H * self.n_outputs_)
+        kept = []
         per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         for s in range(0, n, per_chunk):
@@ -159,6 +165,9 @@ class DirectStrategy:
             Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
             Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
             sums.add(Z, Y)
+            r0 = s * steps.size
+            mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
+            kept.append(Z[mine - r0])
         n_features = Z.shape[1]
         # the frames and the plan follow the bias and the states
         n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
@@ -183,6 +192,9 @@ class DirectStrategy:
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
             blocks, solve, readout, "training windows", self.n_outputs_)
+        rows = (keep // steps.size, steps[keep % steps.size])  # (sequence, forecast origin)
+        self.calibration_ = self._direct_calibration(
+            U, rows, np.concatenate(kept), blocks, sums.fold_of(keep), solve)
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
@@ -192,6 +204,43 @@ class DirectStrategy:
                 np.repeat(self.input_alpha_ratio_, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
+
+    def _direct_calibration(self, U, rows, Z, blocks, fold, solve):
+        """Interval calibration from held-out forecasts of the kept training windows.
+
+        Window ``j`` (sequence ``rows[0][j]``, forecast from step ``rows[1][j]``, features
+        ``Z[j]``) is forecast by the readout of the blocks other than its own
+        (``fold[j]``), solved with the ridge choice of the fit and factored on the
+        fitted readout's shapes and components (one solve per block of steps, with as
+        many right-hand sides as the readout has components). None with a single block.
+        """
+        if len(blocks) < 2:
+            return None
+        H, C = self.horizon, self.n_outputs_
+        outputs = self.output_channels_
+        phi, basis = (None if a is None else a.astype(np.float64)
+                      for a in (self.horizon_basis_, self.readout_basis_))
+
+        def project(B, cols):
+            return ridge.project_columns(B, cols, phi, basis, C, H)
+
+        choice = solve.__self__
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        seq, origin = rows
+        residuals = np.empty((Z.shape[0], H, C))
+        for k, (G_k, Z_k, _) in enumerate(blocks):
+            held = np.flatnonzero(fold == k)
+            if not held.size:
+                continue
+            left = choice.solve_projected(G_all - G_k, Z_all - Z_k, project)
+            pred = ridge.expand_columns(Z[held] @ left, phi, basis, C).reshape(-1, H, C)
+            steps = origin[held, None] + np.arange(H)
+            truth = U[seq[held, None], steps][:, :, outputs]
+            if self.target == "delta":
+                truth = truth - U[seq[held], origin[held] - 1][:, None, outputs]
+            residuals[held] = truth - pred
+        return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[outputs])
 
     def _forecast_direct(self, X3, plan):
         """Standardised-to-units forecast of the direct readout after each primer of X3."""

@@ -16,11 +16,14 @@ from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import fold_members
 from sktactile.esn._stream import ESNStream
 from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 
 # A forecast farther than this many training standard deviations from the training mean
 # is reported as diverged (ForecastDivergenceWarning).
 _DIVERGENCE_STD = 10.0
+# Held-out windows rolled out for the interval calibration, at most.
+_MAX_ROLLOUTS = 1024
 
 
 def peak(a):
@@ -73,18 +76,93 @@ class RecursiveStrategy:
             else:
                 members = fold_members(folds)
             seq_blocks = []
-            for rows in members:
+            seq_fold = np.empty(n, dtype=np.intp)
+            for k, rows in enumerate(members):
                 held_in, held_targets = inputs[rows], targets[rows]
                 part = ridge.BlockSums(len(held_in) * rows_per_sequence, 1)
                 self._teacher_forced_rows(held_in, held_targets, rng, part)
                 seq_blocks.append((rows, part.sums()[0]))
+                seq_fold[rows] = k
             readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
+            blocks = [b[1] for b in seq_blocks]
+            row_fold = np.repeat(seq_fold, rows_per_sequence)
         else:
-            sums = self._block_sums(n, rows_per_sequence, folds)
+            if P is not None and n >= 2 and folds is None:
+                # the calibration's held-out forecasts need whole sequences in each block
+                edges = ridge.BlockSums(n, self.cv).edges
+                folds = np.repeat(np.arange(edges.size - 1), np.diff(edges))
+            sums = self._block_sums(n, rows_per_sequence, folds, n_blocks=self.cv)
             self._teacher_forced_rows(inputs, targets, rng, sums)
-            readout = self._solve_readout(sums.sums(), "training steps")
+            blocks = sums.sums()
+            readout = self._solve_readout(blocks, "training steps")
+            row_fold = sums.fold_of(np.arange(n * rows_per_sequence))
         self.readout_ = self._with_identity(readout)
+        self.calibration_ = self._recursive_calibration(U, P, blocks, row_fold)
         self._check_closed_loop(U, P)
+
+    def _recursive_calibration(self, U, P, blocks, row_fold):
+        """Interval calibration from open-loop forecasts of held-out training windows.
+
+        Each block's readout is solved on the other blocks' sums (with the fitted
+        ``alpha_``) and rolled out from the primers of its own windows, the plan of the
+        ``known_future`` channels fed as in :meth:`predict`. The windows: each training
+        primer with its future (``fit(X, y)``); without futures, origins in the
+        sequences whose ``horizon`` following rows all lie in one block (evenly spaced,
+        a bounded number). None where there are fewer than two blocks or no such window.
+        """
+        n, L, C = U.shape
+        H, w = self.horizon, self.n_warmup
+        rps = max(L - 1 - w, 0)
+        if len(blocks) < 2 or not rps:
+            return None
+        outputs, known = self.output_channels_, self.known_future_
+        if P is not None:
+            if L - P < H:
+                return None
+            seq, origin = np.arange(n), np.full(n, P)
+        else:
+            # origin t reads the rows of the states after steps t-1 .. t+H-2
+            t = np.arange(w + 1, L - H + 1)
+            if not t.size:
+                return None
+            seq = np.repeat(np.arange(n), t.size)
+            origin = np.tile(t, n)
+            first = seq * rps + origin - 1 - w
+            same = row_fold[first] == row_fold[first + H - 1]
+            seq, origin = seq[same], origin[same]
+        pick = conformal.calibration_rows(seq.size, H * outputs.size)
+        pick = pick[:: max(1, -(-pick.size // _MAX_ROLLOUTS))]
+        seq, origin = seq[pick], origin[pick]
+        if not seq.size:
+            return None
+        fold = row_fold[seq * rps + origin - 1 - w]
+        # primed states (noise-free, as in predict): one pass over each sequence
+        N = self.n_reservoir
+        x = np.empty((seq.size, N))
+        for i in np.unique(seq):
+            mine = np.flatnonzero(seq == i)
+            order = mine[np.argsort(origin[mine], kind="stable")]
+            ends = origin[order]
+            x[order] = self._states_at(np.ascontiguousarray(U[i : i + 1]), ends).reshape(-1, N)
+        steps = origin[:, None] + np.arange(H)
+        future = U[seq[:, None], steps]
+        plan = future[:, :, known] if known.size else None
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        alpha = float(np.max(self.alpha_))
+        residuals = np.empty((seq.size, H, outputs.size))
+        for k, (G_k, Z_k, _) in enumerate(blocks):
+            held = np.flatnonzero(fold == k)
+            if not held.size:
+                continue
+            readout = self._with_identity(ridge.ridge_solve(G_all - G_k, Z_all - Z_k, alpha))
+            targets, weights = self._plan_blend(None if plan is None else plan[held], H)
+            with np.errstate(over="ignore", invalid="ignore"):
+                pred = self._rollout_from(x[held], U[seq[held], origin[held] - 1], H, readout,
+                                          targets, weights)
+            residuals[held] = future[held][:, :, outputs] - pred[:, :, outputs]
+        residuals = np.where(np.isfinite(residuals), residuals, 1e100)  # a diverged rollout
+        return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[outputs])
 
     def _with_identity(self, readout):
         """Add the last frame to a delta readout (rows for the inputs are made if needed)."""

@@ -25,11 +25,13 @@ from sktactile.esn._direct import DirectStrategy, DirectStream
 from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _ridge as ridge
+from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
 
 
-class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _BaseESN):
+class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrategy,
+                   RecursiveStrategy, _BaseESN):
     """Echo state network regressor and open-loop forecaster.
 
     A leaky-integrator echo state network (Lukoševičius, 2012): a fixed random sparse
@@ -131,7 +133,8 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
     cv : int, default=5
         Number of contiguous blocks of training sequences (or of training steps, for
         one sequence) held out in turn by ``alpha="auto"`` and ``readout_rank="auto"``
-        (with ``fit``'s ``groups``: the most folds of whole groups).
+        and, in forecasting mode, by the calibration of :meth:`predict_interval` (with
+        ``fit``'s ``groups``: the most folds of whole groups).
 
     n_warmup : int, default=0
         Steps at the start of each training sequence whose states are discarded before
@@ -334,6 +337,13 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
     n_outputs_ : int
         Number of output channels.
 
+    calibration_ : object or None
+        Forecasting mode: the interval calibration of :meth:`predict_interval`, from the
+        held-out forecasts of the training windows by the readouts of the other blocks
+        (or groups) of ``cv``, kept small (the error scale per step and channel, the
+        quantiles of the normalised errors per block of lead times); None where fewer
+        than two blocks could be held out.
+
     See Also
     --------
     sktactile.esn.AudioESNForecaster : ESN over Mel frames predicting tactile steps.
@@ -475,6 +485,15 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         tags.target_tags.required = self.horizon is None
         tags.target_tags.multi_output = True
         return tags
+
+    @property
+    def _calibration_requirement(self):
+        if self.horizon is None:
+            return ("intervals are forecast intervals, and horizon=None is sequence "
+                    "regression; set horizon")
+        return (f"fit holds out at least two blocks of training windows (cv={self.cv}, or "
+                "two groups) with futures of horizon steps; give more windows, or fit "
+                "with their futures y")
 
     @property
     def _direct(self):
@@ -632,8 +651,10 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
             splits) instead of ``cv`` contiguous blocks: windows cut from one recording
             overlap, and a held-out window whose neighbours were fitted makes the
             weaker penalty (and the model's first steps, against repeating the last
-            frame) look better than they are on a new recording. Ignored with a numeric
-            ``alpha`` or a single group. In a search, route it with scikit-learn's
+            frame) look better than they are on a new recording. In forecasting mode
+            the held-out forecasts that calibrate :meth:`predict_interval` come from the
+            same folds, with any ``alpha``. Ignored by sequence regression with a
+            numeric ``alpha``, and with a single group. In a search, route it with scikit-learn's
             metadata routing (``set_fit_request(groups=True)``).
 
         Returns
@@ -650,9 +671,10 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         S, P, targets, y_1d = self._validate_fit_data(X, y)
         # the factored readout of an earlier direct fit, gone before another mode's fit
         for name in ("readout_basis_", "horizon_basis_", "readout_rank_", "horizon_rank_",
-                     "readout_rank_errors_"):
+                     "readout_rank_errors_", "calibration_"):
             self.__dict__.pop(name, None)
-        folds = self._group_folds(groups, S.shape[0])
+        # forecasting holds out folds even with a numeric alpha: the interval calibration
+        folds = self._group_folds(groups, S.shape[0], always=self.horizon is not None)
         C = S.shape[2]
         tc = self._check_time_constants()
         rng = self._rng()
@@ -679,11 +701,13 @@ class ESNRegressor(SequenceRegressorMixin, DirectStrategy, RecursiveStrategy, _B
         self._teacher_forced_rows(U, targets, rng, sums)
         return self._solve_readout(sums.sums(), "training steps")
 
-    def _block_sums(self, n, rows_per_sequence, folds):
+    def _block_sums(self, n, rows_per_sequence, folds, n_blocks=None):
         """Fold sums of ``n`` sequences' readout rows (sequence-major): ``cv`` contiguous
-        blocks for ``alpha="auto"`` (one for a number), or each row in its sequence's fold.
+        blocks for ``alpha="auto"`` (one for a number; ``n_blocks`` if given), or each row
+        in its sequence's fold.
         """
-        return ridge.BlockSums(n * rows_per_sequence, self._n_blocks(),
+        n_blocks = self._n_blocks() if n_blocks is None else n_blocks
+        return ridge.BlockSums(n * rows_per_sequence, n_blocks,
                                None if folds is None else np.repeat(folds, rows_per_sequence))
 
     # ------------------------------------------------------------------ predict

@@ -125,6 +125,16 @@ class BlockSums:
         """The blocks that received rows, as ``(G_k, ZtY_k, yty_k)`` tuples."""
         return [tuple(b) for b in self.blocks if b is not None]
 
+    def fold_of(self, rows):
+        """The position in :meth:`sums` of the block of each row index of ``rows``."""
+        rows = np.asarray(rows, dtype=np.intp)
+        if self.labels is not None:
+            block = self.labels[rows]
+        else:
+            block = np.searchsorted(self.edges, rows, side="right") - 1
+        filled = np.cumsum([b is not None for b in self.blocks]) - 1
+        return filled[block]
+
 
 def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
     """Solve ``(G + alpha P) W = ZtY`` for the ridge readout.
@@ -454,3 +464,43 @@ def rank_cv_errors(folds, solve, ranks):
     """Held-out squared errors of the reduced-rank readout for each rank (no shapes over
     the steps): :func:`factored_cv_errors` with ``horizon_ranks=[None]``."""
     return factored_cv_errors(folds, solve, 1, [None], ranks)[0]
+
+
+# ----------------------------------------------------------------------------- held-out readouts
+def project_columns(B, cols, phi, basis, n_channels, n_steps):
+    """Step-major target columns of ``B`` in the coordinates of a factored readout.
+
+    ``B`` (D, n_cols) holds the target columns ``cols`` (indices into the step-major
+    ``n_steps * n_channels`` columns; whole steps) of cross products or of a readout. They
+    are projected on the shapes over the steps ``phi`` (n_steps, k) (None: none) and the
+    components ``basis`` (r, k * n_channels) (None: none): the result ``(D, r)`` is
+    ``to_horizon_basis(B_full, phi) @ basis.T`` where ``B_full`` (D, n_steps *
+    n_channels) holds ``B`` in its columns and zeros elsewhere (``B_full`` itself
+    without either factor). Linear in ``B``, so a ridge solve commutes with it.
+    """
+    D = B.shape[0]
+    cols = np.asarray(cols)
+    steps = cols[:: n_channels] // n_channels
+    coords = B
+    if phi is None and basis is None:
+        coords = np.zeros((D, n_steps * n_channels))
+        coords[:, cols] = B
+        return coords
+    if phi is not None:
+        with limit_blas_threads(_product_threads(D * B.shape[1] * phi.shape[1])):
+            coords = np.matmul(phi[steps].T, B.reshape(D, steps.size, n_channels)).reshape(D, -1)
+    if basis is not None:
+        if phi is None:
+            basis = basis[:, cols]
+        with limit_blas_threads(_product_threads(D * coords.shape[1] * basis.shape[0])):
+            coords = coords @ basis.T
+    return coords
+
+
+def expand_columns(P, phi, basis, n_channels):
+    """The inverse map of :func:`project_columns` on rows: coordinates ``P`` (m, r) to
+    the step-major forecast columns (m, n_steps * n_channels)."""
+    out = P if basis is None else P @ basis
+    if phi is not None:
+        out = from_horizon_basis(out, phi, n_channels)
+    return out

@@ -1,0 +1,303 @@
+"""Conformal forecast intervals from held-out forecast errors, shared by every forecaster.
+
+At ``fit`` a forecaster collects the errors of held-out forecasts: forecasts of training
+windows by models fitted without them, over the same folds the estimator already holds
+out (whole groups, e.g. trials, when ``groups`` is given; contiguous blocks of windows
+otherwise). :class:`ConformalCalibration` keeps a small summary of them:
+
+* ``scale`` (per forecast step and channel): the mean absolute held-out error;
+* per block of lead times (:func:`lead_block_edges`), the quantile function of the
+  normalised scores ``|error| / scale``, pooled over the channels and the steps of the
+  block, at the fixed levels ``LEVELS``;
+* ``n_windows``: the number of held-out windows the scores come from.
+
+The interval of coverage ``c`` is ``forecast ± q * scale`` with ``q`` the quantile of
+the scores at the finite-sample conformal level ``ceil((n + 1) c) / n`` (``n`` the
+held-out windows; infinite when that level exceeds 1), as in split conformal
+regression. :class:`IntervalForecasterMixin` gives an estimator ``predict_interval``
+from its ``predict`` and its ``calibration_``.
+
+:func:`aci_update` is the adaptive conformal inference step of Gibbs and Candès (2021),
+used by the streams: the miscoverage level of each lead time moves by
+``gamma * (target - err)`` after each measured frame.
+"""
+
+import math
+
+import numpy as np
+
+# The levels at which the quantile function of the normalised scores is kept: every 2 %
+# up to 80 %, every 0.25 % up to 95 %, every 0.05 % above (200 numbers per block of
+# lead times).
+LEVELS = np.unique(np.r_[np.linspace(0.0, 0.8, 41), np.linspace(0.8, 0.95, 61),
+                         np.linspace(0.95, 1.0, 101)])
+# Held-out forecast values (windows x steps x channels) kept by a fit for calibration:
+# the windows are subsampled evenly beyond this.
+MAX_CALIBRATION_VALUES = 8_000_000
+# Blocks of lead times: 1, 2, 3-4, 5-8, ... (each twice the last), at most this fraction
+# of the horizon long.
+_BLOCK_FRACTION = 1 / 20
+
+
+def check_coverage(coverage):
+    """Coverages as a 1-D float array, and whether a single number was given.
+
+    Raises a ValueError naming the value for a coverage outside (0, 1) (0 and 1
+    included), NaN, a boolean, an empty or nested sequence, or something not numeric.
+    Called before any work.
+    """
+    scalar = np.ndim(coverage) == 0
+    values = [coverage] if scalar else list(np.asarray(coverage, dtype=object).ravel())
+    if np.ndim(coverage) > 1 or not values:
+        raise ValueError(
+            f"coverage must be a number in (0, 1) or a 1-D sequence of them; got "
+            f"{coverage!r}."
+        )
+    out = []
+    for c in values:
+        if isinstance(c, (bool, np.bool_)) or not isinstance(c, (int, float, np.number)):
+            raise ValueError(
+                f"coverage must be a number in (0, 1) or a sequence of them; got {c!r}"
+                + ("" if scalar else f" in {coverage!r}") + "."
+            )
+        c = float(c)
+        if not 0.0 < c < 1.0:
+            raise ValueError(
+                f"coverage must lie in (0, 1), 0 and 1 excluded; got {c!r}"
+                + ("" if scalar else f" in {coverage!r}") + "."
+            )
+        out.append(c)
+    return np.array(out), scalar
+
+
+def lead_block_edges(n_steps):
+    """Edges of the blocks of lead times 1, 2, 3-4, 5-8, ..., none longer than 1/20 of
+    ``n_steps`` (at least 1): block ``i`` is steps ``edges[i] .. edges[i + 1] - 1``."""
+    width = max(1, math.ceil(n_steps * _BLOCK_FRACTION))
+    edges = [0]
+    while edges[-1] < n_steps:
+        e = edges[-1]
+        edges.append(min(n_steps, e + max(1, min(e, width))))
+    return np.array(edges, dtype=np.intp)
+
+
+def conformal_levels(coverages, n_windows):
+    """Finite-sample conformal levels ``ceil((n + 1) c) / n`` (``inf`` above 1).
+
+    A coverage of 0 or less gives level 0 (an empty interval), as adaptive conformal
+    inference requires for a miscoverage level of 1 or more.
+    """
+    c = np.asarray(coverages, dtype=float)
+    n = int(n_windows)
+    with np.errstate(invalid="ignore"):
+        level = np.ceil(np.round((n + 1) * c, 9)) / n
+    level = np.where(c <= 0, 0.0, level)
+    return np.where(level > 1.0, np.inf, level)
+
+
+def calibration_rows(n_rows, values_per_row):
+    """Indices of the rows (windows) kept for calibration: all, or evenly spaced."""
+    cap = max(64, MAX_CALIBRATION_VALUES // max(1, values_per_row))
+    if n_rows <= cap:
+        return np.arange(n_rows)
+    return np.unique(np.linspace(0, n_rows - 1, cap).round().astype(np.intp))
+
+
+class ConformalCalibration:
+    """The interval calibration of a forecaster, from its held-out forecast errors.
+
+    Built by :meth:`from_residuals`; small (a scale per step and channel, a few hundred
+    numbers per block of lead times) and picklable.
+
+    Attributes
+    ----------
+    scale : ndarray of shape (n_steps, n_channels)
+        Mean absolute held-out error of each forecast step and channel (in the
+        forecast's units), float32.
+    edges : ndarray of int
+        Edges of the blocks of lead times (see :func:`lead_block_edges`).
+    quantiles : ndarray of shape (n_blocks, len(LEVELS))
+        The normalised scores of each block at ``LEVELS``: the order statistic of rank
+        ``ceil(level * n_scores)`` (float32).
+    n_scores : ndarray of shape (n_blocks,)
+        The scores pooled in each block (windows x steps x channels).
+    n_windows : int
+        Held-out windows the errors come from (the ``n`` of the conformal level).
+    shape : tuple
+        The shape of one window's forecast (``(n_steps, n_channels)``, or ``(n_targets,)``
+        for per-window targets).
+    """
+
+    def __init__(self, scale, edges, quantiles, n_scores, n_windows, shape):
+        self.scale = scale
+        self.edges = edges
+        self.quantiles = quantiles
+        self.n_scores = n_scores
+        self.n_windows = int(n_windows)
+        self.shape = tuple(shape)
+        self._cache = {}
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_cache"] = {}
+        return state
+
+    @classmethod
+    def from_residuals(cls, residuals):
+        """Calibration from held-out errors ``(n_windows, n_steps, n_channels)``.
+
+        A 2-D array ``(n_windows, n_targets)`` holds per-window targets (one block).
+        """
+        r = np.abs(np.asarray(residuals, dtype=np.float64))
+        shape = r.shape[1:]
+        if r.ndim == 2:
+            r = r[:, None, :]
+        if r.ndim != 3 or r.shape[0] < 1:
+            raise ValueError(f"residuals must be (n_windows, n_steps, n_channels); got {r.shape}")
+        m, H, _ = r.shape
+        scale = r.mean(axis=0)
+        tiny = 1e-12 * max(float(scale.max()), np.finfo(float).tiny)
+        safe = np.where(scale > tiny, scale, np.inf)  # a column without error: score 0
+        scores = r / safe
+        edges = lead_block_edges(H)
+        quantiles = np.empty((edges.size - 1, LEVELS.size))
+        counts = np.empty(edges.size - 1, dtype=np.int64)
+        for b in range(edges.size - 1):
+            block = np.sort(scores[:, edges[b] : edges[b + 1]].ravel())
+            counts[b] = block.size
+            quantiles[b] = block[_ranks(LEVELS, block.size) - 1]
+        # float32: a relative rounding of 6e-8, half the bytes of the fitted model's share
+        return cls(np.where(scale > tiny, scale, 0.0).astype(np.float32), edges,
+                   quantiles.astype(np.float32), counts, m, shape)
+
+    def step_blocks(self):
+        """The block of lead times of each step, shape (n_steps,)."""
+        return np.repeat(np.arange(self.edges.size - 1), np.diff(self.edges))
+
+    def block_quantiles(self, levels):
+        """Scores at ``levels`` (n_levels,) in every block: (n_blocks, n_levels).
+
+        The order statistic of rank ``ceil(level * n_scores)``, exact where a stored
+        level has that rank (every rank, for fewer scores than the spacing of
+        ``LEVELS`` resolves), linear in the rank between the stored ones; ``inf`` for a
+        level above 1, 0 for a level of 0.
+        """
+        levels = np.asarray(levels, dtype=float)
+        out = np.empty((self.quantiles.shape[0], levels.size))
+        finite = np.isfinite(levels)
+        for b, n in enumerate(self.n_scores):
+            node = _ranks(LEVELS, n)
+            want = _ranks(np.where(finite, levels, 1.0), n)
+            out[b] = np.interp(want, node, self.quantiles[b].astype(np.float64))
+        out[:, ~finite] = np.inf
+        out[:, levels <= 0] = 0.0
+        return out
+
+    def step_quantiles(self, levels):
+        """Scores at one level per step ``levels`` (n_steps,): (n_steps,).
+
+        As :meth:`block_quantiles`, each step in its block of lead times.
+        """
+        levels = np.asarray(levels, dtype=float)
+        out = np.empty(levels.size)
+        for b in range(self.edges.size - 1):
+            sl = slice(self.edges[b], self.edges[b + 1])
+            out[sl] = self.block_quantiles(levels[sl])[b]
+        return out
+
+    def half_width(self, coverages):
+        """Half widths ``(n_steps, n_channels, n_coverages)`` of the given coverages."""
+        key = tuple(float(c) for c in np.ravel(coverages))
+        hw = self._cache.get(key)
+        if hw is None:
+            q = self.block_quantiles(conformal_levels(key, self.n_windows))
+            q_steps = q[self.step_blocks()]  # (n_steps, n_coverages)
+            with np.errstate(invalid="ignore"):  # inf * 0 (a column without error)
+                hw = self.scale.astype(np.float64)[:, :, None] * q_steps[:, None, :]
+            hw = np.where(np.isnan(hw), 0.0, hw)
+            hw.setflags(write=False)
+            if len(self._cache) > 16:
+                self._cache.clear()
+            self._cache[key] = hw
+        return hw
+
+    def interval(self, point, coverages, scalar):
+        """Intervals around ``point`` (..., *shape): (..., *shape[, n_coverages], 2)."""
+        hw = self.half_width(coverages).reshape(self.shape + (len(coverages),))
+        if scalar:
+            hw = hw[..., 0]
+            out = np.empty(point.shape + (2,))
+            np.subtract(point, hw, out=out[..., 0])
+            np.add(point, hw, out=out[..., 1])
+            return out
+        out = np.empty(point.shape + (len(coverages), 2))
+        np.subtract(point[..., None], hw, out=out[..., 0])
+        np.add(point[..., None], hw, out=out[..., 1])
+        return out
+
+
+def _ranks(levels, n):
+    """Ranks ``ceil(level * n)`` in ``1 .. n`` (to rounding: ``0.9 * 20`` is 18)."""
+    return np.clip(np.ceil(np.round(np.asarray(levels) * n, 9)), 1, n).astype(np.int64)
+
+
+def aci_update(alpha_t, target_alpha, errors, gamma):
+    """One step of adaptive conformal inference (Gibbs and Candès, 2021).
+
+    ``alpha_{t+1} = alpha_t + gamma * (target_alpha - err_t)``, with ``err_t`` 1 where
+    the interval missed the measurement (or the fraction of channels it missed), 0
+    where it covered it.
+    """
+    return alpha_t + gamma * (target_alpha - errors)
+
+
+class IntervalForecasterMixin:
+    """``predict_interval`` from ``predict`` and the fitted ``calibration_``.
+
+    A forecaster sets ``calibration_`` in ``fit``: a :class:`ConformalCalibration`, or
+    None where the training data hold no held-out forecast (``predict_interval`` then
+    says what ``fit`` needs: ``_calibration_requirement``).
+    """
+
+    # why a fitted estimator may have no calibration (subclasses say what fit needs)
+    _calibration_requirement = "fit it on windows with their futures y"
+
+    def _checked_calibration(self):
+        from sklearn.utils.validation import check_is_fitted
+
+        check_is_fitted(self)
+        cal = getattr(self, "calibration_", None)
+        if cal is None:
+            raise ValueError(
+                f"{type(self).__name__} has no interval calibration: "
+                f"{self._calibration_requirement}."
+            )
+        return cal
+
+    def predict_interval(self, X, coverage=0.9):
+        """Forecast intervals calibrated by conformal prediction on held-out forecasts.
+
+        The interval of each forecast step and channel is ``forecast ± q * scale``:
+        ``scale`` the mean absolute error of held-out forecasts of that step and channel
+        at ``fit``, ``q`` the finite-sample conformal quantile of the normalised held-out
+        errors of its block of lead times (see the :ref:`User Guide <intervals>` for the
+        guarantee and what it assumes).
+
+        Parameters
+        ----------
+        X : array-like
+            The input of :meth:`predict`.
+
+        coverage : float or sequence of float, default=0.9
+            Probability that the interval covers the measured value, each in (0, 1).
+
+        Returns
+        -------
+        intervals : ndarray of shape (n_windows, horizon, n_outputs, 2)
+            Lower (``[..., 0]``) and upper (``[..., 1]``) bounds around ``predict(X)``
+            (a 2-D ``X`` drops the first axis). For a sequence of coverages the shape is
+            ``(..., n_coverages, 2)``.
+        """
+        coverages, scalar = check_coverage(coverage)
+        cal = self._checked_calibration()
+        return cal.interval(np.asarray(self.predict(X), dtype=np.float64), coverages, scalar)

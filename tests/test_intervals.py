@@ -1,0 +1,254 @@
+"""Tests of the calibrated forecast intervals (``predict_interval``) of every forecaster."""
+
+import pickle
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.base import clone
+from sklearn.model_selection import GroupKFold
+
+from sktactile.baselines import (
+    LaggedRidgeForecaster,
+    LinearExtrapolationForecaster,
+    MLPForecaster,
+    RepeatLastForecaster,
+)
+from sktactile.esn import ESNRegressor
+from sktactile.esn._base import _RidgeChoice
+from sktactile.preprocessing import make_windows
+from sktactile.utils import _conformal as conformal
+from sktactile.utils import _ridge as ridge
+
+SIGMA = 0.1  # the noise of the synthetic series: what no forecaster can predict
+
+
+def noisy_trials(n_trials, rng, n_steps=1000, sigma=SIGMA):
+    """Two smooth channels (one process at a random phase per trial, so trials are
+    exchangeable) plus white Gaussian noise of std ``sigma``."""
+    t = np.arange(n_steps) * 0.05
+    out = []
+    for phase in rng.uniform(0, 2 * np.pi, n_trials):
+        clean = np.c_[np.sin(t + phase), np.cos(t + phase) * np.sin(0.3 * (t + phase))]
+        out.append(clean + sigma * rng.randn(n_steps, 2))
+    return np.stack(out)
+
+
+@pytest.fixture
+def noisy(rng):
+    train = make_windows(noisy_trials(6, rng), n_primer=100, horizon=30, stride=10)
+    test = make_windows(noisy_trials(6, rng), n_primer=100, horizon=30, stride=10)
+    return train, test
+
+
+def coverage(y, intervals):
+    """Fraction of the values inside their interval (a last axis of coverages allowed)."""
+    if intervals.ndim == y.ndim + 2:
+        y = y[..., None]
+    return np.mean((y >= intervals[..., 0]) & (y <= intervals[..., 1]), axis=tuple(range(3)))
+
+
+FORECASTERS = {
+    "esn_direct": lambda: ESNRegressor(50, horizon=30, random_state=0),
+    "esn_direct_per_step": lambda: ESNRegressor(50, horizon=30, alpha_per_step=True,
+                                                random_state=0),
+    "esn_recursive": lambda: ESNRegressor(50, horizon=30, strategy="recursive",
+                                          random_state=0),
+    "lagged_ridge": lambda: LaggedRidgeForecaster(horizon=30),
+    "repeat_last": lambda: RepeatLastForecaster(horizon=30),
+    "linear": lambda: LinearExtrapolationForecaster(4, horizon=30),
+}
+
+
+# ------------------------------------------------------------------ coverage
+@pytest.mark.parametrize("name", sorted(FORECASTERS))
+def test_coverage_near_nominal_with_known_noise(name, noisy):
+    train, test = noisy
+    est = FORECASTERS[name]().fit(train.X, train.y)
+    intervals = est.predict_interval(test.X, coverage=[0.5, 0.8, 0.9])
+    assert intervals.shape == test.y.shape + (3, 2)
+    assert_allclose(coverage(test.y, intervals), [0.5, 0.8, 0.9], atol=0.035)
+
+
+def test_width_near_the_noise_for_a_good_forecaster(noisy):
+    # the smooth part is predictable: the best interval is about +-1.645 sigma at 0.9
+    train, test = noisy
+    est = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
+    width = np.diff(est.predict_interval(test.X, 0.9), axis=-1).mean()
+    assert 1.0 < width / (2 * 1.645 * SIGMA) < 1.25
+
+
+def test_coverage_by_lead_time(noisy):
+    train, test = noisy
+    est = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
+    iv = est.predict_interval(test.X, 0.9)
+    per_step = np.mean((test.y >= iv[..., 0]) & (test.y <= iv[..., 1]), axis=(0, 2))
+    assert np.all(np.abs(per_step.reshape(3, 10).mean(axis=1) - 0.9) < 0.035)
+
+
+def test_known_future_and_recursive_intervals(rng):
+    trials = noisy_trials(6, rng)
+    plan = np.linspace(0, 1, trials.shape[1])[None, :, None].repeat(6, axis=0)
+    full = np.concatenate([trials, plan], axis=2)
+    w = make_windows(full, n_primer=100, horizon=30, stride=10)
+    X = np.concatenate([w.X, np.where(np.arange(3) == 2, w.y, np.nan)], axis=1)
+    y = w.y[:, :, :2]
+    for strategy in ("direct", "recursive"):
+        est = ESNRegressor(40, horizon=30, strategy=strategy, known_future=[2],
+                           random_state=0).fit(X, y, groups=w.groups)
+        intervals = est.predict_interval(X)
+        assert intervals.shape == y.shape + (2,)
+        assert 0.8 < coverage(y, intervals) <= 1.0
+
+
+# ------------------------------------------------------------------ shapes and errors
+@pytest.mark.parametrize("name", sorted(FORECASTERS))
+def test_shapes_bounds_and_order(name, noisy):
+    train, test = noisy
+    est = FORECASTERS[name]().fit(train.X, train.y)
+    point = est.predict(test.X[:5])
+    one = est.predict_interval(test.X[:5], 0.8)
+    several = est.predict_interval(test.X[:5], (0.5, 0.8, 0.95))
+    assert one.shape == point.shape + (2,)
+    assert several.shape == point.shape + (3, 2)
+    assert_allclose(several[..., 1, :], one)
+    assert np.all(one[..., 0] <= point) and np.all(point <= one[..., 1])
+    width = np.diff(several, axis=-1)[..., 0]
+    assert np.all(np.diff(width, axis=-1) >= 0)  # wider for a higher coverage
+    # symmetric around the point forecast
+    assert_allclose(one.mean(axis=-1), point, atol=1e-12)
+    # a 2-D X (one primer) drops the first axis
+    assert_allclose(est.predict_interval(test.X[0], 0.8), one[0])
+    assert est.predict_interval(test.X[0], [0.8, 0.9]).shape == point.shape[1:] + (2, 2)
+
+
+@pytest.mark.parametrize("bad", [0, 1, 1.5, -0.1, [0.5, 1.2], np.nan, True, [], [[0.5]], "0.9"])
+def test_coverage_outside_the_open_unit_interval_is_refused(bad, noisy):
+    train, test = noisy
+    est = LaggedRidgeForecaster(horizon=30).fit(train.X, train.y)
+    with pytest.raises(ValueError, match="coverage"):
+        est.predict_interval(test.X, coverage=bad)
+    # checked before any work: an unfitted estimator reports the coverage first
+    with pytest.raises(ValueError, match="coverage"):
+        ESNRegressor(horizon=30).predict_interval(test.X, coverage=bad)
+
+
+def test_error_names_the_value():
+    with pytest.raises(ValueError, match=r"1\.2"):
+        conformal.check_coverage([0.5, 1.2])
+    with pytest.raises(ValueError, match=r"0\.0"):
+        conformal.check_coverage(0)
+    values, scalar = conformal.check_coverage(np.float32(0.9))
+    assert scalar and values.dtype == np.float64 and values.shape == (1,)
+
+
+def test_no_calibration_says_what_fit_needs(noisy):
+    train, test = noisy
+    with pytest.raises(ValueError, match="sequence regression"):
+        ESNRegressor(20).fit(train.X, train.X[:, :, 0]).predict_interval(train.X)
+    # primers without futures, shorter than the horizon: nothing to calibrate on
+    est = RepeatLastForecaster(horizon=300).fit(train.X)
+    assert est.calibration_ is None
+    with pytest.raises(ValueError, match="futures"):
+        est.predict_interval(test.X)
+    with pytest.raises(ValueError, match="cv"):
+        MLPForecaster(horizon=30, max_iter=5).fit(train.X, train.y).predict_interval(test.X)
+
+
+def test_pickle_round_trip_and_determinism(noisy):
+    train, test = noisy
+    est = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
+    again = pickle.loads(pickle.dumps(est))
+    assert_array_equal(again.predict_interval(test.X, [0.8, 0.9]),
+                       est.predict_interval(test.X, [0.8, 0.9]))
+    refit = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
+    assert_array_equal(refit.predict_interval(test.X), est.predict_interval(test.X))
+
+
+def test_calibration_is_small(noisy):
+    train, _ = noisy
+    est = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
+    cal = est.calibration_
+    assert cal.scale.shape == (30, 2)
+    assert cal.quantiles.shape == (conformal.lead_block_edges(30).size - 1,
+                                   conformal.LEVELS.size)
+    assert len(pickle.dumps(cal)) < 30_000
+
+
+# ------------------------------------------------------------------ held-out folds
+def brute_force_scale(est, X, y, folds):
+    """Mean |error| per step and channel of clones fitted without each fold."""
+    res = np.empty(y.shape)
+    for train, test in folds:
+        res[test] = y[test] - clone(est).fit(X[train], y[train]).predict(X[test])
+    return np.abs(res).mean(axis=0)
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_held_out_forecasts_are_those_of_models_fitted_without_the_fold(strategy, noisy):
+    # with a numeric alpha, no standardisation and the full readout, the model of a
+    # fold is exactly a clone fitted on the other folds (the same reservoir)
+    train, _ = noisy
+    X, y, groups = train.X, train.y, train.groups
+    est = ESNRegressor(30, horizon=30, strategy=strategy, alpha=1e-2, standardize=False,
+                       readout_rank=None, horizon_rank=None, cv=3, random_state=0)
+    by_groups = clone(est).fit(X, y, groups=groups).calibration_
+    folds = list(GroupKFold(n_splits=3).split(X, y, groups))
+    assert by_groups.n_windows == X.shape[0]
+    assert_allclose(by_groups.scale, brute_force_scale(est, X, y, folds), rtol=1e-6)
+    # without groups: cv contiguous blocks of windows
+    by_windows = clone(est).fit(X, y).calibration_
+    blocks = ridge.contiguous_blocks(X.shape[0], 3)
+    index = np.arange(X.shape[0])
+    folds = [(np.setdiff1d(index, index[b]), index[b]) for b in blocks]
+    assert_allclose(by_windows.scale, brute_force_scale(est, X, y, folds), rtol=1e-6)
+
+
+def test_groups_keep_a_trial_out_of_its_own_calibration(rng):
+    # random walks: a flexible readout learns the training futures, and a held-out
+    # window whose neighbours (sharing most of its future) were fitted looks better
+    # forecast than a window of a new trial; whole trials held out do not
+    walks = np.cumsum(rng.randn(3, 700, 2), axis=1) * 0.1
+    w = make_windows(walks, n_primer=60, horizon=30, stride=2)
+    new = make_windows(np.cumsum(rng.randn(3, 700, 2), axis=1) * 0.1, n_primer=60,
+                       horizon=30, stride=10)
+    est = ESNRegressor(100, horizon=30, alpha=1e-6, state_delays=[0, 10, 20, 40],
+                       random_state=0)
+    by_windows = clone(est).set_params(cv=10).fit(w.X, w.y)
+    by_groups = clone(est).fit(w.X, w.y, groups=w.groups)
+    assert by_groups.calibration_.scale.mean() > by_windows.calibration_.scale.mean()
+    cov_windows = coverage(new.y, by_windows.predict_interval(new.X, 0.9))
+    cov_groups = coverage(new.y, by_groups.predict_interval(new.X, 0.9))
+    assert abs(cov_groups - 0.9) < abs(cov_windows - 0.9)
+
+
+def test_projected_solve_equals_the_factored_readout(rng):
+    # the held-out readouts are solved in the coordinates of the fitted factors: with
+    # nothing held out, that is the fitted readout's left factor itself
+    D, H, C = 12, 10, 3
+    Z = np.c_[np.ones(200), rng.randn(200, D - 1)]
+    Y = Z @ rng.randn(D, H * C) + rng.randn(200, H * C)
+    G, ZtY = Z.T @ Z, Z.T @ Y
+    groups = [np.arange(0, 2 * C), np.arange(2 * C, 5 * C), np.arange(5 * C, H * C)]
+    for choice in (_RidgeChoice([None], [0.5], [np.ones(D)]),
+                   _RidgeChoice(groups, [0.1, np.inf, 3.0], [np.ones(D)] * 3)):
+        W = choice.solve(G, ZtY)
+        for k, rank in ((4, 5), (None, 5), (4, None), (None, None)):
+            left, basis, phi = ridge.factored_readout(G, W, C, k, rank)
+            got = choice.solve_projected(
+                G, ZtY, lambda B, cols, p=phi, b=basis: ridge.project_columns(B, cols, p, b, C, H))
+            assert_allclose(got, left, rtol=1e-8, atol=1e-10)
+            assert_allclose(ridge.expand_columns(Z @ got, phi, basis, C),
+                            ridge.expand_columns(Z @ left, phi, basis, C), atol=1e-8)
+
+
+def test_conformal_level_and_quantile():
+    # n held-out windows: the ceil((n + 1) c)-th smallest score, infinite past the last
+    levels = conformal.conformal_levels([0.5, 0.9, 0.95, 0.99], 19)
+    assert_allclose(levels[:3], [10 / 19, 18 / 19, 1.0])
+    assert np.isinf(levels[3])
+    residuals = np.arange(1.0, 20.0)[:, None, None] * np.ones((19, 1, 1))
+    cal = conformal.ConformalCalibration.from_residuals(residuals)
+    hw = cal.half_width([0.9, 0.99])[0, 0]
+    assert_allclose(hw[0], 18.0, rtol=1e-6)  # the 18th of 1..19
+    assert np.isinf(hw[1])
