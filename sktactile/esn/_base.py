@@ -447,7 +447,9 @@ class _RidgeChoice:
         projected before they are solved: one solve per group with as many right-hand
         sides as coordinates, instead of one per target column.
         """
-        groups = [np.arange(ZtY.shape[1])] if self.groups == [None] else self.groups
+        groups = [slice(None)] if self.groups == [None] else [
+            slice(int(g[0]), int(g[-1]) + 1)
+            if np.array_equal(g, np.arange(g[0], g[-1] + 1)) else g for g in self.groups]
         out = None
         for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
             part = project(ZtY[:, g], g)

@@ -34,6 +34,8 @@ LEVELS = np.unique(np.r_[np.linspace(0.0, 0.8, 41), np.linspace(0.8, 0.95, 61),
 # Held-out forecast values (windows x steps x channels) kept by a fit for calibration:
 # the windows are subsampled evenly beyond this.
 MAX_CALIBRATION_VALUES = 8_000_000
+# Normalised scores sorted per block of lead times, at most (an even subsample beyond).
+MAX_BLOCK_SCORES = 100_000
 # Blocks of lead times: 1, 2, 3-4, 5-8, ... (each twice the last), at most this fraction
 # of the horizon long.
 _BLOCK_FRACTION = 1 / 20
@@ -46,6 +48,8 @@ def check_coverage(coverage):
     included), NaN, a boolean, an empty or nested sequence, or something not numeric.
     Called before any work.
     """
+    if type(coverage) is float and 0.0 < coverage < 1.0:  # the common case, fast
+        return np.array([coverage]), True
     scalar = np.ndim(coverage) == 0
     values = [coverage] if scalar else list(np.asarray(coverage, dtype=object).ravel())
     if np.ndim(coverage) > 1 or not values:
@@ -163,7 +167,9 @@ class ConformalCalibration:
         quantiles = np.empty((edges.size - 1, LEVELS.size))
         counts = np.empty(edges.size - 1, dtype=np.int64)
         for b in range(edges.size - 1):
-            block = np.sort(scores[:, edges[b] : edges[b + 1]].ravel())
+            block = scores[:, edges[b] : edges[b + 1]].ravel()
+            # beyond MAX_BLOCK_SCORES, every k-th (the order statistics of a subsample)
+            block = np.sort(block[:: -(-block.size // MAX_BLOCK_SCORES)].astype(np.float32))
             counts[b] = block.size
             quantiles[b] = block[_ranks(LEVELS, block.size) - 1]
         # float32: a relative rounding of 6e-8, half the bytes of the fitted model's share
@@ -206,15 +212,16 @@ class ConformalCalibration:
         return out
 
     def half_width(self, coverages):
-        """Half widths ``(n_steps, n_channels, n_coverages)`` of the given coverages."""
-        key = tuple(float(c) for c in np.ravel(coverages))
+        """Half widths ``(*shape, n_coverages)`` of the given coverages (read-only)."""
+        coverages = np.asarray(coverages, dtype=np.float64).ravel()
+        key = coverages.tobytes()
         hw = self._cache.get(key)
         if hw is None:
-            q = self.block_quantiles(conformal_levels(key, self.n_windows))
+            q = self.block_quantiles(conformal_levels(coverages, self.n_windows))
             q_steps = q[self.step_blocks()]  # (n_steps, n_coverages)
             with np.errstate(invalid="ignore"):  # inf * 0 (a column without error)
                 hw = self.scale.astype(np.float64)[:, :, None] * q_steps[:, None, :]
-            hw = np.where(np.isnan(hw), 0.0, hw)
+            hw = np.where(np.isnan(hw), 0.0, hw).reshape(self.shape + (coverages.size,))
             hw.setflags(write=False)
             if len(self._cache) > 16:
                 self._cache.clear()
@@ -223,17 +230,17 @@ class ConformalCalibration:
 
     def interval(self, point, coverages, scalar):
         """Intervals around ``point`` (..., *shape): (..., *shape[, n_coverages], 2)."""
-        hw = self.half_width(coverages).reshape(self.shape + (len(coverages),))
+        hw = self.half_width(coverages)
         if scalar:
-            hw = hw[..., 0]
-            out = np.empty(point.shape + (2,))
-            np.subtract(point, hw, out=out[..., 0])
-            np.add(point, hw, out=out[..., 1])
-            return out
-        out = np.empty(point.shape + (len(coverages), 2))
-        np.subtract(point[..., None], hw, out=out[..., 0])
-        np.add(point[..., None], hw, out=out[..., 1])
-        return out
+            hw, shape = hw[..., 0], point.shape
+        else:
+            point = point[..., None]
+            shape = point.shape[:-1] + hw.shape[-1:]
+        # the bounds written contiguously, then viewed with the bound on the last axis
+        out = np.empty((2,) + shape)
+        np.subtract(point, hw, out=out[0])
+        np.add(point, hw, out=out[1])
+        return out.transpose(tuple(range(1, out.ndim)) + (0,))
 
 
 def _ranks(levels, n):
@@ -299,5 +306,7 @@ class IntervalForecasterMixin:
             ``(..., n_coverages, 2)``.
         """
         coverages, scalar = check_coverage(coverage)
-        cal = self._checked_calibration()
+        cal = getattr(self, "calibration_", None)
+        if cal is None:
+            cal = self._checked_calibration()  # not fitted, or what fit needs: raises
         return cal.interval(np.asarray(self.predict(X), dtype=np.float64), coverages, scalar)

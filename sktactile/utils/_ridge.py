@@ -471,7 +471,7 @@ def project_columns(B, cols, phi, basis, n_channels, n_steps):
     """Step-major target columns of ``B`` in the coordinates of a factored readout.
 
     ``B`` (D, n_cols) holds the target columns ``cols`` (indices into the step-major
-    ``n_steps * n_channels`` columns; whole steps) of cross products or of a readout. They
+    ``n_steps * n_channels`` columns, or a slice of them; whole steps) of cross products or of a readout. They
     are projected on the shapes over the steps ``phi`` (n_steps, k) (None: none) and the
     components ``basis`` (r, k * n_channels) (None: none): the result ``(D, r)`` is
     ``to_horizon_basis(B_full, phi) @ basis.T`` where ``B_full`` (D, n_steps *
@@ -479,6 +479,8 @@ def project_columns(B, cols, phi, basis, n_channels, n_steps):
     without either factor). Linear in ``B``, so a ridge solve commutes with it.
     """
     D = B.shape[0]
+    if isinstance(cols, slice):
+        cols = np.arange(n_steps * n_channels)[cols]
     cols = np.asarray(cols)
     steps = cols[:: n_channels] // n_channels
     coords = B
@@ -488,7 +490,8 @@ def project_columns(B, cols, phi, basis, n_channels, n_steps):
         return coords
     if phi is not None:
         with limit_blas_threads(_product_threads(D * B.shape[1] * phi.shape[1])):
-            coords = np.matmul(phi[steps].T, B.reshape(D, steps.size, n_channels)).reshape(D, -1)
+            coords = np.matmul(phi[steps].T, B.reshape(D, steps.size, n_channels))
+        coords = coords.reshape(D, -1)
     if basis is not None:
         if phi is None:
             basis = basis[:, cols]
