@@ -23,6 +23,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
+from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 
@@ -296,7 +297,8 @@ def _int_indices(value, name, *, low=0, high=None, allow_empty=False):
     return arr.astype(np.intp)
 
 
-class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
+class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegressorMixin,
+                     BaseEstimator):
     """Tactile ESN rollout with audio forecasts blended in and fed back (audio-tactile ESN).
 
     A meta-estimator over a tactile open-loop forecaster (an
@@ -401,6 +403,14 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
 
     n_clip_ : int
         Audio samples per clip given to the audio forecaster.
+
+    calibration_ : object or None
+        The interval calibration of :meth:`predict_interval`: the forecasts of the
+        training windows of each of the tactile estimator's ``cv`` contiguous blocks by a
+        fusion fitted on the other blocks (clones of the sub-estimators with their
+        chosen ``alpha_``, and ``weights_``), summarised as for
+        :class:`~sktactile.esn.ESNRegressor`; ``cv`` more fits of the sub-estimators,
+        without their searches. None with futures shorter than the tactile horizon.
 
     See Also
     --------
@@ -685,7 +695,53 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
             if not np.all(np.isfinite(w)) or w.min() < 0 or w.max() > 1:
                 raise ValueError(f"weights must lie in [0, 1]; got {w.ravel().tolist()}.")
             self.weights_ = w.reshape(Ha, dims.size).copy()
+        self.calibration_ = (None if getattr(self, "_in_calibration", False)
+                             else self._fold_calibration(X, y))
         return self
+
+    _calibration_requirement = (
+        "it holds out folds of the training windows (the tactile estimator's cv "
+        "contiguous blocks) with futures y of the tactile horizon; give more windows, or "
+        "longer futures"
+    )
+
+    def _fold_calibration(self, X, y, groups=None):
+        """Interval calibration from forecasts of held-out folds of the training windows.
+
+        The tactile estimator's ``cv`` contiguous blocks of windows (whole groups with
+        ``groups``) are held out in turn and forecast by a fusion fitted on the others:
+        clones of the fitted sub-estimators with the ridge strengths they chose
+        (``alpha_``, so no search is repeated) and the fitted blend weights
+        ``weights_`` (fitted on every window: 3 x 10 numbers). None with futures
+        shorter than the tactile horizon or fewer than two folds.
+        """
+        from sklearn.model_selection import GroupKFold, KFold
+
+        from sktactile.utils._conformal import ConformalCalibration
+
+        tactile = self.tactile_estimator_
+        n, H = len(X), tactile.horizon
+        if y.shape[1] < H:
+            return None
+        if groups is not None:
+            n_groups = np.unique(groups).size
+            splitter = GroupKFold(n_splits=min(tactile.cv, n_groups)) if n_groups > 1 else None
+        else:
+            splitter = KFold(n_splits=min(tactile.cv, n)) if n > 1 else None
+        if splitter is None:
+            return None
+        template = clone(self).set_params(
+            tactile_estimator=clone(tactile).set_params(alpha=float(np.max(tactile.alpha_))),
+            audio_estimator=_with_chosen_alpha(self.audio_estimator_),
+            weights=self.weights_.copy(), cv=None,
+        )
+        residuals = np.empty((n, H, self.n_features_in_))
+        for train, test in splitter.split(np.zeros(n), groups=groups):
+            part = clone(template)
+            part._in_calibration = True
+            part.fit(X[train], y[train])
+            residuals[test] = y[test][:, :H] - part.predict(X[test])
+        return ConformalCalibration.from_residuals(residuals)
 
     def _audio_offset(self, tactile):
         """What is added to the audio forecast of the blended dims: (n, 1, n_dims)."""
@@ -797,6 +853,18 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
                 "origin (offline evaluation); a stream can only use audio_steps=(0,)."
             )
         return FusionStream(self)
+
+
+def _with_chosen_alpha(estimator):
+    """An unfitted clone of a fitted estimator (or Pipeline) whose final step chose its
+    ridge strength (``alpha="auto"``, ``alpha_``): with that ``alpha`` fixed."""
+    final = estimator[-1] if isinstance(estimator, Pipeline) else estimator
+    copy = clone(estimator)
+    chosen = getattr(final, "alpha_", None)
+    if getattr(final, "alpha", None) == "auto" and np.ndim(chosen) == 0 and chosen is not None:
+        name = f"{estimator.steps[-1][0]}__alpha" if isinstance(estimator, Pipeline) else "alpha"
+        copy.set_params(**{name: float(chosen)})
+    return copy
 
 
 class _IncrementalMel:

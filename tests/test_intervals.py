@@ -252,3 +252,58 @@ def test_conformal_level_and_quantile():
     hw = cal.half_width([0.9, 0.99])[0, 0]
     assert_allclose(hw[0], 18.0, rtol=1e-6)  # the 18th of 1..19
     assert np.isinf(hw[1])
+
+
+# ------------------------------------------------------------------ audio ESN and fusion
+def test_audio_esn_intervals(rng):
+    from sktactile.esn import AudioESNForecaster
+
+    def data(n):
+        loud = rng.uniform(-1, 1, size=n)
+        frames = loud[:, None, None] + 0.05 * rng.randn(n, 15, 8)
+        future = loud[:, None, None] * np.linspace(1, 2, 10)[None, :, None]
+        return frames, np.repeat(future, 3, axis=2) + SIGMA * rng.randn(n, 10, 3)
+
+    X, y = data(400)
+    X_new, y_new = data(400)
+    est = AudioESNForecaster(n_reservoir=30, horizon=10, random_state=0).fit(X, y)
+    intervals = est.predict_interval(X_new, [0.8, 0.9])
+    assert intervals.shape == (400, 10, 3, 2, 2)
+    assert_allclose(coverage(y_new, intervals), [0.8, 0.9], atol=0.035)
+    # per-window targets: shaped like predict, plus the bounds
+    est2 = clone(est).fit(X, y[:, 0, 0])
+    assert est2.predict_interval(X_new).shape == (400, 2)
+    assert clone(est).fit(X, y[:, 0]).predict_interval(X_new, [0.5, 0.9]).shape == (400, 3, 2, 2)
+    # by groups: one fold per group
+    grouped = clone(est).fit(X, y, groups=np.arange(400) % 4)
+    assert grouped.calibration_.n_windows == 400
+
+
+def test_fusion_intervals(rng):
+    from sklearn.pipeline import make_pipeline
+
+    from sktactile.esn import AudioESNForecaster
+    from sktactile.fusion import WeightedFusion, make_audio_tactile_windows
+    from sktactile.preprocessing import MelSpectrogram
+
+    t = np.arange(1200) / 100
+
+    def data(n):
+        trials = np.stack([np.c_[np.sin(2 * (t + p)), np.cos(2 * (t + p))]
+                           + 0.05 * rng.randn(t.size, 2) for p in rng.uniform(0, 6, n)])
+        audio = rng.randn(n, t.size * 20) * 0.1
+        return make_audio_tactile_windows(trials, audio, audio_rate=2000, n_primer=100,
+                                          horizon=50, stride=20)
+
+    w, new = data(4), data(4)
+    fusion = WeightedFusion(
+        ESNRegressor(n_reservoir=40, horizon=50, strategy="recursive", random_state=0),
+        make_pipeline(MelSpectrogram(sample_rate=2000, n_mels=8),
+                      AudioESNForecaster(n_reservoir=20, horizon=5, random_state=0)),
+        dims=[0, 1]).fit(w.X, w.y)
+    intervals = fusion.predict_interval(new.X, [0.8, 0.9])
+    assert intervals.shape == new.y.shape + (2, 2)
+    assert_allclose(coverage(new.y, intervals), [0.8, 0.9], atol=0.05)
+    point = fusion.predict(new.X)
+    assert_allclose(intervals.mean(axis=-1)[..., 0], point, atol=1e-12)
+    assert fusion.calibration_.n_windows == len(w.X)

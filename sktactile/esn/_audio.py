@@ -12,13 +12,15 @@ from sktactile.esn._base import (
     _BaseESN,
     fold_members,
 )
+from sktactile.utils import _conformal as conformal
+from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._ridge import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_3d_input
 
 
-class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
+class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseESN):
     """Echo state network over Mel-spectrogram frames forecasting tactile steps in one shot.
 
     The Mel frames of each window (e.g. 1.5 s of audio in 0.1 s windows, 32 bands, from
@@ -62,8 +64,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     cv : int, default=5
         Number of contiguous blocks of training windows held out in turn by
-        ``alpha="auto"`` and ``readout_rank="auto"`` (with ``fit``'s ``groups``: the most
-        folds of whole groups).
+        ``alpha="auto"``, ``readout_rank="auto"`` and the calibration of
+        :meth:`predict_interval` (with ``fit``'s ``groups``: the most folds of whole
+        groups).
 
     horizon : int, default=10
         Tactile steps forecast at once, used when ``y`` is 3-D (a future).
@@ -177,6 +180,12 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
 
     feature_names_in_ : ndarray of shape (n_features_in_,)
         Band names, when fitted on a 2-D DataFrame.
+
+    calibration_ : object or None
+        The interval calibration of :meth:`predict_interval`, from the held-out
+        forecasts of the training windows by the readouts of the other ``cv`` blocks (or
+        groups), summarised (error scale per output, quantiles of the normalised errors
+        per block of steps); None where fewer than two blocks could be held out.
 
     See Also
     --------
@@ -357,8 +366,9 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
             ``horizon`` steps of the ``channels`` are learnt).
 
         groups : array-like of shape (n_windows,), default=None
-            Group of each window (its trial); with ``alpha="auto"`` whole groups are
-            held out (as in :meth:`ESNRegressor.fit`) instead of ``cv`` contiguous blocks.
+            Group of each window (its trial): whole groups are held out (as in
+            :meth:`ESNRegressor.fit`) instead of ``cv`` contiguous blocks, by
+            ``alpha="auto"`` and by the calibration of :meth:`predict_interval`.
 
         Returns
         -------
@@ -368,25 +378,39 @@ class AudioESNForecaster(SequenceRegressorMixin, _BaseESN):
         X3 = self._validate_X(X, reset=True)
         n, T, B = X3.shape
         Y, channels, out_shape = self._validate_y(y, n)
-        folds = self._group_folds(groups, n)
+        folds = self._group_folds(groups, n, always=True)
         self._draw_reservoir(B, self._rng())
         self._fit_standardizer(X3.reshape(-1, B))
         self.n_readout_frames_ = min(self.n_readout_frames, T)
         Z = self._features(X3)
+        # `cv` blocks even with a numeric alpha: the held-out forecasts of the intervals
+        members = (fold_members(folds) if folds is not None else _contiguous(n, self.cv))
         blocks = [
             (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
-            for b in (fold_members(folds) if folds is not None
-                      else _contiguous(n, self._n_blocks()))
+            for b in members
         ]
         solve, _ = self._choose_ridge(blocks, "training windows")
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
+        n_channels = out_shape[-1] if len(out_shape) == 2 else readout.shape[1]
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
-            blocks, solve, readout, "training windows", out_shape[-1] if len(out_shape) == 2
-            else readout.shape[1])
+            blocks, solve, readout, "training windows", n_channels)
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
+        self.calibration_ = None
+        if len(blocks) >= 2:
+            fold = np.empty(n, dtype=np.intp)
+            for k, b in enumerate(members):
+                fold[b] = k
+            pred = self._held_out_readouts(Z, fold, blocks, solve, n_channels)
+            self.calibration_ = conformal.ConformalCalibration.from_residuals(
+                (Y - pred).reshape((n,) + self._out_shape))
         self._set_size()
         return self
+
+    _calibration_requirement = (
+        "fit holds out at least two blocks of training windows (cv, or two groups); give "
+        "more windows"
+    )
 
     def _features(self, X3):
         """Readout features [1, final state, last frames] of standardized windows."""

@@ -382,6 +382,35 @@ class _BaseESN(BaseEstimator):
         return tuple(None if a is None else a.astype(dtype, copy=False)
                      for a in (left, basis, phi))
 
+    def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
+        """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
+        readout of the blocks other than its own (``fold``, positions in ``blocks``).
+
+        Each block's readout is the ridge choice ``solve`` of the fit on the other
+        blocks' sums, in the coordinates of the fitted readout's factors
+        (``horizon_basis_``, ``readout_basis_``): one solve per group of target columns
+        with as many right-hand sides as the readout has components. The held-out
+        forecasts of the interval calibration; none of them reads a row of its block.
+        """
+        phi, basis = (None if a is None else np.asarray(a, dtype=np.float64)
+                      for a in (getattr(self, "horizon_basis_", None),
+                                getattr(self, "readout_basis_", None)))
+        K = blocks[0][1].shape[1]
+
+        def project(B, cols):
+            return ridge.project_columns(B, cols, phi, basis, n_channels, K // n_channels)
+
+        choice = solve.__self__
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        out = np.empty((Z.shape[0], K))
+        for k, (G_k, Z_k, _) in enumerate(blocks):
+            held = np.flatnonzero(fold == k)
+            if held.size:
+                left = choice.solve_projected(G_all - G_k, Z_all - Z_k, project)
+                out[held] = ridge.expand_columns(Z[held] @ left, phi, basis, n_channels)
+        return out
+
     def _apply_readout(self, Z):
         """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
         ``@ readout_basis_``, expanded over ``horizon_basis_`` (in the readout's

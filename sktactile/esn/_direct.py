@@ -18,7 +18,6 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
-from sktactile.utils import _ridge as ridge
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
@@ -210,37 +209,19 @@ class DirectStrategy:
 
         Window ``j`` (sequence ``rows[0][j]``, forecast from step ``rows[1][j]``, features
         ``Z[j]``) is forecast by the readout of the blocks other than its own
-        (``fold[j]``), solved with the ridge choice of the fit and factored on the
-        fitted readout's shapes and components (one solve per block of steps, with as
-        many right-hand sides as the readout has components). None with a single block.
+        (``fold[j]``; :meth:`_held_out_readouts`). None with a single block.
         """
         if len(blocks) < 2:
             return None
         H, C = self.horizon, self.n_outputs_
         outputs = self.output_channels_
-        phi, basis = (None if a is None else a.astype(np.float64)
-                      for a in (self.horizon_basis_, self.readout_basis_))
-
-        def project(B, cols):
-            return ridge.project_columns(B, cols, phi, basis, C, H)
-
-        choice = solve.__self__
-        G_all = sum(b[0] for b in blocks)
-        Z_all = sum(b[1] for b in blocks)
+        pred = self._held_out_readouts(Z, fold, blocks, solve, C).reshape(-1, H, C)
         seq, origin = rows
-        residuals = np.empty((Z.shape[0], H, C))
-        for k, (G_k, Z_k, _) in enumerate(blocks):
-            held = np.flatnonzero(fold == k)
-            if not held.size:
-                continue
-            left = choice.solve_projected(G_all - G_k, Z_all - Z_k, project)
-            pred = ridge.expand_columns(Z[held] @ left, phi, basis, C).reshape(-1, H, C)
-            steps = origin[held, None] + np.arange(H)
-            truth = U[seq[held, None], steps][:, :, outputs]
-            if self.target == "delta":
-                truth = truth - U[seq[held], origin[held] - 1][:, None, outputs]
-            residuals[held] = truth - pred
-        return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[outputs])
+        truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, outputs]
+        if self.target == "delta":
+            truth = truth - U[seq, origin - 1][:, None, outputs]
+        return conformal.ConformalCalibration.from_residuals(
+            (truth - pred) * self.scale_[outputs])
 
     def _forecast_direct(self, X3, plan):
         """Standardised-to-units forecast of the direct readout after each primer of X3."""

@@ -150,10 +150,13 @@ class ConformalCalibration:
     def from_residuals(cls, residuals):
         """Calibration from held-out errors ``(n_windows, n_steps, n_channels)``.
 
-        A 2-D array ``(n_windows, n_targets)`` holds per-window targets (one block).
+        A 2-D array ``(n_windows, n_targets)`` or a 1-D one ``(n_windows,)`` holds
+        per-window targets (one block).
         """
         r = np.abs(np.asarray(residuals, dtype=np.float64))
         shape = r.shape[1:]
+        if r.ndim == 1:
+            r = r[:, None]
         if r.ndim == 2:
             r = r[:, None, :]
         if r.ndim != 3 or r.shape[0] < 1:
