@@ -410,7 +410,8 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         fusion fitted on the other blocks (clones of the sub-estimators with their
         chosen ``alpha_``, and ``weights_``), summarised as for
         :class:`~sktactile.esn.ESNRegressor`; ``cv`` more fits of the sub-estimators,
-        without their searches. None with futures shorter than the tactile horizon.
+        without their searches. None with futures shorter than the tactile horizon, and
+        offline with training clips that end at the origin.
 
     See Also
     --------
@@ -713,7 +714,8 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         clones of the fitted sub-estimators with the ridge strengths they chose
         (``alpha_``, so no search is repeated) and the fitted blend weights
         ``weights_`` (fitted on every window: 3 x 10 numbers). None with futures
-        shorter than the tactile horizon or fewer than two folds.
+        shorter than the tactile horizon, fewer than two folds, or (offline) clips
+        without the audio of the later ``audio_steps``.
         """
         from sklearn.model_selection import GroupKFold, KFold
 
@@ -722,6 +724,10 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         tactile = self.tactile_estimator_
         n, H = len(X), tactile.horizon
         if y.shape[1] < H:
+            return None
+        try:  # offline audio steps read audio after the origin: the clips must hold it
+            X.clips(int(self._steps.max()))
+        except ValueError:
             return None
         if groups is not None:
             n_groups = np.unique(groups).size
