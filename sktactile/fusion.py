@@ -843,8 +843,20 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         return out * est.scale_ + est.center_
 
     # ------------------------------------------------------------------ streaming
-    def stream(self):
+    def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
         """Return a real-time driver: ``update(frame, audio)`` -> fused forecast.
+
+        Parameters
+        ----------
+        coverage : float, default=0.9
+            Coverage of the intervals that ``update(frame, audio,
+            return_interval=True)`` returns with each forecast (those of
+            :meth:`predict_interval` without adaptation).
+        adaptation_rate : float, default=0.0
+            Step of the adaptive conformal inference of the intervals, as in
+            :meth:`sktactile.esn.ESNRegressor.stream`; 0: no adaptation.
+        n_warmup : int, default=0
+            Frames after a reset whose forecasts do not adapt the intervals.
 
         Returns
         -------
@@ -858,7 +870,12 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
                 f"audio_steps={self.audio_steps!r} uses audio recorded after the prediction "
                 "origin (offline evaluation); a stream can only use audio_steps=(0,)."
             )
-        return FusionStream(self)
+        from sktactile.utils._conformal import check_stream_intervals
+
+        intervals = check_stream_intervals(getattr(self, "calibration_", None),
+                                           self.tactile_estimator_.horizon, coverage,
+                                           adaptation_rate, n_warmup)
+        return FusionStream(self, intervals=intervals)
 
 
 def _with_chosen_alpha(estimator):
@@ -947,6 +964,8 @@ class FusionStream:
     ----------
     fusion : WeightedFusion
         A fitted fusion.
+    intervals : object, default=None
+        The intervals of the forecasts (made by :meth:`WeightedFusion.stream`).
 
     Attributes
     ----------
@@ -954,9 +973,13 @@ class FusionStream:
         Tactile frames received since creation or the last :meth:`reset`.
     horizon : int
         Steps of each forecast.
+    miscoverage : ndarray of shape (horizon,) or None
+        The miscoverage level of each lead time of the intervals (``1 - coverage``, or
+        adapted online); None without intervals.
     """
 
-    def __init__(self, fusion):
+    def __init__(self, fusion, intervals=None):
+        self._intervals = intervals
         from sktactile.esn import AudioESNForecaster
         from sktactile.preprocessing import MelSpectrogram
 
@@ -993,9 +1016,16 @@ class FusionStream:
         self._mel = (
             _IncrementalMel(self._mel_model, self._n_clip) if self._esn is not None else None
         )
+        if self._intervals is not None:
+            self._intervals.reset()
         return self
 
-    def update(self, frame, audio):
+    @property
+    def miscoverage(self):
+        """The miscoverage level of each lead time, shape (horizon,); None without."""
+        return None if self._intervals is None else self._intervals.miscoverage.copy()
+
+    def update(self, frame, audio, *, return_interval=False):
         """Advance by one tactile frame and its audio; return the fused forecast.
 
         Parameters
@@ -1005,12 +1035,29 @@ class FusionStream:
         audio : array-like of shape (n_new_samples,)
             Audio samples recorded since the previous update (e.g. 160 at 16 kHz and
             100 Hz).
+        return_interval : bool, default=False
+            Also return the forecast's interval (see :meth:`WeightedFusion.stream`).
 
         Returns
         -------
         forecast : ndarray of shape (horizon, n_channels)
             In the tactile units.
+        interval : ndarray of shape (horizon, n_channels, 2)
+            Lower and upper bounds (only with ``return_interval=True``).
         """
+        if return_interval and self._intervals is None:
+            raise ValueError(
+                "This stream has no interval calibration: the fusion has none "
+                f"({self._fusion._calibration_requirement})."
+            )
+        forecast = self._update(frame, audio)
+        intervals = self._intervals
+        if intervals is None:
+            return forecast
+        intervals.record(forecast, self.n_seen > intervals.n_warmup)
+        return (forecast, intervals.interval(forecast)) if return_interval else forecast
+
+    def _update(self, frame, audio):
         frame_raw = np.asarray(frame, dtype=np.float64)
         if frame_raw.shape != (self._n_features,) or not np.all(np.isfinite(frame_raw)):
             raise ValueError(
@@ -1024,6 +1071,8 @@ class FusionStream:
             )
         u = self._tactile._advance(frame_raw)
         self.n_seen += 1
+        if self._intervals is not None and self._intervals.adaptation_rate > 0:
+            self._intervals.observe(frame_raw)
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size

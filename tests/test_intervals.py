@@ -307,3 +307,150 @@ def test_fusion_intervals(rng):
     point = fusion.predict(new.X)
     assert_allclose(intervals.mean(axis=-1)[..., 0], point, atol=1e-12)
     assert fusion.calibration_.n_windows == len(w.X)
+    # the stream's intervals: predict_interval's without adaptation
+    trials = np.stack([np.c_[np.sin(2 * (t + 1.0)), np.cos(2 * (t + 1.0))]])
+    track = rng.randn(t.size * 20) * 0.1
+    stream = fusion.stream(coverage=0.8)
+    for i in range(100):
+        forecast, interval = stream.update(trials[0, i], track[i * 20 : (i + 1) * 20],
+                                           return_interval=True)
+    X = make_audio_tactile_windows(trials[:, :150], track[None, :3000], audio_rate=2000,
+                                   n_primer=100, horizon=50).X[:1]
+    assert_allclose(interval, fusion.predict_interval(X, 0.8)[0], rtol=1e-6, atol=1e-6)
+    assert_array_equal(stream.miscoverage, np.full(50, 1 - 0.8))
+    adaptive = fusion.stream(coverage=0.8, adaptation_rate=0.05, n_warmup=100)
+    for i in range(400):
+        adaptive.update(trials[0, i] + 0.5, track[i * 20 : (i + 1) * 20])
+    # a shifted series: the forecasts miss more, the levels fall and the intervals widen
+    assert adaptive.miscoverage.mean() < 0.2
+
+
+# ------------------------------------------------------------------ streams
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_stream_intervals_equal_predict_interval_without_adaptation(strategy, noisy):
+    train, test = noisy
+    est = ESNRegressor(40, horizon=30, strategy=strategy, random_state=0).fit(
+        train.X, train.y, groups=train.groups)
+    for coverage_ in (0.9, 0.6):
+        stream = est.stream(coverage=coverage_)
+        assert stream.coverage == coverage_
+        for frame in test.X[3]:
+            forecast, interval = stream.update(frame, return_interval=True)
+        assert_allclose(forecast, est.predict(test.X[3]), atol=1e-10)
+        assert_allclose(interval, est.predict_interval(test.X[3], coverage_), atol=1e-10)
+        assert_array_equal(stream.miscoverage, np.full(30, 1 - coverage_))
+    # a shorter stream horizon: the first steps of the interval
+    if strategy == "recursive":
+        stream = est.stream(10)
+        for frame in test.X[3]:
+            _, interval = stream.update(frame, return_interval=True)
+        assert_allclose(interval, est.predict_interval(test.X[3])[:10], atol=1e-10)
+        with pytest.raises(ValueError, match="no interval calibration"):
+            est.stream(40).update(test.X[3, 0], return_interval=True)
+
+
+def test_stream_intervals_with_known_future(rng):
+    trials = noisy_trials(4, rng)
+    plan = np.linspace(0, 1, trials.shape[1])[None, :, None].repeat(4, axis=0)
+    w = make_windows(np.concatenate([trials, plan], axis=2), n_primer=100, horizon=30,
+                     stride=10)
+    X = np.concatenate([w.X, np.where(np.arange(3) == 2, w.y, np.nan)], axis=1)
+    est = ESNRegressor(30, horizon=30, known_future=[2], random_state=0).fit(X, w.y[:, :, :2])
+    stream = est.stream()
+    for t, frame in enumerate(w.X[5]):
+        p = w.X[5, t + 1 :, 2:].tolist() + w.y[5, : t + 1, 2:].tolist()
+        _, interval = stream.update(frame, p[:30], return_interval=True)
+    assert_allclose(interval, est.predict_interval(X[5]), atol=1e-10)
+
+
+def test_adaptive_update_by_hand():
+    # 19 held-out errors 1..19 (scale 10: scores 0.1 .. 1.9), one lead time, coverage
+    # 0.8, gamma 0.1: the level ceil(20 (1 - alpha)) / 19 picks the score of that rank
+    cal = conformal.ConformalCalibration.from_residuals(np.arange(1.0, 20.0)[:, None, None])
+    aci = conformal.StreamIntervals(cal, 1, 0.8, 0.1, 0)
+    measured = [None, 20.0, 17.0, 18.5, 0.0, 100.0, 0.0, 0.0, 0.0]
+    # miss: alpha += 0.1 * (0.2 - 1); covered: alpha += 0.1 * 0.2
+    want_alpha = [0.2, 0.12, 0.14, 0.06, 0.08, 0.0, 0.02, 0.04, 0.06]
+    want_half = [16, 18, 18, 19, 19, np.inf, np.inf, np.inf, 19]
+    for y, alpha, half in zip(measured, want_alpha, want_half, strict=True):
+        if y is not None:
+            aci.observe(np.array([y]))
+        interval = aci.interval(np.zeros((1, 1)))
+        aci.record(np.zeros((1, 1)), True)
+        assert aci.miscoverage[0] == pytest.approx(alpha, abs=1e-12)
+        assert_allclose(interval[0, 0], [-half, half], rtol=1e-6)
+
+
+def hand_aci(forecasts, frames, scale, table, n, coverage_, gamma, H):
+    """Adaptive conformal inference written out: the intervals and levels it gives."""
+    alpha = np.full(H, 1 - coverage_)
+    levels, out = [], []
+    for t, (forecast, frame) in enumerate(zip(forecasts, frames, strict=True)):
+        for k in range(1, H + 1):
+            if t - k >= 0:
+                lo, hi = out[t - k][k - 1, :, 0], out[t - k][k - 1, :, 1]
+                err = np.mean((frame < lo) | (frame > hi))
+                alpha[k - 1] = alpha[k - 1] + gamma * (1 - coverage_ - err)
+        j = np.ceil(np.round((n + 1) * (1 - alpha), 9)).astype(int)
+        q = np.array([0.0 if jj <= 0 else np.inf if jj > n else table[h, jj]
+                      for h, jj in enumerate(j)])
+        half = q[:, None] * scale
+        out.append(np.stack([forecast - half, forecast + half], axis=-1))
+        levels.append(alpha.copy())
+    return out, levels
+
+
+def test_adaptive_update_against_a_hand_computed_sequence(noisy):
+    train, test = noisy
+    H = 5
+    est = ESNRegressor(30, horizon=H, random_state=0).fit(train.X, train.y[:, :H])
+    cal = est.calibration_
+    n = cal.n_windows
+    table = cal.block_quantiles(np.arange(n + 1) / n)[cal.step_blocks()]
+    # the stream's frames: a test primer, then another with an added wave (a drift)
+    frames = np.concatenate([test.X[0], test.X[1] + 3 * SIGMA * np.sin(np.arange(100))[:, None]])
+    gamma = 0.05
+    stream = est.stream(coverage=0.8, adaptation_rate=gamma)
+    got, levels, forecasts = [], [], []
+    for frame in frames:
+        forecast, interval = stream.update(frame, return_interval=True)
+        forecasts.append(forecast)
+        got.append(interval)
+        levels.append(stream.miscoverage)
+    # the frames a forecast meets: its step k at the k-th next frame (outputs: all)
+    want, want_levels = hand_aci(forecasts, frames, cal.scale.astype(float), table, n,
+                                 0.8, gamma, H)
+    assert_allclose(np.array(levels), np.array(want_levels), atol=1e-12)
+    assert_allclose(np.array(got), np.array(want), atol=1e-10)
+    # the levels moved (the drifting part widens the intervals) and the first equals
+    # the static interval
+    assert np.array(levels)[-1].max() != pytest.approx(0.2)
+    assert_allclose(got[0], clone(est).fit(train.X, train.y[:, :H]).stream(
+        coverage=0.8).update(frames[0], return_interval=True)[1], atol=1e-10)
+    # reset starts the levels over; n_warmup keeps the first forecasts from adapting
+    stream.reset()
+    assert_array_equal(stream.miscoverage, np.full(H, 1 - 0.8))
+    warm = est.stream(coverage=0.8, adaptation_rate=gamma, n_warmup=len(frames))
+    for frame in frames:
+        warm.update(frame)
+    assert_array_equal(warm.miscoverage, np.full(H, 1 - 0.8))
+
+
+def test_stream_interval_errors(noisy):
+    train, test = noisy
+    est = ESNRegressor(20, horizon=30, random_state=0).fit(train.X, train.y)
+    for bad in (0, 1.5, [0.8, 0.9]):
+        with pytest.raises(ValueError, match="coverage"):
+            est.stream(coverage=bad)
+    for bad in (-0.1, np.inf, True):
+        with pytest.raises(ValueError, match="adaptation_rate"):
+            est.stream(adaptation_rate=bad)
+    with pytest.raises(ValueError, match="n_warmup"):
+        est.stream(n_warmup=-1)
+    regression = ESNRegressor(20).fit(train.X, train.X[:, :, 0])
+    with pytest.raises(ValueError, match="no interval calibration"):
+        regression.stream().update(test.X[0, 0], return_interval=True)
+    with pytest.raises(ValueError, match="adaptation_rate"):
+        regression.stream(adaptation_rate=0.1)
+    # without return_interval the stream returns the forecast alone
+    assert est.stream().update(test.X[0, 0]).shape == (30, 2)

@@ -240,8 +240,8 @@ class DirectStrategy:
 class DirectStream(ESNStream):
     """The stream of the direct strategy: the readout of the features after each frame."""
 
-    def __init__(self, estimator, horizon):
-        super().__init__(estimator, horizon)
+    def __init__(self, estimator, horizon, intervals=None):
+        super().__init__(estimator, horizon, intervals)
         # the readout's columns of the first `horizon` steps only (they are step-major)
         n_cols = horizon * estimator.n_outputs_
         left = estimator.readout_

@@ -335,8 +335,8 @@ class RecursiveStrategy:
 class RecursiveStream(ESNStream):
     """The stream of the recursive strategy: the open-loop rollout after each frame."""
 
-    def __init__(self, estimator, horizon):
-        super().__init__(estimator, horizon)
+    def __init__(self, estimator, horizon, intervals=None):
+        super().__init__(estimator, horizon, intervals)
         self._F, self._f = reservoir.closed_loop_matrix(
             self._W, self._W_in, self._b, estimator._readout_2d()
         )

@@ -24,6 +24,7 @@ from sktactile.esn._base import (
 from sktactile.esn._direct import DirectStrategy, DirectStream
 from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream
 from sktactile.esn._stream import ESNStream
+from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
@@ -782,7 +783,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
                 "sequence")
 
     # ------------------------------------------------------------------ streaming
-    def stream(self, horizon=None):
+    def stream(self, horizon=None, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
         """Return a stateful object for real-time use, one frame at a time.
 
         Parameters
@@ -790,6 +791,25 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         horizon : int, default=None
             Steps to forecast at each update; defaults to the fitted ``horizon`` (the
             direct strategy forecasts at most the fitted ``horizon``).
+
+        coverage : float, default=0.9
+            Coverage of the intervals that ``update(frame, return_interval=True)``
+            returns with each forecast (calibrated as :meth:`predict_interval`'s, whose
+            interval they equal without adaptation; only for the calibrated steps).
+
+        adaptation_rate : float, default=0.0
+            Step ``gamma`` of adaptive conformal inference (Gibbs and Candès, 2021):
+            after each frame, the miscoverage level of lead time ``k`` moves by
+            ``gamma * (1 - coverage - err)``, ``err`` the fraction of channels the
+            interval of the forecast made ``k`` frames before missed at this frame, so
+            that the coverage holds when the data drift from the training data. 0: no
+            adaptation (the static interval). A few hundredths follow a drift within
+            about ``1 / gamma`` frames.
+
+        n_warmup : int, default=0
+            Frames after :meth:`~ESNStream.reset` whose forecasts do not adapt the
+            intervals (the reservoir's washout: those forecasts come from a primer
+            shorter than the training ones).
 
         Returns
         -------
@@ -799,8 +819,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             there (``horizon=None`` estimators return the prediction ``(n_outputs,)``
             for this frame); with ``known_future``, ``stream.update(frame, plan)`` takes
             the plan ``(horizon, n_known)`` of the steps after the frame.
+            ``stream.update(frame, return_interval=True)`` returns ``(forecast,
+            interval)``, the interval ``(horizon, n_outputs_, 2)``.
             ``stream.reset()`` starts over. After the frames of a primer, the forecast
-            equals ``predict`` on that primer.
+            equals ``predict`` on that primer (and its interval, without adaptation,
+            ``predict_interval``).
         """
         check_is_fitted(self)
         if horizon is None:
@@ -812,9 +835,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
                 f"The direct strategy forecasts the horizon={self.horizon} steps it was "
                 f"fitted for; got stream(horizon={horizon})."
             )
+        intervals = conformal.check_stream_intervals(
+            getattr(self, "calibration_", None), horizon, coverage, adaptation_rate, n_warmup)
         if self.horizon is None:
             return RegressionStream(self, horizon)
-        return (DirectStream if self._direct else RecursiveStream)(self, horizon)
+        return (DirectStream if self._direct else RecursiveStream)(self, horizon, intervals)
 
 
 

@@ -29,8 +29,9 @@ class ESNStream:
         Current reservoir state (a copy).
     """
 
-    def __init__(self, estimator, horizon):
+    def __init__(self, estimator, horizon, intervals=None):
         self._est = estimator
+        self._intervals = intervals
         self._W = estimator.W_
         self._W_in = estimator.W_in_
         self._b = estimator.bias_
@@ -54,7 +55,23 @@ class ESNStream:
         self._frames = np.zeros((max(self._k, 1), self._n_features))
         self._past = np.zeros((int(self._delays[0]) + 1, self._W.shape[0]))
         self.n_seen = 0
+        if getattr(self, "_intervals", None) is not None:
+            self._intervals.reset()
         return self
+
+    @property
+    def coverage(self):
+        """The coverage of the intervals (``stream(coverage=...)``); None without."""
+        return None if self._intervals is None else self._intervals.coverage
+
+    @property
+    def miscoverage(self):
+        """The miscoverage level ``alpha`` of each lead time, shape (horizon,).
+
+        ``1 - coverage`` without adaptation; adapted online (adaptive conformal
+        inference) with ``stream(adaptation_rate=...)``. None without intervals.
+        """
+        return None if self._intervals is None else self._intervals.miscoverage.copy()
 
     @property
     def state(self):
@@ -107,7 +124,7 @@ class ESNStream:
         self.n_seen += 1
         return u
 
-    def update(self, frame, plan=None):
+    def update(self, frame, plan=None, *, return_interval=False):
         """Advance by one measured frame and return the forecast from there.
 
         Parameters
@@ -117,16 +134,35 @@ class ESNStream:
         plan : array-like of shape (horizon, n_known), default=None
             The known future of the ``known_future`` channels after this frame (only
             for estimators fitted with ``known_future``).
+        return_interval : bool, default=False
+            Also return the forecast's interval at the stream's ``coverage``: the one
+            of ``predict_interval`` without adaptation, adapted online with
+            ``adaptation_rate`` (see :meth:`ESNRegressor.stream`).
 
         Returns
         -------
         forecast : ndarray of shape (horizon, n_outputs_), or (n_outputs,) without horizon
             The forecast from this frame on (in the input's units), or, for sequence
             regression, the prediction for this frame.
+        interval : ndarray of shape (horizon, n_outputs_, 2)
+            Lower and upper bounds (only with ``return_interval=True``).
         """
         plan_std = self._check_plan(plan)
+        if return_interval and self._intervals is None:
+            raise ValueError(
+                "This stream has no interval calibration: the forecaster has none for its "
+                f"steps ({self._est._calibration_requirement})."
+            )
         u = self._advance(frame)
-        return self._forecast(u, plan_std)
+        intervals = self._intervals
+        if intervals is not None and intervals.adaptation_rate > 0:
+            intervals.observe(u[self._outputs] * self._scale[self._outputs]
+                              + self._center[self._outputs])
+        forecast = self._forecast(u, plan_std)
+        if intervals is None:
+            return forecast
+        intervals.record(forecast, self.n_seen > intervals.n_warmup)
+        return (forecast, intervals.interval(forecast)) if return_interval else forecast
 
     def _forecast(self, u, plan_std):
         """The output after the frame ``u`` (standardised) was fed: set by each mode."""

@@ -31,9 +31,10 @@ import numpy as np
 # lead times).
 LEVELS = np.unique(np.r_[np.linspace(0.0, 0.8, 41), np.linspace(0.8, 0.95, 61),
                          np.linspace(0.95, 1.0, 101)])
-# Held-out forecast values (windows x steps x channels) kept by a fit for calibration:
-# the windows are subsampled evenly beyond this.
+# Held-out forecast values (windows x steps x channels) kept by a fit for calibration,
+# and held-out windows: the windows are subsampled evenly beyond either.
 MAX_CALIBRATION_VALUES = 8_000_000
+MAX_CALIBRATION_WINDOWS = 4096
 # Normalised scores sorted per block of lead times, at most (an even subsample beyond).
 MAX_BLOCK_SCORES = 100_000
 # Blocks of lead times: 1, 2, 3-4, 5-8, ... (each twice the last), at most this fraction
@@ -101,7 +102,8 @@ def conformal_levels(coverages, n_windows):
 
 def calibration_rows(n_rows, values_per_row):
     """Indices of the rows (windows) kept for calibration: all, or evenly spaced."""
-    cap = max(64, MAX_CALIBRATION_VALUES // max(1, values_per_row))
+    cap = min(MAX_CALIBRATION_WINDOWS,
+              max(64, MAX_CALIBRATION_VALUES // max(1, values_per_row)))
     if n_rows <= cap:
         return np.arange(n_rows)
     return np.unique(np.linspace(0, n_rows - 1, cap).round().astype(np.intp))
@@ -259,6 +261,155 @@ def aci_update(alpha_t, target_alpha, errors, gamma):
     where it covered it.
     """
     return alpha_t + gamma * (target_alpha - errors)
+
+
+def check_stream_intervals(calibration, horizon, coverage, adaptation_rate, n_warmup):
+    """The :class:`StreamIntervals` of a stream (checked), or None without calibration.
+
+    Raises for a coverage outside (0, 1) or a sequence of them, a negative or infinite
+    ``adaptation_rate``, a negative ``n_warmup``, and for an adaptation without a
+    calibration or beyond the calibrated steps.
+    """
+    import numbers
+
+    coverages, scalar = check_coverage(coverage)
+    if not scalar:
+        raise ValueError(f"a stream keeps one coverage; got {coverage!r}.")
+    rate = adaptation_rate
+    if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not (
+            0 <= rate < np.inf):
+        raise ValueError(f"adaptation_rate must be a finite number >= 0; got {rate!r}.")
+    if isinstance(n_warmup, bool) or not isinstance(n_warmup, numbers.Integral) \
+            or n_warmup < 0:
+        raise ValueError(f"n_warmup must be an integer >= 0 (frames); got {n_warmup!r}.")
+    usable = (calibration is not None and horizon is not None
+              and len(calibration.shape) == 2 and horizon <= calibration.shape[0])
+    if rate > 0 and not usable:
+        raise ValueError(
+            "adaptation_rate > 0 adapts the forecast intervals, but the forecaster has no "
+            "interval calibration for these steps (see predict_interval)."
+        )
+    if not usable:
+        return None
+    return StreamIntervals(calibration, int(horizon), float(coverages[0]), float(rate),
+                           int(n_warmup))
+
+
+class StreamIntervals:
+    """The intervals of a real-time stream, static or adapted online.
+
+    Static (``adaptation_rate=0``): each forecast's interval is the one
+    ``predict_interval`` gives at ``coverage`` (the same half widths). Adapted: per lead
+    time ``k`` a miscoverage level ``alpha_k`` (``1 - coverage`` at first) follows
+    adaptive conformal inference (Gibbs and Candès, 2021): when frame ``t`` arrives it
+    meets the forecast made ``k`` frames before (its step ``k``), ``err`` is the fraction
+    of channels outside that forecast's interval, and
+    ``alpha_k += adaptation_rate * (1 - coverage - err)``; the interval of lead ``k`` is
+    then ``± q(alpha_k) * scale`` with ``q`` the conformal quantile of level
+    ``ceil((n + 1) (1 - alpha_k)) / n`` (infinite above 1, zero for ``alpha_k >= 1``).
+    Forecasts made in the first ``n_warmup`` frames (the reservoir's washout) do not
+    adapt the levels. Adapting keeps the last ``horizon`` forecasts (``horizon**2 *
+    n_channels`` numbers).
+    """
+
+    def __init__(self, calibration, horizon, coverage, adaptation_rate, n_warmup):
+        self.calibration = calibration
+        self.horizon = horizon
+        self.coverage = coverage
+        self.adaptation_rate = adaptation_rate
+        self.n_warmup = n_warmup
+        self._scale = calibration.scale[:horizon].astype(np.float64)
+        # a zero scale (no held-out error) gives a zero width, even where q is inf
+        self._zero = self._scale == 0
+        self._any_zero = bool(self._zero.any())
+        self._scale_nz = np.where(self._zero, 1.0, self._scale)
+        self._static = calibration.half_width(np.array([coverage]))[:horizon, :, 0]
+        if adaptation_rate > 0:
+            n = calibration.n_windows
+            # the score of every rank j a conformal quantile can take (level j / n), per
+            # lead time, then inf (a level above 1)
+            table = calibration.block_quantiles(np.arange(n + 1) / n)
+            table = table[calibration.step_blocks()[:horizon]]
+            self._table = np.c_[table, np.full(horizon, np.inf)].ravel()
+            self._offset = np.arange(horizon) * (n + 2)
+            self._lead = np.arange(horizon)
+            C = self._scale.shape[1]
+            self._buffer = np.empty((horizon, C))
+            self._half_buffer = np.empty((horizon, C))
+            self._miss = np.empty((horizon, C), dtype=bool)
+        self.reset()
+
+    def reset(self):
+        H, C = self._scale.shape
+        self.miscoverage = np.full(H, 1.0 - self.coverage)
+        if self.adaptation_rate > 0:
+            # forecasts by the frame they meet: row t % H holds, for each lead k, the
+            # step k of the forecast made k frames before frame t, and its score
+            self._points = np.zeros((H, H, C))
+            self._q = np.zeros((H, H))
+            self._valid = np.zeros((H, H), dtype=bool)
+            self._n_made = 0
+            self._current_q = self._quantiles()
+        return self
+
+    def _quantiles(self):
+        """The score ``q(alpha_k)`` of every lead time (inf above level 1, 0 at 0)."""
+        n = self.calibration.n_windows
+        j = np.ceil((n + 1) * (1.0 - self.miscoverage) - 1e-9).astype(np.int64)
+        np.minimum(j, n + 1, out=j)
+        np.maximum(j, 0, out=j)
+        return self._table[self._offset + j]
+
+    def _half(self, q, out=None):
+        half = np.multiply(q[:, None], self._scale_nz, out=out)
+        if self._any_zero:
+            half[self._zero] = 0.0
+        return half
+
+    def observe(self, measured):
+        """Adapt the levels with the measured output channels ``measured`` (n_channels,)
+        of the newest frame: it meets the forecast made ``k`` frames ago at its step
+        ``k``, for every ``k`` up to ``horizon``."""
+        if self.adaptation_rate <= 0:
+            return
+        row = self._n_made % self.horizon
+        use = self._valid[row]
+        if not use.any():
+            return
+        gap = np.subtract(measured, self._points[row], out=self._buffer)
+        np.abs(gap, out=gap)
+        half = self._half(self._q[row], out=self._half_buffer)
+        miss = np.greater(gap, half, out=self._miss)
+        err = np.count_nonzero(miss, axis=1) / miss.shape[1]
+        self.miscoverage[use] += self.adaptation_rate * (1.0 - self.coverage - err[use])
+        self._valid[row] = False
+        self._current_q = self._quantiles()
+
+    def half_width(self):
+        """The half widths (horizon, n_channels) of the next forecast's interval."""
+        if self.adaptation_rate <= 0:
+            return self._static
+        return self._half(self._current_q)
+
+    def record(self, forecast, adapting):
+        """Keep a new forecast (and its levels) to meet its frames; ``adapting``: whether
+        it may adapt the levels (made after the washout)."""
+        if self.adaptation_rate <= 0:
+            return
+        H = self.horizon
+        cells = (self._n_made + 1 + self._lead) % H * H + self._lead  # (row, lead) flat
+        self._points.reshape(H * H, -1)[cells] = forecast
+        self._q.reshape(-1)[cells] = self._current_q
+        self._valid.reshape(-1)[cells] = adapting
+        self._n_made += 1
+
+    def interval(self, forecast):
+        """The interval (horizon, n_channels, 2) of ``forecast``."""
+        half = self.half_width()
+        out = np.empty((2,) + forecast.shape)
+        np.subtract(forecast, half, out=out[0])
+        np.add(forecast, half, out=out[1])
+        return out.transpose(1, 2, 0)
 
 
 class IntervalForecasterMixin:
