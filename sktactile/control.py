@@ -50,7 +50,55 @@ def _palm_channels(channels, layout):
     return x
 
 
-def slip_margins(channels, *, layout=None):
+def _inside(points, poly):
+    """Whether points ``(..., 2)`` lie inside the polygon ``poly`` (n, 2) (ray casting)."""
+    x, y = points[..., 0, None], points[..., 1, None]
+    a, b = poly, np.roll(poly, -1, axis=0)
+    crosses = (a[:, 1] > y) != (b[:, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return (np.count_nonzero(crosses & (x < at), axis=-1) % 2) == 1
+
+
+def _box_edge_distance(layout, lo, hi):
+    """Least distance (mm) to the palm's edge over the CoP boxes ``[lo, hi]`` (..., 2).
+
+    0 where the box reaches the outline (a corner outside it, or a vertex of the
+    outline inside the box); otherwise the least distance of the box's corners, which
+    is the least over the box for a convex outline such as the Allegro palm's.
+    """
+    poly = layout.outlines_mm[layout.section_names.index("palm")]
+    corners = np.stack([np.stack([lo[..., 0], lo[..., 1]], -1),
+                        np.stack([lo[..., 0], hi[..., 1]], -1),
+                        np.stack([hi[..., 0], lo[..., 1]], -1),
+                        np.stack([hi[..., 0], hi[..., 1]], -1)], axis=-2)
+    dist = layout.edge_distance_mm(corners, "palm").min(axis=-1)
+    out = ~_inside(corners, poly).all(axis=-1)
+    vertex_in = np.any((poly[:, 0] >= lo[..., 0, None]) & (poly[:, 0] <= hi[..., 0, None])
+                       & (poly[:, 1] >= lo[..., 1, None]) & (poly[:, 1] <= hi[..., 1, None]),
+                       axis=-1)
+    return np.where(out | vertex_in, 0.0, dist)
+
+
+def _palm_interval(interval, layout):
+    """(..., 3, 2) palm bounds of an interval of palm or section channels (lower, upper)."""
+    iv = np.asarray(interval, dtype=float)
+    n_all = 3 * layout.n_sections
+    if iv.ndim < 2 or iv.shape[-1] != 2 or iv.shape[-2] not in (3, n_all):
+        raise ValueError(
+            f"interval must end with the palm's 3 channels (or the layout's {n_all} "
+            f"section channels) and their lower and upper bounds, shape (..., 3, 2); got "
+            f"shape {iv.shape}."
+        )
+    if iv.shape[-2] == n_all:
+        p = 3 * layout.section_names.index("palm")
+        iv = iv[..., p : p + 3, :]
+    if np.any(iv[..., 0] > iv[..., 1]):
+        raise ValueError("interval must hold lower bounds no greater than the upper ones.")
+    return iv
+
+
+def slip_margins(channels, *, layout=None, interval=None):
     """Palm force (N) and palm CoP distance to the palm's edge (mm) of tactile channels.
 
     Parameters
@@ -60,6 +108,12 @@ def slip_margins(channels, *, layout=None):
         layout (as :class:`~sktactile.preprocessing.TekscanSectioner` returns them).
     layout : TekscanLayout, default=None
         Layout giving the palm's outline; ``None``: the Allegro layout.
+    interval : array-like of shape (..., 3, 2) or (..., 3 * n_sections, 2), default=None
+        Lower and upper bounds of the channels (a forecast's ``predict_interval``, or
+        the interval a stream returns). The margins are then those of the side of the
+        interval closer to slipping: the lower force bound, and the least edge
+        distance of the CoP over the box the bounds span (0 where the box reaches the
+        edge), each no larger than the margin of ``channels`` itself.
 
     Returns
     -------
@@ -74,14 +128,29 @@ def slip_margins(channels, *, layout=None):
     >>> force, edge = slip_margins([[10.0, 50.0, 6.0], [108.4, 46.0, 0.5]])
     >>> force.tolist(), edge.round(1).tolist()
     ([6.0, 0.5], [10.0, 2.0])
+    >>> force, edge = slip_margins([10.0, 50.0, 6.0],
+    ...                            interval=[[8.0, 12.0], [49.0, 51.0], [4.5, 7.5]])
+    >>> float(force), float(edge)
+    (4.5, 8.0)
     """
     layout = _palm_layout(layout)
     palm = _palm_channels(channels, layout)
-    return palm[..., 2], layout.edge_distance_mm(palm[..., :2], "palm")
+    force, edge = palm[..., 2], layout.edge_distance_mm(palm[..., :2], "palm")
+    if interval is None:
+        return force, edge
+    iv = _palm_interval(interval, layout)
+    if iv.shape[:-2] != palm.shape[:-1]:
+        raise ValueError(
+            f"interval of shape {iv.shape} does not match channels of shape "
+            f"{np.shape(channels)}: expected the bounds of each channel, (..., 3, 2)."
+        )
+    box = _box_edge_distance(layout, iv[..., :2, 0], iv[..., :2, 1])
+    return np.minimum(force, iv[..., 2, 0]), np.where(np.isnan(edge), box,
+                                                       np.minimum(edge, box))
 
 
 def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,
-              edge_threshold_mm=SLIP_EDGE_MM):
+              edge_threshold_mm=SLIP_EDGE_MM, interval=None):
     """The paper's slip rule: palm force under 1 N or palm CoP within 5 mm of the edge.
 
     Parameters
@@ -94,6 +163,13 @@ def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,
         The rule fires when the palm force is below this (N).
     edge_threshold_mm : float, default=5.0
         The rule fires when the palm CoP is closer than this to the palm's edge (mm).
+    interval : array-like of shape (..., 3, 2) or (..., 3 * n_sections, 2), default=None
+        Lower and upper bounds of the forecast ``channels`` (see
+        :func:`slip_margins`): the rule then fires where the side of the interval
+        closer to slipping crosses it (the lower force bound under the threshold, or
+        the CoP box within the edge threshold). With an interval of coverage ``1 - 2
+        * risk``, each bound is exceeded with probability about ``risk``: the rule
+        fires where slipping is at least that likely.
 
     Returns
     -------
@@ -105,10 +181,12 @@ def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,
     >>> from sktactile.control import slip_rule
     >>> slip_rule([[55.2, 46.0, 8.0], [55.2, 46.0, 0.9], [107.0, 46.0, 8.0]]).tolist()
     [False, True, True]
+    >>> slip_rule([55.2, 46.0, 1.5], interval=[[54, 56], [45, 47], [0.5, 2.5]]).tolist()
+    True
     """
     force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
     edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
-    force, edge = slip_margins(channels, layout=layout)
+    force, edge = slip_margins(channels, layout=layout, interval=interval)
     return (force < force_threshold_n) | (edge < edge_threshold_mm)
 
 
@@ -118,7 +196,8 @@ class SlipController:
 
     At each frame the controller evaluates :func:`slip_rule` on the measured palm channels
     and, once the forecaster's reservoir has seen ``n_primer`` frames, on each of the
-    ``horizon`` forecast steps that the stream returns from there. It asks to close as soon
+    ``horizon`` forecast steps that the stream returns from there (with ``risk``: on the
+    side of each step's interval closer to slipping). It asks to close as soon
     as any of them fires. Before ``n_primer`` frames (the reservoir's washout) and without a
     forecaster (the "no prediction" reference) only the measured frame counts.
 
@@ -137,6 +216,16 @@ class SlipController:
         ``None``: the Allegro layout.
     force_threshold_n, edge_threshold_mm : float, default=1.0, 5.0
         The slip rule (see :func:`slip_rule`).
+    risk : float, default=None
+        Act on the forecast's interval instead of the forecast alone: the rule fires
+        where the side of the interval closer to slipping crosses it (the lower force
+        bound, the CoP bound nearer the edge), with the stream's interval of coverage
+        ``1 - 2 * risk`` (each bound exceeded with probability about ``risk``). In
+        ``(0, 0.5)``; the forecaster needs an interval calibration. None: the point
+        forecast (the paper's rule).
+    adaptation_rate : float, default=0.0
+        With ``risk``: the step of the stream's adaptive conformal inference (see
+        :meth:`sktactile.esn.ESNRegressor.stream`); 0: the calibrated interval.
 
     Attributes
     ----------
@@ -144,6 +233,9 @@ class SlipController:
         Frames received since :meth:`reset`.
     last_forecast : ndarray of shape (horizon, 3) or None
         The latest forecast used (``None`` while not forecasting).
+    last_interval : ndarray of shape (horizon, 3, 2) or None
+        The latest forecast interval used (``None`` without ``risk`` or while not
+        forecasting).
 
     Examples
     --------
@@ -154,8 +246,18 @@ class SlipController:
     """
 
     def __init__(self, forecaster=None, *, horizon=None, n_primer=100, layout=None,
-                 force_threshold_n=SLIP_FORCE_N, edge_threshold_mm=SLIP_EDGE_MM):
+                 force_threshold_n=SLIP_FORCE_N, edge_threshold_mm=SLIP_EDGE_MM,
+                 risk=None, adaptation_rate=0.0):
         self.layout = _palm_layout(layout)
+        if risk is not None:
+            if isinstance(risk, bool) or not isinstance(risk, numbers.Real) \
+                    or not 0 < risk < 0.5:
+                raise ValueError(f"risk must be a number in (0, 0.5) or None, got {risk!r}.")
+            if forecaster is None:
+                raise ValueError("risk acts on the forecast's interval: give a forecaster.")
+            risk = float(risk)
+        self.risk = risk
+        self.adaptation_rate = adaptation_rate
         self.force_threshold_n = _check_positive("force_threshold_n", force_threshold_n)
         self.edge_threshold_mm = _check_positive("edge_threshold_mm", edge_threshold_mm)
         if not isinstance(n_primer, numbers.Integral) or isinstance(n_primer, bool) \
@@ -188,14 +290,22 @@ class SlipController:
 
     def reset(self):
         """Start a new trial (empties the forecaster's stream)."""
-        self._stream = None if self.forecaster is None else self.forecaster.stream(self.horizon)
+        if self.forecaster is None:
+            self._stream = None
+        elif self.risk is None:
+            self._stream = self.forecaster.stream(self.horizon)
+        else:
+            self._stream = self.forecaster.stream(
+                self.horizon, coverage=1.0 - 2.0 * self.risk,
+                adaptation_rate=self.adaptation_rate, n_warmup=self.n_primer)
         self.n_seen = 0
         self.last_forecast = None
+        self.last_interval = None
         return self
 
-    def _fires(self, palm):
+    def _fires(self, palm, interval=None):
         return slip_rule(palm, layout=self.layout, force_threshold_n=self.force_threshold_n,
-                         edge_threshold_mm=self.edge_threshold_mm)
+                         edge_threshold_mm=self.edge_threshold_mm, interval=interval)
 
     def update(self, palm):
         """Take one measured frame; return whether to close the hand now.
@@ -219,8 +329,11 @@ class SlipController:
         self.n_seen += 1
         fire = bool(self._fires(palm))
         if self._stream is not None:
-            forecast = self._stream.update(palm)
+            if self.risk is None:
+                forecast, interval = self._stream.update(palm), None
+            else:
+                forecast, interval = self._stream.update(palm, return_interval=True)
             if self.n_seen >= self.n_primer:
-                self.last_forecast = forecast
-                fire = fire or bool(self._fires(forecast).any())
+                self.last_forecast, self.last_interval = forecast, interval
+                fire = fire or bool(self._fires(forecast, interval).any())
         return fire

@@ -454,3 +454,58 @@ def test_stream_interval_errors(noisy):
         regression.stream(adaptation_rate=0.1)
     # without return_interval the stream returns the forecast alone
     assert est.stream().update(test.X[0, 0]).shape == (30, 2)
+
+
+# ------------------------------------------------------------------ slip rule on intervals
+def test_slip_margins_on_the_side_closer_to_slipping():
+    from sktactile.control import slip_margins, slip_rule
+
+    point = np.array([55.2, 46.0, 3.0])  # the palm is 110.4 x 92 mm
+    inner = np.array([[50.0, 60.0], [40.0, 50.0], [2.0, 4.0]])
+    force, edge = slip_margins(point, interval=inner)
+    assert force == 2.0
+    assert edge == pytest.approx(40.0)  # the corner (50, 40) is 40 mm from y = 0
+    # a box that reaches the edge: margin 0; the lower force bound under 1 N fires
+    crossing = np.array([[100.0, 112.0], [40.0, 50.0], [2.0, 4.0]])
+    assert slip_margins(point, interval=crossing)[1] == 0.0
+    assert slip_rule(point, interval=crossing)
+    assert slip_rule(point, interval=[[54, 56], [45, 47], [0.5, 4.0]])
+    assert not slip_rule(point, interval=inner)
+    # a batch, and the 39 section channels
+    batch = np.stack([inner, crossing])
+    assert slip_rule(np.stack([point, point]), interval=batch).tolist() == [False, True]
+    sections = np.zeros((39, 2))
+    sections[:, 1] = 1.0
+    sections[:3] = inner
+    assert slip_margins(np.r_[point, np.zeros(36)], interval=sections)[0] == 2.0
+    with pytest.raises(ValueError, match="lower bounds"):
+        slip_margins(point, interval=inner[:, ::-1])
+    with pytest.raises(ValueError, match=r"\(\.\.\., 3, 2\)"):
+        slip_margins(point, interval=inner[:2])
+
+
+def test_slip_controller_acts_on_the_interval(rng):
+    from sktactile.control import SlipController
+
+    # palm recordings: the CoP near the centre, a force that wanders around 3 N
+    t = np.arange(2000)
+    trials = [np.c_[55 + rng.randn(t.size), 46 + rng.randn(t.size),
+                    3 + np.sin(t / 50 + p) + 0.2 * rng.randn(t.size)] for p in range(4)]
+    w = make_windows(trials, n_primer=60, horizon=5, stride=5)
+    est = ESNRegressor(30, horizon=5, random_state=0).fit(w.X, w.y, groups=w.groups)
+    frames = trials[0][:400]
+    fired = {}
+    for risk in (None, 0.05):
+        controller = SlipController(est, horizon=5, n_primer=60, risk=risk,
+                                    force_threshold_n=2.2)
+        fired[risk] = next((i for i, f in enumerate(frames) if controller.update(f)), None)
+        if risk is not None:
+            assert controller.last_interval.shape == (5, 3, 2)
+            assert np.all(controller.last_interval[..., 0] <= controller.last_forecast)
+    # the interval's lower force bound crosses 2.2 N before the forecast does
+    assert fired[0.05] is not None and (fired[None] is None or fired[0.05] < fired[None])
+    for bad in (0, 0.5, -1, True):
+        with pytest.raises(ValueError, match="risk"):
+            SlipController(est, horizon=5, risk=bad)
+    with pytest.raises(ValueError, match="forecaster"):
+        SlipController(risk=0.1)
