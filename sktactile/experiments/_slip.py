@@ -14,6 +14,7 @@ module only orchestrates the study. mujoco (through
 need it.
 """
 
+import inspect
 import numbers
 
 import numpy as np
@@ -307,7 +308,8 @@ def fit_slip_forecaster(recordings, *, horizon, n_primer=100, stride=10, forecas
 
     Windows of ``n_primer + horizon`` frames every ``stride`` frames; the ESN learns
     one-step-ahead prediction on each (primer followed by its future) and forecasts in
-    open loop.
+    open loop. A forecaster whose ``fit`` takes ``groups`` gets the recording of each
+    window, so that its interval calibration holds out whole recordings.
 
     Parameters
     ----------
@@ -338,6 +340,9 @@ def fit_slip_forecaster(recordings, *, horizon, n_primer=100, stride=10, forecas
 
     windows = make_windows(recordings, n_primer=n_primer, horizon=int(horizon),
                            stride=int(stride))
+    if "groups" in inspect.signature(est.fit).parameters:
+        # whole recordings held out: the interval calibration of predict_interval
+        return est.fit(windows.X, windows.y, groups=windows.groups)
     return est.fit(windows.X, windows.y)
 
 
@@ -392,7 +397,8 @@ def _check_count(name, value):
 def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_side=5,
                             material="water", training="open", n_primer=100,
                             forecaster=None, simulation_params=None, diagnose=False,
-                            quick=False, random_state=0, verbose=0):
+                            quick=False, random_state=0, verbose=0, risk=None,
+                            adaptation_rate=0.0):
     """Table IV of the paper: early / on-time / late closings per forecast horizon.
 
     1. Record ``n_train`` training trials (:func:`record_slip_training`, 5 s programs,
@@ -449,6 +455,13 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         Draws the seeds and the reservoir.
     verbose : int, default=0
         Print one line per controller.
+    risk : float, default=None
+        Also run, for each horizon and on the same test trials, the controller that
+        acts on the forecast's interval (``SlipController(..., risk=risk)``: the lower
+        force bound and the CoP bound nearer the edge of the interval of coverage
+        ``1 - 2 * risk``); its rows are ``"slip_interval"``. None: the point rule only.
+    adaptation_rate : float, default=0.0
+        With ``risk``: the step of the stream's adaptive conformal inference.
 
     Returns
     -------
@@ -458,6 +471,8 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         - ``"slip"``: one row per horizon ``{"horizon_ms", "early", "on_time", "late",
           "no_close", "by_side": {"thumb": {...}, "ring": {...}}, "lead_s": {"n", "mean",
           "min", "max"}}``, totals over both sides (the rows of ``results.json``);
+        - ``"slip_interval"`` (with ``risk``): the rows of the interval rule, one per
+          horizon, on the same trials;
         - ``"no_prediction"``: the same row for the reference (``horizon_ms`` 0);
         - ``"trials"``: the record of every test trial under every controller;
         - ``"free_slip_time_s"``: ``{"thumb": [...], "ring": [...]}`` per test seed;
@@ -534,6 +549,18 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
         rows.append(_summary(recs, h * FRAME_S * 1000, free))
         if verbose:
             print(f"[slip] {h_ms:g} ms: {_fmt_row(rows[-1])}")
+    interval_rows = []
+    if risk is not None:
+        for h_ms, h in zip(horizons_ms, steps, strict=True):
+            recs = run_all(SlipController(est, horizon=h, n_primer=n_primer, risk=risk,
+                                          adaptation_rate=adaptation_rate))
+            for r in recs:
+                r["rule"] = "interval"
+            trials += recs
+            interval_rows.append(_summary(recs, h * FRAME_S * 1000, free))
+            if verbose:
+                print(f"[slip] {h_ms:g} ms, interval rule (risk {risk:g}): "
+                      f"{_fmt_row(interval_rows[-1])}")
     results = {
         "slip": rows,
         "no_prediction": no_prediction,
@@ -551,6 +578,9 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
             "simulation_params": dict(simulation_params or {}),
         },
     }
+    if risk is not None:
+        results["slip_interval"] = interval_rows
+        results["config"].update(risk=float(risk), adaptation_rate=float(adaptation_rate))
     if diagnose:
         req = {}
         for d in _DIRECTIONS:

@@ -165,21 +165,26 @@ class ConformalCalibration:
             raise ValueError(f"residuals must be (n_windows, n_steps, n_channels); got {r.shape}")
         m, H, _ = r.shape
         scale = r.mean(axis=0)
-        tiny = 1e-12 * max(float(scale.max()), np.finfo(float).tiny)
-        safe = np.where(scale > tiny, scale, np.inf)  # a column without error: score 0
-        scores = r / safe
+        varies = scale > 0
+        scores = r / np.where(varies, scale, 1.0)
         edges = lead_block_edges(H)
         quantiles = np.empty((edges.size - 1, LEVELS.size))
         counts = np.empty(edges.size - 1, dtype=np.int64)
         for b in range(edges.size - 1):
-            block = scores[:, edges[b] : edges[b + 1]].ravel()
+            # the columns without held-out error (a channel that never moves) have a
+            # zero width whatever the score: they are left out of the pool
+            cols = varies[edges[b] : edges[b + 1]]
+            block = scores[:, edges[b] : edges[b + 1]][:, cols]
+            if not block.size:
+                block = np.zeros(1)
+            block = block.ravel()
             # beyond MAX_BLOCK_SCORES, every k-th (the order statistics of a subsample)
             block = np.sort(block[:: -(-block.size // MAX_BLOCK_SCORES)].astype(np.float32))
             counts[b] = block.size
             quantiles[b] = block[_ranks(LEVELS, block.size) - 1]
         # float32: a relative rounding of 6e-8, half the bytes of the fitted model's share
-        return cls(np.where(scale > tiny, scale, 0.0).astype(np.float32), edges,
-                   quantiles.astype(np.float32), counts, m, shape)
+        return cls(scale.astype(np.float32), edges, quantiles.astype(np.float32), counts,
+                   m, shape)
 
     def step_blocks(self):
         """The block of lead times of each step, shape (n_steps,)."""
