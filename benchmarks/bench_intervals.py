@@ -25,9 +25,9 @@ the series: the calibration holds out whole groups):
 3. A drifting series: a smooth two-channel signal whose noise doubles and whose level
    shifts in the test part, streamed frame by frame with the static interval
    (``stream(coverage=c)``) and the adapted one (``stream(coverage=c,
-   adaptation_rate=0.02)``, adaptive conformal inference per lead time); and the
+   adaptation_rate=0.02)``, adaptive conformal inference per lead time); the
    ``weather`` test year streamed the same way (autumn and winter after a fit on spring
-   and summer).
+   and summer); and the end of the ``seismogram`` record, calmer than its first 60 %.
 
 4. (``--slip``) The slip study of the paper's Table IV
    (:func:`sktactile.experiments.slip_anticipation_study`): early, on-time and late
@@ -268,6 +268,12 @@ def drifting(quick):
                 "pressure", "wind_speed"]
         full = tmy[cols].to_numpy(float)
         cases.append(("weather (autumn, winter)", wtrain, full[int(0.7 * full.shape[0]):], 72))
+        import obspy
+
+        strain, _ = bfq.load_seismogram(quick)
+        record = np.stack([tr.data for tr in obspy.read()], axis=1).astype(float)
+        cases.append(("seismogram (calmer end)", strain, record[int(0.6 * record.shape[0]):],
+                      100))
     for name, tr, test_series, n_primer in cases:
         est = esn(tr.y.shape[1]).fit(tr.X, tr.y, groups=tr.groups)
         C = tr.X.shape[2]

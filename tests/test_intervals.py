@@ -509,3 +509,29 @@ def test_slip_controller_acts_on_the_interval(rng):
             SlipController(est, horizon=5, risk=bad)
     with pytest.raises(ValueError, match="forecaster"):
         SlipController(risk=0.1)
+
+
+# ------------------------------------------------------------------ the user guide
+def test_user_guide_page_runs():
+    import re
+    from pathlib import Path
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "user_guide" / "intervals.rst"
+    if not page.exists():
+        pytest.skip("no docs/ in this checkout")
+    text = page.read_text(encoding="utf-8")
+    blocks = re.findall(r"^\.\. code-block:: python\n\n((?:   .*\n|\n)+)", text, flags=re.M)
+    assert len(blocks) == 3
+    namespace = {}
+    for block in blocks:
+        code = "\n".join(line[3:] for line in block.splitlines())
+        exec(compile(code, str(page), "exec"), namespace)
+    assert namespace["intervals"].shape == namespace["test"].y.shape + (2,)
+    assert namespace["both"].shape == namespace["test"].y.shape + (2, 2)
+    assert namespace["same"]  # the static stream interval is predict_interval's
+    assert namespace["adaptive"].miscoverage.shape == (40,)
+    assert namespace["controller"].risk == 0.05
+    # the slip rule's two results the page states
+    rule = namespace["slip_rule"]
+    assert not rule([55.2, 46.0, 1.5])
+    assert rule([55.2, 46.0, 1.5], interval=[[54, 56], [45, 47], [0.5, 2.5]])
