@@ -20,6 +20,10 @@ class ESNStream:
         A fitted estimator.
     horizon : int or None
         Steps forecast at each update (None for sequence regression).
+    intervals : object, default=None
+        The intervals of the forecasts, static or adapted online (made by
+        :meth:`ESNRegressor.stream` from ``coverage`` and ``adaptation_rate``); None
+        without.
 
     Attributes
     ----------
@@ -27,6 +31,10 @@ class ESNStream:
         Frames received since creation or the last :meth:`reset`.
     state : ndarray of shape (n_reservoir,)
         Current reservoir state (a copy).
+    coverage : float or None
+        The coverage of the intervals (None without).
+    miscoverage : ndarray of shape (horizon,) or None
+        The miscoverage level of each lead time: ``1 - coverage``, or adapted online.
     """
 
     def __init__(self, estimator, horizon, intervals=None):
