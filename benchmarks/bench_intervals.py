@@ -5,7 +5,7 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_intervals.py``
 simulated set and the drifting series only; ``--no-mapie``: without the comparison;
 ``--costs``: the times of fit, predict and a stream update with and without intervals;
 ``--slip``: the slip study with the interval rule beside the point rule, MuJoCo,
-``--risk``: its risk).
+``--risk``: its risk; ``--only water,real,drift,costs,slip``: those sections only).
 
 What it measures, for ``ESNRegressor(100, horizon=H, alpha_per_step=True)`` (the
 default direct strategy with ``alpha="auto"``, as in ``bench_forecast_quality.py``)
@@ -307,19 +307,30 @@ def costs():
     est = ESNRegressor(30, horizon=300, random_state=0)
     est.fit(train.X, train.y, groups=train.groups)
 
-    def timed(f, n):
-        out = []
-        for _ in range(n):
-            t0 = time.perf_counter()
-            f()
-            out.append(time.perf_counter() - t0)
-        return float(np.median(out))
+    from sktactile.esn._direct import DirectStrategy
 
-    fit = timed(lambda: est.fit(train.X, train.y, groups=train.groups), 5)
+    def fit_time(calibrate):
+        original = DirectStrategy._direct_calibration
+        if not calibrate:  # the fit without its calibration, for the comparison only
+            DirectStrategy._direct_calibration = lambda self, *a: None
+        try:
+            t0 = time.perf_counter()
+            ESNRegressor(30, horizon=300, random_state=0).fit(train.X, train.y,
+                                                             groups=train.groups)
+            return time.perf_counter() - t0
+        finally:
+            DirectStrategy._direct_calibration = original
+
+    fits = np.array([(fit_time(False), fit_time(True)) for _ in range(5)])
+    f0, f1 = np.median(fits, axis=0)
     w = test.X[0]
     pairs = []
-    for _ in range(20):
-        pairs.append((timed(lambda: est.predict(w), 20), timed(lambda: est.predict_interval(w), 20)))
+    for _ in range(400):  # interleaved, so that the load of the machine hits both alike
+        t0 = time.perf_counter()
+        est.predict(w)
+        t1 = time.perf_counter()
+        est.predict_interval(w)
+        pairs.append((t1 - t0, time.perf_counter() - t1))
     p, i = np.median(np.array(pairs), axis=0)
     frames = ch[2, :450]
 
@@ -334,11 +345,13 @@ def costs():
 
     upd = {k: float(np.median([per_update(k) for _ in range(9)]))
            for k in ("plain", "interval", "adaptive")}
-    print(f"  fit {fit:.2f} s (calibration included); one window: predict {p * 1e3:.3f} ms, "
-          f"predict_interval {i * 1e3:.3f} ms (+{(i / p - 1) * 100:.0f} %)")
+    print(f"  fit {f0:.2f} s without the calibration, {f1:.2f} s with it "
+          f"({(f1 / f0 - 1) * 100:+.0f} %)")
+    print(f"  one window: predict {p * 1e3:.3f} ms, predict_interval {i * 1e3:.3f} ms "
+          f"({(i / p - 1) * 100:+.0f} %)")
     print(f"  stream update: {upd['plain'] * 1e6:.0f} us, with the interval "
-          f"{upd['interval'] * 1e6:.0f} us (+{(upd['interval'] / upd['plain'] - 1) * 100:.0f} %),"
-          f" adapted {upd['adaptive'] * 1e6:.0f} us")
+          f"{upd['interval'] * 1e6:.0f} us ({(upd['interval'] / upd['plain'] - 1) * 100:+.0f} %),"
+          f" adapted (adaptation_rate=0.02) {upd['adaptive'] * 1e6:.0f} us")
 
 
 def slip(quick, risk):
@@ -375,8 +388,19 @@ def main():
                         help="also run the slip study (MuJoCo) with the interval rule")
     parser.add_argument("--risk", type=float, default=0.05,
                         help="the interval rule's risk in the slip study (default 0.05)")
+    parser.add_argument("--only", default=None,
+                        help="comma-separated sections to run: water, real, drift, costs, "
+                             "slip")
     args = parser.parse_args()
-    use_mapie = not args.no_mapie
+    if args.only is not None:
+        only = set(args.only.split(","))
+        unknown = only - {"water", "real", "drift", "costs", "slip"}
+        if unknown:
+            parser.error(f"unknown sections {sorted(unknown)}")
+    else:
+        only = {"water", "drift"} | ({"real"} if not args.skip_real else set())
+        only |= ({"costs"} if args.costs else set()) | ({"slip"} if args.slip else set())
+    use_mapie = not args.no_mapie and bool(only & {"water", "real"})
     if use_mapie:
         try:
             import mapie
@@ -385,13 +409,15 @@ def main():
         except ImportError:
             print("MAPIE is not installed (pip install mapie): no comparison")
             use_mapie = False
-    water(args.quick, use_mapie)
-    if not args.skip_real:
+    if "water" in only:
+        water(args.quick, use_mapie)
+    if "real" in only:
         real(args.quick, use_mapie)
-    drifting(args.quick)
-    if args.costs:
+    if "drift" in only:
+        drifting(args.quick)
+    if "costs" in only:
         costs()
-    if args.slip:
+    if "slip" in only:
         slip(args.quick, args.risk)
 
 
