@@ -216,7 +216,8 @@ def test_size_attributes_count_the_fitted_arrays(periodic):
         assert est.n_weights_ == sum(a.size for a in factors)
         arrays = [v for k, v in vars(est).items()
                   if k.endswith("_") and not k.startswith("_") and isinstance(v, np.ndarray)]
-        assert est.nbytes_ == sum(a.nbytes for a in arrays)
+        calibration = est.calibration_.scale.nbytes + est.calibration_.quantiles.nbytes
+        assert est.nbytes_ == sum(a.nbytes for a in arrays) + calibration
         # the pickle is the arrays and a little more
         assert est.nbytes_ < len(pickle.dumps(est)) < est.nbytes_ + 20_000
         sizes[ranks] = est.n_weights_

@@ -425,13 +425,17 @@ class _BaseESN(BaseEstimator):
         return out.astype(np.float64, copy=False)
 
     def _set_size(self):
-        """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array)."""
+        """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array, the
+        interval calibration's included)."""
         factors = [self.readout_, getattr(self, "readout_basis_", None),
                    getattr(self, "horizon_basis_", None)]
         self.n_weights_ = int(sum(a.size for a in factors if a is not None))
         self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
                                if k.endswith("_") and not k.startswith("_")
                                and isinstance(v, np.ndarray)))
+        cal = getattr(self, "calibration_", None)
+        if cal is not None:  # the interval calibration's arrays
+            self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
 
 
 # Held-out errors this close to the least (relative) count as equal: of those factored

@@ -291,7 +291,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         ``readout_basis_`` and ``horizon_basis_`` for a factored readout).
 
     nbytes_ : int
-        Bytes of the fitted arrays (readout, reservoir weights, standardisation): about
+        Bytes of the fitted arrays (readout, reservoir weights, standardisation, interval
+        calibration): about
         the size of the pickled model.
 
     alpha_ : float or ndarray of shape (horizon,)
