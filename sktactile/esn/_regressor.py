@@ -292,8 +292,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
 
     nbytes_ : int
         Bytes of the fitted arrays (readout, reservoir weights, standardisation, interval
-        calibration): about
-        the size of the pickled model.
+        calibration): about the size of the pickled model.
 
     alpha_ : float or ndarray of shape (horizon,)
         Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``); with
