@@ -535,3 +535,11 @@ def test_user_guide_page_runs():
     rule = namespace["slip_rule"]
     assert not rule([55.2, 46.0, 1.5])
     assert rule([55.2, 46.0, 1.5], interval=[[54, 56], [45, 47], [0.5, 2.5]])
+
+
+def test_slip_study_checks_the_risk_before_any_simulation():
+    from sktactile.experiments import slip_anticipation_study
+
+    for bad in (0, 0.5, "0.1", True):
+        with pytest.raises(ValueError, match="risk"):
+            slip_anticipation_study(risk=bad)

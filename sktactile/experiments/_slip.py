@@ -500,6 +500,9 @@ def slip_anticipation_study(*, horizons_ms=(10, 30, 50), n_train=20, n_test_per_
     n_primer = _check_count("n_primer", n_primer)
     if training not in _TRAINING:
         raise ValueError(f"training must be one of {_TRAINING}, got {training!r}.")
+    if risk is not None and (isinstance(risk, bool) or not isinstance(risk, numbers.Real)
+                             or not 0 < risk < 0.5):
+        raise ValueError(f"risk must be a number in (0, 0.5) or None, got {risk!r}.")
     if quick:
         n_train, n_test_per_side = min(n_train, 6), min(n_test_per_side, 1)
     rng = check_random_state(random_state)
