@@ -63,17 +63,20 @@ def _inside(points, poly):
 def _box_edge_distance(layout, lo, hi):
     """Least distance (mm) to the palm's edge over the CoP boxes ``[lo, hi]`` (..., 2).
 
-    0 where the box reaches the outline (a corner outside it, or a vertex of the
-    outline inside the box); otherwise the least distance of the box's corners, which
+    0 where the box reaches the outline (a corner outside it, a vertex of the outline
+    inside the box, or an infinite bound); otherwise the least distance of the box's corners, which
     is the least over the box for a convex outline such as the Allegro palm's.
     """
     poly = layout.outlines_mm[layout.section_names.index("palm")]
+    # an unbounded box (an infinite interval) reaches the edge
+    unbounded = ~(np.isfinite(lo).all(axis=-1) & np.isfinite(hi).all(axis=-1))
+    lo, hi = np.where(unbounded[..., None], 0.0, lo), np.where(unbounded[..., None], 0.0, hi)
     corners = np.stack([np.stack([lo[..., 0], lo[..., 1]], -1),
                         np.stack([lo[..., 0], hi[..., 1]], -1),
                         np.stack([hi[..., 0], lo[..., 1]], -1),
                         np.stack([hi[..., 0], hi[..., 1]], -1)], axis=-2)
     dist = layout.edge_distance_mm(corners, "palm").min(axis=-1)
-    out = ~_inside(corners, poly).all(axis=-1)
+    out = unbounded | ~_inside(corners, poly).all(axis=-1)
     vertex_in = np.any((poly[:, 0] >= lo[..., 0, None]) & (poly[:, 0] <= hi[..., 0, None])
                        & (poly[:, 1] >= lo[..., 1, None]) & (poly[:, 1] <= hi[..., 1, None]),
                        axis=-1)

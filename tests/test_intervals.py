@@ -478,6 +478,9 @@ def test_slip_margins_on_the_side_closer_to_slipping():
     sections[:, 1] = 1.0
     sections[:3] = inner
     assert slip_margins(np.r_[point, np.zeros(36)], interval=sections)[0] == 2.0
+    # an infinite interval (too few held-out windows for its coverage) always fires
+    unbounded = np.array([[-np.inf, np.inf], [-np.inf, np.inf], [-np.inf, np.inf]])
+    assert slip_margins(point, interval=unbounded) == (-np.inf, 0.0)
     with pytest.raises(ValueError, match="lower bounds"):
         slip_margins(point, interval=inner[:, ::-1])
     with pytest.raises(ValueError, match=r"\(\.\.\., 3, 2\)"):
