@@ -215,13 +215,15 @@ class DirectStrategy:
             return None
         H, C = self.horizon, self.n_outputs_
         outputs = self.output_channels_
-        pred = self._held_out_readouts(Z, fold, blocks, solve, C).reshape(-1, H, C)
+        residuals = self._held_out_readouts(Z, fold, blocks, solve, C).reshape(-1, H, C)
         seq, origin = rows
-        truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, outputs]
+        steps = origin[:, None] + np.arange(H)
+        truth = U[seq[:, None, None], steps[:, :, None], outputs]  # one gather
         if self.target == "delta":
-            truth = truth - U[seq, origin - 1][:, None, outputs]
-        return conformal.ConformalCalibration.from_residuals(
-            (truth - pred) * self.scale_[outputs])
+            truth -= U[seq, origin - 1][:, None, outputs]
+        np.subtract(truth, residuals, out=residuals)  # in place: the errors
+        residuals *= self.scale_[outputs]
+        return conformal.ConformalCalibration.from_residuals(residuals)
 
     def _forecast_direct(self, X3, plan):
         """Standardised-to-units forecast of the direct readout after each primer of X3."""

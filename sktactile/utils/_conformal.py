@@ -36,7 +36,7 @@ LEVELS = np.unique(np.r_[np.linspace(0.0, 0.8, 41), np.linspace(0.8, 0.95, 61),
 MAX_CALIBRATION_VALUES = 8_000_000
 MAX_CALIBRATION_WINDOWS = 4096
 # Normalised scores sorted per block of lead times, at most (an even subsample beyond).
-MAX_BLOCK_SCORES = 100_000
+MAX_BLOCK_SCORES = 20_000
 # Blocks of lead times: 1, 2, 3-4, 5-8, ... (each twice the last), at most this fraction
 # of the horizon long.
 _BLOCK_FRACTION = 1 / 20
@@ -155,7 +155,7 @@ class ConformalCalibration:
         A 2-D array ``(n_windows, n_targets)`` or a 1-D one ``(n_windows,)`` holds
         per-window targets (one block).
         """
-        r = np.abs(np.asarray(residuals, dtype=np.float64))
+        r = np.abs(np.asarray(residuals, dtype=np.float64))  # a copy: modified below
         shape = r.shape[1:]
         if r.ndim == 1:
             r = r[:, None]
@@ -166,7 +166,7 @@ class ConformalCalibration:
         m, H, _ = r.shape
         scale = r.mean(axis=0)
         varies = scale > 0
-        scores = r / np.where(varies, scale, 1.0)
+        scores = np.divide(r, np.where(varies, scale, 1.0), out=r)
         edges = lead_block_edges(H)
         quantiles = np.empty((edges.size - 1, LEVELS.size))
         counts = np.empty(edges.size - 1, dtype=np.int64)
@@ -174,7 +174,8 @@ class ConformalCalibration:
             # the columns without held-out error (a channel that never moves) have a
             # zero width whatever the score: they are left out of the pool
             cols = varies[edges[b] : edges[b + 1]]
-            block = scores[:, edges[b] : edges[b + 1]][:, cols]
+            block = scores[:, edges[b] : edges[b + 1]]
+            block = block.ravel() if cols.all() else block[:, cols]
             if not block.size:
                 block = np.zeros(1)
             block = block.ravel()
