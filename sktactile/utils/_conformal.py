@@ -175,12 +175,15 @@ class ConformalCalibration:
             # zero width whatever the score: they are left out of the pool
             cols = varies[edges[b] : edges[b + 1]]
             block = scores[:, edges[b] : edges[b + 1]]
-            block = block.ravel() if cols.all() else block[:, cols]
+            block = block.reshape(m, -1) if cols.all() else block[:, cols]
             if not block.size:
-                block = np.zeros(1)
-            block = block.ravel()
-            # beyond MAX_BLOCK_SCORES, every k-th (the order statistics of a subsample)
-            block = np.sort(block[:: -(-block.size // MAX_BLOCK_SCORES)].astype(np.float32))
+                block = np.zeros((1, 1))
+            # beyond MAX_BLOCK_SCORES, every k-th (the order statistics of a subsample),
+            # k prime to the row's length so that every step and channel is sampled alike
+            k, width = -(-block.size // MAX_BLOCK_SCORES), block.shape[1]
+            while math.gcd(k, width) != 1:
+                k += 1
+            block = np.sort(block.ravel()[::k].astype(np.float32))
             counts[b] = block.size
             quantiles[b] = block[_ranks(LEVELS, block.size) - 1]
         # float32: a relative rounding of 6e-8, half the bytes of the fitted model's share
