@@ -26,6 +26,7 @@ from sklearn.utils.validation import check_is_fitted
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
 from sktactile.utils import _ridge as ridge
+from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 
@@ -313,7 +314,8 @@ def _int_indices(value, name, *, low=0, high=None, allow_empty=False):
     return arr.astype(np.intp)
 
 
-class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
+class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegressorMixin,
+                     BaseEstimator):
     """Tactile ESN rollout with audio forecasts blended in and fed back (audio-tactile ESN).
 
     A meta-estimator over a tactile open-loop forecaster (an
@@ -421,6 +423,15 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
 
     n_clip_ : int
         Audio samples per clip given to the audio forecaster.
+
+    calibration_ : object or None
+        The interval calibration of :meth:`predict_interval`: the forecasts of the
+        training windows of each of the tactile estimator's ``cv`` contiguous blocks by a
+        fusion fitted on the other blocks (clones of the sub-estimators with their
+        chosen ``alpha_``, and ``weights_``), summarised as for
+        :class:`~sktactile.esn.ESNRegressor`; ``cv`` more fits of the sub-estimators,
+        without their searches. None with futures shorter than the tactile horizon, and
+        offline with training clips that end at the origin.
 
     See Also
     --------
@@ -719,7 +730,59 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
             if not np.all(np.isfinite(w)) or w.min() < 0 or w.max() > 1:
                 raise ValueError(f"weights must lie in [0, 1]; got {w.ravel().tolist()}.")
             self.weights_ = w.reshape(Ha, dims.size).copy()
+        self.calibration_ = (None if getattr(self, "_in_calibration", False)
+                             else self._fold_calibration(X, y, groups))
         return self
+
+    _calibration_requirement = (
+        "it holds out folds of the training windows (the tactile estimator's cv "
+        "contiguous blocks) with futures y of the tactile horizon; give more windows, or "
+        "longer futures"
+    )
+
+    def _fold_calibration(self, X, y, groups=None):
+        """Interval calibration from forecasts of held-out folds of the training windows.
+
+        The tactile estimator's ``cv`` contiguous blocks of windows (whole groups with
+        ``groups``) are held out in turn and forecast by a fusion fitted on the others:
+        clones of the fitted sub-estimators with the ridge strengths they chose
+        (``alpha_``, so no search is repeated) and the fitted blend weights
+        ``weights_`` (fitted on every window: 3 x 10 numbers). None with futures
+        shorter than the tactile horizon, fewer than two folds, or (offline) clips
+        without the audio of the later ``audio_steps``.
+        """
+        from sklearn.model_selection import KFold
+
+        from sktactile.utils._conformal import ConformalCalibration
+
+        tactile = self.tactile_estimator_
+        n, H = len(X), tactile.horizon
+        if y.shape[1] < H:
+            return None
+        try:  # offline audio steps read audio after the origin: the clips must hold it
+            X.clips(int(self._steps.max()))
+        except ValueError:
+            return None
+        folds = ridge.group_folds(groups, n, tactile.cv)  # whole groups: the ESNs' rule
+        if folds is not None:
+            splits = [(np.flatnonzero(folds != k), np.flatnonzero(folds == k))
+                      for k in range(int(folds.max()) + 1)]
+        elif n > 1:
+            splits = list(KFold(n_splits=min(tactile.cv, n)).split(np.zeros(n)))
+        else:
+            return None
+        template = clone(self).set_params(
+            tactile_estimator=clone(tactile).set_params(alpha=float(np.max(tactile.alpha_))),
+            audio_estimator=_with_chosen_alpha(self.audio_estimator_),
+            weights=self.weights_.copy(), cv=None,
+        )
+        residuals = np.empty((n, H, self.n_features_in_))
+        for train, test in splits:
+            part = clone(template)
+            part._in_calibration = True
+            part.fit(X[train], y[train])
+            residuals[test] = y[test][:, :H] - part.predict(X[test])
+        return ConformalCalibration.from_residuals(residuals)
 
     def _audio_offset(self, tactile):
         """What is added to the audio forecast of the blended dims: (n, 1, n_dims)."""
@@ -824,8 +887,20 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
         return out * est.scale_ + est.center_
 
     # ------------------------------------------------------------------ streaming
-    def stream(self):
+    def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
         """Return a real-time driver: ``update(frame, audio)`` -> fused forecast.
+
+        Parameters
+        ----------
+        coverage : float, default=0.9
+            Coverage of the intervals that ``update(frame, audio,
+            return_interval=True)`` returns with each forecast (those of
+            :meth:`predict_interval` without adaptation).
+        adaptation_rate : float, default=0.0
+            Step of the adaptive conformal inference of the intervals, as in
+            :meth:`sktactile.esn.ESNRegressor.stream`; 0: no adaptation.
+        n_warmup : int, default=0
+            Frames after a reset whose forecasts do not adapt the intervals.
 
         Returns
         -------
@@ -839,7 +914,24 @@ class WeightedFusion(MetaEstimatorMixin, SequenceRegressorMixin, BaseEstimator):
                 f"audio_steps={self.audio_steps!r} uses audio recorded after the prediction "
                 "origin (offline evaluation); a stream can only use audio_steps=(0,)."
             )
-        return FusionStream(self)
+        from sktactile.utils._conformal import check_stream_intervals
+
+        intervals = check_stream_intervals(getattr(self, "calibration_", None),
+                                           self.tactile_estimator_.horizon, coverage,
+                                           adaptation_rate, n_warmup)
+        return FusionStream(self, intervals=intervals)
+
+
+def _with_chosen_alpha(estimator):
+    """An unfitted clone of a fitted estimator (or Pipeline) whose final step chose its
+    ridge strength (``alpha="auto"``, ``alpha_``): with that ``alpha`` fixed."""
+    final = estimator[-1] if isinstance(estimator, Pipeline) else estimator
+    copy = clone(estimator)
+    chosen = getattr(final, "alpha_", None)
+    if getattr(final, "alpha", None) == "auto" and np.ndim(chosen) == 0 and chosen is not None:
+        name = f"{estimator.steps[-1][0]}__alpha" if isinstance(estimator, Pipeline) else "alpha"
+        copy.set_params(**{name: float(chosen)})
+    return copy
 
 
 class _IncrementalMel:
@@ -916,6 +1008,8 @@ class FusionStream:
     ----------
     fusion : WeightedFusion
         A fitted fusion.
+    intervals : object, default=None
+        The intervals of the forecasts (made by :meth:`WeightedFusion.stream`).
 
     Attributes
     ----------
@@ -923,9 +1017,13 @@ class FusionStream:
         Tactile frames received since creation or the last :meth:`reset`.
     horizon : int
         Steps of each forecast.
+    miscoverage : ndarray of shape (horizon,) or None
+        The miscoverage level of each lead time of the intervals (``1 - coverage``, or
+        adapted online); None without intervals.
     """
 
-    def __init__(self, fusion):
+    def __init__(self, fusion, intervals=None):
+        self._intervals = intervals
         from sktactile.esn import AudioESNForecaster
         from sktactile.preprocessing import MelSpectrogram
 
@@ -962,9 +1060,16 @@ class FusionStream:
         self._mel = (
             _IncrementalMel(self._mel_model, self._n_clip) if self._esn is not None else None
         )
+        if self._intervals is not None:
+            self._intervals.reset()
         return self
 
-    def update(self, frame, audio):
+    @property
+    def miscoverage(self):
+        """The miscoverage level of each lead time, shape (horizon,); None without."""
+        return None if self._intervals is None else self._intervals.miscoverage.copy()
+
+    def update(self, frame, audio, *, return_interval=False):
         """Advance by one tactile frame and its audio; return the fused forecast.
 
         Parameters
@@ -974,12 +1079,29 @@ class FusionStream:
         audio : array-like of shape (n_new_samples,)
             Audio samples recorded since the previous update (e.g. 160 at 16 kHz and
             100 Hz).
+        return_interval : bool, default=False
+            Also return the forecast's interval (see :meth:`WeightedFusion.stream`).
 
         Returns
         -------
         forecast : ndarray of shape (horizon, n_channels)
             In the tactile units.
+        interval : ndarray of shape (horizon, n_channels, 2)
+            Lower and upper bounds (only with ``return_interval=True``).
         """
+        if return_interval and self._intervals is None:
+            raise ValueError(
+                "This stream has no interval calibration: the fusion has none "
+                f"({self._fusion._calibration_requirement})."
+            )
+        forecast = self._update(frame, audio)
+        intervals = self._intervals
+        if intervals is None:
+            return forecast
+        intervals.record(forecast, self.n_seen > intervals.n_warmup)
+        return (forecast, intervals.interval(forecast)) if return_interval else forecast
+
+    def _update(self, frame, audio):
         frame_raw = np.asarray(frame, dtype=np.float64)
         if frame_raw.shape != (self._n_features,) or not np.all(np.isfinite(frame_raw)):
             raise ValueError(
@@ -993,6 +1115,8 @@ class FusionStream:
             )
         u = self._tactile._advance(frame_raw)
         self.n_seen += 1
+        if self._intervals is not None and self._intervals.adaptation_rate > 0:
+            self._intervals.observe(frame_raw)
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size

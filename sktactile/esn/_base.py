@@ -182,7 +182,7 @@ class _BaseESN(BaseEstimator):
         """Blocks of training rows kept apart: ``cv`` when something is chosen, else 1."""
         return self.cv if self._chooses_from_data() else 1
 
-    def _group_folds(self, groups, n_sequences):
+    def _group_folds(self, groups, n_sequences, always=False):
         """Held-out fold of each training sequence given its group, or None.
 
         When fit chooses something by held-out error (``alpha="auto"``, or a rank with
@@ -191,10 +191,11 @@ class _BaseESN(BaseEstimator):
         splits (:func:`~sktactile.utils._ridge.group_folds`, the rule the baselines and
         the fusion share). None (the estimator's own blocks) without ``groups``, when
         nothing is held out or with a single group. Checked before any work: one label
-        per training sequence.
+        per training sequence. ``always``: the folds even when nothing is chosen
+        (forecasters hold them out for the interval calibration).
         """
         folds = ridge.group_folds(groups, n_sequences, self.cv)
-        return folds if self._chooses_from_data() else None
+        return folds if (always or self._chooses_from_data()) else None
 
     def _alpha_grid(self):
         if self.alphas is None:
@@ -363,6 +364,35 @@ class _BaseESN(BaseEstimator):
         return tuple(None if a is None else a.astype(dtype, copy=False)
                      for a in (left, basis, phi))
 
+    def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
+        """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
+        readout of the blocks other than its own (``fold``, positions in ``blocks``).
+
+        Each block's readout is the ridge choice ``solve`` of the fit on the other
+        blocks' sums, in the coordinates of the fitted readout's factors
+        (``horizon_basis_``, ``readout_basis_``): one solve per group of target columns
+        with as many right-hand sides as the readout has components. The held-out
+        forecasts of the interval calibration; none of them reads a row of its block.
+        """
+        phi, basis = (None if a is None else np.asarray(a, dtype=np.float64)
+                      for a in (getattr(self, "horizon_basis_", None),
+                                getattr(self, "readout_basis_", None)))
+        K = blocks[0][1].shape[1]
+
+        def project(B, cols):
+            return ridge.project_columns(B, cols, phi, basis, n_channels, K // n_channels)
+
+        choice = solve.__self__
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        out = np.empty((Z.shape[0], K))
+        for k, (G_k, Z_k, _) in enumerate(blocks):
+            held = np.flatnonzero(fold == k)
+            if held.size:
+                left = choice.solve_projected(G_all - G_k, Z_all - Z_k, project)
+                out[held] = ridge.expand_columns(Z[held] @ left, phi, basis, n_channels)
+        return out
+
     def _apply_readout(self, Z):
         """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
         ``@ readout_basis_``, expanded over ``horizon_basis_`` (in the readout's
@@ -377,13 +407,17 @@ class _BaseESN(BaseEstimator):
         return out.astype(np.float64, copy=False)
 
     def _set_size(self):
-        """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array)."""
+        """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array, the
+        interval calibration's included)."""
         factors = [self.readout_, getattr(self, "readout_basis_", None),
                    getattr(self, "horizon_basis_", None)]
         self.n_weights_ = int(sum(a.size for a in factors if a is not None))
         self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
                                if k.endswith("_") and not k.startswith("_")
                                and isinstance(v, np.ndarray)))
+        cal = getattr(self, "calibration_", None)
+        if cal is not None:  # the interval calibration's arrays
+            self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
 
 
 # Held-out errors this close to the least (relative) count as equal: of those factored
@@ -419,6 +453,25 @@ class _RidgeChoice:
             if np.isfinite(a):
                 readout[:, g] = ridge.ridge_solve(G, ZtY[:, g], a, weights=w)
         return readout
+
+    def solve_projected(self, G, ZtY, project):
+        """The readout of :meth:`solve` mapped by ``project(columns, column_indices)``.
+
+        ``project`` is linear (the coordinates of a factored readout,
+        :func:`~sktactile.utils._ridge.project_columns`), so each group's columns are
+        projected before they are solved: one solve per group with as many right-hand
+        sides as coordinates, instead of one per target column.
+        """
+        groups = [slice(None)] if self.groups == [None] else [
+            slice(int(g[0]), int(g[-1]) + 1)
+            if np.array_equal(g, np.arange(g[0], g[-1] + 1)) else g for g in self.groups]
+        out = None
+        for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
+            part = project(ZtY[:, g], g)
+            part = (np.zeros_like(part) if np.isinf(a)
+                    else ridge.ridge_solve(G, part, a, weights=w))
+            out = part if out is None else out + part
+        return out
 
 
 class SequenceRegressorMixin(RegressorMixin):

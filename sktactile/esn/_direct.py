@@ -17,6 +17,7 @@ import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._stream import ESNStream
+from sktactile.utils import _conformal as conformal
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
@@ -132,7 +133,11 @@ class DirectStrategy:
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
         known = self.known_future_
-        sums = self._block_sums(n, steps.size, folds)
+        # every fit keeps `cv` blocks (or the groups' folds): the held-out forecasts of
+        # the interval calibration come from them, as alpha="auto"'s errors do
+        sums = self._block_sums(n, steps.size, folds, n_blocks=self.cv)
+        keep = conformal.calibration_rows(n * steps.size, H * self.n_outputs_)
+        kept = []
         per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         for s in range(0, n, per_chunk):
@@ -159,6 +164,9 @@ class DirectStrategy:
             Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
             Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
             sums.add(Z, Y)
+            r0 = s * steps.size
+            mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
+            kept.append(Z[mine - r0])
         n_features = Z.shape[1]
         # the frames and the plan follow the bias and the states
         n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
@@ -183,6 +191,9 @@ class DirectStrategy:
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
             blocks, solve, readout, "training windows", self.n_outputs_)
+        rows = (keep // steps.size, steps[keep % steps.size])  # (sequence, forecast origin)
+        self.calibration_ = self._direct_calibration(
+            U, rows, np.concatenate(kept), blocks, sums.fold_of(keep), solve)
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
@@ -192,6 +203,27 @@ class DirectStrategy:
                 np.repeat(self.input_alpha_ratio_, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
+
+    def _direct_calibration(self, U, rows, Z, blocks, fold, solve):
+        """Interval calibration from held-out forecasts of the kept training windows.
+
+        Window ``j`` (sequence ``rows[0][j]``, forecast from step ``rows[1][j]``, features
+        ``Z[j]``) is forecast by the readout of the blocks other than its own
+        (``fold[j]``; :meth:`_held_out_readouts`). None with a single block.
+        """
+        if len(blocks) < 2:
+            return None
+        H, C = self.horizon, self.n_outputs_
+        outputs = self.output_channels_
+        residuals = self._held_out_readouts(Z, fold, blocks, solve, C).reshape(-1, H, C)
+        seq, origin = rows
+        steps = origin[:, None] + np.arange(H)
+        truth = U[seq[:, None, None], steps[:, :, None], outputs]  # one gather
+        if self.target == "delta":
+            truth -= U[seq, origin - 1][:, None, outputs]
+        np.subtract(truth, residuals, out=residuals)  # in place: the errors
+        residuals *= self.scale_[outputs]
+        return conformal.ConformalCalibration.from_residuals(residuals)
 
     def _forecast_direct(self, X3, plan):
         """Standardised-to-units forecast of the direct readout after each primer of X3."""
@@ -210,8 +242,8 @@ class DirectStrategy:
 class DirectStream(ESNStream):
     """The stream of the direct strategy: the readout of the features after each frame."""
 
-    def __init__(self, estimator, horizon):
-        super().__init__(estimator, horizon)
+    def __init__(self, estimator, horizon, intervals=None):
+        super().__init__(estimator, horizon, intervals)
         # the readout's columns of the first `horizon` steps only (they are step-major)
         n_cols = horizon * estimator.n_outputs_
         left = estimator.readout_
