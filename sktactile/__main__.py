@@ -95,7 +95,7 @@ def _build_parser():
         "reproduce", help="run the paper's studies on simulated data (or, with --data, on "
                           "your recordings), write results.json"
     )
-    rep.add_argument("--quick", action="store_true", help="the <= 30 min run (default: full)")
+    rep.add_argument("--quick", action="store_true", help="the smaller run: 4 trials x 4 rotations, 12 x 8 PSO (more than 40 min on 2 cores; default: the full run)")
     rep.add_argument("--smoke", action="store_true", help="a seconds-long run (tests)")
     rep.add_argument("--output", default="sktactile-results", help="folder for the results")
     rep.add_argument("--random-state", type=int, default=0)

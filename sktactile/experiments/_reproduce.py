@@ -61,9 +61,12 @@ def reproduce(output="sktactile-results", *, mode="quick", random_state=0, verbo
     output : str
         Folder for ``results.json`` and the figures (created if needed).
     mode : {"quick", "full", "smoke"}, default="quick"
-        Run size (see ``sktactile.experiments._studies.CONFIGS``): ``quick`` takes under
-        30 minutes on a 2-core machine, ``full`` uses the default dataset (4 trials x 10
-        rotations per content), ``smoke`` is a seconds-long run for the test suite.
+        Run size (see ``sktactile.experiments._studies.CONFIGS``): ``quick`` (4 trials x 4
+        rotations, a 12 x 8 swarm) takes more than 40 minutes on a 2-core machine (its
+        first direct tuning alone 40 min, measured beside other jobs), ``full`` uses the
+        default dataset (4 trials x 10 rotations per content; 1.6 h when the direct
+        tunings searched the paper's Table I only), ``smoke`` is a seconds-long run for the
+        test suite.
     random_state : int, default=0
         Seed of the data and the models.
     verbose : bool, default=True
