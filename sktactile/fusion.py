@@ -765,8 +765,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
             return None
         folds = ridge.group_folds(groups, n, tactile.cv)  # whole groups: the ESNs' rule
         if folds is not None:
-            splits = [(np.flatnonzero(folds != k), np.flatnonzero(folds == k))
-                      for k in range(int(folds.max()) + 1)]
+            splits = ridge.fold_splits(folds)
         elif n > 1:
             splits = list(KFold(n_splits=min(tactile.cv, n)).split(np.zeros(n)))
         else:
@@ -797,8 +796,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         folds = (ridge.group_folds(groups, clips.shape[0], self.cv)
                  if isinstance(self.cv, Integral) else None)
         if folds is not None:  # an int cv with groups: whole groups, the ESNs' rule
-            splits = [(np.flatnonzero(folds != k), np.flatnonzero(folds == k))
-                      for k in range(int(folds.max()) + 1)]
+            splits = ridge.fold_splits(folds)
         else:
             splits = check_cv(self.cv).split(clips, y, groups)
         A = None

@@ -94,6 +94,13 @@ def group_folds(groups, n_sequences, cv):
     return folds
 
 
+def fold_splits(folds):
+    """``(train, test)`` indices of each fold, from the fold of each sequence (as
+    :func:`group_folds` gives it), in the form of a scikit-learn splitter's ``split``."""
+    return [(np.flatnonzero(folds != k), np.flatnonzero(folds == k))
+            for k in range(int(folds.max()) + 1)]
+
+
 def accumulate_gram(features, targets, G=None, ZtY=None):
     """Add ``features^T features`` and ``features^T targets`` to running sums."""
     with limit_blas_threads(None):
