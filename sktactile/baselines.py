@@ -276,6 +276,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
     known_future_degree : int, default=3
         Powers of the plan fed to the ridge (the plan features of
         :class:`~sktactile.esn.ESNRegressor`'s direct readout).
+    forgetting_factor : float in (0, 1], default=1.0
+        Weight of the earlier windows at each :meth:`partial_fit` call (data ``j``
+        calls old weigh ``forgetting_factor ** j``: a weighted batch ridge). :meth:`fit`
+        ignores it.
 
     Attributes
     ----------
@@ -327,10 +331,12 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         "target": [StrOptions({"delta", "absolute"})],
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
+        "forgetting_factor": [Interval(Real, 0, 1, closed="right")],
     }
 
     def __init__(self, lags=(1, 2, 4, 8, 16), *, alphas=None, cv=5, horizon=300,
-                 target="delta", known_future=None, known_future_degree=3):
+                 target="delta", known_future=None, known_future_degree=3,
+                 forgetting_factor=1.0):
         self.lags = lags
         self.alphas = alphas
         self.cv = cv
@@ -338,6 +344,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self.target = target
         self.known_future = known_future
         self.known_future_degree = known_future_degree
+        self.forgetting_factor = forgetting_factor
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -377,6 +384,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self : object
             Fitted estimator.
         """
+        self.__dict__.pop("_online", None)
+        return self._fit(X, y, groups)
+
+    def _fit(self, X, y, groups, keep_sums=False):
         from sktactile.esn import ESNRegressor
 
         # validation and the primer/future join are the ESN's (one set of rules)
@@ -402,10 +413,8 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         sd = S.reshape(-1, C).std(axis=0)
         self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
         U = (S - self.center_) / self.scale_
-        out, known = self.output_channels_, self.known_future_
         steps = np.arange(first, L - H + 1)
-        grid = (ridge.default_alphas() if self.alphas is None
-                else np.asarray(self.alphas, dtype=float).ravel())
+        grid = self._alpha_grid()
         errors = np.full((lags.size, grid.size), np.inf)
         candidates, fold_sums = [], []
         for i, k in enumerate(lags):
@@ -413,16 +422,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             sums = ridge.BlockSums(n * steps.size, self.cv,
                                    None if folds is None else np.repeat(folds, steps.size))
             fold_sums.append(sums)
-            Z, Y = [], []
-            for t in steps:
-                plan = U[:, t : t + H][:, :, known] if known.size else None
-                Z.append(self._features(U, t, k, plan))
-                fut = U[:, t : t + H][:, :, out]
-                if self.target == "delta":
-                    fut = fut - U[:, t - 1 : t, out]
-                Y.append(fut.reshape(n, -1))
-            Z = np.stack(Z, axis=1).reshape(n * steps.size, -1)
-            Y = np.stack(Y, axis=1).reshape(n * steps.size, -1)
+            Z, Y = self._rows(U, steps, k)
             sums.add(Z, Y)
             blocks = sums.sums()
             if len(blocks) >= 2:
@@ -443,7 +443,95 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         )
         self.n_weights_ = int(self.coef_.size)
         self.calibration_ = self._ridge_calibration(U, steps, blocks, fold_sums[i])
+        if keep_sums:
+            labels = {} if folds is None else dict(zip(np.asarray(groups).tolist(),
+                                                       folds.tolist(), strict=True))
+            self._online = ridge.OnlineSums(blocks, max(self.cv, len(blocks)), labels)
         return self
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y=None, groups=None):
+        """Fit the ridge on one more part of the training windows.
+
+        The first call fits as :meth:`fit` does (choosing the lags, which then stay, and
+        the standardisation) and keeps the ridge's sums per held-out block; each later
+        call adds its windows' sums (after weighing the earlier ones by
+        ``forgetting_factor``), chooses ``alpha`` again from all the held-out sums and
+        solves. With parts that share the first call's standardisation the ridge
+        equals :meth:`fit`'s on all the parts at once, for the same lags and alpha. A
+        later call's windows are held out as one block (each call in turn, or each of
+        its ``groups``). The interval calibration is the first call's.
+
+        Parameters
+        ----------
+        X, y, groups
+            As in :meth:`fit`.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        if getattr(self, "_online", None) is None:
+            return self._fit(X, y, groups, keep_sums=True)
+        from sktactile.esn import ESNRegressor
+
+        check_is_fitted(self)
+        proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
+        S, P, _, _ = proto._validate_fit_data(X, y)
+        if S.shape[2] != self.n_features_in_:
+            raise ValueError(
+                f"X has {S.shape[2]} channels, but {type(self).__name__} was fitted on "
+                f"{self.n_features_in_}."
+            )
+        n, L, C = S.shape
+        H, k = self.horizon, self.n_lags_
+        first = P if P is not None else k
+        if first < k or first + H > L:
+            raise ValueError(
+                f"LaggedRidgeForecaster reads the last n_lags_={k} frames and learns "
+                f"from horizon={H} steps after them; got sequences of {L} steps with "
+                f"{first} before the first forecast."
+            )
+        if groups is not None:
+            ridge.group_folds(groups, n, self.cv)  # the label check
+        U = (S - self.center_) / self.scale_
+        steps = np.arange(first, L - H + 1)
+        online = self._online
+        sums = ridge.BlockSums(n * steps.size, 1,
+                               np.repeat(online.call_blocks(n, groups), steps.size))
+        Z, Y = self._rows(U, steps, k)
+        sums.add(Z, Y)
+        online.add_call(sums.by_block(), self.forgetting_factor)
+        blocks = online.sums()
+        grid = self._alpha_grid()
+        if grid.size > 1:
+            errors = ridge.ridge_cv_errors(blocks, grid)
+            self.alpha_ = float(grid[int(np.argmin(errors))])
+            self.cv_errors_ = errors[None]
+        self.coef_ = ridge.ridge_solve(
+            sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_)
+        return self
+
+    def _alpha_grid(self):
+        return (ridge.default_alphas() if self.alphas is None
+                else np.asarray(self.alphas, dtype=float).ravel())
+
+    def _rows(self, U, steps, k):
+        """Readout rows (features, targets) of the windows cut at ``steps``
+        (sequence-major)."""
+        n, H = U.shape[0], self.horizon
+        out, known = self.output_channels_, self.known_future_
+        Z, Y = [], []
+        for t in steps:
+            plan = U[:, t : t + H][:, :, known] if known.size else None
+            Z.append(self._features(U, t, k, plan))
+            fut = U[:, t : t + H][:, :, out]
+            if self.target == "delta":
+                fut = fut - U[:, t - 1 : t, out]
+            Y.append(fut.reshape(n, -1))
+        return (np.stack(Z, axis=1).reshape(n * steps.size, -1),
+                np.stack(Y, axis=1).reshape(n * steps.size, -1))
 
     _calibration_requirement = (
         "it needs at least two blocks of training windows (cv) to hold out; give more "

@@ -1,6 +1,6 @@
 """AudioESNForecaster: an echo state network over Mel frames, one-shot tactile forecast."""
 
-from numbers import Integral
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils import check_array
@@ -13,6 +13,7 @@ from sktactile.esn._base import (
     fold_members,
 )
 from sktactile.utils import _conformal as conformal
+from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._ridge import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
@@ -108,6 +109,11 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         in float64 either way. ``"float32"`` halves the readout's bytes, speeds its
         product up and moves the forecasts by a few 1e-6 of the channels' training
         standard deviations at most (on the main job's windows: 3e-6, median 1e-7).
+
+    forgetting_factor : float in (0, 1], default=1.0
+        Weight of the earlier windows at each :meth:`partial_fit` call (data ``j`` calls
+        old weigh ``forgetting_factor ** j``: a weighted batch ridge). :meth:`fit`
+        ignores it.
 
     standardize : bool, default=True
         Centre and scale each Mel band with its training mean and standard deviation
@@ -227,6 +233,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         "n_readout_frames": [Interval(Integral, 0, None, closed="left")],
         "channels": [None, "array-like"],
         **READOUT_CONSTRAINTS,
+        "forgetting_factor": [Interval(Real, 0, 1, closed="right")],
     }
 
     def __init__(
@@ -249,6 +256,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         horizon_rank=16,
         horizon_ranks=None,
         readout_dtype="float64",
+        forgetting_factor=1.0,
         standardize=True,
         random_state=None,
     ):
@@ -269,6 +277,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self.horizon_rank = horizon_rank
         self.horizon_ranks = horizon_ranks
         self.readout_dtype = readout_dtype
+        self.forgetting_factor = forgetting_factor
         self.standardize = standardize
         self.random_state = random_state
 
@@ -375,6 +384,10 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self : object
             Fitted estimator.
         """
+        self.__dict__.pop("_online", None)
+        return self._fit(X, y, groups)
+
+    def _fit(self, X, y, groups, keep_sums=False):
         X3 = self._validate_X(X, reset=True)
         n, T, B = X3.shape
         Y, channels, out_shape = self._validate_y(y, n)
@@ -404,8 +417,88 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             pred = self._held_out_readouts(Z, fold, blocks, solve, n_channels)
             self.calibration_ = conformal.ConformalCalibration.from_residuals(
                 (Y - pred).reshape((n,) + self._out_shape))
+        if keep_sums:
+            Yc = self._targets_on_basis(Y)
+            coords = [(G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
+                      for (G_k, _, _), b in zip(blocks, members, strict=True)]
+            self._online = self._start_online(coords, folds, groups, None)
         self._set_size()
         return self
+
+    def _targets_on_basis(self, Y):
+        phi = getattr(self, "horizon_basis_", None)
+        if phi is None:
+            return Y
+        return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), self._out_shape[-1])
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y, groups=None):
+        """Fit the readout on one more part of the training windows.
+
+        The first call fits as :meth:`fit` does (drawing the reservoir, setting the
+        standardisation, the horizon basis and the ranks) and keeps the readout's sums
+        per held-out block; each later call adds its windows' sums (the earlier ones
+        weighed by ``forgetting_factor``), chooses ``alpha`` again (``alpha="auto"``)
+        from all the held-out sums, and solves the readout again (reduced to the first
+        call's ``readout_rank_``). With ``standardize=False`` (or parts that share the
+        first call's scaling) and no horizon basis (``horizon_rank >= horizon`` or None,
+        as by default), it equals :meth:`fit` on all the parts at once for a numeric
+        ``alpha``. A later call's windows are held out as one block (each call in turn,
+        or each of its ``groups``); the interval calibration is the first call's.
+
+        Parameters
+        ----------
+        X, y, groups
+            As in :meth:`fit`.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        if getattr(self, "_online", None) is None:
+            self._fit(X, y, groups, keep_sums=True)
+        else:
+            check_is_fitted(self)
+            X3 = self._validate_X(X, reset=False)
+            n = X3.shape[0]
+            Y, channels, out_shape = self._validate_y(y, n)
+            if tuple(out_shape) != self._out_shape or (
+                    channels is not None and not np.array_equal(channels, self.channels_)):
+                raise ValueError(
+                    f"y holds targets of shape {tuple(out_shape)} per window; the model "
+                    f"was fitted on {self._out_shape}."
+                )
+            if groups is not None:
+                ridge.group_folds(groups, n, self.cv)  # the label check
+            Z = self._features(X3)
+            Yc = self._targets_on_basis(Y)
+            online = self._online
+            k = online.call_blocks(n, groups)
+            sums = ridge.BlockSums(n, 1, k)
+            sums.add(Z, Yc)
+            online.add_call(sums.by_block(), self.forgetting_factor)
+            self._solve_online()
+        self.online_nbytes_ = self._online.nbytes
+        return self
+
+    def _solve_online(self):
+        blocks = self._online.sums()
+        solve, _ = self._choose_ridge(blocks, "training windows")
+        G = sum(b[0] for b in blocks)
+        readout = solve(G, sum(b[1] for b in blocks))
+        n_channels = self._out_shape[-1] if len(self._out_shape) == 2 else readout.shape[1]
+        if getattr(self, "horizon_basis_", None) is None:
+            self.readout_, self.readout_basis_, self.horizon_basis_ = \
+                self._fit_factored_readout(blocks, solve, readout, "training windows",
+                                           n_channels)
+        else:
+            rank = None if getattr(self, "readout_basis_", None) is None else self.readout_rank_
+            left, basis = (readout, None) if rank is None else ridge.reduced_rank(G, readout, rank)
+            dtype = np.dtype(self.readout_dtype)
+            self.readout_ = left.astype(dtype, copy=False)
+            self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
+        self._set_size()
 
     _calibration_requirement = (
         "fit holds out at least two blocks of training windows (cv, or two groups); give "

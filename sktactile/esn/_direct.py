@@ -11,6 +11,8 @@ components and ``readout_basis_`` the components to the forecast steps.
 :class:`~sktactile.esn.ESNRegressor`), :class:`DirectStream` the real-time forecast.
 """
 
+import collections
+import copy
 from numbers import Integral
 
 import numpy as np
@@ -18,6 +20,7 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
+from sktactile.utils import _ridge as ridge
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
@@ -126,43 +129,18 @@ class DirectStrategy:
             fut = fut - U[:, t - 1 : t, outputs]
         return fut.reshape(fut.shape[0], -1)
 
-    def _fit_direct(self, U, P, rng, folds=None):
+    def _fit_direct(self, U, P, rng, folds=None, keep_sums=False):
         n, L, C = U.shape
         H = self.horizon
         self.n_readout_frames_ = self.n_readout_frames
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
-        known = self.known_future_
         # every fit keeps `cv` blocks (or the groups' folds): the held-out forecasts of
         # the interval calibration come from them, as alpha="auto"'s errors do
         sums = self._block_sums(n, steps.size, folds, n_blocks=self.cv)
         keep = conformal.calibration_rows(n * steps.size, H * self.n_outputs_)
         kept = []
-        per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
-        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
-        for s in range(0, n, per_chunk):
-            Uc = U[s : s + per_chunk]
-            if steps.size == 1 and not self.state_delays_[0]:
-                states = reservoir.run_states_numpy(
-                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
-                )[:, None]
-            else:
-                states = reservoir.run_states_numpy(
-                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
-                )
-            # rows ordered sequence-major, so blocks of rows are blocks of sequences
-            Z = []
-            Y = []
-            for t in steps:
-                plan = Uc[:, t : t + H][:, :, known] if known.size else None
-                if states.shape[1] == 1:
-                    x = states[:, 0]
-                else:
-                    x = states[:, t - 1 - self.state_delays_].reshape(len(Uc), -1)
-                Z.append(self._direct_features(x, Uc, t, plan))
-                Y.append(self._direct_targets(Uc, t))
-            Z = np.stack(Z, axis=1).reshape(-1, Z[0].shape[1])
-            Y = np.stack(Y, axis=1).reshape(-1, Y[0].shape[1])
+        for s, Z, Y in self._direct_rows(U, first, last, rng):
             sums.add(Z, Y)
             r0 = s * steps.size
             mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
@@ -203,6 +181,139 @@ class DirectStrategy:
                 np.repeat(self.input_alpha_ratio_, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
+        return self._direct_coordinates(blocks, U, first, last, sums) if keep_sums else None
+
+    def _direct_rows(self, U, first, last, rng):
+        """``(s, Z, Y)``: the readout rows of the windows of sequences ``s, s + 1, ...``
+        of U, cut at every step ``first .. last`` (sequence-major), in chunks."""
+        n = U.shape[0]
+        H = self.horizon
+        steps = np.arange(first, last + 1)
+        known = self.known_future_
+        per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
+        W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        for s in range(0, n, per_chunk):
+            Uc = U[s : s + per_chunk]
+            if steps.size == 1 and not self.state_delays_[0]:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
+                )[:, None]
+            else:
+                states = reservoir.run_states_numpy(
+                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
+                )
+            Z = []
+            Y = []
+            for t in steps:
+                plan = Uc[:, t : t + H][:, :, known] if known.size else None
+                if states.shape[1] == 1:
+                    x = states[:, 0]
+                else:
+                    x = states[:, t - 1 - self.state_delays_].reshape(len(Uc), -1)
+                Z.append(self._direct_features(x, Uc, t, plan))
+                Y.append(self._direct_targets(Uc, t))
+            yield (s, np.stack(Z, axis=1).reshape(-1, Z[0].shape[1]),
+                   np.stack(Y, axis=1).reshape(-1, Y[0].shape[1]))
+
+    def _targets_on_basis(self, Y):
+        """Step-major target rows (m, horizon * C) in the coordinates of the horizon basis
+        (m, k * C); unchanged without one."""
+        phi = getattr(self, "horizon_basis_", None)
+        if phi is None:
+            return Y
+        return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), self.n_outputs_)
+
+    def _direct_coordinates(self, blocks, U, first, last, sums):
+        """The fold sums of the first ``partial_fit`` call on the horizon basis just fitted
+        (kept for the later calls, whose targets are projected on the same basis)."""
+        if getattr(self, "horizon_basis_", None) is None:
+            return blocks
+        phi = np.asarray(self.horizon_basis_, dtype=np.float64)
+        C = self.n_outputs_
+        steps = np.arange(first, last + 1)
+        yty = [np.zeros(phi.shape[1] * C) for _ in blocks]
+        for t_i, t in enumerate(steps):  # the targets again (no reservoir), projected
+            Yc = self._targets_on_basis(self._direct_targets(U, t))
+            fold = sums.fold_of(np.arange(U.shape[0]) * steps.size + t_i)
+            for k in np.unique(fold):
+                yty[k] += np.einsum("ij,ij->j", Yc[fold == k], Yc[fold == k])
+        return [(G_k, ridge.to_horizon_basis(Z_k, phi, C), y_k)
+                for (G_k, Z_k, _), y_k in zip(blocks, yty, strict=True)]
+
+    def _direct_partial_rows(self, U, P):
+        """Check a later ``partial_fit`` call's sequences against the fitted reads; return
+        the steps ``(first, last)`` of its windows."""
+        L = U.shape[1]
+        H = self.horizon
+        if P is None:
+            first = max(self.n_warmup, self.n_readout_frames_, int(self.state_delays_[0]) + 1, 1)
+        else:
+            first = P
+            self._check_primer_length(P, "in partial_fit")
+        if first + H > L:
+            raise ValueError(
+                f"The direct strategy learns from steps followed by horizon={H} steps; the "
+                f"sequences given to partial_fit have {L} steps, {first} of which come "
+                "before the first forecast: give futures y of horizon steps, or longer "
+                "sequences."
+            )
+        return first, L - H
+
+    def _partial_direct(self, U, P, blocks_of_sequences, rng):
+        """Add a later ``partial_fit`` call's windows to the kept sums, then solve."""
+        first, last = self._direct_partial_rows(U, P)
+        n_steps = last - first + 1
+        sums = ridge.BlockSums(U.shape[0] * n_steps, 1, np.repeat(blocks_of_sequences, n_steps))
+        for _, Z, Y in self._direct_rows(U, first, last, rng):
+            sums.add(Z, self._targets_on_basis(Y))
+        self._online.add_call(sums.by_block(), self.forgetting_factor)
+        self._solve_direct_online()
+
+    def _solve_direct_online(self):
+        """The readout from the kept sums (``partial_fit``, the stream's learning): the
+        ridge choice of ``fit`` on them; with a horizon basis (kept from the first call)
+        in its coordinates, the reduction to ``readout_rank_`` made again there."""
+        blocks = self._online.sums()
+        G = sum(b[0] for b in blocks)
+        ZtY = sum(b[1] for b in blocks)
+        D = G.shape[0]
+        n_inputs = D - 1 - self.state_delays_.size * self.n_reservoir
+        phi = getattr(self, "horizon_basis_", None)
+        if isinstance(self.input_alpha_ratio, str):  # as fit chooses it
+            auto = isinstance(self.alpha, str) and n_inputs
+            ratios = np.array(_INPUT_ALPHA_RATIOS if auto else (1.0,))
+        else:
+            ratios = np.array([float(self.input_alpha_ratio)])
+        weights = np.ones((ratios.size, D))
+        weights[:, D - n_inputs :] = ratios[:, None]
+        groups = edges = None
+        if self.alpha_per_step:
+            edges = step_block_edges(self.horizon)
+            n_out = self.n_outputs_
+            groups = [np.arange(a * n_out, b * n_out)
+                      for a, b in zip(edges[:-1], edges[1:], strict=True)]
+        solve, choice = self._choose_ridge(
+            blocks, "training windows", groups, penalty_weights=weights,
+            zero_candidate=self.alpha_per_step and self.target == "delta")
+        readout = solve(G, ZtY)
+        if phi is None:
+            dtype_readout = self._fit_factored_readout(
+                blocks, solve, readout, "training windows", self.n_outputs_)
+            self.readout_, self.readout_basis_, self.horizon_basis_ = dtype_readout
+        else:
+            rank = None if getattr(self, "readout_basis_", None) is None else self.readout_rank_
+            left, basis = (readout, None) if rank is None else ridge.reduced_rank(G, readout, rank)
+            dtype = np.dtype(self.readout_dtype)
+            self.readout_ = left.astype(dtype, copy=False)
+            self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
+            self.readout_rank_ = int(left.shape[1]) if basis is not None else self.readout_rank_
+        ratio = ratios[choice]
+        if self.alpha_per_step:
+            self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
+            self.input_alpha_ratio_ = np.where(np.isinf(self.alpha_), np.nan,
+                                               np.repeat(ratio, np.diff(edges)))
+        else:
+            self.input_alpha_ratio_ = float(ratio)
 
     def _direct_calibration(self, U, rows, Z, blocks, fold, solve):
         """Interval calibration from held-out forecasts of the kept training windows.
@@ -242,8 +353,40 @@ class DirectStrategy:
 class DirectStream(ESNStream):
     """The stream of the direct strategy: the readout of the features after each frame."""
 
-    def __init__(self, estimator, horizon, intervals=None):
+    def __init__(self, estimator, horizon, intervals=None, learning_period=None, n_warmup=0):
+        self.learning_period = learning_period
+        if learning_period is not None:
+            estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
         super().__init__(estimator, horizon, intervals)
+        if learning_period is not None and getattr(estimator, "_online", None) is None:
+            raise ValueError(
+                "A stream learns into the readout's sums that partial_fit keeps: fit the "
+                "estimator with partial_fit (its first call fits as fit does), then ask "
+                "for stream(learning_period=...)."
+            )
+        self.n_learnt = 0
+        # a window is learnt when its primer holds what the readout reads (and after the
+        # stream's washout, n_warmup)
+        self._n_learn_after = max(int(n_warmup), int(self._delays[0]), self._k - 1)
+        self._set_readout()
+
+    def reset(self):
+        """Forget every frame: zero state (what the stream learnt stays)."""
+        super().reset()
+        # the learning stream's windows waiting for their future: (origin, features,
+        # last frame), oldest first; a window's future is the `horizon` frames after it
+        self._waiting = collections.deque()
+        self._future = collections.deque(maxlen=self._est.horizon)
+        return self
+
+    @property
+    def estimator_(self):
+        """The estimator the stream forecasts with (a copy that learns, with
+        ``learning_period``)."""
+        return self._est
+
+    def _set_readout(self):
+        estimator, horizon = self._est, self.horizon
         # the readout's columns of the first `horizon` steps only (they are step-major)
         n_cols = horizon * estimator.n_outputs_
         left = estimator.readout_
@@ -269,7 +412,10 @@ class DirectStream(ESNStream):
             parts.append(self._frames[-self._k :].ravel())
         if plan_std is not None:
             parts.append(plan_features(plan_std[None], self._degree)[0])
-        out = np.concatenate(parts).astype(self._left.dtype, copy=False) @ self._left
+        z = np.concatenate(parts)
+        if self.learning_period is not None:
+            self._learn(z, u)
+        out = z.astype(self._left.dtype, copy=False) @ self._left
         if self._basis is not None:
             out = out @ self._basis
         outputs = self._outputs
@@ -279,3 +425,28 @@ class DirectStream(ESNStream):
         if self._delta:
             out = out + u[outputs]
         return out * self._scale[outputs] + self._center[outputs]
+
+    def _learn(self, z, u):
+        """Feed the readout the window whose future the frame ``u`` completes; keep the
+        features ``z`` of this frame's window; solve every ``learning_period`` windows."""
+        est = self._est
+        H = est.horizon
+        outputs = self._outputs
+        self._future.append(u[outputs])
+        if self._waiting and self.n_seen - self._waiting[0][0] == H:
+            _, z_old, last = self._waiting.popleft()
+            y = np.asarray(self._future).ravel()
+            if est.target == "delta":
+                y = (np.asarray(self._future) - last).ravel()
+            yc = est._targets_on_basis(y[None])[0]
+            online = est._online
+            k = int(online.call_blocks(1)[0])
+            online.add_call({k: (np.outer(z_old, z_old), np.outer(z_old, yc), yc * yc)},
+                            est.forgetting_factor)
+            self.n_learnt += 1
+            if self.n_learnt % self.learning_period == 0:
+                est._solve_direct_online()
+                est._set_size()
+                self._set_readout()
+        if self.n_seen > self._n_learn_after:
+            self._waiting.append((self.n_seen, z, u[outputs].copy()))

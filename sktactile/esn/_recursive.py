@@ -63,7 +63,7 @@ class RecursiveStrategy:
                 Z[:, 1 + N :] = Uc[:, w:].reshape(m, C)
             sums.add(Z, targets[start : start + per_chunk, w:].reshape(m, K))
 
-    def _fit_recursive(self, U, P, rng, folds=None):
+    def _fit_recursive(self, U, P, rng, folds=None, keep_sums=False):
         n, L, C = U.shape
         inputs, nxt = U[:, :-1], U[:, 1:]
         targets = nxt - inputs if self.target == "delta" else nxt
@@ -99,6 +99,30 @@ class RecursiveStrategy:
         self.readout_ = self._with_identity(readout)
         self.calibration_ = self._recursive_calibration(U, P, blocks, row_fold)
         self._check_closed_loop(U, P)
+        return blocks if keep_sums else None
+
+    def _teacher_forced_sums(self, U, blocks_of_sequences, rng):
+        """``{block: sums}`` of the teacher-forced rows of the sequences of U, each
+        sequence's rows in its block (a later ``partial_fit`` call)."""
+        n, L, _ = U.shape
+        inputs, nxt = U[:, :-1], U[:, 1:]
+        targets = nxt - inputs if self.target == "delta" else nxt
+        rows = max(L - 1 - self.n_warmup, 0)
+        sums = ridge.BlockSums(n * rows, 1, np.repeat(blocks_of_sequences, rows))
+        self._teacher_forced_rows(inputs, targets, rng, sums)
+        return sums.by_block()
+
+    def _solve_recursive_online(self):
+        """The readout from the kept sums. The open-loop choice of ``alpha="auto"`` reads
+        the training forecasts, which the sums do not hold: the first call's ``alpha_``
+        is kept."""
+        blocks = self._online.sums()
+        if self._online.fixed_alpha or not isinstance(self.alpha, str):
+            readout = ridge.ridge_solve(sum(b[0] for b in blocks),
+                                        sum(b[1] for b in blocks), self.alpha_)
+        else:
+            readout = self._solve_readout(blocks, "training steps")
+        self.readout_ = self._with_identity(readout)
 
     def _recursive_calibration(self, U, P, blocks, row_fold):
         """Interval calibration from open-loop forecasts of held-out training windows.

@@ -228,6 +228,14 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         product up and moves the forecasts by a few 1e-6 of the channels' training
         standard deviations at most (on the main job's windows: 3e-6, median 1e-7).
 
+    forgetting_factor : float in (0, 1], default=1.0
+        Weight of the earlier data at each :meth:`partial_fit` call (and at each window a
+        learning stream feeds the readout, :meth:`stream`): before a call's sums are
+        added, the kept ones are multiplied by it, so that data ``j`` calls old weigh
+        ``forgetting_factor ** j`` (a weighted batch ridge; the penalty is not weighed).
+        1: nothing is forgotten. Below 1 the model follows a drift, over about ``1 / (1 -
+        forgetting_factor)`` calls. :meth:`fit` ignores it.
+
     standardize : bool, default=True
         Centre and scale each input channel with the training mean and standard
         deviation before it enters the reservoir (forecasts are mapped back to the
@@ -295,6 +303,10 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
     nbytes_ : int
         Bytes of the fitted arrays (readout, reservoir weights, standardisation, interval
         calibration): about the size of the pickled model.
+
+    online_nbytes_ : int
+        Only after :meth:`partial_fit`: bytes of the readout's sums it keeps for the next
+        call (pickled with the model, beside ``nbytes_``).
 
     alpha_ : float or ndarray of shape (horizon,)
         Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``); with
@@ -421,6 +433,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
         **READOUT_CONSTRAINTS,
+        "forgetting_factor": [Interval(Real, 0, 1, closed="right")],
     }
 
     def __init__(
@@ -453,6 +466,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         horizon_rank=16,
         horizon_ranks=None,
         readout_dtype="float64",
+        forgetting_factor=1.0,
         standardize=True,
         random_state=None,
     ):
@@ -483,6 +497,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         self.horizon_rank = horizon_rank
         self.horizon_ranks = horizon_ranks
         self.readout_dtype = readout_dtype
+        self.forgetting_factor = forgetting_factor
         self.standardize = standardize
         self.random_state = random_state
 
@@ -558,12 +573,16 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
     def _split_plan(self, X3, known, *, where):
         return split_plan(X3, self.horizon, known, where=where)
 
-    def _validate_fit_data(self, X, y):
-        """Return (X3, was_2d, inputs, targets, y_1d) or, forecasting, the full sequences."""
-        X3, was_2d = self._validate_X(X, reset=True)
+    def _validate_fit_data(self, X, y, reset=True):
+        """Return (X3, was_2d, inputs, targets, y_1d) or, forecasting, the full sequences.
+
+        ``reset=False`` (a later ``partial_fit`` call): checked against the fitted
+        channels, nothing set."""
+        X3, was_2d = self._validate_X(X, reset=reset)
         n, T, C = X3.shape
         known, outputs = self._check_known(C)
-        self.known_future_, self.output_channels_ = known, outputs
+        if reset:
+            self.known_future_, self.output_channels_ = known, outputs
         if self.horizon is None:
             if y is None:
                 raise ValueError(
@@ -670,6 +689,10 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         self : object
             Fitted estimator.
         """
+        self.__dict__.pop("_online", None)
+        return self._fit(X, y, groups)
+
+    def _fit(self, X, y, groups, keep_sums=False):
         if self.alpha_per_step and not (self._direct and isinstance(self.alpha, str)):
             raise ValueError(
                 "alpha_per_step=True chooses one alpha per block of forecast steps and "
@@ -689,7 +712,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         self._draw_reservoir(C, rng, tc)
         if self.horizon is None:
             self._fit_standardizer(S.reshape(-1, C))
-            readout = self._fit_regression(self._standardize(S), targets, rng, folds)
+            readout, blocks = self._fit_regression(self._standardize(S), targets, rng, folds)
             self.readout_ = readout[:, 0] if y_1d else readout
             self.n_outputs_ = targets.shape[2]
         else:
@@ -697,9 +720,14 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             U = self._standardize(S)
             self.n_outputs_ = self.output_channels_.size
             if self._direct:
-                self._fit_direct(U, P, rng, folds)
+                blocks = self._fit_direct(U, P, rng, folds, keep_sums)
             else:
-                self._fit_recursive(U, P, rng, folds)
+                blocks = self._fit_recursive(U, P, rng, folds, keep_sums)
+        if keep_sums:
+            self._online = self._start_online(blocks, folds, groups, rng)
+            self._online.fixed_alpha = (not self._direct and self.horizon is not None
+                                        and isinstance(self.alpha, str)
+                                        and P is not None and S.shape[0] >= 2)
         self._set_size()
         return self
 
@@ -707,7 +735,88 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         n, T, _ = U.shape
         sums = self._block_sums(n, max(T - self.n_warmup, 0), folds)
         self._teacher_forced_rows(U, targets, rng, sums)
-        return self._solve_readout(sums.sums(), "training steps")
+        return self._solve_readout(sums.sums(), "training steps"), sums.sums()
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y=None, groups=None):
+        """Fit the readout on one more part of the training data.
+
+        The first call fits as :meth:`fit` does (and draws the reservoir, sets the
+        standardisation, the horizon basis, the factors' ranks and the penalty ratio)
+        and keeps the readout's sums per held-out block; each later call adds the sums
+        of its windows (after weighing the earlier ones by ``forgetting_factor``) and
+        solves the readout again from all of them, choosing ``alpha`` again with
+        ``alpha="auto"`` from the accumulated held-out sums. What the first call fixed
+        stays: with ``standardize=False`` (or parts that share the first's scaling),
+        ``noise=0`` and ``horizon_rank=None``, the readout after ``k`` calls equals the
+        readout of :meth:`fit` on the ``k`` parts at once with a numeric ``alpha`` (to
+        round-off); with a horizon basis, it is the ridge on the targets' coordinates on
+        the first call's basis. A later call's rows are held out as one block (each call
+        in turn, or each of its ``groups``). The recursive strategy keeps the first
+        call's open-loop choice of ``alpha``, and the interval calibration is the first
+        call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit` starts
+        over.
+
+        Parameters
+        ----------
+        X, y, groups
+            As in :meth:`fit`; a later call's sequences have the fitted channels.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+
+        Notes
+        -----
+        The kept sums are ``(D**2 + D * n_targets)`` numbers per block (``D`` the readout
+        features; ``n_targets`` the coordinates of the targets: ``horizon_rank_ *
+        n_outputs_`` with a horizon basis, ``horizon * n_outputs_`` without), pickled
+        with the model; ``online_nbytes_`` gives their size.
+        """
+        online = getattr(self, "_online", None)
+        if online is None:
+            self._fit(X, y, groups, keep_sums=True)
+        else:
+            self._partial_fit(X, y, groups)
+        self.online_nbytes_ = self._online.nbytes
+        return self
+
+    def _partial_fit(self, X, y, groups):
+        if self._direct and self.alpha_per_step and getattr(self, "horizon_basis_", None) \
+                is not None:
+            raise ValueError(
+                "alpha_per_step=True chooses an alpha per block of forecast steps, which "
+                "the later partial_fit calls cannot do on the horizon basis "
+                f"(horizon_rank={self.horizon_rank!r}): set horizon_rank=None to learn in "
+                "parts with alpha_per_step."
+            )
+        S, P, targets, _ = self._validate_fit_data(X, y, reset=False)
+        n = S.shape[0]
+        if groups is not None:
+            ridge.group_folds(groups, n, self.cv)  # the label check
+        U = self._standardize(S)
+        online = self._online
+        turn = (online.n_calls, dict(online.block_of_label))
+        try:
+            if self._direct:
+                self._direct_partial_rows(U, P)  # checked before the turn advances
+                self._partial_direct(U, P, online.call_blocks(n, groups), online.rng)
+            elif self.horizon is None:
+                sums = self._block_sums(n, max(S.shape[1] - self.n_warmup, 0),
+                                        online.call_blocks(n, groups))
+                self._teacher_forced_rows(U, targets, online.rng, sums)
+                online.add_call(sums.by_block(), self.forgetting_factor)
+                readout = self._solve_readout(online.sums(), "training steps")
+                self.readout_ = readout[:, 0] if self.readout_.ndim == 1 else readout
+            else:
+                sums = self._teacher_forced_sums(U, online.call_blocks(n, groups), online.rng)
+                online.add_call(sums, self.forgetting_factor)
+                self._solve_recursive_online()
+        except ValueError:
+            online.n_calls, online.block_of_label = turn  # nothing was added
+            raise
+        self._set_size()
 
     def _block_sums(self, n, rows_per_sequence, folds, n_blocks=None):
         """Fold sums of ``n`` sequences' readout rows (sequence-major): ``cv`` contiguous
@@ -790,7 +899,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
                 "sequence")
 
     # ------------------------------------------------------------------ streaming
-    def stream(self, horizon=None, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
+    def stream(self, horizon=None, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0,
+               learning_period=None):
         """Return a stateful object for real-time use, one frame at a time.
 
         Parameters
@@ -816,7 +926,21 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         n_warmup : int, default=0
             Frames after :meth:`~ESNStream.reset` whose forecasts do not adapt the
             intervals (the reservoir's washout: those forecasts come from a primer
-            shorter than the training ones).
+            shorter than the training ones), nor, with ``learning_period``, are learnt.
+
+        learning_period : int, default=None
+            Direct strategy, after :meth:`partial_fit`: the stream learns as it goes. Each
+            window whose future has now been measured (the features of the forecast
+            made ``horizon`` frames ago, the frames since) is added to the readout's
+            sums, as a :meth:`partial_fit` call of that one window (weighing the earlier
+            data by ``forgetting_factor``; a few hundred microseconds), and the readout
+            is solved again every ``learning_period`` windows (milliseconds to tens of
+            them: choose the period so that the cost per frame stays within the budget).
+            The stream learns on a copy of the estimator (``stream.estimator_``); the
+            readout after ``n`` learnt windows equals the one of ``partial_fit`` called
+            on each of those windows (their primers all the frames since the
+            :meth:`~ESNStream.reset`) when the solve falls on the same window. None:
+            the readout stays.
 
         Returns
         -------
@@ -844,9 +968,25 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             )
         intervals = conformal.check_stream_intervals(
             getattr(self, "calibration_", None), horizon, coverage, adaptation_rate, n_warmup)
+        if learning_period is not None:
+            if not isinstance(learning_period, Integral) or learning_period < 1:
+                raise ValueError(
+                    f"learning_period must be a positive integer; got {learning_period!r}.")
+            if not self._direct:
+                raise ValueError(
+                    "A stream learns the direct strategy's readout (learning_period); "
+                    f"this estimator has horizon={self.horizon!r}, "
+                    f"strategy={self.strategy!r}: learn it with partial_fit instead."
+                )
+            if self.alpha_per_step and getattr(self, "horizon_basis_", None) is not None:
+                raise ValueError(
+                    "alpha_per_step=True with a horizon basis cannot be learnt in parts "
+                    "(see partial_fit): set horizon_rank=None.")
         if self.horizon is None:
             return RegressionStream(self, horizon)
-        return (DirectStream if self._direct else RecursiveStream)(self, horizon, intervals)
+        if self._direct:
+            return DirectStream(self, horizon, intervals, learning_period, n_warmup)
+        return RecursiveStream(self, horizon, intervals)
 
 
 

@@ -12,6 +12,8 @@ never penalised) to its targets ``Y``. Everything here works on sums over blocks
   of its fitted values (reduced-rank ridge regression), as two factors;
   :func:`rank_cv_errors`: the held-out squared error of each rank, from the same sums;
 * :class:`BlockSums`: the sums, accumulated per block of rows;
+* :class:`OnlineSums`: the sums kept from one ``partial_fit`` call to the next, with
+  forgetting;
 * :func:`group_folds`: the held-out folds of ``fit(..., groups=...)``, whole groups.
 """
 
@@ -163,6 +165,11 @@ class BlockSums:
         """The blocks that received rows, as ``(G_k, ZtY_k, yty_k)`` tuples."""
         return [tuple(b) for b in self.blocks if b is not None]
 
+    def by_block(self):
+        """``{block: (G_k, ZtY_k, yty_k)}`` of the blocks that received rows (the block
+        numbers are the labels' when given)."""
+        return {k: tuple(b) for k, b in enumerate(self.blocks) if b is not None}
+
     def fold_of(self, rows):
         """The position in :meth:`sums` of the block of each row index of ``rows``."""
         rows = np.asarray(rows, dtype=np.intp)
@@ -172,6 +179,82 @@ class BlockSums:
             block = np.searchsorted(self.edges, rows, side="right") - 1
         filled = np.cumsum([b is not None for b in self.blocks]) - 1
         return filled[block]
+
+
+class OnlineSums:
+    """Readout sums kept from one ``partial_fit`` call to the next, per held-out block.
+
+    Starts from the blocks of the first call (those of ``fit``: ``cv`` contiguous blocks,
+    or the folds of its groups); each later call's rows go to one block, in turn (call
+    ``i`` to block ``i mod n_blocks``), or, given groups, each group to its own block (a
+    group seen before to the block it had; a new one to the next in turn). Before a call
+    is added every sum is weighed by the forgetting factor, so that the part ``j`` calls
+    old weighs ``factor ** j``: the sums of a weighted batch ridge. The weighing is one
+    number (the stored sums times ``weight`` are the sums), so that forgetting costs
+    nothing per call; the stored sums are rescaled when that number gets small.
+    """
+
+    def __init__(self, blocks, n_blocks, block_of_label=None):
+        blocks = [None if b is None else [np.array(a, dtype=float) for a in b]
+                  for b in blocks]
+        self.blocks = blocks + [None] * max(0, n_blocks - len(blocks))
+        self.block_of_label = dict(block_of_label or {})
+        self.n_calls = 1
+        self.weight = 1.0
+
+    def decay(self, factor):
+        """Weigh every sum by ``factor`` (the forgetting of one call)."""
+        self.weight *= float(factor)
+        if self.weight < 1e-150:
+            for b in self.blocks:
+                if b is not None:
+                    for a in b:
+                        a *= self.weight
+            self.weight = 1.0
+
+    def call_blocks(self, n_sequences, groups=None):
+        """The block of each sequence of a new call (advances the turn)."""
+        n = len(self.blocks)
+        if groups is None:
+            out = np.full(n_sequences, self.n_calls % n, dtype=np.intp)
+        else:
+            out = np.empty(n_sequences, dtype=np.intp)
+            for i, label in enumerate(np.asarray(groups).tolist()):
+                if label not in self.block_of_label:
+                    self.block_of_label[label] = len(self.block_of_label) % n
+                out[i] = self.block_of_label[label]
+        self.n_calls += 1
+        return out
+
+    def add(self, k, G, ZtY, yty):
+        """Add the sums of some rows to block ``k``."""
+        w = 1.0 / self.weight
+        if self.blocks[k] is None:
+            self.blocks[k] = [np.array(G, dtype=float) * w, np.array(ZtY, dtype=float) * w,
+                              np.array(yty, dtype=float) * w]
+        elif w == 1.0:
+            self.blocks[k][0] += G
+            self.blocks[k][1] += ZtY
+            self.blocks[k][2] += yty
+        else:
+            for a, b in zip(self.blocks[k], (G, ZtY, yty), strict=True):
+                a += w * np.asarray(b)
+
+    def add_call(self, call_blocks, factor):
+        """Forget by ``factor``, then add a call's sums ``{block: (G, ZtY, yty)}``."""
+        self.decay(factor)
+        for k, b in call_blocks.items():
+            self.add(int(k), *b)
+
+    def sums(self):
+        """The blocks that received rows, as ``(G_k, ZtY_k, yty_k)`` tuples."""
+        w = self.weight
+        return [tuple(a if w == 1.0 else a * w for a in b) for b in self.blocks
+                if b is not None]
+
+    @property
+    def nbytes(self):
+        return int(sum(a.nbytes for b in self.blocks if b is not None for a in b))
 
 
 def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):

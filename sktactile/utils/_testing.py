@@ -112,6 +112,11 @@ _FUTURES_Y_CHECKS = (
 
 _BASELINE_FAILED_CHECKS = {name: dict.fromkeys(_FUTURES_Y_CHECKS, _FORECASTS_FUTURES)
                            for name in _BASELINE_NAMES}
+# LaggedRidgeForecaster also has partial_fit, whose check fits a per-sample y as well
+# (tests/test_online.py checks that a change of channels between calls is an error).
+_BASELINE_FAILED_CHECKS["LaggedRidgeForecaster"]["check_estimators_partial_fit_n_features"] = (
+    _FORECASTS_FUTURES
+)
 # MLPForecaster also has n_iter_, so this check runs for it, and fits a 1-D y as well.
 _BASELINE_FAILED_CHECKS["MLPForecaster"]["check_non_transformer_estimators_n_iter"] = (
     _FORECASTS_FUTURES
