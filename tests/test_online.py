@@ -1,0 +1,271 @@
+"""partial_fit, forgetting and the learning stream (issue #27)."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from sktactile.baselines import LaggedRidgeForecaster
+from sktactile.esn import AudioESNForecaster, ESNRegressor
+from sktactile.utils import _ridge as ridge
+
+H = 12
+
+
+def _series(n=2400, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 0.05
+    return (np.c_[np.sin(t), np.cos(0.7 * t), 0.5 * np.sin(1.3 * t + 0.4)]
+            + 0.02 * rng.normal(size=(n, 3)))
+
+
+def _windows(S, n_primer=40, stride=9):
+    W = np.stack([S[i : i + n_primer + H] for i in range(0, len(S) - n_primer - H, stride)])
+    return W[:, :n_primer], W[:, n_primer:]
+
+
+X, Y = _windows(_series())
+PARTS = [slice(0, 70), slice(70, 160), slice(160, None)]
+
+
+def _in_parts(est, X, Y, parts=PARTS, groups=None):
+    for p in parts:
+        est.partial_fit(X[p], Y[p], None if groups is None else groups[p])
+    return est
+
+
+def _rel(a, b):
+    return np.max(np.abs(np.asarray(a) - np.asarray(b))) / np.max(np.abs(b))
+
+
+ESN = dict(n_reservoir=15, horizon=H, alpha=1e-2, standardize=False, random_state=0)
+
+
+@pytest.mark.parametrize("params", [
+    dict(strategy="direct", horizon_rank=None, readout_rank=None),
+    dict(strategy="direct", horizon_rank=None, readout_rank=5),
+    dict(strategy="direct", horizon_rank=None, readout_rank=None, known_future=[2]),
+    dict(strategy="recursive"),
+    dict(strategy="recursive", known_future=[2]),
+])
+def test_partial_fit_equals_fit_on_all_parts(params):
+    p = {**ESN, **params}
+    y = Y[:, :, :2] if params.get("known_future") else Y
+    Xk = X
+    if params.get("known_future"):  # primer then the plan of channel 2
+        Xk = np.concatenate([X, Y], axis=1)
+    full = ESNRegressor(**p).fit(Xk, y)
+    part = _in_parts(ESNRegressor(**p), Xk, y)
+    assert _rel(part.readout_, full.readout_) < 1e-8
+    if full.__dict__.get("readout_basis_") is not None:
+        assert _rel(part.readout_basis_, full.readout_basis_) < 1e-8
+    assert _rel(part.predict(Xk[:7]), full.predict(Xk[:7])) < 1e-8
+    assert part.online_nbytes_ > 0 and "online_nbytes_" not in vars(full)
+
+
+def test_partial_fit_sequence_regression_equals_fit():
+    S = _series(900)
+    Xs = np.stack([S[i : i + 60, :2] for i in range(0, 800, 20)])
+    ys = np.stack([S[i : i + 60, 2] for i in range(0, 800, 20)])
+    p = dict(n_reservoir=15, alpha=1e-3, standardize=False, random_state=1)
+    full = ESNRegressor(**p).fit(Xs, ys)
+    part = _in_parts(ESNRegressor(**p), Xs, ys, [slice(0, 10), slice(10, 25), slice(25, None)])
+    assert part.readout_.ndim == 1
+    assert _rel(part.readout_, full.readout_) < 1e-8
+
+
+def test_partial_fit_audio_equals_fit():
+    rng = np.random.default_rng(3)
+    Xa = rng.normal(size=(240, 6, 5))
+    Ya = Xa[:, -2:, :2].sum(1)[:, None, :] + np.cumsum(rng.normal(size=(240, 12, 2)), 1)
+    p = dict(n_reservoir=15, alpha=0.1, standardize=False, random_state=0)
+    full = AudioESNForecaster(**p).fit(Xa, Ya)
+    part = _in_parts(AudioESNForecaster(**p), Xa, Ya, [slice(0, 80), slice(80, 150),
+                                                        slice(150, None)])
+    assert _rel(part.readout_, full.readout_) < 1e-8
+    assert _rel(part.predict(Xa[:5]), full.predict(Xa[:5])) < 1e-8
+
+
+def _lagged_rows(U, k, n_primer):
+    """Hand-made rows of the lagged ridge (delta target) of standardised windows."""
+    Z = np.c_[np.ones(len(U)), U[:, n_primer - k : n_primer].reshape(len(U), -1)]
+    Yd = (U[:, n_primer:] - U[:, n_primer - 1 : n_primer]).reshape(len(U), -1)
+    return Z, Yd
+
+
+def _weighted_ridge(Z, Yd, w, alpha):
+    Zw = Z * np.sqrt(w)[:, None]
+    A = Zw.T @ Zw + alpha * np.diag(np.r_[0.0, np.ones(Z.shape[1] - 1)])
+    return np.linalg.solve(A, Zw.T @ (Yd * np.sqrt(w)[:, None]))
+
+
+@pytest.mark.parametrize("factor", [1.0, 0.5])
+def test_lagged_ridge_partial_fit_against_weighted_batch_ridge(factor):
+    est = _in_parts(LaggedRidgeForecaster(lags=3, alphas=[0.1], horizon=H,
+                                          forgetting_factor=factor), X, Y)
+    S = np.concatenate([X, Y], axis=1)
+    U = (S - est.center_) / est.scale_  # the first call's scaling
+    Z, Yd = _lagged_rows(U, 3, X.shape[1])
+    ages = np.empty(len(X))
+    for age, p in zip((2, 1, 0), PARTS, strict=True):
+        ages[p] = age
+    expected = _weighted_ridge(Z, Yd, factor ** ages, 0.1)
+    assert _rel(est.coef_, expected) < 1e-8
+
+
+@pytest.mark.parametrize("strategy", ["direct", "recursive"])
+def test_forgetting_is_a_weighted_batch_ridge(strategy):
+    # with forgetting 1/2, parts (A, B) weigh (1/2, 1): the ridge of the sums
+    # (A + 2 B) / 2 with alpha / 2, i.e. the parts (A, B, B) without forgetting and
+    # twice the alpha
+    p = {**ESN, "strategy": strategy, "horizon_rank": None, "readout_rank": None}
+    A, B = slice(0, 90), slice(90, None)
+    forget = _in_parts(ESNRegressor(**p, forgetting_factor=0.5), X, Y, [A, B])
+    p["alpha"] = 2 * ESN["alpha"]
+    repeat = _in_parts(ESNRegressor(**p), X, Y, [A, B, B])
+    assert _rel(forget.readout_, repeat.readout_) < 1e-8
+
+
+def test_alpha_auto_chosen_again_from_the_accumulated_held_out_sums():
+    # parts by group: the held-out blocks are the groups, as fit(all, groups) makes them
+    groups = np.repeat(["a", "b", "c", "d"], [50, 40, 60, len(X) - 150])
+    parts = [slice(0, 90), slice(90, 150), slice(150, None)]
+    p = {**ESN, "alpha": "auto", "horizon_rank": None, "readout_rank": None}
+    full = ESNRegressor(**p).fit(X, Y, groups=groups)
+    part = _in_parts(ESNRegressor(**p), X, Y, parts, groups)
+    first = ESNRegressor(**p).partial_fit(X[:90], Y[:90], groups[:90])
+    assert part.alpha_ == full.alpha_
+    assert _rel(part.alpha_errors_, full.alpha_errors_) < 1e-8
+    assert _rel(part.readout_, full.readout_) < 1e-8
+    # and it moved with the data: the errors are not the first call's
+    assert part.alpha_errors_.shape == first.alpha_errors_.shape
+    assert not np.allclose(part.alpha_errors_, first.alpha_errors_)
+
+
+def test_horizon_basis_is_the_first_calls():
+    # with the default horizon basis, the later calls solve the ridge on the targets'
+    # coordinates on the first call's basis: the full ridge projected on it
+    p = {**ESN, "horizon_rank": 4, "readout_rank": None}
+    part = _in_parts(ESNRegressor(**p), X, Y)
+    full = ESNRegressor(**{**p, "horizon_rank": None}).fit(X, Y)
+    phi = part.horizon_basis_
+    first = ESNRegressor(**p).partial_fit(X[PARTS[0]], Y[PARTS[0]])
+    np.testing.assert_array_equal(phi, first.horizon_basis_)
+    expected = ridge.to_horizon_basis(full.readout_, phi, 3)
+    assert _rel(part.readout_, expected) < 1e-8
+
+
+def test_pickle_mid_way_goes_on_identically():
+    p = {**ESN, "alpha": "auto", "forgetting_factor": 0.9}
+    a = ESNRegressor(**p).partial_fit(X[:90], Y[:90])
+    b = pickle.loads(pickle.dumps(a))
+    np.testing.assert_array_equal(a.predict(X[:4]), b.predict(X[:4]))
+    a.partial_fit(X[90:], Y[90:])
+    b.partial_fit(X[90:], Y[90:])
+    np.testing.assert_array_equal(a.predict(X[:4]), b.predict(X[:4]))
+
+
+def test_noise_goes_on_from_the_first_calls_generator():
+    p = {**ESN, "noise": 0.05}
+    a = _in_parts(ESNRegressor(**p), X, Y)
+    b = _in_parts(ESNRegressor(**p), X, Y)
+    np.testing.assert_array_equal(a.readout_, b.readout_)
+
+
+def test_fit_starts_over():
+    est = _in_parts(ESNRegressor(**ESN), X, Y)
+    est.fit(X[:50], Y[:50])
+    assert "_online" not in vars(est)
+    np.testing.assert_allclose(est.predict(X[:3]),
+                               ESNRegressor(**ESN).fit(X[:50], Y[:50]).predict(X[:3]))
+
+
+def test_bad_later_call_changes_nothing():
+    est = ESNRegressor(**ESN).partial_fit(X[:90], Y[:90])
+    before = est.predict(X[:3])
+    calls = est._online.n_calls
+    with pytest.raises(ValueError, match="features"):
+        est.partial_fit(X[90:, :, :2], Y[90:, :, :2])
+    with pytest.raises(ValueError, match="primers of 3 steps in partial_fit"):
+        est.partial_fit(X[90:, -3:], Y[90:])
+    with pytest.raises(ValueError, match="horizon=12"):
+        est.partial_fit(X[90:], Y[90:, :5])
+    assert est._online.n_calls == calls
+    np.testing.assert_array_equal(est.predict(X[:3]), before)
+    lagged = LaggedRidgeForecaster(lags=2, horizon=H).partial_fit(X[:90], Y[:90])
+    with pytest.raises(ValueError, match="channels"):
+        lagged.partial_fit(X[90:, :, :2], Y[90:, :, :2])
+
+
+@pytest.mark.parametrize("factor", [0.0, 1.5, -1])
+def test_forgetting_factor_out_of_range(factor):
+    with pytest.raises(ValueError, match="forgetting_factor"):
+        ESNRegressor(**ESN, forgetting_factor=factor).partial_fit(X, Y)
+
+
+def test_alpha_per_step_on_a_horizon_basis_cannot_be_learnt_in_parts():
+    p = {**ESN, "alpha": "auto", "alpha_per_step": True, "horizon_rank": 4}
+    est = ESNRegressor(**p).partial_fit(X[:90], Y[:90])
+    with pytest.raises(ValueError, match="horizon_rank=None"):
+        est.partial_fit(X[90:], Y[90:])
+    ok = _in_parts(ESNRegressor(**{**p, "horizon_rank": None}), X, Y)
+    assert ok.alpha_.shape == (H,)
+
+
+# ----------------------------------------------------------------------------- stream
+@pytest.mark.parametrize("horizon_rank", [None, 4])
+def test_learning_stream_equals_partial_fit_on_the_same_windows(horizon_rank):
+    p = dict(n_reservoir=15, horizon=H, random_state=0, horizon_rank=horizon_rank,
+             forgetting_factor=0.98, state_delays=[0, 5])
+    S = _series(3000, seed=4)
+    est = ESNRegressor(**p).partial_fit(X, Y)
+    ref = ESNRegressor(**p).partial_fit(X, Y)
+    period = 5
+    stream = est.stream(learning_period=period, n_warmup=20)
+    s2 = S[2000:2200] * 1.2 + 0.1  # a drift
+    for f in s2:
+        stream.update(f)
+    n_solved = stream.n_learnt - stream.n_learnt % period
+    assert n_solved > 100
+    origins = range(21, len(s2) - H + 1)
+    for o in list(origins)[:n_solved]:
+        ref.partial_fit(s2[:o], s2[o : o + H])
+    learnt = stream.estimator_
+    assert learnt is not est
+    assert _rel(learnt.readout_, ref.readout_) < 1e-8
+    # the user's estimator is not changed, and the stream forecasts with what it learnt
+    np.testing.assert_array_equal(est.readout_, ESNRegressor(**p).partial_fit(X, Y).readout_)
+    again = learnt.stream()
+    for f in s2[:80]:
+        out = again.update(f)
+    np.testing.assert_allclose(out, learnt.predict(s2[:80]), rtol=1e-9, atol=1e-12)
+
+
+def test_learning_stream_follows_a_drift():
+    p = dict(n_reservoir=20, horizon=H, random_state=0, forgetting_factor=0.995)
+    est = ESNRegressor(**p).partial_fit(X, Y)
+    S = _series(4000, seed=5)
+    drifted = S[:, [1, 0, 2]] * np.array([1.5, 0.7, 1.0])  # the channels changed roles
+    learn = est.stream(learning_period=20, n_warmup=20)
+    static = est.stream()
+    err_learn, err_static = [], []
+    for i in range(1500):
+        f_l, f_s = learn.update(drifted[i]), static.update(drifted[i])
+        if i >= 1000 and i + H < 1500:
+            truth = drifted[i + 1 : i + 1 + H]
+            err_learn.append(np.mean(np.abs(f_l - truth)))
+            err_static.append(np.mean(np.abs(f_s - truth)))
+    assert np.mean(err_learn) < 0.7 * np.mean(err_static)
+
+
+def test_learning_stream_errors():
+    plain = ESNRegressor(**ESN).fit(X, Y)
+    with pytest.raises(ValueError, match="partial_fit"):
+        plain.stream(learning_period=10)
+    est = ESNRegressor(**ESN).partial_fit(X, Y)
+    for bad in (0, 2.5, -3):
+        with pytest.raises(ValueError, match="learning_period"):
+            est.stream(learning_period=bad)
+    rec = ESNRegressor(**{**ESN, "strategy": "recursive"}).partial_fit(X, Y)
+    with pytest.raises(ValueError, match="direct strategy"):
+        rec.stream(learning_period=10)
