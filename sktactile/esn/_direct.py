@@ -441,8 +441,7 @@ class DirectStream(ESNStream):
             yc = est._targets_on_basis(y[None])[0]
             online = est._online
             k = int(online.call_blocks(1)[0])
-            online.add_call({k: (np.outer(z_old, z_old), np.outer(z_old, yc), yc * yc)},
-                            est.forgetting_factor)
+            online.add_row(k, z_old, yc, est.forgetting_factor)
             self.n_learnt += 1
             if self.n_learnt % self.learning_period == 0:
                 est._solve_direct_online()

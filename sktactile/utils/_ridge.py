@@ -202,10 +202,52 @@ class OnlineSums:
         self.n_calls = 1
         self.weight = 1.0
 
+    # rows buffered by add_row before they are added to the sums in one product each
+    _ROW_BUFFER = 64
+
+    def add_row(self, k, z, y, factor):
+        """Forget by ``factor``, then add one row ``z -> y`` (a call of one window) to
+        block ``k``. The rows are buffered and added :attr:`_ROW_BUFFER` at a time (one
+        matrix product instead of an outer product per row); every read of the sums
+        adds them first."""
+        self.decay(factor)
+        buf = getattr(self, "_rows", None)
+        if buf is None or buf[0].shape[1] != z.size or buf[1].shape[1] != y.size:
+            self._flush()
+            buf = self._rows = [np.empty((self._ROW_BUFFER, z.size)),
+                                np.empty((self._ROW_BUFFER, y.size)),
+                                np.empty(self._ROW_BUFFER, dtype=np.intp),
+                                np.empty(self._ROW_BUFFER), 0]
+        i = buf[4]
+        buf[0][i], buf[1][i], buf[2][i], buf[3][i] = z, y, k, 1.0 / self.weight
+        buf[4] = i + 1
+        if buf[4] == self._ROW_BUFFER:
+            self._flush()
+
+    def _flush(self):
+        buf = getattr(self, "_rows", None)
+        if buf is None or not buf[4]:
+            return
+        n = buf[4]
+        Z, Y, blocks, w = buf[0][:n], buf[1][:n], buf[2][:n], buf[3][:n]
+        for k in np.unique(blocks):
+            rows = blocks == k
+            Zw = Z[rows] * w[rows, None]
+            yy = np.einsum("i,ij,ij->j", w[rows], Y[rows], Y[rows])
+            G, ZtY = Zw.T @ Z[rows], Zw.T @ Y[rows]
+            if self.blocks[k] is None:
+                self.blocks[k] = [G, ZtY, yy]
+            else:
+                self.blocks[k][0] += G
+                self.blocks[k][1] += ZtY
+                self.blocks[k][2] += yy
+        buf[4] = 0
+
     def decay(self, factor):
         """Weigh every sum by ``factor`` (the forgetting of one call)."""
         self.weight *= float(factor)
         if self.weight < 1e-150:
+            self._flush()  # the buffered rows' weights are on the current scale
             for b in self.blocks:
                 if b is not None:
                     for a in b:
@@ -248,13 +290,16 @@ class OnlineSums:
 
     def sums(self):
         """The blocks that received rows, as ``(G_k, ZtY_k, yty_k)`` tuples."""
+        self._flush()
         w = self.weight
         return [tuple(a if w == 1.0 else a * w for a in b) for b in self.blocks
                 if b is not None]
 
     @property
     def nbytes(self):
-        return int(sum(a.nbytes for b in self.blocks if b is not None for a in b))
+        buf = getattr(self, "_rows", None)
+        extra = 0 if buf is None else sum(a.nbytes for a in buf[:4])
+        return int(sum(a.nbytes for b in self.blocks if b is not None for a in b)) + extra
 
 
 def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
