@@ -1,4 +1,7 @@
-"""Particle swarm optimisation: the ask/tell core, ``PSOSearchCV`` and ``PSOSampler``.
+"""Model selection: particle swarm optimisation and rolling-origin backtests.
+
+The PSO ask/tell core, ``PSOSearchCV`` and ``PSOSampler``; ``backtest`` scores a forecaster
+from rolling origins over continuous recordings.
 
 ``PSOSampler`` subclasses ``optuna.samplers.BaseSampler``, so its module imports optuna.
 To keep ``import sktactile.model_selection`` free of optuna, that module is imported on
@@ -7,6 +10,7 @@ first access of the name ``PSOSampler`` (a module-level ``__getattr__``, PEP 562
 
 import importlib
 
+from sktactile.model_selection._backtest import backtest
 from sktactile.model_selection._dimensions import Categorical, Integer, Real, check_search_space
 from sktactile.model_selection._pso import ParticleSwarm
 from sktactile.model_selection._search import PSOSearchCV
@@ -22,6 +26,7 @@ __all__ = [
     "ParticleSwarm",
     "Real",
     "audio_esn_space",
+    "backtest",
     "check_search_space",
     "tactile_esn_space",
 ]
