@@ -77,6 +77,46 @@ def test_results_per_section_and_figures(study):
     assert (out / "section_errors.png").stat().st_size > 0
 
 
+def test_one_recording_is_backtested(tmp_path):
+    """One recording: fitted on its first half, forecast from origins over the second."""
+    from sktactile.io import load_recordings
+    from sktactile.preprocessing import TekscanSectioner
+
+    data = tmp_path / "data"
+    data.mkdir()
+    _write_trials(data, n_trials=1, n_frames=600)
+    results = reproduce(str(tmp_path / "out"), mode="smoke", verbose=False, data=str(data),
+                        data_options=OPTIONS)
+    stride, H = 30, 60  # the smoke run's stride, the horizon of OPTIONS
+    origins = np.arange(300, 600 - H + 1, stride)
+    assert results["evaluation"] == {"kind": "backtest", "recording": "trial0",
+                                     "first_origin": 300, "stride": stride,
+                                     "n_origins": origins.size, "update": "none"}
+    assert results["n_test_windows"] == origins.size
+    assert results["n_train_windows"] == len(range(0, 300 - 50 - H + 1, stride))
+    assert "split_seconds" in results["audio"]["skipped"]
+    models = set(results["forecasting"])
+    assert {"repeat_last", "linear_10ms", "esn_30", "esn_30_direct", "mlp_30"} <= models
+    for row in results["forecasting"].values():
+        assert set(row["sections"]) == {"left", "right"}
+        np.testing.assert_allclose(
+            row["cop_error_mm"], np.mean([s["cop_error_mm"] for s in row["sections"].values()]))
+    # persistence from each origin of the second half, by hand
+    rec = load_recordings(data, audio_offset=0.0)
+    channels = TekscanSectioner(rec.layout, newtons_per_count=rec.newtons_per_count
+                                ).fit_transform(rec.tactile[0])
+    truth = np.stack([channels[t : t + H] for t in origins])
+    last = np.repeat(channels[origins - 1][:, None], H, axis=1)
+    force = np.abs(truth - last)[..., 2::3]  # (origins, steps, sections)
+    for k, name in enumerate(["left", "right"]):
+        np.testing.assert_allclose(
+            results["forecasting"]["repeat_last"]["sections"][name]["force_error_n"],
+            force[..., k].mean())
+    # the blob keeps swinging: the ESN beats holding the last frame on the CoP
+    assert (results["forecasting"]["esn_30_direct"]["cop_error_mm"]
+            < results["forecasting"]["repeat_last"]["cop_error_mm"])
+
+
 def test_cli_on_recordings_without_audio(tmp_path, capsys):
     (tmp_path / "data").mkdir()
     _write_trials(tmp_path / "data", n_trials=2, audio=False)
@@ -93,14 +133,14 @@ def test_cli_on_recordings_without_audio(tmp_path, capsys):
     ("layouts", r"trial1.asf: the recording's grid is \(5, 6\)"),
     ("short_trial", r"trial0.asf: 100 frames, shorter than one window of --n-primer \+ "
                     r"--horizon = 50 \+ 60 frames; .*lower --n-primer / --horizon"),
-    ("one_trial", r"trial0.asf: one trial only; .*--split-seconds"),
+    ("one_trial", r"trial0.asf: one trial only, of 200 frames; .*--split-seconds"),
 ])
 def test_cli_bad_input_names_the_file(tmp_path, capsys, case, message):
     folder = tmp_path / "data"
     folder.mkdir()
     if case != "empty":
         _write_trials(folder, n_trials=1 if case == "one_trial" else 2,
-                      n_frames=100 if case == "short_trial" else 300)
+                      n_frames={"short_trial": 100, "one_trial": 200}.get(case, 300))
     if case == "short_audio":
         write_audio(folder / "trial1.wav", np.zeros(1000, np.float32), sample_rate=SR)
     if case == "layouts":

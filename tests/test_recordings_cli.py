@@ -119,16 +119,23 @@ def test_split_seconds_cuts_a_recording_into_trials(tmp_path):
         load_recording(tmp_path / "missing.asf", split_seconds=-1)
 
 
-def test_cli_one_long_recording_is_refused_then_split(tmp_path, capsys):
+def test_cli_one_long_recording_is_backtested_or_split(tmp_path, capsys):
     data = tmp_path / "data"
     data.mkdir()
     _write_foot(data, "session", n_frames=900)
     _describe(data)
-    assert _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60") == 2
-    err = capsys.readouterr().err
-    assert re.search(r"session.asf: one trial only; .* at least 2: add recordings to the "
-                     r"folder, or cut this one into trials .* with --split-seconds \(e\.g\. "
-                     r"--split-seconds 2\.2: 4 trials of 220 frames\)", err), err
+    # as it is: fitted on its first half, forecast from origins over the second half
+    assert _run(data, tmp_path / "whole", "--n-primer", "50", "--horizon", "60") == 0
+    captured = capsys.readouterr()
+    _assert_no_third_party_output(captured.out + captured.err)
+    results = json.loads((tmp_path / "whole" / "results.json").read_text())
+    assert results["evaluation"] == {"kind": "backtest", "recording": "session",
+                                     "first_origin": 450, "stride": 30, "n_origins": 14,
+                                     "update": "none"}
+    assert results["n_train_windows"] == 12 and results["n_test_windows"] == 14
+    row = results["forecasting"]["esn_30_direct"]
+    assert set(row["sections"]) == set(SECTIONS) and np.isfinite(row["cop_error_mm"])
+    # cut into trials: the split by trial
     code = _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60",
                 "--split-seconds", "2.2")
     captured = capsys.readouterr()
@@ -305,7 +312,7 @@ def _trigger(folder, case):
         _write_foot(folder, "walk0", audio=True)
         _write_foot(folder, "walk1", seed=1)
     elif case == "one_trial":
-        _write_foot(folder, "walk0", n_frames=700)
+        _write_foot(folder, "walk0", n_frames=200)  # shorter than two windows of 110
     elif case == "studies":
         for k in seeds:
             _write_foot(folder, f"walk{k}", seed=k)
@@ -344,7 +351,8 @@ def _trigger(folder, case):
     ("start_time", r"walk0.asf: no start time in the file .*--audio-offset files cannot align "
                    r"the audio; pass --audio-offset in seconds"),
     ("missing_audio", r"walk1.asf: no audio file of the same name .*\(--no-audio\)"),
-    ("one_trial", r"walk0.asf: one trial only; .*--split-seconds"),
+    ("one_trial", r"walk0.asf: one trial only, of 200 frames; .* at least two windows of "
+                  r"--n-primer \+ --horizon = 50 \+ 60 = 110 frames: .*--split-seconds"),
     ("studies", r"--studies selects the simulated studies; on recordings \(--data\) .* "
                 r"leave --studies out"),
     ("negative", r"walk0.asf: negative values \(first: -3 in frame 8, row 5, column 2\); .*"

@@ -6,7 +6,9 @@ a folder of trials loaded by :func:`sktactile.io.load_recordings`. Errors are re
 section of the recordings' layout (not only the palm, which a custom layout may not have),
 overall and by forecast step. The building blocks are those of the simulated studies
 (``sktactile.experiments._studies``); only the data loading and the per-section reporting
-are new here.
+are new here. One recording (not cut into trials) is evaluated by a backtest
+(:func:`sktactile.model_selection.backtest`): the models are fitted on its first half and
+forecast from origins over its second half.
 """
 
 import math
@@ -104,28 +106,26 @@ def _trial_labels(data):
     return labels
 
 
-def _one_trial_message(data, label, window):
+def _one_trial_message(data, label, n_primer, horizon):
+    """Why one trial cannot be studied: cut into a single trial, or shorter than 2 windows.
+
+    One recording that was not cut into trials is backtested (fitted on its first half,
+    forecast over its second half), which needs two windows of frames.
+    """
     n = int(data.lengths[0])
-    rate = data.tactile_rate
+    window = n_primer + horizon
     split = data.metadata[0].get("split")
-    head = (f"{label}: one trial only; the studies train on the first half of the trials and "
-            "test on the others, so they need at least 2")
     if split is not None:
-        return (f"{head}: {spell('split_seconds')} cut the recording into one trial of "
+        return (f"{label}: one trial only; the studies train on the first half of the "
+                "trials and test on the others, so they need at least 2: "
+                f"{spell('split_seconds')} cut the recording into one trial of "
                 f"{split['n_frames']} frames: give a shorter length.")
-    if n < 2 * window:
-        return (f"{head}: add recordings to the folder; this one ({n} frames) is shorter "
-                f"than two windows of {spell('n_primer')} + {spell('horizon')} = {window} "
-                f"frames, so cutting it into trials ({spell('split_seconds')}) also needs "
-                "shorter windows.")
-    k = min(4, n // window)
-    seconds = math.floor(n / k / rate * 10) / 10
-    if round(seconds * rate) < window:
-        seconds = window / rate
-    parts = n // round(seconds * rate)
-    return (f"{head}: add recordings to the folder, or cut this one into trials of a given "
-            f"length with {spell('split_seconds')} (e.g. {spell('split_seconds', seconds)}: "
-            f"{parts} trials of {round(seconds * rate)} frames).")
+    return (f"{label}: one trial only, of {n} frames; one recording is backtested (fitted on "
+            "its first half, forecast over its second half), which needs at least two "
+            f"windows of {spell('n_primer')} + {spell('horizon')} = {n_primer} + {horizon} = "
+            f"{window} frames: record longer, add recordings to the folder, or lower "
+            f"{spell('n_primer')} / {spell('horizon')} (cutting it into trials with "
+            f"{spell('split_seconds')} also needs shorter windows).")
 
 
 def _fusion_cv(n_train):
@@ -135,13 +135,14 @@ def _fusion_cv(n_train):
     return KFold(max(2, n_train))
 
 
-def _check_windows(train, n_train, cfg, has_audio, n_primer, horizon):
+def _check_windows(train, n_train, cfg, has_audio, n_primer, horizon, source=None):
     """Every fit of the study gets at least 2 training windows (checked before any fit).
 
     The direct ESN (and the untuned audio ESN) choose their ridge ``alpha`` by held-out
     error over blocks of training windows, so every fit needs 2 windows or more: on all
     the training windows, in each fold of the tuning searches, and in each fold in which
-    the fusion fits its audio forecaster.
+    the fusion fits its audio forecaster. ``source`` names where the training windows come
+    from (default: the ``n_train`` training trials).
     """
     folds = []
     n = len(train.X)
@@ -159,8 +160,9 @@ def _check_windows(train, n_train, cfg, has_audio, n_primer, horizon):
         if fewest < 2:
             shortfalls.append(f"{what} leaves {fewest} to learn from (2 needed)")
     if shortfalls:
+        source = f"the {n_train} training trial(s)" if source is None else source
         raise ValueError(
-            f"the {n_train} training trial(s) give {n} window(s) of {spell('n_primer')} + "
+            f"{source} give {n} window(s) of {spell('n_primer')} + "
             f"{spell('horizon')} = {n_primer} + {horizon} frames (one every {cfg['stride']} "
             f"frames): {'; '.join(shortfalls)}. Lower {spell('n_primer')} or "
             f"{spell('horizon')}, or record longer or more trials."
@@ -174,9 +176,13 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     Parameters
     ----------
     data : Bunch
-        From :func:`sktactile.io.load_recordings` (newtons per sensel), 2 trials or more
-        (``split_seconds`` cuts one long recording into trials): the first half of the
-        trials trains, the rest tests (the paper's split by trial).
+        From :func:`sktactile.io.load_recordings` (newtons per sensel). With 2 trials or
+        more, the first half of the trials trains, the rest tests (the paper's split by
+        trial). One recording (not cut by ``split_seconds``), at least two windows long, is
+        backtested by :func:`~sktactile.model_selection.backtest`: each model is fitted on
+        the windows of its first half, then forecasts from origins every ``stride`` frames
+        over its second half (``update="none"``); the audio study, which compares models
+        on test trials, is then skipped (``audio`` says why).
     mode : {"quick", "full", "smoke"}, default="quick"
         Run size (window stride, tuning budget, baseline iterations).
     n_primer, horizon : int, default=None
@@ -191,15 +197,19 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
         step) and their mean over sections; ``audio`` (with audio): the tactile ESN and the
         fused model (``audio_target="delta"``), per section, with the fused model's CoP
         error on the first section paired against the tactile forecast (95 % interval from
-        a bootstrap over test trials).
+        a bootstrap over test trials); ``evaluation``: the split by trial or the backtest
+        (its first origin, stride and number of origins).
 
     Raises
     ------
     ValueError
-        Before any model is fitted: a single trial, trials shorter than one window,
+        Before any model is fitted: a single trial cut by ``split_seconds`` or shorter
+        than two windows, trials shorter than one window,
         windows too short for the ESNs, or too few training windows for a fit (each
         message names the setting to change).
     """
+    from sktactile.baselines import RepeatLastForecaster
+    from sktactile.model_selection import backtest
     from sktactile.preprocessing import TekscanSectioner, make_windows
 
     cfg = _studies.CONFIGS[mode]
@@ -208,8 +218,9 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     layout = data.layout
     names = _trial_labels(data)
     window = n_primer + horizon
-    if len(names) < 2:
-        raise ValueError(_one_trial_message(data, names[0], window))
+    single = len(names) == 1
+    if single and ("split" in data.metadata[0] or int(data.lengths[0]) < 2 * window):
+        raise ValueError(_one_trial_message(data, names[0], n_primer, horizon))
     min_primer, min_window = _shortest(horizon, random_state)
     if n_primer < min_primer or window < min_window:
         raise ValueError(
@@ -219,7 +230,7 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
             f"recursive one learns after a warm-up of {min_window - 2} frames "
             f"({spell('n_primer')} + {spell('horizon')} >= {min_window})."
         )
-    if data.audio is not None:
+    if data.audio is not None and not single:
         shortest_audio = math.ceil(_MEL["window_length"] * data.tactile_rate - 1e-9)
         if n_primer < shortest_audio or horizon < _studies.AUDIO_HORIZON:
             raise ValueError(
@@ -241,15 +252,41 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
                 f"record longer trials{longer} or lower {spell('n_primer')} / "
                 f"{spell('horizon')}."
             )
-    n_train = _studies.n_train_trials(len(channels))
     rate = data.tactile_rate
     kw = {"n_primer": n_primer, "horizon": horizon, "stride": cfg["stride"],
           "tactile_rate": rate}
-    train = make_windows(channels[:n_train], **kw)
-    test = make_windows(channels[n_train:], **kw)
-    _check_windows(train, n_train, cfg, data.audio is not None, n_primer, horizon)
-    _studies.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
-          f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
+    if single:
+        # the backtest's training windows: those of the first half (the same stride)
+        half = channels[0].shape[0] // 2
+        train = make_windows([channels[0][:half]], **kw)
+        _check_windows(train, 1, cfg, False, n_primer, horizon,
+                       source=f"the first half of {names[0]} ({half} frames)")
+        test = None
+        n_origins = len(range(half, channels[0].shape[0] - horizon + 1, cfg["stride"]))
+        evaluation = {"kind": "backtest", "recording": data.trial_names[0],
+                      "first_origin": half, "stride": cfg["stride"], "n_origins": n_origins,
+                      "update": "none"}
+        _studies.log(verbose, f"recordings: one recording of {channels[0].shape[0]} frames, "
+              f"backtested: fitted on its first {half} ({len(train.X)} windows), "
+              f"{n_origins} origins over the rest, {layout.n_sections} section(s)")
+    else:
+        n_train = _studies.n_train_trials(len(channels))
+        train = make_windows(channels[:n_train], **kw)
+        test = make_windows(channels[n_train:], **kw)
+        _check_windows(train, n_train, cfg, data.audio is not None, n_primer, horizon)
+        evaluation = {"kind": "split by trial", "n_train_trials": n_train,
+                      "n_test_trials": len(channels) - n_train}
+        _studies.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
+              f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
+
+    def forecasts(model):
+        """(truth, forecasts) of ``model`` on the test trials, or backtested on the one."""
+        if test is not None:
+            return test.y, model.fit(train.X, train.y).predict(test.X)
+        result = backtest(model, channels[0], n_primer=n_primer, start=half,
+                          stride=cfg["stride"], train_windows_stride=cfg["stride"],
+                          return_forecasts=True)
+        return result.truth, result.forecasts
     # scored on every section: a custom layout names its own sections
     esn_params, history = _studies.tune_esn(train, cfg, sections=None, horizon=horizon,
                                      random_state=random_state, verbose=verbose)
@@ -258,17 +295,21 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     results = {"esn_params": esn_params, "esn_direct_params": direct_params,
                "esn_params_source": "PSOSearchCV" if history else "untuned defaults",
                "tuning_history": history, "n_train_windows": int(len(train.X)),
-               "n_test_windows": int(len(test.X)), "forecasting": {}}
-    last = np.repeat(test.X[:, -1:], horizon, axis=1)
+               "n_test_windows": int(len(test.X) if test is not None else n_origins),
+               "evaluation": evaluation, "forecasting": {}}
     models = {"esn_30": _studies.make_esn({**esn_params, "horizon": horizon}, random_state),
               "esn_30_direct": _studies.make_esn({**direct_params, "horizon": horizon}, random_state,
                                           strategy="direct"),
               **_baselines(cfg, horizon, random_state)}
-    rows = {"repeat_last": _section_errors(test.y, last, layout)}
+    if test is not None:
+        rows = {"repeat_last": _section_errors(
+            test.y, np.repeat(test.X[:, -1:], horizon, axis=1), layout)}
+    else:
+        rows = {"repeat_last": _section_errors(
+            *forecasts(RepeatLastForecaster(horizon=horizon)), layout)}
     for name, model in models.items():
         t0 = time.perf_counter()
-        pred = model.fit(train.X, train.y).predict(test.X)
-        rows[name] = _section_errors(test.y, pred, layout)
+        rows[name] = _section_errors(*forecasts(model), layout)
         rows[name]["fit_predict_s"] = round(time.perf_counter() - t0, 2)
     for name, per in rows.items():
         sections = {k: v for k, v in per.items() if isinstance(v, dict)}
@@ -278,7 +319,12 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
         r = results["forecasting"][name]
         _studies.log(verbose, f"  {name:<12} CoP {r['cop_error_mm']:6.2f} mm, force "
               f"{r['force_error_n']:6.2f} N (mean over sections)")
-    if data.audio is not None:
+    if data.audio is not None and single:
+        results["audio"] = {"skipped": (
+            "one recording: the audio-tactile fusion is compared on test trials; cut the "
+            f"recording into trials ({spell('split_seconds')}) to run it")}
+        _studies.log(verbose, f"  audio: skipped ({results['audio']['skipped']})")
+    elif data.audio is not None:
         results["audio"] = _audio_study(data, channels, n_train, cfg, esn_params, n_primer,
                                         horizon, random_state, verbose)
     return results
