@@ -5,6 +5,8 @@ import pickle
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.base import BaseEstimator, clone
 from sklearn.exceptions import NotFittedError
@@ -199,6 +201,42 @@ def test_known_future_forecasts_the_other_channels_from_the_plan():
     assert_allclose(result.forecasts, model.predict(np.stack([inputs(t) for t in origins])),
                     rtol=1e-10)
     assert_array_equal(result.truth, np.stack([R[t : t + H, :2] for t in origins]))
+
+
+@settings(max_examples=40, deadline=None)
+@given(lengths=st.lists(st.integers(8, 40), min_size=1, max_size=3),
+       n_primer=st.integers(1, 6), horizon=st.integers(1, 4), start=st.integers(0, 20),
+       stride=st.integers(1, 5), w=st.integers(1, 4),
+       update=st.sampled_from(["none", "refit", "partial_fit"]))
+def test_origins_and_learnt_windows_follow_the_rules(lengths, n_primer, horizon, start,
+                                                     stride, w, update):
+    """Every origin on the grid with a full primer and future is forecast, by a model that
+    has learnt exactly the windows ending by its step (by ``start`` for "none")."""
+    R = [_clock(n, r) + 1000 * r for r, n in enumerate(lengths)]
+    expected = [(r, t) for r, n in enumerate(lengths) for t in range(start, n - horizon + 1,
+                                                                    stride) if t >= n_primer]
+    grid = {r: [o for o in range(n_primer, n - horizon + 1, w)] for r, n in enumerate(lengths)}
+    kw = {"n_primer": n_primer, "start": start, "stride": stride, "update": update,
+          "train_windows_stride": w, "return_forecasts": True}
+    bound = lambda t: start if update == "none" else max(t, start)  # noqa: E731
+    if not all(any(r == e[0] for e in expected) for r in range(len(lengths))):
+        with pytest.raises(ValueError, match="too short for one origin"):
+            backtest(MeanFuture(horizon=horizon), R, **kw)
+        return
+    first = min(t for _, t in expected)
+    if not any(o + horizon <= (first if update == "refit" else start)
+               for r in grid for o in grid[r]):
+        with pytest.raises(ValueError, match="No training window ends by"):
+            backtest(MeanFuture(horizon=horizon), R, **kw)
+        return
+    result = backtest(MeanFuture(horizon=horizon), R, **kw)
+    assert result.origins.tolist() == [list(e) for e in expected]
+    for (r, t), forecast, truth in zip(result.origins, result.forecasts, result.truth,
+                                       strict=True):
+        assert_array_equal(truth[:, 0], R[r][t : t + horizon, 0])
+        learnt = [R[q][o : o + horizon] for q in grid for o in grid[q]
+                  if o + horizon <= bound(t)]
+        assert_allclose(forecast, np.mean(learnt, axis=0))
 
 
 # ------------------------------------------------------------------ partial_fit
