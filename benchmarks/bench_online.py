@@ -225,7 +225,7 @@ def drift(quick):
     train = make_windows([r for r, s in zip(rec, subject, strict=True) if s <= 7],
                          n_primer=100, horizon=50, stride=25)
     tasks["watch"] = (train, [r for r, s in zip(rec, subject, strict=True) if s > 7], 100,
-                      50, 25, 4)
+                      50, 25, 10)
     import obspy
 
     st = obspy.read()

@@ -269,3 +269,27 @@ def test_learning_stream_errors():
     rec = ESNRegressor(**{**ESN, "strategy": "recursive"}).partial_fit(X, Y)
     with pytest.raises(ValueError, match="direct strategy"):
         rec.stream(learning_period=10)
+
+
+@pytest.mark.parametrize("summary", ["mean", "model_space"])
+def test_sequence_regressor_partial_fit_equals_fit(summary):
+    from sktactile.esn import ESNSequenceRegressor
+
+    rng = np.random.default_rng(6)
+    Xs = rng.normal(size=(90, 30, 3))
+    ys = np.c_[Xs[:, :, 0].mean(1), Xs[:, -5:, 1].sum(1)]
+    p = dict(n_reservoir=12, alpha=1e-2, standardize=False, summary=summary,
+             n_components=4, random_state=0)
+    full = ESNSequenceRegressor(**p).fit(Xs, ys)
+    part = _in_parts(ESNSequenceRegressor(**p), Xs, ys,
+                     [slice(0, 30), slice(30, 55), slice(55, None)])
+    if summary == "mean":  # the model space's axes are the first call's
+        assert _rel(part.readout_, full.readout_) < 1e-8
+    else:
+        first = ESNSequenceRegressor(**p).fit(Xs[:30], ys[:30])
+        np.testing.assert_array_equal(part.components_, first.components_)
+    with pytest.raises(ValueError, match="2 outputs"):
+        part.partial_fit(Xs[:5], ys[:5, 0])
+    auto = _in_parts(ESNSequenceRegressor(**{**p, "alpha": "auto"}), Xs, ys,
+                     [slice(0, 30), slice(30, 55), slice(55, None)])
+    assert np.isfinite(auto.alpha_) and auto.predict(Xs[:3]).shape == (3, 2)

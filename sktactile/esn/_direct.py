@@ -376,7 +376,9 @@ class DirectStream(ESNStream):
         # the learning stream's windows waiting for their future: (origin, features,
         # last frame), oldest first; a window's future is the `horizon` frames after it
         self._waiting = collections.deque()
-        self._future = collections.deque(maxlen=self._est.horizon)
+        # the last `horizon` frames of the outputs, twice over (a contiguous read of them)
+        H = self._est.horizon
+        self._future = np.zeros((2 * H, self._est.n_outputs_))
         return self
 
     @property
@@ -432,13 +434,14 @@ class DirectStream(ESNStream):
         est = self._est
         H = est.horizon
         outputs = self._outputs
-        self._future.append(u[outputs])
+        i = self.n_seen % H
+        self._future[i] = self._future[i + H] = u[outputs]
         if self._waiting and self.n_seen - self._waiting[0][0] == H:
             _, z_old, last = self._waiting.popleft()
-            y = np.asarray(self._future).ravel()
+            y = self._future[i + 1 : i + 1 + H]  # the H frames after that window, in order
             if est.target == "delta":
-                y = (np.asarray(self._future) - last).ravel()
-            yc = est._targets_on_basis(y[None])[0]
+                y = y - last
+            yc = est._targets_on_basis(y.reshape(1, -1))[0]
             online = est._online
             k = int(online.call_blocks(1)[0])
             online.add_row(k, z_old, yc, est.forgetting_factor)

@@ -51,13 +51,15 @@ class _SequenceSummaryESN(_BaseESN):
         "summary": [StrOptions({"last", "mean", "last+mean", "model_space"})],
         "n_components": [None, Interval(Integral, 1, None, closed="left")],
         "model_space_alpha": [Interval(Real, 0, None, closed="neither")],
+        "forgetting_factor": [Interval(Real, 0, 1, closed="right")],
     }
 
     def __init__(self, n_reservoir=100, *, spectral_radius=0.9, input_scaling=1.0,
                  bias_scaling=1.0, leak_rate=1.0, time_constants=None, connectivity=0.1,
                  alpha="auto", alphas=None, cv=5, n_warmup=0, summary="mean",
-                 n_components=None, model_space_alpha=1.0, standardize=True,
-                 random_state=None):
+                 n_components=None, model_space_alpha=1.0, forgetting_factor=1.0,
+                 standardize=True, random_state=None):
+        self.forgetting_factor = forgetting_factor
         self.n_reservoir = n_reservoir
         self.spectral_radius = spectral_radius
         self.input_scaling = input_scaling
@@ -592,6 +594,10 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         ``min(20, n_reservoir)``.
     model_space_alpha : float, default=1.0
         Ridge strength of each sequence's state model in ``summary="model_space"``.
+    forgetting_factor : float in (0, 1], default=1.0
+        Weight of the earlier sequences at each :meth:`partial_fit` call (data ``j``
+        calls old weigh ``forgetting_factor ** j``: a weighted batch ridge). :meth:`fit`
+        ignores it.
     standardize : bool, default=True
         Centre and scale each input channel with the training statistics.
     random_state : int, RandomState instance or None, default=None
@@ -672,10 +678,73 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
                 f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
                 f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
             )
+        self.__dict__.pop("_online", None)
+        return self._fit(X3, y, groups)
+
+    def _fit(self, X3, y, groups, keep_sums=False):
         folds = self._group_folds(groups, X3.shape[0])
         Z = self._features(X3, self._setup(X3))
         Y = y.reshape(y.shape[0], -1)
-        readout = self._fit_readout(Z, Y, folds)[0]
+        readout, _, fold_rows, _ = self._fit_readout(Z, Y, folds)
+        self.readout_ = readout[:, 0] if y.ndim == 1 else readout
+        if keep_sums:  # the fold sums in the features themselves (not their row space)
+            blocks = self._fold_blocks(Z, Y, fold_rows)
+            blocks = [(G, ZtY, np.einsum("ij,ij->j", Y[r], Y[r]))
+                      for (G, ZtY, _), r in zip(blocks, fold_rows, strict=True)]
+            self._online = self._start_online(blocks, folds, groups, None)
+        self._set_size()
+        return self
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y, groups=None):
+        """Fit the readout on one more part of the training sequences.
+
+        The first call fits as :meth:`fit` does (drawing the reservoir, setting the
+        standardisation and, with ``summary="model_space"``, the states' axes, which then
+        stay) and keeps the readout's sums per held-out fold; each later call adds its
+        sequences' sums (the earlier ones weighed by ``forgetting_factor``), chooses
+        ``alpha`` again (``alpha="auto"``) from all the held-out sums, and solves. With
+        ``standardize=False`` (or parts that share the first call's scaling) and the
+        first call's summary axes, the readout equals :meth:`fit`'s on all the parts at
+        once for a numeric ``alpha``. A later call's sequences are held out as one fold
+        (each call in turn, or each of its ``groups``).
+
+        Parameters
+        ----------
+        X, y, groups
+            As in :meth:`fit`.
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        _require_y(self, y)
+        first = getattr(self, "_online", None) is None
+        X3 = self._validate_sequences(X, reset=first)
+        y = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y.ndim not in (1, 2) or y.shape[0] != X3.shape[0]:
+            raise ValueError(
+                f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
+                f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
+            )
+        if first:
+            return self._fit(X3, y, groups, keep_sums=True)
+        n_out = 1 if self.readout_.ndim == 1 else self.readout_.shape[1]
+        if (y.ndim == 1) != (self.readout_.ndim == 1) or y.reshape(len(y), -1).shape[1] != n_out:
+            raise ValueError(
+                f"y has shape {y.shape}; the model was fitted on "
+                f"{'one value' if self.readout_.ndim == 1 else f'{n_out} outputs'} per sequence."
+            )
+        if groups is not None:
+            ridge.group_folds(groups, X3.shape[0], self.cv)  # the label check
+        Z = self._features(X3)
+        Y = y.reshape(y.shape[0], -1)
+        online = self._online
+        sums = ridge.BlockSums(len(Z), 1, online.call_blocks(len(Z), groups))
+        sums.add(Z, Y)
+        online.add_call(sums.by_block(), self.forgetting_factor)
+        readout = self._solve_readout(online.sums(), "training sequences")
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
         self._set_size()
         return self
