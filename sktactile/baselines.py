@@ -464,8 +464,13 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
 
         Parameters
         ----------
-        X, y, groups
-            As in :meth:`fit`.
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers, as in :meth:`fit` (the fitted channels).
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures, as in :meth:`fit`.
+        groups : array-like of shape (n_windows,), default=None
+            Group of each window: each group is held out as one block (a group of an
+            earlier call goes back to its block).
 
         Returns
         -------

@@ -448,8 +448,13 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
 
         Parameters
         ----------
-        X, y, groups
-            As in :meth:`fit`.
+        X : array-like of shape (n_windows, n_frames, n_mels) or (n_windows, n_mels)
+            Mel frames of each window, as in :meth:`fit`.
+        y : array-like
+            Targets, as in :meth:`fit` (the fitted shape per window).
+        groups : array-like of shape (n_windows,), default=None
+            Group of each window: each group is held out as one block (a group of an
+            earlier call goes back to its block).
 
         Returns
         -------

@@ -759,8 +759,13 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
 
         Parameters
         ----------
-        X, y, groups
-            As in :meth:`fit`; a later call's sequences have the fitted channels.
+        X : array-like of shape (n_steps, n_features) or (n_sequences, n_steps, n_features)
+            Input sequences, as in :meth:`fit` (the fitted channels).
+        y : array-like, default=None
+            Targets or futures, as in :meth:`fit`.
+        groups : array-like of shape (n_sequences,), default=None
+            Group of each sequence: each group is held out as one block (a group of an
+            earlier call goes back to its block).
 
         Returns
         -------

@@ -711,8 +711,13 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
 
         Parameters
         ----------
-        X, y, groups
-            As in :meth:`fit`.
+        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
+            Training sequences, as in :meth:`fit`.
+        y : array-like of shape (n_sequences,) or (n_sequences, n_outputs)
+            One value (or vector) per sequence, as in the first call.
+        groups : array-like of shape (n_sequences,), default=None
+            Group of each sequence: each group is held out as one fold (a group of an
+            earlier call goes back to its fold).
 
         Returns
         -------
