@@ -477,6 +477,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self : object
             Fitted estimator.
         """
+        ridge.check_partial_fit_start(self, "coef_")
         if getattr(self, "_online", None) is None:
             return self._fit(X, y, groups, keep_sums=True)
         from sktactile.esn import ESNRegressor

@@ -40,6 +40,8 @@ class MeanFuture(BaseEstimator):
         return self
 
     def partial_fit(self, X, y):
+        if not hasattr(self, "sum_"):  # the first call fits (logged as the fit)
+            return self.fit(X, y)
         X, y = np.asarray(X), np.asarray(y)
         self.sum_, self.count_ = self.sum_ + y.sum(axis=0), self.count_ + len(y)
         self._log("partial_fit", X)

@@ -293,3 +293,29 @@ def test_sequence_regressor_partial_fit_equals_fit(summary):
     auto = _in_parts(ESNSequenceRegressor(**{**p, "alpha": "auto"}), Xs, ys,
                      [slice(0, 30), slice(30, 55), slice(55, None)])
     assert np.isfinite(auto.alpha_) and auto.predict(Xs[:3]).shape == (3, 2)
+
+
+def test_backtest_with_partial_fit_equals_refit_where_partial_fit_is_exact():
+    from sktactile.model_selection import backtest
+
+    S = _series(900, seed=7)
+    p = dict(n_reservoir=15, horizon=H, alpha=1e-2, standardize=False, horizon_rank=None,
+             readout_rank=None, random_state=0)
+    kw = dict(n_primer=40, start=500, stride=15, train_windows_stride=9,
+              return_forecasts=True)
+    online = backtest(ESNRegressor(**p), S, update="partial_fit", **kw)
+    refit = backtest(ESNRegressor(**p), S, update="refit", **kw)
+    assert online.n_updates > 5
+    np.testing.assert_allclose(online.forecasts, refit.forecasts, rtol=1e-7, atol=1e-9)
+    static = backtest(ESNRegressor(**p), S, update="none", **kw)
+    assert not np.allclose(static.forecasts, online.forecasts)
+
+
+def test_partial_fit_after_fit_is_an_error_that_keeps_the_model():
+    for est, X_, y_ in [(ESNRegressor(**ESN), X, Y),
+                        (LaggedRidgeForecaster(lags=2, horizon=H), X, Y)]:
+        est.fit(X_[:90], y_[:90])
+        before = est.predict(X_[:3])
+        with pytest.raises(ValueError, match="fitted by fit"):
+            est.partial_fit(X_[90:], y_[90:])
+        np.testing.assert_array_equal(est.predict(X_[:3]), before)

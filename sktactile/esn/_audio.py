@@ -461,6 +461,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self : object
             Fitted estimator.
         """
+        ridge.check_partial_fit_start(self, "readout_")
         if getattr(self, "_online", None) is None:
             self._fit(X, y, groups, keep_sums=True)
         else:

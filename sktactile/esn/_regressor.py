@@ -779,6 +779,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         n_outputs_`` with a horizon basis, ``horizon * n_outputs_`` without), pickled
         with the model; ``online_nbytes_`` gives their size.
         """
+        ridge.check_partial_fit_start(self, "readout_")
         online = getattr(self, "_online", None)
         if online is None:
             self._fit(X, y, groups, keep_sums=True)

@@ -724,6 +724,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         self : object
             Fitted estimator.
         """
+        ridge.check_partial_fit_start(self, "readout_")
         _require_y(self, y)
         first = getattr(self, "_online", None) is None
         X3 = self._validate_sequences(X, reset=first)

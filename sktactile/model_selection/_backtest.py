@@ -388,7 +388,10 @@ def backtest(estimator, X, *, n_primer, start=None, stride=1, update="none", ref
     if fitted and update != "refit":
         model, have = copy.deepcopy(estimator), initial
     if model is None and update != "refit":
-        model = clone(estimator).fit(*windows.training(np.zeros_like(initial), initial))
+        # partial_fit's first call fits as fit does and keeps what the later calls add to
+        start_fit = "partial_fit" if update == "partial_fit" else "fit"
+        model = getattr(clone(estimator), start_fit)(
+            *windows.training(np.zeros_like(initial), initial))
         have, n_updates = initial, 1
     j = 0
     while j < steps.size:

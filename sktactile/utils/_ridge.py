@@ -673,3 +673,15 @@ def expand_columns(P, phi, basis, n_channels):
     if phi is not None:
         out = from_horizon_basis(out, phi, n_channels)
     return out
+
+
+def check_partial_fit_start(estimator, fitted_attr):
+    """Raise if ``estimator`` was fitted by ``fit`` (no kept sums) and ``partial_fit`` is
+    called: a later call needs the first call's sums, and starting over would lose the
+    fitted model."""
+    if getattr(estimator, "_online", None) is None and hasattr(estimator, fitted_attr):
+        raise ValueError(
+            f"This {type(estimator).__name__} was fitted by fit, which keeps no readout "
+            "sums, so partial_fit cannot add to it: start with partial_fit (its first call "
+            "fits as fit does and keeps them), or refit with fit."
+        )
