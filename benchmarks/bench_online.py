@@ -137,7 +137,7 @@ def contents(quick):
     seeds = SEEDS[:2] if quick else SEEDS
     t0 = time.perf_counter()
     for seed in seeds:
-        def make():
+        def make(seed=seed):
             return ESNRegressor(30, horizon=300, random_state=seed)
         water_model = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups)
         results["water"].append(err(water_model))
@@ -185,7 +185,7 @@ def online_errors(est_factory, train, test_series, n_primer, H, stride, period, 
     online = est_factory().set_params(forgetting_factor=factor).partial_fit(
         train.X, train.y, train.groups) if factor is not None else None
     sq_static, sq_online, n = 0.0, 0.0, 0
-    for i, s in enumerate(test_series):
+    for s in test_series:
         origins = list(range(n_primer, len(s) - H + 1, stride))
         learnt = 0  # origins of this series already given to partial_fit
         for j in range(0, len(origins), period):
@@ -254,7 +254,7 @@ def drift(quick):
               f"{period} origins")
         t0 = time.perf_counter()
         for label, factory, draws in [
-            ("ESNRegressor(horizon=%d)" % H,
+            (f"ESNRegressor(horizon={H})",
              lambda seed, H=H: ESNRegressor(horizon=H, random_state=seed), seeds),
             ("LaggedRidgeForecaster", lambda seed, H=H: LaggedRidgeForecaster(horizon=H),
              (0,)),
@@ -264,7 +264,7 @@ def drift(quick):
                 for seed in draws:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore", ForecastDivergenceWarning)
-                        a, b = online_errors(lambda seed=seed: factory(seed), train, test, P,
+                        a, b = online_errors(lambda seed=seed, f=factory: f(seed), train, test, P,
                                              H, stride, period, factor, scale)
                     st_err.append(a)
                     on_err.append(b)

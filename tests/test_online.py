@@ -258,6 +258,25 @@ def test_learning_stream_follows_a_drift():
     assert np.mean(err_learn) < 0.7 * np.mean(err_static)
 
 
+@pytest.mark.parametrize("alpha", [1e-2, "auto"])
+def test_recursive_learning_stream_equals_partial_fit_on_the_sequence(alpha):
+    p = dict(n_reservoir=15, horizon=H, strategy="recursive", n_warmup=10, alpha=alpha,
+             random_state=0)
+    est = ESNRegressor(**p).partial_fit(X, Y)
+    ref = ESNRegressor(**p).partial_fit(X, Y)
+    stream = est.stream(learning_period=7)
+    s2 = _series(3000, seed=8)[2000:2300] * 1.1
+    for f in s2:
+        stream.update(f)
+    T = len(s2)
+    assert stream.n_learnt == T - 1 - 10
+    n_solved = stream.n_learnt - stream.n_learnt % 7
+    ref.partial_fit(s2[None, : n_solved + 10 + 1])  # the same teacher-forced rows
+    assert _rel(stream.estimator_.readout_, ref.readout_) < 1e-8
+    assert not np.allclose(stream.estimator_.readout_, est.readout_)  # it learnt
+    assert stream.estimator_.alpha_ == est.alpha_
+
+
 def test_learning_stream_errors():
     plain = ESNRegressor(**ESN).fit(X, Y)
     with pytest.raises(ValueError, match="partial_fit"):
@@ -266,9 +285,9 @@ def test_learning_stream_errors():
     for bad in (0, 2.5, -3):
         with pytest.raises(ValueError, match="learning_period"):
             est.stream(learning_period=bad)
-    rec = ESNRegressor(**{**ESN, "strategy": "recursive"}).partial_fit(X, Y)
-    with pytest.raises(ValueError, match="direct strategy"):
-        rec.stream(learning_period=10)
+    seq = ESNRegressor(n_reservoir=10, alpha=1.0).partial_fit(X[:, :, :2], X[:, :, 2])
+    with pytest.raises(ValueError, match="sequence regression"):
+        seq.stream(learning_period=10)
 
 
 @pytest.mark.parametrize("summary", ["mean", "model_space"])

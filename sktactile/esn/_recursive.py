@@ -8,6 +8,7 @@ blending of known futures and of :class:`~sktactile.fusion.WeightedFusion`'s aud
 forecasts) and the divergence guard; :class:`RecursiveStream` the real-time rollout.
 """
 
+import copy
 import warnings
 
 import numpy as np
@@ -359,11 +360,51 @@ class RecursiveStrategy:
 class RecursiveStream(ESNStream):
     """The stream of the recursive strategy: the open-loop rollout after each frame."""
 
-    def __init__(self, estimator, horizon, intervals=None):
+    def __init__(self, estimator, horizon, intervals=None, learning_period=None, n_warmup=0):
+        self.learning_period = learning_period
+        if learning_period is not None:
+            if getattr(estimator, "_online", None) is None:
+                raise ValueError(
+                    "A stream learns into the readout's sums that partial_fit keeps: fit "
+                    "the estimator with partial_fit (its first call fits as fit does), "
+                    "then ask for stream(learning_period=...)."
+                )
+            estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
         super().__init__(estimator, horizon, intervals)
+        self.n_learnt = 0
+        # a frame's row is learnt after the estimator's washout (and the stream's)
+        self._n_learn_after = max(int(estimator.n_warmup), int(n_warmup))
+        self._set_readout()
+
+    @property
+    def estimator_(self):
+        """The estimator the stream forecasts with (a copy that learns, with
+        ``learning_period``)."""
+        return self._est
+
+    def _set_readout(self):
         self._F, self._f = reservoir.closed_loop_matrix(
-            self._W, self._W_in, self._b, estimator._readout_2d()
+            self._W, self._W_in, self._b, self._est._readout_2d()
         )
+
+    def _advance(self, frame):
+        if self.learning_period is None or not self.n_seen:
+            return super()._advance(frame)
+        # the teacher-forced row of the last frame: its state and itself -> this frame
+        x, last, t = self._x.copy(), self._frames[-1].copy(), self.n_seen - 1
+        u = super()._advance(frame)
+        if t >= self._n_learn_after:
+            est = self._est
+            z = np.concatenate([[1.0], x, last] if est.skip_connections else [[1.0], x])
+            y = u - last if est.target == "delta" else u
+            online = est._online
+            online.add_row(int(online.call_blocks(1)[0]), z, y, est.forgetting_factor)
+            self.n_learnt += 1
+            if self.n_learnt % self.learning_period == 0:
+                est._solve_recursive_online()
+                est._set_size()
+                self._set_readout()
+        return u
 
     def _rollout(self, u, targets=None, weights=None):
         """Standardised recursive forecast (horizon, C) from the current state.

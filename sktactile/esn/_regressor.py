@@ -935,18 +935,21 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             shorter than the training ones), nor, with ``learning_period``, are learnt.
 
         learning_period : int, default=None
-            Direct strategy, after :meth:`partial_fit`: the stream learns as it goes. Each
-            window whose future has now been measured (the features of the forecast
-            made ``horizon`` frames ago, the frames since) is added to the readout's
-            sums, as a :meth:`partial_fit` call of that one window (weighing the earlier
-            data by ``forgetting_factor``; a few hundred microseconds), and the readout
-            is solved again every ``learning_period`` windows (milliseconds to tens of
-            them: choose the period so that the cost per frame stays within the budget).
-            The stream learns on a copy of the estimator (``stream.estimator_``); the
-            readout after ``n`` learnt windows equals the one of ``partial_fit`` called
-            on each of those windows (their primers all the frames since the
-            :meth:`~ESNStream.reset`) when the solve falls on the same window. None:
-            the readout stays.
+            After :meth:`partial_fit`: the stream learns as it goes, on a copy of the
+            estimator (``stream.estimator_``). Direct strategy: each window whose future
+            has now been measured (the features of the forecast made ``horizon`` frames
+            ago, the frames since) is added to the readout's sums, as a
+            :meth:`partial_fit` call of that one window (weighing the earlier data by
+            ``forgetting_factor``), and the readout is solved again every
+            ``learning_period`` windows; its readout after ``n`` learnt windows equals
+            the one of ``partial_fit`` called on each of those windows (their primers
+            all the frames since the :meth:`~ESNStream.reset`) when the solve falls on
+            the same window. Recursive strategy: each frame's teacher-forced row (the
+            state and frame before it -> it) is added the same way, and the one-step
+            readout solved every ``learning_period`` rows (with the first call's
+            ``alpha_``). Adding is a fraction of a millisecond; a solve costs what a
+            :meth:`partial_fit` call's does: choose the period for the budget per frame
+            (:ref:`online`). None: the readout stays.
 
         Returns
         -------
@@ -978,11 +981,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             if not isinstance(learning_period, Integral) or learning_period < 1:
                 raise ValueError(
                     f"learning_period must be a positive integer; got {learning_period!r}.")
-            if not self._direct:
+            if self.horizon is None:
                 raise ValueError(
-                    "A stream learns the direct strategy's readout (learning_period); "
-                    f"this estimator has horizon={self.horizon!r}, "
-                    f"strategy={self.strategy!r}: learn it with partial_fit instead."
+                    "A stream learns a forecaster's readout (learning_period); this "
+                    "estimator has horizon=None (sequence regression): learn it with "
+                    "partial_fit instead."
                 )
             if self.alpha_per_step and getattr(self, "horizon_basis_", None) is not None:
                 raise ValueError(
@@ -990,9 +993,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
                     "(see partial_fit): set horizon_rank=None.")
         if self.horizon is None:
             return RegressionStream(self, horizon)
-        if self._direct:
-            return DirectStream(self, horizon, intervals, learning_period, n_warmup)
-        return RecursiveStream(self, horizon, intervals)
+        stream = DirectStream if self._direct else RecursiveStream
+        return stream(self, horizon, intervals, learning_period, n_warmup)
 
 
 
