@@ -5,7 +5,9 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality
 ``--defaults-only``: the untuned ``ESNRegressor`` beside repeat-last and the lagged
 ridge, no search; ``--direct-only``: the baselines and the tuned direct ESN, without the
 MLP, the recursive ESNs and reservoirpy; ``--full-readout``: the tuned direct ESN with
-the full readout, the control of the default factored one).
+the full readout, the control of the default factored one; ``--search-seed N``: the
+PSO seed of the ESNs' searches, 0 by default: another seed measures how much a tuned
+row owes to its search).
 
 Tasks (every series is real, recorded data shipped inside a pip package, except the
 first, simulated one):
@@ -228,12 +230,14 @@ def task_arrays(task, train, test):
     return Xtr, ytr, Xte, yte, scale
 
 
-def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=False):
+def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=False,
+             search_seed=0):
     """Fit and score the models of one task.
 
     ``models="baselines"``: the cheap ones only; ``"direct"``: those and the tuned direct ESN.
     ``full_readout``: the tuned direct ESN keeps the full (dense) readout, the control of
-    the factored one.
+    the factored one. ``search_seed``: the PSO's seed of the ESNs' searches (the spread of
+    a tuned row between searches).
     """
     H = train.y.shape[1]
     plan = task == "water+plan"
@@ -270,7 +274,7 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
             per_step.update(readout_rank=None, horizon_rank=None)
         est, params = _tune(ESNRegressor(100, horizon=H, strategy=strategy, random_state=0,
                                          **known, **per_step), sp, train, Xtr, ytr, scoring,
-                            budget)
+                            budget, seed=search_seed)
         print(f"  ({task}: the search chose {strategy} "
               + ", ".join(f"{k}={np.round(v, 4)}" for k, v in sorted(params.items())) + ")")
         with warnings.catch_warnings():
@@ -373,6 +377,9 @@ def main():
                         help="the tuned direct ESN with the full (dense) readout "
                              "(readout_rank=None, horizon_rank=None): the control of the "
                              "factored readout")
+    parser.add_argument("--search-seed", type=int, default=0,
+                        help="the PSO seed of the ESNs' searches (default 0): another seed "
+                             "measures how much a tuned row owes to the search")
     parser.add_argument("--tasks", nargs="+",
                         default=["water", "water+plan", "watch", "seismogram", "weather"])
     args = parser.parse_args()
@@ -387,7 +394,7 @@ def main():
             task, train, test, budget, args.skip_reservoirpy,
             models=("baselines" if args.defaults_only
                     else "direct" if args.direct_only else "all"),
-            full_readout=args.full_readout,
+            full_readout=args.full_readout, search_seed=args.search_seed,
         )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
         ref = rows["lagged_ridge"][0]

@@ -30,7 +30,9 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
 4. Cost (2-core machine): one ``partial_fit`` of one window for the 30-unit model (39
    channels, 150-step primer, H=300), alpha="auto" and numeric; one stream update
    without learning (the baseline), with learning (the window added, no solve), the
-   solve, and the amortised cost per frame at ``learning_period`` 100 and 1000.
+   solve, and the amortised cost per frame at ``learning_period`` 100 and 1000; the
+   paper's recursive ESN's stream, learning each frame's row and solving every 1 and 100
+   rows.
 """
 
 import argparse
@@ -326,6 +328,17 @@ def cost():
     for period in (100,):
         measured = per_frame(est.stream(learning_period=period), 3000)
         print(f"  measured, learning_period={period}: {1e3 * measured:.3f} ms per frame")
+    rec = ESNRegressor(30, horizon=300, strategy="recursive", target="absolute",
+                       n_warmup=50, random_state=0).partial_fit(W.X, W.y)
+    plain = rec.stream()
+    per_frame(plain, 300)
+    base = per_frame(plain.reset(), 2000)
+    print(f"  the paper's recursive ESN (30 units): stream update, no learning: "
+          f"{1e3 * base:.3f} ms per frame")
+    for period in (1, 100):
+        measured = per_frame(rec.stream(learning_period=period), 2000)
+        print(f"    learning, learning_period={period}: {1e3 * measured:.3f} ms per frame "
+              f"({measured / base:.2f}x)")
 
 
 def main():
