@@ -299,8 +299,10 @@ def cost():
     for alpha in ("auto", 1.0):
         est = ESNRegressor(30, horizon=300, alpha=alpha, random_state=0).partial_fit(W.X, W.y)
         ms = 1e3 * median_time(lambda est=est: est.partial_fit(one_X, one_y), 15)
-        print(f"  partial_fit of one window, alpha={alpha!r}: {ms:.1f} ms "
-              f"(kept sums {est.online_nbytes_ / 1e6:.1f} MB, model {est.nbytes_ / 1e6:.2f} MB)")
+        solve = 1e3 * median_time(est._solve_direct_online, 15)
+        print(f"  partial_fit of one window, alpha={alpha!r}: {ms:.1f} ms, of which the "
+              f"solve {solve:.1f} ms (kept sums {est.online_nbytes_ / 1e6:.1f} MB, model "
+              f"{est.nbytes_ / 1e6:.2f} MB)")
     est = ESNRegressor(30, horizon=300, random_state=0).partial_fit(W.X, W.y)
     frames = S[12000:16000]
 
