@@ -13,7 +13,8 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    (``ESNRegressor(30, horizon=300)``, 39 sectioner channels, 1.5 s primer, 3 s forecast)
    fitted on water (``fetch_bottle_rotation("water", n_trials=4, n_rotations=3)``, trials
    0-1) by ``partial_fit``, then given rice trial 0 (``fetch_bottle_rotation("rice",
-   n_trials=4, n_rotations=3)``) by ``partial_fit``; against the water model and a model
+   n_trials=4, n_rotations=3)``) by ``partial_fit`` (as a group of its own, so that the
+   alpha is chosen again); against the water model and a model
    fitted on that rice trial alone; the palm's CoP error (mm) on rice trials 1-3. The
    same with the stream learning as it goes: the water model's
    ``stream(learning_period=50)`` fed rice trial 0 frame by frame, its
@@ -23,8 +24,8 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    the training part (watch: subjects 1-7; seismogram and weather: the first part of the
    record) forecasts the held-out part origin by origin; online, every ``period`` origins
    it is given by ``partial_fit`` the windows whose future has been measured by then
-   (no window whose future reaches past the current origin), with ``forgetting_factor``
-   1 and 0.95 per call; the error (RMSE in training standard deviations) against the
+   (no window whose future reaches past the current origin; without groups, so the
+   fitted alpha stays), with ``forgetting_factor`` 1 and 0.95 per call; the error (RMSE in training standard deviations) against the
    static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
    and the lagged ridge.
 4. Cost (2-core machine): one ``partial_fit`` of one window for the 30-unit model (39
@@ -146,8 +147,10 @@ def contents(quick):
         stream = water_model.stream(learning_period=50, n_warmup=150)
         for frame in rice[0]:
             stream.update(frame)
-        adapted = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups).partial_fit(r_one.X,
-                                                                               r_one.y)
+        # the rice trial is a trial of its own: its group (a new label) lets the held-out
+        # sums choose the alpha again
+        adapted = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups).partial_fit(
+            r_one.X, r_one.y, r_one.groups + 2)
         results["water + rice trial (partial_fit)"].append(err(adapted))
         results["rice trial alone"].append(err(make().fit(r_one.X, r_one.y)))
         results["water + rice trial (learning stream)"].append(err(stream.estimator_))
@@ -158,7 +161,7 @@ def contents(quick):
     lag_w = LaggedRidgeForecaster(horizon=300).partial_fit(w_tr.X, w_tr.y, w_tr.groups)
     print("  LaggedRidgeForecaster(horizon=300)")
     print(f"    {'water':<42} {err(lag_w):.3f}")
-    lag_w.partial_fit(r_one.X, r_one.y)
+    lag_w.partial_fit(r_one.X, r_one.y, r_one.groups + 2)
     print(f"    {'water + rice trial (partial_fit)':<42} {err(lag_w):.3f}")
     print(f"    {'rice trial alone':<42} "
           f"{err(LaggedRidgeForecaster(horizon=300).fit(r_one.X, r_one.y)):.3f}")

@@ -456,8 +456,10 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         The first call fits as :meth:`fit` does (choosing the lags, which then stay, and
         the standardisation) and keeps the ridge's sums per held-out block; each later
         call adds its windows' sums (after weighing the earlier ones by
-        ``forgetting_factor``), chooses ``alpha`` again from all the held-out sums and
-        solves. With parts that share the first call's standardisation the ridge
+        ``forgetting_factor``), chooses ``alpha`` again from all the held-out sums when
+        the call has ``groups`` (without, the windows overlap the earlier calls' and the
+        fitted alpha stays; see :meth:`ESNRegressor.partial_fit
+        <sktactile.esn.ESNRegressor.partial_fit>`), and solves. With parts that share the first call's standardisation the ridge
         equals :meth:`fit`'s on all the parts at once, for the same lags and alpha. A
         later call's windows are held out as one block (each call in turn, or each of
         its ``groups``). The interval calibration is the first call's.
@@ -511,7 +513,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         online.add_call(sums.by_block(), self.forgetting_factor)
         blocks = online.sums()
         grid = self._alpha_grid()
-        if grid.size > 1:
+        if grid.size > 1 and groups is not None:
             errors = ridge.ridge_cv_errors(blocks, grid)
             self.alpha_ = float(grid[int(np.argmin(errors))])
             self.cv_errors_ = errors[None]

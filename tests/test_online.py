@@ -338,3 +338,23 @@ def test_partial_fit_after_fit_is_an_error_that_keeps_the_model():
         with pytest.raises(ValueError, match="fitted by fit"):
             est.partial_fit(X_[90:], y_[90:])
         np.testing.assert_array_equal(est.predict(X_[:3]), before)
+
+
+def test_a_later_call_chooses_alpha_again_only_with_groups():
+    p = {**ESN, "alpha": "auto"}
+    first = ESNRegressor(**p).partial_fit(X[:60], Y[:60])
+    alpha0 = first.alpha_
+    # a later call of overlapping windows without groups keeps the fitted alpha
+    kept = ESNRegressor(**p).partial_fit(X[:60], Y[:60]).partial_fit(X[60:], Y[60:])
+    assert kept.alpha_ == alpha0
+    manual = ESNRegressor(**{**p, "alpha": alpha0})
+    manual.partial_fit(X[:60], Y[:60]).partial_fit(X[60:], Y[60:])
+    assert _rel(kept.readout_, manual.readout_) < 1e-10
+    # with groups, the accumulated held-out sums choose again
+    g = np.repeat(["b", "c"], [60, len(X) - 120])
+    again = ESNRegressor(**p).partial_fit(X[:60], Y[:60]).partial_fit(X[60:], Y[60:], g)
+    assert again.alpha_errors_.shape == first.alpha_errors_.shape
+    assert not np.allclose(again.alpha_errors_, first.alpha_errors_)
+    lagged = LaggedRidgeForecaster(lags=2, horizon=H).partial_fit(X[:60], Y[:60])
+    a0 = lagged.alpha_
+    assert lagged.partial_fit(X[60:], Y[60:]).alpha_ == a0

@@ -10,6 +10,7 @@ from sktactile.esn._base import (
     READOUT_CONSTRAINTS,
     SequenceRegressorMixin,
     _BaseESN,
+    _RidgeChoice,
     fold_members,
 )
 from sktactile.utils import _conformal as conformal
@@ -439,7 +440,8 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         standardisation, the horizon basis and the ranks) and keeps the readout's sums
         per held-out block; each later call adds its windows' sums (the earlier ones
         weighed by ``forgetting_factor``), chooses ``alpha`` again (``alpha="auto"``)
-        from all the held-out sums, and solves the readout again (reduced to the first
+        from all the held-out sums when the call has ``groups`` (without, the fitted alpha
+        stays: windows cut from one recording overlap), and solves the readout again (reduced to the first
         call's ``readout_rank_``). With ``standardize=False`` (or parts that share the
         first call's scaling) and no horizon basis (``horizon_rank >= horizon`` or None,
         as by default), it equals :meth:`fit` on all the parts at once for a numeric
@@ -484,13 +486,17 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             sums = ridge.BlockSums(n, 1, k)
             sums.add(Z, Yc)
             online.add_call(sums.by_block(), self.forgetting_factor)
+            online.rechoose = groups is not None
             self._solve_online()
         self.online_nbytes_ = self._online.nbytes
         return self
 
     def _solve_online(self):
         blocks = self._online.sums()
-        solve, _ = self._choose_ridge(blocks, "training windows")
+        if isinstance(self.alpha, str) and not self._online.rechoose:
+            solve = _RidgeChoice([None], [float(self.alpha_)], [None]).solve
+        else:
+            solve, _ = self._choose_ridge(blocks, "training windows")
         G = sum(b[0] for b in blocks)
         readout = solve(G, sum(b[1] for b in blocks))
         n_channels = self._out_shape[-1] if len(self._out_shape) == 2 else readout.shape[1]

@@ -18,6 +18,7 @@ from numbers import Integral
 import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
+from sktactile.esn._base import _RidgeChoice
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -292,9 +293,12 @@ class DirectStrategy:
             n_out = self.n_outputs_
             groups = [np.arange(a * n_out, b * n_out)
                       for a, b in zip(edges[:-1], edges[1:], strict=True)]
-        solve, choice = self._choose_ridge(
-            blocks, "training windows", groups, penalty_weights=weights,
-            zero_candidate=self.alpha_per_step and self.target == "delta")
+        if isinstance(self.alpha, str) and not self._online.rechoose:
+            solve, choice = self._kept_direct_choice(D, n_inputs, groups, edges), None
+        else:
+            solve, choice = self._choose_ridge(
+                blocks, "training windows", groups, penalty_weights=weights,
+                zero_candidate=self.alpha_per_step and self.target == "delta")
         readout = solve(G, ZtY)
         if phi is None:
             dtype_readout = self._fit_factored_readout(
@@ -307,6 +311,8 @@ class DirectStrategy:
             self.readout_ = left.astype(dtype, copy=False)
             self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
             self.readout_rank_ = int(left.shape[1]) if basis is not None else self.readout_rank_
+        if choice is None:  # the alpha and the penalty ratio kept
+            return
         ratio = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
@@ -314,6 +320,22 @@ class DirectStrategy:
                                                np.repeat(ratio, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(ratio)
+
+    def _kept_direct_choice(self, D, n_inputs, groups, edges):
+        """The fitted ridge choice (``alpha_``, ``input_alpha_ratio_``, per block of
+        steps with ``alpha_per_step``), to solve a later call's readout with."""
+        def weights(ratio):
+            w = np.ones(D)
+            w[D - n_inputs :] = 1.0 if np.isnan(ratio) else ratio
+            return w
+
+        if groups is None:
+            return _RidgeChoice([None], [float(self.alpha_)],
+                                [weights(float(self.input_alpha_ratio_))]).solve
+        starts = edges[:-1]
+        alphas = np.asarray(self.alpha_, dtype=float)[starts]
+        ratios = np.asarray(self.input_alpha_ratio_, dtype=float)[starts]
+        return _RidgeChoice(groups, list(alphas), [weights(r) for r in ratios]).solve
 
     def _direct_calibration(self, U, rows, Z, blocks, fold, solve):
         """Interval calibration from held-out forecasts of the kept training windows.
@@ -445,6 +467,7 @@ class DirectStream(ESNStream):
             online = est._online
             k = int(online.call_blocks(1)[0])
             online.add_row(k, z_old, yc, est.forgetting_factor)
+            online.rechoose = False  # overlapping windows: the fitted alpha stays
             self.n_learnt += 1
             if self.n_learnt % self.learning_period == 0:
                 est._solve_direct_online()

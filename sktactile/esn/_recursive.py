@@ -118,7 +118,8 @@ class RecursiveStrategy:
         the training forecasts, which the sums do not hold: the first call's ``alpha_``
         is kept."""
         blocks = self._online.sums()
-        if self._online.fixed_alpha or not isinstance(self.alpha, str):
+        online = self._online
+        if online.fixed_alpha or not online.rechoose or not isinstance(self.alpha, str):
             readout = ridge.ridge_solve(sum(b[0] for b in blocks),
                                         sum(b[1] for b in blocks), self.alpha_)
         else:
@@ -399,6 +400,7 @@ class RecursiveStream(ESNStream):
             y = u - last if est.target == "delta" else u
             online = est._online
             online.add_row(int(online.call_blocks(1)[0]), z, y, est.forgetting_factor)
+            online.rechoose = False  # the fitted alpha stays
             self.n_learnt += 1
             if self.n_learnt % self.learning_period == 0:
                 est._solve_recursive_online()

@@ -745,8 +745,14 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         standardisation, the horizon basis, the factors' ranks and the penalty ratio)
         and keeps the readout's sums per held-out block; each later call adds the sums
         of its windows (after weighing the earlier ones by ``forgetting_factor``) and
-        solves the readout again from all of them, choosing ``alpha`` again with
-        ``alpha="auto"`` from the accumulated held-out sums. What the first call fixed
+        solves the readout again from all of them. With ``alpha="auto"`` and ``groups``
+        (independent trials or recordings), ``alpha`` (and the penalty ratio, and the
+        alphas of ``alpha_per_step``) is chosen again from the accumulated held-out sums;
+        without ``groups`` the fitted choice stays: a later call's windows overlap their
+        neighbours in the earlier calls, and holding them out against those leaks (on a
+        seismogram, re-choosing by call made the online error 31 % worse than the static
+        model's, keeping the alpha 2 % better; ``benchmarks/bench_online.py``). What the
+        first call fixed
         stays: with ``standardize=False`` (or parts that share the first's scaling),
         ``noise=0`` and ``horizon_rank=None``, the readout after ``k`` calls equals the
         readout of :meth:`fit` on the ``k`` parts at once with a numeric ``alpha`` (to
@@ -803,6 +809,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             ridge.group_folds(groups, n, self.cv)  # the label check
         U = self._standardize(S)
         online = self._online
+        online.rechoose = groups is not None
         turn = (online.n_calls, dict(online.block_of_label))
         try:
             if self._direct:
@@ -813,7 +820,10 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
                                         online.call_blocks(n, groups))
                 self._teacher_forced_rows(U, targets, online.rng, sums)
                 online.add_call(sums.by_block(), self.forgetting_factor)
-                readout = self._solve_readout(online.sums(), "training steps")
+                blocks = online.sums()
+                readout = (self._solve_readout(blocks, "training steps") if online.rechoose
+                           else ridge.ridge_solve(sum(b[0] for b in blocks),
+                                                  sum(b[1] for b in blocks), self.alpha_))
                 self.readout_ = readout[:, 0] if self.readout_.ndim == 1 else readout
             else:
                 sums = self._teacher_forced_sums(U, online.call_blocks(n, groups), online.rng)

@@ -703,7 +703,8 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         standardisation and, with ``summary="model_space"``, the states' axes, which then
         stay) and keeps the readout's sums per held-out fold; each later call adds its
         sequences' sums (the earlier ones weighed by ``forgetting_factor``), chooses
-        ``alpha`` again (``alpha="auto"``) from all the held-out sums, and solves. With
+        ``alpha`` again (``alpha="auto"``) from all the held-out sums when the call has
+        ``groups`` (without, the fitted alpha stays), and solves. With
         ``standardize=False`` (or parts that share the first call's scaling) and the
         first call's summary axes, the readout equals :meth:`fit`'s on all the parts at
         once for a numeric ``alpha``. A later call's sequences are held out as one fold
@@ -750,7 +751,10 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         sums = ridge.BlockSums(len(Z), 1, online.call_blocks(len(Z), groups))
         sums.add(Z, Y)
         online.add_call(sums.by_block(), self.forgetting_factor)
-        readout = self._solve_readout(online.sums(), "training sequences")
+        blocks = online.sums()
+        readout = (self._solve_readout(blocks, "training sequences") if groups is not None
+                   else ridge.ridge_solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks),
+                                          self.alpha_))
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
         self._set_size()
         return self

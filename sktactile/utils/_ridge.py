@@ -201,6 +201,8 @@ class OnlineSums:
         self.block_of_label = dict(block_of_label or {})
         self.n_calls = 1
         self.weight = 1.0
+        # whether the solve of the last call chooses alpha again (the call had groups)
+        self.rechoose = False
 
     # rows buffered by add_row before they are added to the sums in one product each
     _ROW_BUFFER = 64
