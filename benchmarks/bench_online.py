@@ -25,8 +25,8 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    record) forecasts the held-out part origin by origin; online, every ``period`` origins
    it is given by ``partial_fit`` the windows whose future has been measured by then
    (no window whose future reaches past the current origin; without groups, so the
-   fitted alpha stays), with ``forgetting_factor`` 1 and 0.95 per call; the error (RMSE in training standard deviations) against the
-   static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
+   fitted alpha stays), with ``forgetting_factor`` 1 and 0.95 per call; the error (RMSE
+   in training standard deviations) against the static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
    and the lagged ridge.
 4. Cost (2-core machine): one ``partial_fit`` of one window for the 30-unit model (39
    channels, 150-step primer, H=300), alpha="auto" and numeric; one stream update
