@@ -70,7 +70,8 @@ for k in range(len(rice)):
     else:
         errors["rice trials seen so far, from scratch"].append(np.nan)
     w = windows(rice[k : k + 1])
-    learning.partial_fit(w.X, w.y)
+    # the trial is a group of its own: with it, the held-out sums choose alpha again
+    learning.partial_fit(w.X, w.y, groups=np.full(len(w.X), f"rice {k}"))
 for name, e in errors.items():
     print(f"{name:<40}", "  ".join(f"{v:5.2f}" for v in e))
 
