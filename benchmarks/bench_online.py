@@ -24,9 +24,11 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    the training part (watch: subjects 1-7; seismogram and weather: the first part of the
    record) forecasts the held-out part origin by origin; online, every ``period`` origins
    it is given by ``partial_fit`` the windows whose future has been measured by then
-   (no window whose future reaches past the current origin; without groups, so the
-   fitted alpha stays), with ``forgetting_factor`` 1 and 0.95 per call; the error (RMSE
-   in training standard deviations) against the static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
+   (no window whose future reaches past the current origin), with ``forgetting_factor``
+   1 and 0.95 per call, without groups (the fitted alpha stays) and with each held-out
+   recording a group of its own (its windows held out together: the alpha is chosen
+   again; ``--drift-variants grouped``: that variant only); the error (RMSE in training
+   standard deviations) against the static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
    and the lagged ridge.
 4. Cost (2-core machine): one ``partial_fit`` of one window for the 30-unit model (39
    channels, 150-step primer, H=300), alpha="auto" and numeric; one stream update
@@ -184,13 +186,13 @@ def drift_windows(series_list, n_primer, horizon, stride):
 
 
 def online_errors(est_factory, train, test_series, n_primer, H, stride, period, factor,
-                  scale):
+                  scale, grouped=False):
     """RMSE (training std) of the origins of the held-out series: static and online."""
     static = est_factory().partial_fit(train.X, train.y, train.groups)
     online = est_factory().set_params(forgetting_factor=factor).partial_fit(
         train.X, train.y, train.groups) if factor is not None else None
     sq_static, sq_online, n = 0.0, 0.0, 0
-    for s in test_series:
+    for i, s in enumerate(test_series):
         origins = list(range(n_primer, len(s) - H + 1, stride))
         learnt = 0  # origins of this series already given to partial_fit
         for j in range(0, len(origins), period):
@@ -207,13 +209,16 @@ def online_errors(est_factory, train, test_series, n_primer, H, stride, period, 
             nxt = origins[j + period] if j + period < len(origins) else len(s)
             done = [t for t in origins[learnt:] if t + H <= nxt]
             if done:
+                # grouped: each held-out recording is a group of its own, so that its
+                # windows are held out together and the alpha is chosen again
                 online.partial_fit(np.stack([s[t - n_primer : t] for t in done]),
-                                   np.stack([s[t : t + H] for t in done]))
+                                   np.stack([s[t : t + H] for t in done]),
+                                   np.full(len(done), f"held-out {i}") if grouped else None)
                 learnt += len(done)
     return np.sqrt(sq_static / n), (np.sqrt(sq_online / n) if online is not None else None)
 
 
-def drift(quick):
+def drift(quick, variants=((1.0, False), (0.95, False), (0.95, True))):
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     import bench_forecast_quality as bfq
 
@@ -264,17 +269,18 @@ def drift(quick):
             ("LaggedRidgeForecaster", lambda seed, H=H: LaggedRidgeForecaster(horizon=H),
              (0,)),
         ]:
-            for factor in (1.0, 0.95):
+            for factor, grouped in variants:
                 st_err, on_err = [], []
                 for seed in draws:
                     with warnings.catch_warnings():
                         warnings.simplefilter("ignore", ForecastDivergenceWarning)
                         a, b = online_errors(lambda seed=seed, f=factory: f(seed), train, test, P,
-                                             H, stride, period, factor, scale)
+                                             H, stride, period, factor, scale, grouped)
                     st_err.append(a)
                     on_err.append(b)
                 gain = 1 - np.mean(on_err) / np.mean(st_err)
-                print(f"    {label:<26} forgetting {factor:<5} static {five(st_err)}  "
+                how = f"forgetting {factor:<5}" + (", by recording" if grouped else "")
+                print(f"    {label:<26} {how:<31} static {five(st_err)}  "
                       f"online {five(on_err)}  change {-100 * gain:+.1f} %"
                       f"{'  (goal -10 % met)' if gain >= 0.1 else ''}")
         print(f"    ({time.perf_counter() - t0:.0f} s)")
@@ -350,6 +356,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--sections", default="1,2,3,4")
+    parser.add_argument("--drift-variants", choices=("all", "grouped"), default="all",
+                        help="section 3: every variant, or only forgetting 0.95 with each "
+                             "held-out recording a group")
     args = parser.parse_args()
     sections = {int(s) for s in args.sections.split(",")}
     t0 = time.perf_counter()
@@ -358,7 +367,8 @@ def main():
     if 2 in sections:
         contents(args.quick)
     if 3 in sections:
-        drift(args.quick)
+        drift(args.quick, **({} if args.drift_variants == "all"
+                             else {"variants": ((0.95, True),)}))
     if 4 in sections:
         cost()
     print(f"\ntotal {time.perf_counter() - t0:.0f} s")
