@@ -419,18 +419,12 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             self.calibration_ = conformal.ConformalCalibration.from_residuals(
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:
-            Yc = self._targets_on_basis(Y)
+            Yc = self._targets_on_basis(Y, self._out_shape[-1])
             coords = [(G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
                       for (G_k, _, _), b in zip(blocks, members, strict=True)]
             self._online = self._start_online(coords, folds, groups, None)
         self._set_size()
         return self
-
-    def _targets_on_basis(self, Y):
-        phi = getattr(self, "horizon_basis_", None)
-        if phi is None:
-            return Y
-        return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), self._out_shape[-1])
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y, groups=None):
@@ -480,7 +474,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             if groups is not None:
                 ridge.group_folds(groups, n, self.cv)  # the label check
             Z = self._features(X3)
-            Yc = self._targets_on_basis(Y)
+            Yc = self._targets_on_basis(Y, self._out_shape[-1])
             online = self._online
             k = online.call_blocks(n, groups)
             sums = ridge.BlockSums(n, 1, k)
@@ -497,19 +491,9 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             solve = _RidgeChoice([None], [float(self.alpha_)], [None]).solve
         else:
             solve, _ = self._choose_ridge(blocks, "training windows")
-        G = sum(b[0] for b in blocks)
-        readout = solve(G, sum(b[1] for b in blocks))
+        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
         n_channels = self._out_shape[-1] if len(self._out_shape) == 2 else readout.shape[1]
-        if getattr(self, "horizon_basis_", None) is None:
-            self.readout_, self.readout_basis_, self.horizon_basis_ = \
-                self._fit_factored_readout(blocks, solve, readout, "training windows",
-                                           n_channels)
-        else:
-            rank = None if getattr(self, "readout_basis_", None) is None else self.readout_rank_
-            left, basis = (readout, None) if rank is None else ridge.reduced_rank(G, readout, rank)
-            dtype = np.dtype(self.readout_dtype)
-            self.readout_ = left.astype(dtype, copy=False)
-            self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
+        self._set_online_readout(blocks, solve, readout, n_channels)
         self._set_size()
 
     _calibration_requirement = (

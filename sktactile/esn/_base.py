@@ -364,6 +364,37 @@ class _BaseESN(BaseEstimator):
         return tuple(None if a is None else a.astype(dtype, copy=False)
                      for a in (left, basis, phi))
 
+    def _targets_on_basis(self, Y, n_channels):
+        """Step-major target rows (m, n_steps * n_channels) in the coordinates of the
+        fitted horizon basis (m, k * n_channels); unchanged without one (what a later
+        ``partial_fit`` call adds to the kept sums)."""
+        phi = getattr(self, "horizon_basis_", None)
+        if phi is None:
+            return Y
+        return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), n_channels)
+
+    def _set_online_readout(self, blocks, solve, readout, n_channels):
+        """Factor the readout solved from the kept sums (a later ``partial_fit`` call).
+
+        Without a horizon basis, as :meth:`_fit_factored_readout` does at ``fit``; with
+        one (kept from the first call, ``readout`` in its coordinates), reduced again to
+        the first call's ``readout_rank_`` (if it was reduced) on those coordinates.
+        """
+        if getattr(self, "horizon_basis_", None) is None:
+            self.readout_, self.readout_basis_, self.horizon_basis_ = \
+                self._fit_factored_readout(blocks, solve, readout, "training windows",
+                                           n_channels)
+            return
+        if getattr(self, "readout_basis_", None) is None:
+            left, basis = readout, None
+        else:
+            left, basis = ridge.reduced_rank(sum(b[0] for b in blocks), readout,
+                                             self.readout_rank_)
+            self.readout_rank_ = int(left.shape[1])
+        dtype = np.dtype(self.readout_dtype)
+        self.readout_ = left.astype(dtype, copy=False)
+        self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
+
     def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
         """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
         readout of the blocks other than its own (``fold``, positions in ``blocks``).

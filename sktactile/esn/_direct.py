@@ -216,14 +216,6 @@ class DirectStrategy:
             yield (s, np.stack(Z, axis=1).reshape(-1, Z[0].shape[1]),
                    np.stack(Y, axis=1).reshape(-1, Y[0].shape[1]))
 
-    def _targets_on_basis(self, Y):
-        """Step-major target rows (m, horizon * C) in the coordinates of the horizon basis
-        (m, k * C); unchanged without one."""
-        phi = getattr(self, "horizon_basis_", None)
-        if phi is None:
-            return Y
-        return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), self.n_outputs_)
-
     def _direct_coordinates(self, blocks, U, first, last, sums):
         """The fold sums of the first ``partial_fit`` call on the horizon basis just fitted
         (kept for the later calls, whose targets are projected on the same basis)."""
@@ -234,7 +226,7 @@ class DirectStrategy:
         steps = np.arange(first, last + 1)
         yty = [np.zeros(phi.shape[1] * C) for _ in blocks]
         for t_i, t in enumerate(steps):  # the targets again (no reservoir), projected
-            Yc = self._targets_on_basis(self._direct_targets(U, t))
+            Yc = self._targets_on_basis(self._direct_targets(U, t), C)
             fold = sums.fold_of(np.arange(U.shape[0]) * steps.size + t_i)
             for k in np.unique(fold):
                 yty[k] += np.einsum("ij,ij->j", Yc[fold == k], Yc[fold == k])
@@ -266,7 +258,7 @@ class DirectStrategy:
         n_steps = last - first + 1
         sums = ridge.BlockSums(U.shape[0] * n_steps, 1, np.repeat(blocks_of_sequences, n_steps))
         for _, Z, Y in self._direct_rows(U, first, last, rng):
-            sums.add(Z, self._targets_on_basis(Y))
+            sums.add(Z, self._targets_on_basis(Y, self.n_outputs_))
         self._online.add_call(sums.by_block(), self.forgetting_factor)
         self._solve_direct_online()
 
@@ -279,7 +271,6 @@ class DirectStrategy:
         ZtY = sum(b[1] for b in blocks)
         D = G.shape[0]
         n_inputs = D - 1 - self.state_delays_.size * self.n_reservoir
-        phi = getattr(self, "horizon_basis_", None)
         if isinstance(self.input_alpha_ratio, str):  # as fit chooses it
             auto = isinstance(self.alpha, str) and n_inputs
             ratios = np.array(_INPUT_ALPHA_RATIOS if auto else (1.0,))
@@ -299,18 +290,7 @@ class DirectStrategy:
             solve, choice = self._choose_ridge(
                 blocks, "training windows", groups, penalty_weights=weights,
                 zero_candidate=self.alpha_per_step and self.target == "delta")
-        readout = solve(G, ZtY)
-        if phi is None:
-            dtype_readout = self._fit_factored_readout(
-                blocks, solve, readout, "training windows", self.n_outputs_)
-            self.readout_, self.readout_basis_, self.horizon_basis_ = dtype_readout
-        else:
-            rank = None if getattr(self, "readout_basis_", None) is None else self.readout_rank_
-            left, basis = (readout, None) if rank is None else ridge.reduced_rank(G, readout, rank)
-            dtype = np.dtype(self.readout_dtype)
-            self.readout_ = left.astype(dtype, copy=False)
-            self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
-            self.readout_rank_ = int(left.shape[1]) if basis is not None else self.readout_rank_
+        self._set_online_readout(blocks, solve, solve(G, ZtY), self.n_outputs_)
         if choice is None:  # the alpha and the penalty ratio kept
             return
         ratio = ratios[choice]
@@ -463,7 +443,7 @@ class DirectStream(ESNStream):
             y = self._future[i + 1 : i + 1 + H]  # the H frames after that window, in order
             if est.target == "delta":
                 y = y - last
-            yc = est._targets_on_basis(y.reshape(1, -1))[0]
+            yc = est._targets_on_basis(y.reshape(1, -1), est.n_outputs_)[0]
             online = est._online
             k = int(online.call_blocks(1)[0])
             online.add_row(k, z_old, yc, est.forgetting_factor)
