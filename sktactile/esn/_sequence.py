@@ -672,12 +672,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         """
         _require_y(self, y)
         X3 = self._validate_sequences(X, reset=True)
-        y = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
-        if y.ndim not in (1, 2) or y.shape[0] != X3.shape[0]:
-            raise ValueError(
-                f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
-                f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
-            )
+        y = self._check_y(y, X3.shape[0])
         self.__dict__.pop("_online", None)
         return self._fit(X3, y, groups)
 
@@ -694,6 +689,17 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
             self._online = self._start_online(blocks, folds, groups, None)
         self._set_size()
         return self
+
+    @staticmethod
+    def _check_y(y, n):
+        """``y`` as a float array of one value or vector per sequence of the ``n``."""
+        y = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
+        if y.ndim not in (1, 2) or y.shape[0] != n:
+            raise ValueError(
+                f"y must hold one value or vector per sequence of X: shape ({n},) "
+                f"or ({n}, n_outputs); got {y.shape}."
+            )
+        return y
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y, groups=None):
@@ -729,12 +735,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         _require_y(self, y)
         first = getattr(self, "_online", None) is None
         X3 = self._validate_sequences(X, reset=first)
-        y = check_array(y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y")
-        if y.ndim not in (1, 2) or y.shape[0] != X3.shape[0]:
-            raise ValueError(
-                f"y must hold one value or vector per sequence of X: shape ({X3.shape[0]},) "
-                f"or ({X3.shape[0]}, n_outputs); got {y.shape}."
-            )
+        y = self._check_y(y, X3.shape[0])
         if first:
             return self._fit(X3, y, groups, keep_sums=True)
         n_out = 1 if self.readout_.ndim == 1 else self.readout_.shape[1]
