@@ -12,7 +12,6 @@ components and ``readout_basis_`` the components to the forecast steps.
 """
 
 import collections
-import copy
 from numbers import Integral
 
 import numpy as np
@@ -252,9 +251,10 @@ class DirectStrategy:
             )
         return first, L - H
 
-    def _partial_direct(self, U, P, blocks_of_sequences, rng):
-        """Add a later ``partial_fit`` call's windows to the kept sums, then solve."""
-        first, last = self._direct_partial_rows(U, P)
+    def _partial_direct(self, U, steps, blocks_of_sequences, rng):
+        """Add a later ``partial_fit`` call's windows (cut at the steps ``(first, last)``
+        of :meth:`_direct_partial_rows`) to the kept sums, then solve."""
+        first, last = steps
         n_steps = last - first + 1
         sums = ridge.BlockSums(U.shape[0] * n_steps, 1, np.repeat(blocks_of_sequences, n_steps))
         for _, Z, Y in self._direct_rows(U, first, last, rng):
@@ -356,17 +356,7 @@ class DirectStream(ESNStream):
     """The stream of the direct strategy: the readout of the features after each frame."""
 
     def __init__(self, estimator, horizon, intervals=None, learning_period=None, n_warmup=0):
-        self.learning_period = learning_period
-        if learning_period is not None:
-            estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
-        super().__init__(estimator, horizon, intervals)
-        if learning_period is not None and getattr(estimator, "_online", None) is None:
-            raise ValueError(
-                "A stream learns into the readout's sums that partial_fit keeps: fit the "
-                "estimator with partial_fit (its first call fits as fit does), then ask "
-                "for stream(learning_period=...)."
-            )
-        self.n_learnt = 0
+        super().__init__(estimator, horizon, intervals, learning_period)
         # a window is learnt when its primer holds what the readout reads (and after the
         # stream's washout, n_warmup)
         self._n_learn_after = max(int(n_warmup), int(self._delays[0]), self._k - 1)
@@ -383,11 +373,8 @@ class DirectStream(ESNStream):
         self._future = np.zeros((2 * H, self._est.n_outputs_))
         return self
 
-    @property
-    def estimator_(self):
-        """The estimator the stream forecasts with (a copy that learns, with
-        ``learning_period``)."""
-        return self._est
+    def _solve_learnt(self):
+        self._est._solve_direct_online()
 
     def _set_readout(self):
         estimator, horizon = self._est, self.horizon
@@ -443,15 +430,6 @@ class DirectStream(ESNStream):
             y = self._future[i + 1 : i + 1 + H]  # the H frames after that window, in order
             if est.target == "delta":
                 y = y - last
-            yc = est._targets_on_basis(y.reshape(1, -1), est.n_outputs_)[0]
-            online = est._online
-            k = int(online.call_blocks(1)[0])
-            online.add_row(k, z_old, yc, est.forgetting_factor)
-            online.rechoose = False  # overlapping windows: the fitted alpha stays
-            self.n_learnt += 1
-            if self.n_learnt % self.learning_period == 0:
-                est._solve_direct_online()
-                est._set_size()
-                self._set_readout()
+            self._learn_row(z_old, est._targets_on_basis(y.reshape(1, -1), est.n_outputs_)[0])
         if self.n_seen > self._n_learn_after:
             self._waiting.append((self.n_seen, z, u[outputs].copy()))

@@ -8,7 +8,6 @@ blending of known futures and of :class:`~sktactile.fusion.WeightedFusion`'s aud
 forecasts) and the divergence guard; :class:`RecursiveStream` the real-time rollout.
 """
 
-import copy
 import warnings
 
 import numpy as np
@@ -362,26 +361,13 @@ class RecursiveStream(ESNStream):
     """The stream of the recursive strategy: the open-loop rollout after each frame."""
 
     def __init__(self, estimator, horizon, intervals=None, learning_period=None, n_warmup=0):
-        self.learning_period = learning_period
-        if learning_period is not None:
-            if getattr(estimator, "_online", None) is None:
-                raise ValueError(
-                    "A stream learns into the readout's sums that partial_fit keeps: fit "
-                    "the estimator with partial_fit (its first call fits as fit does), "
-                    "then ask for stream(learning_period=...)."
-                )
-            estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
-        super().__init__(estimator, horizon, intervals)
-        self.n_learnt = 0
+        super().__init__(estimator, horizon, intervals, learning_period)
         # a frame's row is learnt after the estimator's washout (and the stream's)
         self._n_learn_after = max(int(estimator.n_warmup), int(n_warmup))
         self._set_readout()
 
-    @property
-    def estimator_(self):
-        """The estimator the stream forecasts with (a copy that learns, with
-        ``learning_period``)."""
-        return self._est
+    def _solve_learnt(self):
+        self._est._solve_recursive_online()
 
     def _set_readout(self):
         self._F, self._f = reservoir.closed_loop_matrix(
@@ -397,15 +383,7 @@ class RecursiveStream(ESNStream):
         if t >= self._n_learn_after:
             est = self._est
             z = np.concatenate([[1.0], x, last] if est.skip_connections else [[1.0], x])
-            y = u - last if est.target == "delta" else u
-            online = est._online
-            online.add_row(int(online.call_blocks(1)[0]), z, y, est.forgetting_factor)
-            online.rechoose = False  # the fitted alpha stays
-            self.n_learnt += 1
-            if self.n_learnt % self.learning_period == 0:
-                est._solve_recursive_online()
-                est._set_size()
-                self._set_readout()
+            self._learn_row(z, u - last if est.target == "delta" else u)
         return u
 
     def _rollout(self, u, targets=None, weights=None):

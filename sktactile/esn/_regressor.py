@@ -813,8 +813,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         turn = (online.n_calls, dict(online.block_of_label))
         try:
             if self._direct:
-                self._direct_partial_rows(U, P)  # checked before the turn advances
-                self._partial_direct(U, P, online.call_blocks(n, groups), online.rng)
+                steps = self._direct_partial_rows(U, P)  # checked before the turn advances
+                self._partial_direct(U, steps, online.call_blocks(n, groups), online.rng)
             elif self.horizon is None:
                 sums = self._block_sums(n, max(S.shape[1] - self.n_warmup, 0),
                                         online.call_blocks(n, groups))

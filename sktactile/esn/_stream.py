@@ -6,6 +6,8 @@ checks of a frame and of a plan); what a forecast is made of lives with its stra
 ``_regressor.RegressionStream`` for sequence regression.
 """
 
+import copy
+
 import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
@@ -29,6 +31,9 @@ class ESNStream:
     ----------
     n_seen : int
         Frames received since creation or the last :meth:`reset`.
+    n_learnt : int
+        Rows (windows, or frames of the recursive strategy) learnt, with
+        ``learning_period``.
     state : ndarray of shape (n_reservoir,)
         Current reservoir state (a copy).
     coverage : float or None
@@ -37,7 +42,17 @@ class ESNStream:
         The miscoverage level of each lead time: ``1 - coverage``, or adapted online.
     """
 
-    def __init__(self, estimator, horizon, intervals=None):
+    def __init__(self, estimator, horizon, intervals=None, learning_period=None):
+        if learning_period is not None:
+            if getattr(estimator, "_online", None) is None:
+                raise ValueError(
+                    "A stream learns into the readout's sums that partial_fit keeps: fit "
+                    "the estimator with partial_fit (its first call fits as fit does), "
+                    "then ask for stream(learning_period=...)."
+                )
+            estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
+        self.learning_period = learning_period
+        self.n_learnt = 0
         self._est = estimator
         self._intervals = intervals
         self._W = estimator.W_
@@ -66,6 +81,35 @@ class ESNStream:
         if getattr(self, "_intervals", None) is not None:
             self._intervals.reset()
         return self
+
+    @property
+    def estimator_(self):
+        """The estimator the stream forecasts with (a copy that learns, with
+        ``learning_period``)."""
+        return self._est
+
+    def _learn_row(self, z, y):
+        """Add the readout row ``z -> y`` (standardised) to the kept sums as a call of its
+        own; solve every ``learning_period`` rows. The fitted alpha stays: a stream's rows
+        overlap their neighbours, so holding them out would leak."""
+        est = self._est
+        online = est._online
+        online.add_row(int(online.call_blocks(1)[0]), z, y, est.forgetting_factor)
+        online.rechoose = False
+        self.n_learnt += 1
+        if self.n_learnt % self.learning_period == 0:
+            self._solve_learnt()
+            est._set_size()
+            self._set_readout()
+
+    def _solve_learnt(self):
+        """Solve the estimator's readout from its kept sums: set by each mode that learns."""
+        raise NotImplementedError
+
+    def _set_readout(self):
+        """Read the estimator's readout into the stream's arrays: set by each mode that
+        learns."""
+        raise NotImplementedError
 
     @property
     def coverage(self):
