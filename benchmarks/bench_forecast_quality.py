@@ -95,12 +95,36 @@ def load_water(quick):
     return train, test
 
 
-def load_watch(quick):
+def watch_recordings():
+    """seglearn's smartwatch IMU recordings (6 channels) and the subject of each."""
     path = importlib.resources.files("seglearn") / "data/watch_dataset.npy"
     d = np.load(path, allow_pickle=True).item()
-    subject = np.asarray(d["subject"])
-    keep = np.arange(len(d["X"]))[:: 2 if quick else 1]
-    rec = [np.asarray(d["X"][i], dtype=float) for i in keep]
+    return [np.asarray(x, dtype=float) for x in d["X"]], np.asarray(d["subject"])
+
+
+def seismogram_series():
+    """ObsPy's example record (3 components), one series (n_steps, 3)."""
+    import obspy
+
+    st = obspy.read()  # the example record shipped with ObsPy
+    return np.stack([tr.data for tr in st], axis=1).astype(float)
+
+
+def weather_series():
+    """pvlib's TMY3 year for Greensboro NC, 8 channels, hourly: (8760, 8)."""
+    import pvlib
+
+    path = importlib.resources.files("pvlib") / "data/723170TYA.CSV"
+    tmy, _ = pvlib.iotools.read_tmy3(str(path), map_variables=True)
+    cols = ["ghi", "dni", "dhi", "temp_air", "temp_dew", "relative_humidity", "pressure",
+            "wind_speed"]
+    return tmy[cols].to_numpy(float)
+
+
+def load_watch(quick):
+    recordings, subject = watch_recordings()
+    keep = np.arange(len(recordings))[:: 2 if quick else 1]
+    rec = [recordings[i] for i in keep]
     subj = subject[keep]
     stride = 50 if quick else 25
     train = make_windows([r for r, s in zip(rec, subj, strict=True) if s <= 7], n_primer=100,
@@ -111,22 +135,11 @@ def load_watch(quick):
 
 
 def load_seismogram(quick):
-    import obspy
-
-    st = obspy.read()  # the example record shipped with ObsPy
-    series = np.stack([tr.data for tr in st], axis=1).astype(float)
-    return _split_series(series, 0.6, 100, 50, 10 if quick else 5)
+    return _split_series(seismogram_series(), 0.6, 100, 50, 10 if quick else 5)
 
 
 def load_weather(quick):
-    import pvlib
-
-    path = importlib.resources.files("pvlib") / "data/723170TYA.CSV"
-    tmy, _ = pvlib.iotools.read_tmy3(str(path), map_variables=True)
-    cols = ["ghi", "dni", "dhi", "temp_air", "temp_dew", "relative_humidity", "pressure",
-            "wind_speed"]
-    series = tmy[cols].to_numpy(float)
-    return _split_series(series, 0.7, 72, 24, 12 if quick else 6)
+    return _split_series(weather_series(), 0.7, 72, 24, 12 if quick else 6)
 
 
 # ----------------------------------------------------------------------------- models

@@ -39,6 +39,7 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
 """
 
 import argparse
+import pathlib
 import sys
 import time
 import warnings
@@ -51,6 +52,10 @@ from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.metrics import cop_error
 from sktactile.preprocessing import TekscanSectioner, make_windows
 from sktactile.utils import _ridge as ridge
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+import bench_forecast_quality as bfq  # noqa: E402  (the real series' readers)
+from bench_esn import median_time  # noqa: E402  (the timing helper of the ESN benchmark)
 
 SEEDS = (0, 1, 2, 3, 4)
 
@@ -219,43 +224,23 @@ def online_errors(est_factory, train, test_series, n_primer, H, stride, period, 
 
 
 def drift(quick, variants=((1.0, False), (0.95, False), (0.95, True))):
-    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
-    import bench_forecast_quality as bfq
-
     print("\n== 3. drift on real series: RMSE (training std) of the held-out part, static "
           "vs online partial_fit")
     tasks = {}
     # watch: the held-out subjects' recordings, whole
-    import importlib.resources
-
-    path = importlib.resources.files("seglearn") / "data/watch_dataset.npy"
-    d = np.load(path, allow_pickle=True).item()
-    subject = np.asarray(d["subject"])
-    rec = [np.asarray(x, dtype=float) for x in d["X"]]
+    rec, subject = bfq.watch_recordings()
     train = make_windows([r for r, s in zip(rec, subject, strict=True) if s <= 7],
                          n_primer=100, horizon=50, stride=25)
     tasks["watch"] = (train, [r for r, s in zip(rec, subject, strict=True) if s > 7], 100,
                       50, 25, 10)
-    import obspy
-
-    st = obspy.read()
-    series = np.stack([tr.data for tr in st], axis=1).astype(float)
-    n_fit = int(0.6 * len(series))
-    train = make_windows(np.array_split(series[:n_fit], 3), n_primer=100, horizon=50,
-                         stride=5)
-    tasks["seismogram"] = (train, [series[n_fit:]], 100, 50, 5, 10)
-    import pvlib
-
-    tmy, _ = pvlib.iotools.read_tmy3(
-        str(importlib.resources.files("pvlib") / "data/723170TYA.CSV"), map_variables=True)
-    cols = ["ghi", "dni", "dhi", "temp_air", "temp_dew", "relative_humidity", "pressure",
-            "wind_speed"]
-    series = tmy[cols].to_numpy(float)
-    n_fit = int(0.7 * len(series))
-    train = make_windows(np.array_split(series[:n_fit], 3), n_primer=72, horizon=24,
-                         stride=6)
-    tasks["weather"] = (train, [series[n_fit:]], 72, 24, 6, 8)
-    del bfq
+    # the seismogram and the weather year: the first part fits, the rest is held out
+    for name, series, frac, P, H, stride, period in [
+            ("seismogram", bfq.seismogram_series(), 0.6, 100, 50, 5, 10),
+            ("weather", bfq.weather_series(), 0.7, 72, 24, 6, 8)]:
+        n_fit = int(frac * len(series))
+        train = make_windows(np.array_split(series[:n_fit], 3), n_primer=P, horizon=H,
+                             stride=stride)
+        tasks[name] = (train, [series[n_fit:]], P, H, stride, period)
     seeds = SEEDS[:2] if quick else SEEDS
     for name, (train, test, P, H, stride, period) in tasks.items():
         scale = np.concatenate([train.X, train.y], 1).reshape(-1, train.X.shape[2]).std(0)
@@ -287,15 +272,6 @@ def drift(quick, variants=((1.0, False), (0.95, False), (0.95, True))):
 
 
 # ----------------------------------------------------------------------------- 4
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
-
-
 def cost():
     print("\n== 4. cost: 30-unit model, 39 channels, 150-step primer, H=300 (2-core machine)")
     rng = np.random.default_rng(0)
