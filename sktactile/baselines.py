@@ -444,9 +444,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self.n_weights_ = int(self.coef_.size)
         self.calibration_ = self._ridge_calibration(U, steps, blocks, fold_sums[i])
         if keep_sums:
-            labels = {} if folds is None else dict(zip(np.asarray(groups).tolist(),
-                                                       folds.tolist(), strict=True))
-            self._online = ridge.OnlineSums(blocks, max(self.cv, len(blocks)), labels)
+            self._online = ridge.OnlineSums(blocks, self.cv, groups, folds)
         return self
 
     @_fit_context(prefer_skip_nested_validation=True)

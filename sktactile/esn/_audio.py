@@ -422,7 +422,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             Yc = self._targets_on_basis(Y, self._out_shape[-1])
             coords = [(G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
                       for (G_k, _, _), b in zip(blocks, members, strict=True)]
-            self._online = self._start_online(coords, folds, groups, None)
+            self._online = ridge.OnlineSums(coords, self.cv, groups, folds)
         self._set_size()
         return self
 

@@ -437,19 +437,6 @@ class _BaseESN(BaseEstimator):
             out = ridge.from_horizon_basis(out, phi, out.shape[1] // phi.shape[1])
         return out.astype(np.float64, copy=False)
 
-    def _start_online(self, blocks, folds, groups, rng):
-        """The sums that ``partial_fit`` keeps after its first call: the fit's blocks
-        (those of its groups' folds, each group's block remembered), its random
-        generator (the training noise of the later calls goes on from it)."""
-        labels = {}
-        if folds is not None:
-            labels = {g: int(f) for g, f in zip(np.asarray(groups).tolist(), folds,
-                                                strict=True)}
-        online = ridge.OnlineSums(blocks, max(self.cv, len(blocks)), labels)
-        online.rng = rng
-        online.fixed_alpha = False
-        return online
-
     def _set_size(self):
         """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array, the
         interval calibration's included)."""

@@ -724,7 +724,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             else:
                 blocks = self._fit_recursive(U, P, rng, folds, keep_sums)
         if keep_sums:
-            self._online = self._start_online(blocks, folds, groups, rng)
+            self._online = ridge.OnlineSums(blocks, self.cv, groups, folds, rng)
             self._online.fixed_alpha = (not self._direct and self.horizon is not None
                                         and isinstance(self.alpha, str)
                                         and P is not None and S.shape[0] >= 2)

@@ -686,7 +686,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
             blocks = self._fold_blocks(Z, Y, fold_rows)
             blocks = [(G, ZtY, np.einsum("ij,ij->j", Y[r], Y[r]))
                       for (G, ZtY, _), r in zip(blocks, fold_rows, strict=True)]
-            self._online = self._start_online(blocks, folds, groups, None)
+            self._online = ridge.OnlineSums(blocks, self.cv, groups, folds)
         self._set_size()
         return self
 

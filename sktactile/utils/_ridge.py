@@ -194,15 +194,25 @@ class OnlineSums:
     nothing per call; the stored sums are rescaled when that number gets small.
     """
 
-    def __init__(self, blocks, n_blocks, block_of_label=None):
+    def __init__(self, blocks, cv, groups=None, folds=None, rng=None):
+        """``blocks``: the first call's ``(G_k, ZtY_k, yty_k)``; at least ``cv`` blocks in
+        all; ``groups`` and ``folds`` (the fold of each training sequence, as
+        :func:`group_folds` gives it, or None): each group's block remembered; ``rng``:
+        the first call's random generator, which the later calls go on with."""
         blocks = [None if b is None else [np.array(a, dtype=float) for a in b]
                   for b in blocks]
-        self.blocks = blocks + [None] * max(0, n_blocks - len(blocks))
-        self.block_of_label = dict(block_of_label or {})
+        self.blocks = blocks + [None] * max(0, cv - len(blocks))
+        self.block_of_label = ({} if folds is None else
+                               {g: int(f) for g, f in zip(np.asarray(groups).tolist(), folds,
+                                                          strict=True)})
+        self.rng = rng
         self.n_calls = 1
         self.weight = 1.0
         # whether the solve of the last call chooses alpha again (the call had groups)
         self.rechoose = False
+        # whether alpha was chosen by something the sums do not hold (the recursive
+        # strategy's open-loop forecasts): it then stays
+        self.fixed_alpha = False
 
     # rows buffered by add_row before they are added to the sums in one product each
     _ROW_BUFFER = 64
