@@ -84,6 +84,11 @@ def test_partial_fit_audio_equals_fit():
                                                         slice(150, None)])
     assert _rel(part.readout_, full.readout_) < 1e-8
     assert _rel(part.predict(Xa[:5]), full.predict(Xa[:5])) < 1e-8
+    # per-window targets (1-D and 2-D y): each target a channel of its own
+    for y in (Ya[:, 3, 0], Ya[:, 3]):
+        full = AudioESNForecaster(**p).fit(Xa, y)
+        part = _in_parts(AudioESNForecaster(**p), Xa, y, [slice(0, 80), slice(80, None)])
+        assert _rel(part.predict(Xa[:5]), full.predict(Xa[:5])) < 1e-8
 
 
 def _lagged_rows(U, k, n_primer):

@@ -419,12 +419,17 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             self.calibration_ = conformal.ConformalCalibration.from_residuals(
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:
-            Yc = self._targets_on_basis(Y, self._out_shape[-1])
+            Yc = self._targets_on_basis(Y, n_channels)
             coords = [(G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
                       for (G_k, _, _), b in zip(blocks, members, strict=True)]
             self._online = ridge.OnlineSums(coords, self.cv, groups, folds)
         self._set_size()
         return self
+
+    def _n_target_channels(self, n_columns):
+        """Channels of the ``n_columns`` target columns: those of a 3-D ``y``, or each
+        per-window target a channel of its own."""
+        return self._out_shape[-1] if len(self._out_shape) == 2 else n_columns
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y, groups=None):
@@ -474,7 +479,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             if groups is not None:
                 ridge.group_folds(groups, n, self.cv)  # the label check
             Z = self._features(X3)
-            Yc = self._targets_on_basis(Y, self._out_shape[-1])
+            Yc = self._targets_on_basis(Y, self._n_target_channels(Y.shape[1]))
             online = self._online
             k = online.call_blocks(n, groups)
             sums = ridge.BlockSums(n, 1, k)
@@ -492,7 +497,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         else:
             solve, _ = self._choose_ridge(blocks, "training windows")
         readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
-        n_channels = self._out_shape[-1] if len(self._out_shape) == 2 else readout.shape[1]
+        n_channels = self._n_target_channels(readout.shape[1])
         self._set_online_readout(blocks, solve, readout, n_channels)
         self._set_size()
 

@@ -26,6 +26,10 @@ class ESNStream:
         The intervals of the forecasts, static or adapted online (made by
         :meth:`ESNRegressor.stream` from ``coverage`` and ``adaptation_rate``); None
         without.
+    learning_period : int, default=None
+        Learn as the frames come, solving the readout every ``learning_period`` rows
+        (see :meth:`ESNRegressor.stream`), on a copy of the estimator; None: the
+        readout stays.
 
     Attributes
     ----------
@@ -84,8 +88,10 @@ class ESNStream:
 
     @property
     def estimator_(self):
-        """The estimator the stream forecasts with (a copy that learns, with
-        ``learning_period``)."""
+        """The estimator the stream forecasts with.
+
+        With ``learning_period``, a copy of the fitted estimator that learns.
+        """
         return self._est
 
     def _learn_row(self, z, y):
