@@ -332,26 +332,44 @@ def costs():
         est.predict_interval(w)
         pairs.append((t1 - t0, time.perf_counter() - t1))
     p, i = np.median(np.array(pairs), axis=0)
-    frames = ch[2, :450]
 
-    def per_update(kind):
-        s = est.stream(adaptation_rate=0.02 if kind == "adaptive" else 0.0)
-        for x in frames[:150]:
-            s.update(x, return_interval=kind != "plain")
-        t0 = time.perf_counter()
-        for x in frames[150:]:
-            s.update(x, return_interval=kind != "plain")
-        return (time.perf_counter() - t0) / 300
+    kinds = ("plain", "interval", "adaptive")
 
-    upd = {k: float(np.median([per_update(k) for _ in range(9)]))
-           for k in ("plain", "interval", "adaptive")}
+    def updates(model, frames, n_primer=150, repeats=9):
+        """Median time of one update of each kind: three streams fed the same frames in
+        lockstep, each update timed alone, the order turned every frame (so that the load
+        of the machine hits the three alike)."""
+        times = {k: [] for k in kinds}
+        for _ in range(repeats):
+            streams = {k: model.stream(adaptation_rate=0.02 if k == "adaptive" else 0.0)
+                       for k in kinds}
+            for i, x in enumerate(frames):
+                for k in kinds[i % 3:] + kinds[: i % 3]:
+                    t0 = time.perf_counter()
+                    streams[k].update(x, return_interval=k != "plain")
+                    if i >= n_primer:
+                        times[k].append(time.perf_counter() - t0)
+        return {k: float(np.median(v)) for k, v in times.items()}
+
+    from sktactile.experiments._slip import fit_slip_forecaster
+
+    upd = updates(est, ch[2, :450])
+    # the slip study's forecaster (200 units, 5 steps) on three palm-like channels
+    slip = fit_slip_forecaster([c[:, :3] for c in ch[:2]], horizon=5, random_state=0)
+    upd_slip = updates(slip, ch[2, :450, :3])
     print(f"  fit {f0:.2f} s without the calibration, {f1:.2f} s with it "
           f"({(f1 / f0 - 1) * 100:+.0f} %)")
     print(f"  one window: predict {p * 1e3:.3f} ms, predict_interval {i * 1e3:.3f} ms "
           f"({(i / p - 1) * 100:+.0f} %)")
     print(f"  stream update: {upd['plain'] * 1e6:.0f} us, with the interval "
           f"{upd['interval'] * 1e6:.0f} us ({(upd['interval'] / upd['plain'] - 1) * 100:+.0f} %),"
-          f" adapted (adaptation_rate=0.02) {upd['adaptive'] * 1e6:.0f} us")
+          f" adapted (adaptation_rate=0.02) {upd['adaptive'] * 1e6:.0f} us "
+          f"({(upd['adaptive'] / upd['plain'] - 1) * 100:+.0f} %)")
+    print(f"  the slip study's stream (200 units, 5 steps of 3 channels): "
+          f"{upd_slip['plain'] * 1e6:.0f} us, with the interval {upd_slip['interval'] * 1e6:.0f}"
+          f" us ({(upd_slip['interval'] / upd_slip['plain'] - 1) * 100:+.0f} %), adapted "
+          f"{upd_slip['adaptive'] * 1e6:.0f} us "
+          f"({(upd_slip['adaptive'] / upd_slip['plain'] - 1) * 100:+.0f} %)")
 
 
 def slip(quick, risk):

@@ -1092,14 +1092,17 @@ class FusionStream:
                 "This stream has no interval calibration: the fusion has none "
                 f"({self._fusion._calibration_requirement})."
             )
-        forecast = self._update(frame, audio)
+        frame, forecast = self._update(frame, audio)
         intervals = self._intervals
         if intervals is None:
             return forecast
-        intervals.record(forecast, self.n_seen > intervals.n_warmup)
-        return (forecast, intervals.interval(forecast)) if return_interval else forecast
+        measured = frame if intervals.adaptation_rate > 0 else None
+        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
+                                  return_interval)
+        return (forecast, interval) if return_interval else forecast
 
     def _update(self, frame, audio):
+        """Check and feed one frame and its audio: the frame (checked) and the forecast."""
         frame_raw = np.asarray(frame, dtype=np.float64)
         if frame_raw.shape != (self._n_features,) or not np.all(np.isfinite(frame_raw)):
             raise ValueError(
@@ -1113,8 +1116,6 @@ class FusionStream:
             )
         u = self._tactile._advance(frame_raw)
         self.n_seen += 1
-        if self._intervals is not None and self._intervals.adaptation_rate > 0:
-            self._intervals.observe(frame_raw)
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size
@@ -1131,7 +1132,7 @@ class FusionStream:
         else:
             weights = np.zeros_like(self._weights)
         out = self._tactile._rollout(u, self._targets[:m], np.ascontiguousarray(weights[:m]))
-        return out * self._scale + self._center
+        return frame_raw, out * self._scale + self._center
 
     def _audio_forecast(self):
         if self._mel is not None:

@@ -43,6 +43,8 @@ HEAVY_AT_IMPORT = {
     # the Numba kernels' own module, imported by the ESN on first use (Numba's disk cache
     # needs module-level functions)
     "sktactile.esn._kernels": {"numba"},
+    # the streams' interval kernels, imported by a stream with intervals on first use
+    "sktactile.utils._conformal_kernels": {"numba"},
 }
 
 

@@ -373,10 +373,8 @@ def test_adaptive_update_by_hand():
     want_alpha = [0.2, 0.12, 0.14, 0.06, 0.08, 0.0, 0.02, 0.04, 0.06]
     want_half = [16, 18, 18, 19, 19, np.inf, np.inf, np.inf, 19]
     for y, alpha, half in zip(measured, want_alpha, want_half, strict=True):
-        if y is not None:
-            aci.observe(np.array([y]))
-        interval = aci.interval(np.zeros((1, 1)))
-        aci.record(np.zeros((1, 1)), True)
+        interval = aci.step(None if y is None else np.array([y]), np.zeros((1, 1)), True,
+                            True)
         assert aci.miscoverage[0] == pytest.approx(alpha, abs=1e-12)
         assert_allclose(interval[0, 0], [-half, half], rtol=1e-6)
 
@@ -412,11 +410,15 @@ def test_adaptive_update_against_a_hand_computed_sequence(noisy):
     gamma = 0.05
     stream = est.stream(coverage=0.8, adaptation_rate=gamma)
     got, levels, forecasts = [], [], []
-    for frame in frames:
+    for t, frame in enumerate(frames):
         forecast, interval = stream.update(frame, return_interval=True)
         forecasts.append(forecast)
         got.append(interval)
         levels.append(stream.miscoverage)
+        if t == 57:  # a pickled stream goes on identically (its kept forecasts included)
+            copy = pickle.loads(pickle.dumps(stream))
+    for frame, interval in zip(frames[58:], got[58:], strict=True):
+        assert_array_equal(copy.update(frame, return_interval=True)[1], interval)
     # the frames a forecast meets: its step k at the k-th next frame (outputs: all)
     want, want_levels = hand_aci(forecasts, frames, cal.scale.astype(float), table, n,
                                  0.8, gamma, H)

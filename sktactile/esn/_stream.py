@@ -212,15 +212,15 @@ class ESNStream:
                 f"steps ({self._est._calibration_requirement})."
             )
         u = self._advance(frame)
-        intervals = self._intervals
-        if intervals is not None and intervals.adaptation_rate > 0:
-            intervals.observe(u[self._outputs] * self._scale[self._outputs]
-                              + self._center[self._outputs])
         forecast = self._forecast(u, plan_std)
+        intervals = self._intervals
         if intervals is None:
             return forecast
-        intervals.record(forecast, self.n_seen > intervals.n_warmup)
-        return (forecast, intervals.interval(forecast)) if return_interval else forecast
+        measured = (u[self._outputs] * self._scale[self._outputs] + self._center[self._outputs]
+                    if intervals.adaptation_rate > 0 else None)
+        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
+                                  return_interval)
+        return (forecast, interval) if return_interval else forecast
 
     def _forecast(self, u, plan_std):
         """The output after the frame ``u`` (standardised) was fed: set by each mode."""

@@ -272,6 +272,14 @@ def aci_update(alpha_t, target_alpha, errors, gamma):
     return alpha_t + gamma * (target_alpha - errors)
 
 
+def _kernels():
+    """The streams' Numba kernels (:mod:`sktactile.utils._conformal_kernels`), imported
+    on a stream's first use so that ``import sktactile`` stays without Numba."""
+    from sktactile.utils import _conformal_kernels
+
+    return _conformal_kernels
+
+
 def check_stream_intervals(calibration, horizon, coverage, adaptation_rate, n_warmup):
     """The :class:`StreamIntervals` of a stream (checked), or None without calibration.
 
@@ -317,107 +325,81 @@ class StreamIntervals:
     then ``± q(alpha_k) * scale`` with ``q`` the conformal quantile of level
     ``ceil((n + 1) (1 - alpha_k)) / n`` (infinite above 1, zero for ``alpha_k >= 1``).
     Forecasts made in the first ``n_warmup`` frames (the reservoir's washout) do not
-    adapt the levels. Adapting keeps the last ``horizon`` forecasts (``horizon**2 *
-    n_channels`` numbers).
+    adapt the levels. Adapting keeps, per lead ``k``, the step ``k`` of the last ``k``
+    forecasts (``horizon * (horizon + 1) / 2 * n_channels`` numbers): a ring per lead,
+    whose slot that a frame reads is the one the new forecast writes, so one frame
+    touches each kept value once (:func:`_conformal_kernels.aci_step`).
     """
 
     def __init__(self, calibration, horizon, coverage, adaptation_rate, n_warmup):
+        self._kernels = _kernels()
         self.calibration = calibration
         self.horizon = horizon
         self.coverage = coverage
         self.adaptation_rate = adaptation_rate
         self.n_warmup = n_warmup
-        self._scale = calibration.scale[:horizon].astype(np.float64)
-        # a zero scale (no held-out error) gives a zero width, even where q is inf
-        self._zero = self._scale == 0
-        self._any_zero = bool(self._zero.any())
-        self._scale_nz = np.where(self._zero, 1.0, self._scale)
-        self._static = calibration.half_width(np.array([coverage]))[:horizon, :, 0]
+        self._scale = np.ascontiguousarray(calibration.scale[:horizon], dtype=np.float64)
+        self._static = np.ascontiguousarray(
+            calibration.half_width(np.array([coverage]))[:horizon, :, 0])
         if adaptation_rate > 0:
             n = calibration.n_windows
             # the score of every rank j a conformal quantile can take (level j / n), per
             # lead time, then inf (a level above 1)
             table = calibration.block_quantiles(np.arange(n + 1) / n)
             table = table[calibration.step_blocks()[:horizon]]
-            self._table = np.c_[table, np.full(horizon, np.inf)].ravel()
-            self._offset = np.arange(horizon) * (n + 2)
-            self._lead = np.arange(horizon)
-            C = self._scale.shape[1]
-            self._buffer = np.empty((horizon, C))
-            self._half_buffer = np.empty((horizon, C))
-            self._miss = np.empty((horizon, C), dtype=bool)
+            self._table = np.ascontiguousarray(np.c_[table, np.full(horizon, np.inf)].ravel())
+            # lead k's ring (k + 1 slots) starts at slot k (k + 1) / 2
+            lead = np.arange(horizon, dtype=np.int64)
+            self._offsets = lead * (lead + 1) // 2
+            self._no_frame = np.empty(self._scale.shape[1])
         self.reset()
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        del state["_kernels"]  # a module: imported again on load
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._kernels = _kernels()
 
     def reset(self):
         H, C = self._scale.shape
         self.miscoverage = np.full(H, 1.0 - self.coverage)
         if self.adaptation_rate > 0:
-            # forecasts by the frame they meet: row t % H holds, for each lead k, the
-            # step k of the forecast made k frames before frame t, and its score
-            self._points = np.zeros((H, H, C))
-            self._q = np.zeros((H, H))
-            self._valid = np.zeros((H, H), dtype=bool)
+            slots = H * (H + 1) // 2
+            self._points = np.zeros((slots, C))  # each slot's forecast value
+            self._q = np.zeros(slots)  # the score its interval had
+            self._valid = np.zeros(slots, dtype=np.bool_)  # whether it adapts the level
             self._n_made = 0
-            self._current_q = self._quantiles()
+            self._current_q = np.empty(H)  # the score of each lead's next interval
         return self
 
-    def _quantiles(self):
-        """The score ``q(alpha_k)`` of every lead time (inf above level 1, 0 at 0)."""
-        n = self.calibration.n_windows
-        j = np.ceil((n + 1) * (1.0 - self.miscoverage) - 1e-9).astype(np.int64)
-        np.minimum(j, n + 1, out=j)
-        np.maximum(j, 0, out=j)
-        return self._table[self._offset + j]
-
-    def _half(self, q, out=None):
-        half = np.multiply(q[:, None], self._scale_nz, out=out)
-        if self._any_zero:
-            half[self._zero] = 0.0
-        return half
-
-    def observe(self, measured):
-        """Adapt the levels with the measured output channels ``measured`` (n_channels,)
-        of the newest frame: it meets the forecast made ``k`` frames ago at its step
-        ``k``, for every ``k`` up to ``horizon``."""
-        if self.adaptation_rate <= 0:
-            return
-        row = self._n_made % self.horizon
-        use = self._valid[row]
-        if not use.any():
-            return
-        gap = np.subtract(measured, self._points[row], out=self._buffer)
-        np.abs(gap, out=gap)
-        half = self._half(self._q[row], out=self._half_buffer)
-        miss = np.greater(gap, half, out=self._miss)
-        err = np.count_nonzero(miss, axis=1) / miss.shape[1]
-        self.miscoverage[use] += self.adaptation_rate * (1.0 - self.coverage - err[use])
-        self._valid[row] = False
-        self._current_q = self._quantiles()
-
-    def half_width(self):
-        """The half widths (horizon, n_channels) of the next forecast's interval."""
-        if self.adaptation_rate <= 0:
-            return self._static
-        return self._half(self._current_q)
-
-    def record(self, forecast, adapting):
-        """Keep a new forecast (and its levels) to meet its frames; ``adapting``: whether
-        it may adapt the levels (made after the washout)."""
-        if self.adaptation_rate <= 0:
-            return
-        H = self.horizon
-        cells = (self._n_made + 1 + self._lead) % H * H + self._lead  # (row, lead) flat
-        self._points.reshape(H * H, -1)[cells] = forecast
-        self._q.reshape(-1)[cells] = self._current_q
-        self._valid.reshape(-1)[cells] = adapting
-        self._n_made += 1
-
-    def interval(self, forecast):
-        """The interval (horizon, n_channels, 2) of ``forecast``."""
-        half = self.half_width()
-        out = np.empty((2,) + forecast.shape)
-        np.subtract(forecast, half, out=out[0])
-        np.add(forecast, half, out=out[1])
+    def step(self, measured, forecast, adapting, want_interval):
+        """One frame: the measured output channels ``measured`` (n_channels,) meet the
+        earlier forecasts and adapt the levels (None: no frame to meet), then the new
+        ``forecast`` (horizon, n_channels) is kept (``adapting``: whether it may adapt
+        the levels, i.e. it was made after the washout). Returns the forecast's interval
+        (horizon, n_channels, 2) if ``want_interval``, else None."""
+        forecast = np.ascontiguousarray(forecast, dtype=np.float64)
+        kernels = self._kernels
+        if self.adaptation_rate > 0:
+            observe = measured is not None
+            measured = (np.ascontiguousarray(measured, dtype=np.float64) if observe
+                        else self._no_frame)
+            kernels.aci_step(
+                measured, observe, forecast, bool(adapting), self._n_made, self._points,
+                self._q, self._valid, self._offsets, self._scale, self.miscoverage,
+                self.adaptation_rate, 1.0 - self.coverage, self._table,
+                self.calibration.n_windows, self._current_q)
+            self._n_made += 1
+        if not want_interval:
+            return None
+        out = np.empty((2,) + forecast.shape)  # the bounds contiguous, viewed as (.., 2)
+        if self.adaptation_rate > 0:
+            kernels.bounds_scaled(forecast, self._current_q, self._scale, out)
+        else:
+            kernels.bounds(forecast, self._static, out)
         return out.transpose(1, 2, 0)
 
 
