@@ -5,7 +5,8 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_intervals.py``
 simulated set and the drifting series only; ``--no-mapie``: without the comparison;
 ``--costs``: the times of fit, predict and a stream update with and without intervals;
 ``--slip``: the slip study with the interval rule beside the point rule, MuJoCo,
-``--risk``: its risk; ``--only water,real,drift,costs,slip``: those sections only).
+``--risk``: its risk, ``--slip-horizons``: its horizons in ms; ``--only
+water,real,drift,costs,slip``: those sections only).
 
 What it measures, for ``ESNRegressor(100, horizon=H, alpha_per_step=True)`` (the
 default direct strategy with ``alpha="auto"``, as in ``bench_forecast_quality.py``)
@@ -372,7 +373,7 @@ def costs():
           f"({(upd_slip['adaptive'] / upd_slip['plain'] - 1) * 100:+.0f} %)")
 
 
-def slip(quick, risk):
+def slip(quick, risk, horizons_ms=(10, 30, 50)):
     """The slip study (MuJoCo): late / on-time / early closings, point and interval rule."""
     from sktactile.experiments import slip_anticipation_study
 
@@ -380,7 +381,7 @@ def slip(quick, risk):
           f"(risk {risk:g}: the lower force bound and the CoP bound nearer the edge of "
           f"the {1 - 2 * risk:g} interval), same test trials")
     t0 = time.perf_counter()
-    res = slip_anticipation_study(quick=quick, risk=risk)
+    res = slip_anticipation_study(quick=quick, risk=risk, horizons_ms=horizons_ms)
     print(f"  {'rule':<10} {'horizon':>7}  early  on time  late  no close  mean lead (s)")
     ref = res["no_prediction"]
     print(f"  {'measured':<10} {'-':>7}  {ref['early']:>5}  {ref['on_time']:>7}  "
@@ -406,6 +407,10 @@ def main():
                         help="also run the slip study (MuJoCo) with the interval rule")
     parser.add_argument("--risk", type=float, default=0.05,
                         help="the interval rule's risk in the slip study (default 0.05)")
+    parser.add_argument("--slip-horizons", type=int, nargs="+", default=[10, 30, 50],
+                        metavar="MS", help="the slip study's forecast horizons in ms "
+                        "(default 10 30 50, the issue's; the palm needs about 0.5 s to "
+                        "close, so also try 100 200 300 500)")
     parser.add_argument("--only", default=None,
                         help="comma-separated sections to run: water, real, drift, costs, "
                              "slip")
@@ -436,7 +441,7 @@ def main():
     if "costs" in only:
         costs()
     if "slip" in only:
-        slip(args.quick, args.risk)
+        slip(args.quick, args.risk, tuple(args.slip_horizons))
 
 
 if __name__ == "__main__":

@@ -30,8 +30,11 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    again; ``--drift-variants grouped``: that variant only); the error (RMSE in training
    standard deviations) against the static model's on the same origins. Default ``ESNRegressor(horizon=H)`` (five draws)
    and the lagged ridge.
-4. Cost (2-core machine): one ``partial_fit`` of one window for the 30-unit model (39
-   channels, 150-step primer, H=300), alpha="auto" and numeric; one stream update
+4. Cost (2-core machine): ``partial_fit`` of one window for the 30-unit model (39
+   channels, 150-step primer, H=300), 200 successive windows one call each: the default
+   (``readout_rank=128``: a solve per call), ``readout_rank=None`` with alpha="auto" and
+   numeric without forgetting (the Woodbury update) and with forgetting 0.95 (a solve
+   per call), beside the time of a solve from the sums; one stream update
    without learning (the baseline), with learning (the window added, no solve), the
    solve, and the amortised cost per frame at ``learning_period`` 100 and 1000; the
    paper's recursive ESN's stream, learning each frame's row and solving every 1 and 100
@@ -101,6 +104,13 @@ def exactness():
                  "call's basis)",
                  rel(part.readout_, ridge.to_horizon_basis(full.readout_,
                                                            part.horizon_basis_, 3))))
+    # one window per later call: the Woodbury update of the kept inverse
+    p = dict(base, horizon_rank=None, readout_rank=None)
+    part = ESNRegressor(**p).partial_fit(X[:160], Y[:160])
+    for i in range(160, len(X)):
+        part.partial_fit(X[i : i + 1], Y[i : i + 1])
+    rows.append(("ESNRegressor direct, no factors, one window per later call (Woodbury)",
+                 rel(part.readout_, ESNRegressor(**p).fit(X, Y).readout_)))
     Xa = rng.normal(size=(240, 6, 5))
     Ya = Xa[:, -2:, :2].sum(1)[:, None, :] + np.cumsum(rng.normal(size=(240, 10, 2)), 1)
     pa = dict(n_reservoir=30, alpha=0.1, standardize=False, random_state=0)
@@ -280,14 +290,31 @@ def cost():
     S = np.sin(2 * np.pi * freq * t[:, None] + rng.uniform(0, 6, 39)) + 0.05 * rng.normal(
         size=(20000, 39))
     W = make_windows(S[None, :12000], n_primer=150, horizon=300, stride=20)
-    one_X, one_y = S[None, 12000:12150], S[None, 12150:12450]
-    for alpha in ("auto", 1.0):
-        est = ESNRegressor(30, horizon=300, alpha=alpha, random_state=0).partial_fit(W.X, W.y)
-        ms = 1e3 * median_time(lambda est=est: est.partial_fit(one_X, one_y), 15)
+    # one window each: 200 successive windows of the held-out part
+    ones = [(S[None, o - 150 : o], S[None, o : o + 300]) for o in range(12150, 16150, 20)]
+
+    def one_window_calls(est):
+        times = []
+        for x, y in ones:
+            t0 = time.perf_counter()
+            est.partial_fit(x, y)
+            times.append(time.perf_counter() - t0)
+        return np.array(times)
+
+    for rank, alpha, factor in ((128, "auto", 1.0), (None, "auto", 1.0), (None, 1.0, 1.0),
+                                (None, "auto", 0.95)):
+        est = ESNRegressor(30, horizon=300, alpha=alpha, forgetting_factor=factor,
+                           readout_rank=rank, random_state=0).partial_fit(W.X, W.y)
+        times = one_window_calls(est)
         solve = 1e3 * median_time(est._solve_direct_online, 15)
-        print(f"  partial_fit of one window, alpha={alpha!r}: {ms:.1f} ms, of which the "
-              f"solve {solve:.1f} ms (kept sums {est.online_nbytes_ / 1e6:.1f} MB, model "
-              f"{est.nbytes_ / 1e6:.2f} MB)")
+        woodbury = est._online.update is not None
+        how = ("the Woodbury update of the kept inverse after the first call, which "
+               f"solves: {1e3 * times[0]:.0f} ms" if woodbury else "each call solves")
+        print(f"  partial_fit of one window, readout_rank={rank}, alpha={alpha!r}, "
+              f"forgetting_factor={factor}: median {1e3 * np.median(times):.2f} ms, mean "
+              f"{1e3 * times.mean():.2f} ms over {len(times)} calls ({how}); a solve "
+              f"from the sums {solve:.1f} ms (kept {est.online_nbytes_ / 1e6:.1f} MB, "
+              f"model {est.nbytes_ / 1e6:.2f} MB)")
     est = ESNRegressor(30, horizon=300, random_state=0).partial_fit(W.X, W.y)
     frames = S[12000:16000]
 

@@ -43,7 +43,6 @@ ESN = dict(n_reservoir=15, horizon=H, alpha=1e-2, standardize=False, random_stat
 
 @pytest.mark.parametrize("params", [
     dict(strategy="direct", horizon_rank=None, readout_rank=None),
-    dict(strategy="direct", horizon_rank=None, readout_rank=5),
     dict(strategy="direct", horizon_rank=None, readout_rank=None, known_future=[2]),
     dict(strategy="recursive"),
     dict(strategy="recursive", known_future=[2]),
@@ -158,6 +157,65 @@ def test_horizon_basis_is_the_first_calls():
     np.testing.assert_array_equal(phi, first.horizon_basis_)
     expected = ridge.to_horizon_basis(full.readout_, phi, 3)
     assert _rel(part.readout_, expected) < 1e-8
+
+
+@pytest.mark.parametrize("params", [
+    dict(alpha=1e-2, horizon_rank=None, readout_rank=None),
+    dict(alpha="auto", horizon_rank=4, readout_rank=None),  # a horizon basis, alpha kept
+    dict(alpha="auto", horizon_rank=4, readout_rank=None, readout_dtype="float32"),
+])
+def test_one_window_calls_update_the_kept_inverse_exactly(params):
+    # a call of one window without groups and without forgetting updates the readout
+    # by the Woodbury identity from the kept inverse: the same readout as the solve on
+    # the kept sums, and (no factors, a numeric alpha) as fit on all the windows
+    p = {**ESN, **params}
+    est = ESNRegressor(**p).partial_fit(X[:120], Y[:120])
+    assert est._online.update is None
+    for i in range(120, 150):
+        est.partial_fit(X[i : i + 1], Y[i : i + 1])
+        if i == 120:  # the first one-window call solves and keeps the inverse
+            assert est._online.update is not None
+        if i == 135:  # a pickled model goes on identically
+            copy = pickle.loads(pickle.dumps(est))
+    for i in range(136, 150):
+        copy.partial_fit(X[i : i + 1], Y[i : i + 1])
+    np.testing.assert_array_equal(copy.readout_, est.readout_)
+    assert est.readout_.dtype == np.dtype(est.readout_dtype)
+    assert est.online_nbytes_ > est._online.update.nbytes > 0
+    solved = pickle.loads(pickle.dumps(est))
+    exact, _ = solved._solve_direct_online()
+    assert _rel(est._online.update.W, exact) < 1e-9
+    tol = 1e-8 if est.readout_dtype == "float64" else 1e-6
+    assert _rel(est.readout_, solved.readout_) < tol
+    if params["alpha"] != "auto":
+        full = ESNRegressor(**p).fit(X[:150], Y[:150])
+        assert _rel(est.readout_, full.readout_) < 1e-8
+
+
+def test_the_kept_inverse_is_dropped_by_other_calls():
+    # components of a reduced rank are chosen again at each solve: no kept inverse
+    reduced = ESNRegressor(**{**ESN, "readout_rank": 5}).partial_fit(X[:120], Y[:120])
+    reduced.partial_fit(X[120:121], Y[120:121])
+    assert reduced.readout_basis_ is not None and reduced._online.update is None
+    est = ESNRegressor(**{**ESN, "alpha": "auto", "readout_rank": None}).partial_fit(
+        X[:120], Y[:120])
+    est.partial_fit(X[120:121], Y[120:121])
+    assert est._online.update is not None
+    est.partial_fit(X[121:123], Y[121:123], groups=[7, 7])  # alpha chosen again
+    assert est._online.update is None
+    est.partial_fit(X[123:124], Y[123:124])
+    assert est._online.update is not None
+    est.partial_fit(X[124:170], Y[124:170])  # many rows: a solve
+    assert est._online.update is None
+    forgets = ESNRegressor(**{**ESN, "forgetting_factor": 0.99, "readout_rank": None}
+                           ).partial_fit(X[:120], Y[:120])
+    for i in range(120, 123):
+        forgets.partial_fit(X[i : i + 1], Y[i : i + 1])
+    assert forgets._online.update is None
+    # and the readout after them is the solve on the kept sums
+    solved = pickle.loads(pickle.dumps(est))
+    solved._solve_direct_online()
+    assert _rel(est.readout_, solved.readout_) < 1e-8
 
 
 def test_pickle_mid_way_goes_on_identically():

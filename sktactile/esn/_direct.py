@@ -24,6 +24,9 @@ from sktactile.utils import _ridge as ridge
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
+# Readout rows (windows x steps) at most whose states the Numba kernel computes (a
+# partial_fit call of a window or a few); more go through the batched NumPy kernel.
+_FEW_ROWS = 8
 # Steps of the plan of known future channels read by a direct readout (equally spaced over
 # the horizon): enough to follow a motion over a few seconds, few enough to keep the
 # readout small.
@@ -192,9 +195,17 @@ class DirectStrategy:
         known = self.known_future_
         per_chunk = max(1, _DIRECT_CHUNK // (steps.size * H * max(1, self.n_outputs_)))
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
+        delays = self.state_delays_
         for s in range(0, n, per_chunk):
             Uc = U[s : s + per_chunk]
-            if steps.size == 1 and not self.state_delays_[0]:
+            if not self.noise and len(Uc) * steps.size <= _FEW_ROWS:
+                # a few rows (a partial_fit call of one window): the states at the steps
+                # the features read, by the Numba kernel (no noise to draw)
+                ends = np.unique(steps[:, None] - delays[None, :])
+                at = self._states_at(np.ascontiguousarray(Uc[:, :last]), ends)
+                at = at.reshape(len(Uc), ends.size, -1)
+                states = None
+            elif steps.size == 1 and not delays[0]:
                 states = reservoir.run_states_numpy(
                     Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
                 )[:, None]
@@ -206,7 +217,9 @@ class DirectStrategy:
             Y = []
             for t in steps:
                 plan = Uc[:, t : t + H][:, :, known] if known.size else None
-                if states.shape[1] == 1:
+                if states is None:
+                    x = at[:, np.searchsorted(ends, t - delays)].reshape(len(Uc), -1)
+                elif states.shape[1] == 1:
                     x = states[:, 0]
                 else:
                     x = states[:, t - 1 - self.state_delays_].reshape(len(Uc), -1)
@@ -253,19 +266,51 @@ class DirectStrategy:
 
     def _partial_direct(self, U, steps, blocks_of_sequences, rng):
         """Add a later ``partial_fit`` call's windows (cut at the steps ``(first, last)``
-        of :meth:`_direct_partial_rows`) to the kept sums, then solve."""
+        of :meth:`_direct_partial_rows`) to the kept sums, then solve.
+
+        A call of few rows (at most ``D / 8``: one window has one) with the fitted ridge
+        choice kept (no ``groups``, ``forgetting_factor=1``) and a readout without
+        components (``readout_basis_`` None: the components of a reduced rank are
+        chosen again at every solve) updates the readout kept with its inverse Gram
+        matrix (:class:`~sktactile.utils._ridge.RidgeUpdate`, the Woodbury identity:
+        about a millisecond) instead of solving again; the first such call solves and
+        keeps the inverse. Either way the readout is the solve on the sums with the call
+        added (to round-off).
+        """
         first, last = steps
         n_steps = last - first + 1
-        sums = ridge.BlockSums(U.shape[0] * n_steps, 1, np.repeat(blocks_of_sequences, n_steps))
+        online = self._online
+        n_rows = U.shape[0] * n_steps
+        small = (self.forgetting_factor == 1 and not online.rechoose
+                 and n_rows <= self.readout_.shape[0] // 8)
+        update = online.update if small else None
+        row_blocks = np.repeat(blocks_of_sequences, n_steps)
+        if update is not None:  # the rows into the kept sums one by one (buffered)
+            for s, Z, Y in self._direct_rows(U, first, last, rng):
+                Yc = self._targets_on_basis(Y, self.n_outputs_)
+                for z, y, k in zip(Z, Yc, row_blocks[s * n_steps :], strict=False):
+                    online.add_row(int(k), z, y, 1.0)  # drops online.update
+                readout = update.add_rows(Z, Yc)
+            online.update = update
+            self.readout_ = readout.astype(np.dtype(self.readout_dtype))
+            return
+        sums = ridge.BlockSums(n_rows, 1, row_blocks)
         for _, Z, Y in self._direct_rows(U, first, last, rng):
             sums.add(Z, self._targets_on_basis(Y, self.n_outputs_))
-        self._online.add_call(sums.by_block(), self.forgetting_factor)
-        self._solve_direct_online()
+        online.add_call(sums.by_block(), self.forgetting_factor)  # drops online.update
+        readout, choice = self._solve_direct_online()
+        if (small and getattr(self, "readout_basis_", None) is None
+                and choice.groups == [None] and np.isfinite(choice.alphas[0])):
+            blocks = online.sums()
+            online.update = ridge.RidgeUpdate(sum(b[0] for b in blocks), readout,
+                                              choice.alphas[0], choice.weights[0])
 
     def _solve_direct_online(self):
         """The readout from the kept sums (``partial_fit``, the stream's learning): the
         ridge choice of ``fit`` on them; with a horizon basis (kept from the first call)
-        in its coordinates, the reduction to ``readout_rank_`` made again there."""
+        in its coordinates, the reduction to ``readout_rank_`` made again there. Returns
+        the ridge readout before its reduction (float64) and the choice (a
+        ``_RidgeChoice``)."""
         blocks = self._online.sums()
         G = sum(b[0] for b in blocks)
         ZtY = sum(b[1] for b in blocks)
@@ -290,16 +335,17 @@ class DirectStrategy:
             solve, choice = self._choose_ridge(
                 blocks, "training windows", groups, penalty_weights=weights,
                 zero_candidate=self.alpha_per_step and self.target == "delta")
-        self._set_online_readout(blocks, solve, solve(G, ZtY), self.n_outputs_)
-        if choice is None:  # the alpha and the penalty ratio kept
-            return
-        ratio = ratios[choice]
-        if self.alpha_per_step:
-            self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
-            self.input_alpha_ratio_ = np.where(np.isinf(self.alpha_), np.nan,
-                                               np.repeat(ratio, np.diff(edges)))
-        else:
-            self.input_alpha_ratio_ = float(ratio)
+        readout = solve(G, ZtY)
+        self._set_online_readout(blocks, solve, readout, self.n_outputs_)
+        if choice is not None:  # chosen again: the alpha and the penalty ratio
+            ratio = ratios[choice]
+            if self.alpha_per_step:
+                self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
+                self.input_alpha_ratio_ = np.where(np.isinf(self.alpha_), np.nan,
+                                                   np.repeat(ratio, np.diff(edges)))
+            else:
+                self.input_alpha_ratio_ = float(ratio)
+        return readout, solve.__self__
 
     def _kept_direct_choice(self, D, n_inputs, groups, edges):
         """The fitted ridge choice (``alpha_``, ``input_alpha_ratio_``, per block of

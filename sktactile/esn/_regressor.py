@@ -758,10 +758,15 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         readout of :meth:`fit` on the ``k`` parts at once with a numeric ``alpha`` (to
         round-off); with a horizon basis, it is the ridge on the targets' coordinates on
         the first call's basis. A later call's rows are held out as one block (each call
-        in turn, or each of its ``groups``). The recursive strategy keeps the first
-        call's open-loop choice of ``alpha``, and the interval calibration is the first
-        call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit` starts
-        over.
+        in turn, or each of its ``groups``). A call of a few windows with the fitted
+        choice kept (no ``groups``, ``forgetting_factor=1``; direct strategy with
+        ``readout_rank=None``) updates the readout by the Woodbury identity from the
+        inverse Gram matrix kept by the call before (about a millisecond for the main
+        job's model instead of a solve's tens; the same readout to round-off; see the
+        :ref:`User Guide <online>`). The recursive strategy keeps the
+        first call's open-loop choice of ``alpha``, and the interval calibration is the
+        first call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit`
+        starts over.
 
         Parameters
         ----------
@@ -782,8 +787,9 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         -----
         The kept sums are ``(D**2 + D * n_targets)`` numbers per block (``D`` the readout
         features; ``n_targets`` the coordinates of the targets: ``horizon_rank_ *
-        n_outputs_`` with a horizon basis, ``horizon * n_outputs_`` without), pickled
-        with the model; ``online_nbytes_`` gives their size.
+        n_outputs_`` with a horizon basis, ``horizon * n_outputs_`` without), and, after
+        a call of a few windows, the inverse (``D**2``) and the readout's coordinates;
+        pickled with the model; ``online_nbytes_`` gives their size.
         """
         ridge.check_partial_fit_start(self, "readout_")
         online = getattr(self, "_online", None)

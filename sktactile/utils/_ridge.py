@@ -213,15 +213,21 @@ class OnlineSums:
         # whether alpha was chosen by something the sums do not hold (the recursive
         # strategy's open-loop forecasts): it then stays
         self.fixed_alpha = False
+        # the inverse of the penalised Gram matrix and the readout solved with it
+        # (:class:`RidgeUpdate`), kept for a rank-m update by the next small call; any
+        # other change of the sums drops it
+        self.update = None
 
     # rows buffered by add_row before they are added to the sums in one product each
     _ROW_BUFFER = 64
+    update = None  # (also for a model pickled before it existed)
 
     def add_row(self, k, z, y, factor):
         """Forget by ``factor``, then add one row ``z -> y`` (a call of one window) to
         block ``k``. The rows are buffered and added :attr:`_ROW_BUFFER` at a time (one
         matrix product instead of an outer product per row); every read of the sums
         adds them first."""
+        self.update = None
         self.decay(factor)
         buf = getattr(self, "_rows", None)
         if buf is None or buf[0].shape[1] != z.size or buf[1].shape[1] != y.size:
@@ -296,6 +302,7 @@ class OnlineSums:
 
     def add_call(self, call_blocks, factor):
         """Forget by ``factor``, then add a call's sums ``{block: (G, ZtY, yty)}``."""
+        self.update = None
         self.decay(factor)
         for k, b in call_blocks.items():
             self.add(int(k), *b)
@@ -311,7 +318,58 @@ class OnlineSums:
     def nbytes(self):
         buf = getattr(self, "_rows", None)
         extra = 0 if buf is None else sum(a.nbytes for a in buf[:4])
+        if self.update is not None:
+            extra += self.update.nbytes
         return int(sum(a.nbytes for b in self.blocks if b is not None for a in b)) + extra
+
+
+class RidgeUpdate:
+    """A ridge readout kept with the inverse of its penalised Gram matrix, for rank-m
+    updates: ``P = (G + alpha diag(pen))^-1`` and ``W = P @ ZtY`` (``pen`` as in
+    :func:`ridge_solve`). Adding ``m`` rows ``Z -> T`` is the Woodbury identity,
+    ``O(D**2 m + D K m)`` instead of a new solve's ``O(D**3 + D**2 K)``; the result
+    equals the solve on the sums with the rows added (to round-off).
+    """
+
+    def __init__(self, G, W, alpha, weights=None, n_unpenalized=1):
+        self.P = ridge_inverse(G, alpha, weights, n_unpenalized)
+        self.W = np.array(W, dtype=np.float64)
+
+    def add_rows(self, Z, T):
+        """Add the rows ``Z`` (m, D) with targets ``T`` (m, K) in place; returns ``W``."""
+        PZ = self.P @ Z.T  # (D, m)
+        S = Z @ PZ
+        S[np.diag_indices_from(S)] += 1.0
+        gain = scipy.linalg.solve(S, PZ.T, assume_a="pos", check_finite=False).T  # (D, m)
+        self.W += gain @ (T - Z @ self.W)
+        self.P -= gain @ PZ.T
+        return self.W
+
+    @property
+    def nbytes(self):
+        return int(self.P.nbytes + self.W.nbytes)
+
+
+def ridge_inverse(G, alpha, weights=None, n_unpenalized=1):
+    """``(G + alpha P)^-1``, ``P`` the penalty of :func:`ridge_solve` (Jacobi-scaled,
+    Cholesky; the pseudo-inverse where the matrix is singular)."""
+    D = G.shape[0]
+    A = G.copy()
+    pen = np.full(D, float(alpha))
+    if weights is not None:
+        pen *= weights
+    pen[:n_unpenalized] = 0.0
+    A[np.diag_indices(D)] += pen
+    d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
+    A_s = A / d[:, None] / d[None, :]
+    with limit_blas_threads(_solve_threads(D, D)):
+        try:
+            factor = scipy.linalg.cho_factor(A_s, check_finite=False)
+            inv = scipy.linalg.cho_solve(factor, np.eye(D), check_finite=False)
+        except np.linalg.LinAlgError:
+            inv = np.linalg.pinv(A_s, hermitian=True)
+    inv = inv / d[:, None] / d[None, :]
+    return (inv + inv.T) / 2
 
 
 def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
