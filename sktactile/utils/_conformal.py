@@ -17,9 +17,9 @@ held-out windows; infinite when that level exceeds 1), as in split conformal
 regression. :class:`IntervalForecasterMixin` gives an estimator ``predict_interval``
 from its ``predict`` and its ``calibration_``.
 
-:func:`aci_update` is the adaptive conformal inference step of Gibbs and Candès (2021),
-used by the streams: the miscoverage level of each lead time moves by
-``gamma * (target - err)`` after each measured frame.
+:class:`StreamIntervals` gives the streams their intervals, static or adapted by
+adaptive conformal inference (Gibbs and Candès, 2021): the miscoverage level of each
+lead time moves by ``gamma * (target - err)`` after each measured frame.
 """
 
 import math
@@ -262,16 +262,6 @@ def _ranks(levels, n):
     return np.clip(np.ceil(np.round(np.asarray(levels) * n, 9)), 1, n).astype(np.int64)
 
 
-def aci_update(alpha_t, target_alpha, errors, gamma):
-    """One step of adaptive conformal inference (Gibbs and Candès, 2021).
-
-    ``alpha_{t+1} = alpha_t + gamma * (target_alpha - err_t)``, with ``err_t`` 1 where
-    the interval missed the measurement (or the fraction of channels it missed), 0
-    where it covered it.
-    """
-    return alpha_t + gamma * (target_alpha - errors)
-
-
 def _kernels():
     """The streams' Numba kernels (:mod:`sktactile.utils._conformal_kernels`), imported
     on a stream's first use so that ``import sktactile`` stays without Numba."""
@@ -327,8 +317,8 @@ class StreamIntervals:
     Forecasts made in the first ``n_warmup`` frames (the reservoir's washout) do not
     adapt the levels. Adapting keeps, per lead ``k``, the step ``k`` of the last ``k``
     forecasts (``horizon * (horizon + 1) / 2 * n_channels`` numbers): a ring per lead,
-    whose slot that a frame reads is the one the new forecast writes, so one frame
-    touches each kept value once (:func:`_conformal_kernels.aci_step`).
+    in which the slot a frame reads is the one the new forecast then writes, so a frame
+    touches one slot per lead (:func:`_conformal_kernels.aci_step`).
     """
 
     def __init__(self, calibration, horizon, coverage, adaptation_rate, n_warmup):
