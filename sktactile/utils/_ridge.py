@@ -252,7 +252,10 @@ class OnlineSums:
             rows = blocks == k
             Zw = Z[rows] * w[rows, None]
             yy = np.einsum("i,ij,ij->j", w[rows], Y[rows], Y[rows])
-            G, ZtY = Zw.T @ Z[rows], Zw.T @ Y[rows]
+            # products of at most 64 rows: one BLAS thread (two took 86 ms instead of 3
+            # for the first flush of the main job's model, waking the thread pool)
+            with limit_blas_threads(1):
+                G, ZtY = Zw.T @ Z[rows], Zw.T @ Y[rows]
             if self.blocks[k] is None:
                 self.blocks[k] = [G, ZtY, yy]
             else:
@@ -328,22 +331,35 @@ class RidgeUpdate:
     updates: ``P = (G + alpha diag(pen))^-1`` and ``W = P @ ZtY`` (``pen`` as in
     :func:`ridge_solve`). Adding ``m`` rows ``Z -> T`` is the Woodbury identity,
     ``O(D**2 m + D K m)`` instead of a new solve's ``O(D**3 + D**2 K)``; the result
-    equals the solve on the sums with the rows added (to round-off).
+    equals the solve on the sums with the rows added (to round-off). ``P`` and ``W`` are
+    C-ordered float64 (updated in place).
     """
 
     def __init__(self, G, W, alpha, weights=None, n_unpenalized=1):
-        self.P = ridge_inverse(G, alpha, weights, n_unpenalized)
-        self.W = np.array(W, dtype=np.float64)
+        self.P = np.ascontiguousarray(ridge_inverse(G, alpha, weights, n_unpenalized))
+        self.W = np.array(W, dtype=np.float64, order="C")
 
     def add_rows(self, Z, T):
-        """Add the rows ``Z`` (m, D) with targets ``T`` (m, K) in place; returns ``W``."""
-        PZ = self.P @ Z.T  # (D, m)
-        S = Z @ PZ
-        S[np.diag_indices_from(S)] += 1.0
-        gain = scipy.linalg.solve(S, PZ.T, assume_a="pos", check_finite=False).T  # (D, m)
-        self.W += gain @ (T - Z @ self.W)
-        self.P -= gain @ PZ.T
-        return self.W
+        """Add the rows ``Z`` (m, D) with targets ``T`` (m, K) in place, one by one
+        (Sherman-Morrison: the Woodbury identity of rank m as m steps of rank 1, each a
+        pair of matrix-vector products and of in-place rank-1 updates, BLAS ``dger``);
+        returns ``W``."""
+        from scipy.linalg.blas import dger
+
+        P, W = self.P, self.W
+        # one BLAS thread: these products take tens of microseconds, and handing them to
+        # two threads made a row take 1 ms instead of 0.14 (2-core machine)
+        with limit_blas_threads(1):
+            for z, t in zip(np.asarray(Z, dtype=np.float64),
+                            np.asarray(T, dtype=np.float64), strict=True):
+                pz = P @ z
+                c = 1.0 / (1.0 + z @ pz)
+                r = t - z @ W
+                # on the transposed (Fortran-ordered) views, so that dger writes in
+                # place: P -= c pz pz^T, W += c pz r^T
+                dger(-c, pz, pz, a=P.T, overwrite_a=1)
+                dger(c, r, pz, a=W.T, overwrite_a=1)
+        return W
 
     @property
     def nbytes(self):
