@@ -312,7 +312,8 @@ def cost():
                f"solves: {1e3 * times[0]:.0f} ms" if woodbury else "each call solves")
         print(f"  partial_fit of one window, readout_rank={rank}, alpha={alpha!r}, "
               f"forgetting_factor={factor}: median {1e3 * np.median(times):.2f} ms, mean "
-              f"{1e3 * times.mean():.2f} ms over {len(times)} calls ({how}); a solve "
+              f"{1e3 * times.mean():.2f} ms over {len(times)} calls, "
+              f"{1e3 * times[1:].mean():.2f} ms after the first ({how}); a solve "
               f"from the sums {solve:.1f} ms (kept {est.online_nbytes_ / 1e6:.1f} MB, "
               f"model {est.nbytes_ / 1e6:.2f} MB)")
     est = ESNRegressor(30, horizon=300, random_state=0).partial_fit(W.X, W.y)
