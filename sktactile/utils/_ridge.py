@@ -366,9 +366,9 @@ class RidgeUpdate:
         return int(self.P.nbytes + self.W.nbytes)
 
 
-def ridge_inverse(G, alpha, weights=None, n_unpenalized=1):
-    """``(G + alpha P)^-1``, ``P`` the penalty of :func:`ridge_solve` (Jacobi-scaled,
-    Cholesky; the pseudo-inverse where the matrix is singular)."""
+def _equilibrated(G, alpha, weights, n_unpenalized):
+    """``(A_s, d)``: the penalised matrix ``A = G + alpha P`` (``P`` as in
+    :func:`ridge_solve`) Jacobi-scaled, ``A_s = A / d d^T`` with ``d = sqrt(diag(A))``."""
     D = G.shape[0]
     A = G.copy()
     pen = np.full(D, float(alpha))
@@ -377,7 +377,14 @@ def ridge_inverse(G, alpha, weights=None, n_unpenalized=1):
     pen[:n_unpenalized] = 0.0
     A[np.diag_indices(D)] += pen
     d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
-    A_s = A / d[:, None] / d[None, :]
+    return A / d[:, None] / d[None, :], d
+
+
+def ridge_inverse(G, alpha, weights=None, n_unpenalized=1):
+    """``(G + alpha P)^-1``, ``P`` the penalty of :func:`ridge_solve` (Jacobi-scaled,
+    Cholesky; the pseudo-inverse where the matrix is singular)."""
+    A_s, d = _equilibrated(G, alpha, weights, n_unpenalized)
+    D = G.shape[0]
     with limit_blas_threads(_solve_threads(D, D)):
         try:
             factor = scipy.linalg.cho_factor(A_s, check_finite=False)
@@ -399,15 +406,8 @@ def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
     ill-conditioned, the minimum-norm least-squares solution (:func:`scipy.linalg.lstsq`,
     SVD based) is used instead.
     """
+    A_s, d = _equilibrated(G, alpha, weights, n_unpenalized)
     D = G.shape[0]
-    A = G.copy()
-    pen = np.full(D, float(alpha))
-    if weights is not None:
-        pen *= weights
-    pen[:n_unpenalized] = 0.0
-    A[np.diag_indices(D)] += pen
-    d = np.sqrt(np.clip(np.diag(A), np.finfo(float).tiny, None))
-    A_s = A / d[:, None] / d[None, :]
     B_s = ZtY / d[:, None]
     with limit_blas_threads(_solve_threads(D, int(np.prod(ZtY.shape[1:])))):
         try:
