@@ -371,6 +371,8 @@ class StreamIntervals:
         ``forecast`` (horizon, n_channels) is kept (``adapting``: whether it may adapt
         the levels, i.e. it was made after the washout). Returns the forecast's interval
         (horizon, n_channels, 2) if ``want_interval``, else None."""
+        if self.adaptation_rate <= 0 and not want_interval:
+            return None  # static and no interval asked: nothing to keep or compute
         forecast = np.ascontiguousarray(forecast, dtype=np.float64)
         kernels = self._kernels
         if self.adaptation_rate > 0:

@@ -213,14 +213,14 @@ class OnlineSums:
         # whether alpha was chosen by something the sums do not hold (the recursive
         # strategy's open-loop forecasts): it then stays
         self.fixed_alpha = False
-        # the inverse of the penalised Gram matrix and the readout solved with it
-        # (:class:`RidgeUpdate`), kept for a rank-m update by the next small call; any
-        # other change of the sums drops it
-        self.update = None
 
     # rows buffered by add_row before they are added to the sums in one product each
     _ROW_BUFFER = 64
-    update = None  # (also for a model pickled before it existed)
+    # the inverse of the penalised Gram matrix and the readout solved with it
+    # (:class:`RidgeUpdate`), kept for a rank-m update by the next small call; any other
+    # change of the sums drops it (None: none; a class default, so that a model pickled
+    # before it existed has it too)
+    update = None
 
     def add_row(self, k, z, y, factor):
         """Forget by ``factor``, then add one row ``z -> y`` (a call of one window) to
