@@ -28,7 +28,7 @@ from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
-from sktactile.utils._validation import check_3d_input
+from sktactile.utils._validation import check_3d_input, check_nd_array
 
 
 class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrategy,
@@ -619,7 +619,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         else:
             S, P = X3, None
             if y is not None:
-                y_arr = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
+                y_arr = check_nd_array(y, input_name="y")
                 Y3, y_2d = as_sequences(y_arr, "y")
                 if y_2d != was_2d or Y3.shape[0] != n or Y3.shape[2] != C:
                     raise ValueError(

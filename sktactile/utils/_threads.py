@@ -25,11 +25,23 @@ def limit_blas_threads(n_threads=1):
     None
         The block runs with the limit; the previous limits come back after it.
     """
-    # Inspecting the loaded libraries costs milliseconds: do it once per process.
-    with _controller().limit(limits=n_threads, user_api="blas"):
+    # Inspecting the loaded libraries costs milliseconds: done once per process. The
+    # limit is set and restored on the BLAS libraries' controllers themselves (a few
+    # microseconds), not through ThreadpoolController.limit, which takes an inventory of
+    # every library each time (28 us: a twentieth of a one-window partial_fit).
+    libs = _blas_libraries()
+    before = [lib.get_num_threads() for lib in libs]
+    for lib, n in zip(libs, before, strict=True):
+        if n != n_threads:
+            lib.set_num_threads(n_threads)
+    try:
         yield
+    finally:
+        for lib, n in zip(libs, before, strict=True):
+            if n != n_threads:
+                lib.set_num_threads(n)
 
 
 @functools.cache
-def _controller():
-    return ThreadpoolController()
+def _blas_libraries():
+    return tuple(ThreadpoolController().select(user_api="blas").lib_controllers)

@@ -30,8 +30,7 @@ def check_3d_input(estimator, X, *, reset, empty_message, features_note="",
     -------
     X3 : ndarray of float64, shape (n_sequences, n_steps, n_features)
     """
-    X3 = check_array(X, allow_nd=True, dtype=np.float64, input_name="X",
-                     ensure_all_finite=ensure_all_finite)
+    X3 = check_nd_array(X, input_name="X", ensure_all_finite=ensure_all_finite)
     if X3.shape[1] < 1 or X3.shape[2] < 1:
         raise ValueError(f"X has shape {X3.shape}: {empty_message}.")
     if reset:
@@ -44,3 +43,22 @@ def check_3d_input(estimator, X, *, reset, empty_message, features_note="",
             f"{estimator.n_features_in_} features as input{features_note}."
         )
     return X3
+
+
+def check_nd_array(a, *, input_name, ensure_all_finite=True):
+    """:func:`~sklearn.utils.check_array` with ``allow_nd=True, dtype=np.float64``.
+
+    A C-contiguous float64 :class:`numpy.ndarray` of 3 or more dimensions (what the
+    sequence estimators are mostly given, and all a real-time ``partial_fit`` call of
+    one window is given) needs nothing of that function but its checks of the samples
+    and of finiteness: those are made here, without its dispatch on dataframes and
+    dtypes (a tenth of a millisecond per array: a quarter of such a call). Anything
+    else, and any array that fails the checks (so that the error is scikit-learn's),
+    goes to ``check_array``.
+    """
+    if (type(a) is np.ndarray and a.dtype == np.float64 and a.ndim >= 3
+            and a.shape[0] >= 1 and a.flags.c_contiguous
+            and (not ensure_all_finite or np.isfinite(a).all())):
+        return a
+    return check_array(a, allow_nd=True, dtype=np.float64, input_name=input_name,
+                       ensure_all_finite=ensure_all_finite)
