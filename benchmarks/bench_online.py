@@ -15,7 +15,10 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    0-1) by ``partial_fit``, then given rice trial 0 (``fetch_bottle_rotation("rice",
    n_trials=4, n_rotations=3)``) by ``partial_fit`` (as a group of its own, so that the
    alpha is chosen again); against the water model and a model
-   fitted on that rice trial alone; the palm's CoP error (mm) on rice trials 1-3. The
+   fitted on that rice trial alone; the palm's CoP error (mm) on rice trials 1-3; and
+   the water model given the rice trial's windows one ``partial_fit`` call each, without
+   groups (the fitted alpha stays: with ``readout_rank=None`` the Woodbury update;
+   ``--readout-rank none`` runs the section with that readout). The
    same with the stream learning as it goes: the water model's
    ``stream(learning_period=50)`` fed rice trial 0 frame by frame, its
    ``estimator_`` then scored on trials 1-3. The lagged ridge the same way. ESNs: the
@@ -32,9 +35,10 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_online.py``
    and the lagged ridge.
 4. Cost (2-core machine): ``partial_fit`` of one window for the 30-unit model (39
    channels, 150-step primer, H=300), 200 successive windows one call each: the default
-   (``readout_rank=128``: a solve per call), ``readout_rank=None`` with alpha="auto" and
-   numeric without forgetting (the Woodbury update) and with forgetting 0.95 (a solve
-   per call), beside the time of a solve from the sums; one stream update
+   (``readout_rank=128``: the Woodbury update, then the reduction to rank 128 made
+   again), ``readout_rank=None`` with alpha="auto" and numeric without forgetting (the
+   Woodbury update) and with forgetting 0.95 (a solve per call), beside the time of a
+   solve from the sums; one stream update
    without learning (the baseline), with learning (the window added, no solve), the
    solve, and the amortised cost per frame at ``learning_period`` 100 and 1000; the
    paper's recursive ESN's stream, learning each frame's row and solving every 1 and 100
@@ -135,7 +139,7 @@ def exactness():
 
 
 # ----------------------------------------------------------------------------- 2
-def contents(quick):
+def contents(quick, readout_rank=128):
     from sktactile.datasets import fetch_bottle_rotation
 
     print("\n== 2. water -> rice: the palm's CoP error (mm) on rice trials 1-3")
@@ -153,12 +157,14 @@ def contents(quick):
         return float(cop_error(r_test.y, est.predict(r_test.X), sections="palm"))
 
     results = {k: [] for k in ("water", "water + rice trial (partial_fit)",
+                               "water + rice trial, window by window",
                                "rice trial alone", "water + rice trial (learning stream)")}
     seeds = SEEDS[:2] if quick else SEEDS
     t0 = time.perf_counter()
     for seed in seeds:
         def make(seed=seed):
-            return ESNRegressor(30, horizon=300, random_state=seed)
+            return ESNRegressor(30, horizon=300, readout_rank=readout_rank,
+                                random_state=seed)
         water_model = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups)
         results["water"].append(err(water_model))
         stream = water_model.stream(learning_period=50, n_warmup=150)
@@ -169,9 +175,16 @@ def contents(quick):
         adapted = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups).partial_fit(
             r_one.X, r_one.y, r_one.groups + 2)
         results["water + rice trial (partial_fit)"].append(err(adapted))
+        # the rice trial's windows one call each, no groups (the fitted alpha stays; with
+        # readout_rank=None the Woodbury update of a millisecond, else a solve per call)
+        by_window = make().partial_fit(w_tr.X, w_tr.y, w_tr.groups)
+        for i in range(len(r_one.X)):
+            by_window.partial_fit(r_one.X[i : i + 1], r_one.y[i : i + 1])
+        results["water + rice trial, window by window"].append(err(by_window))
         results["rice trial alone"].append(err(make().fit(r_one.X, r_one.y)))
         results["water + rice trial (learning stream)"].append(err(stream.estimator_))
-    print(f"  ESNRegressor(30, horizon=300), mean of {len(seeds)} draws (range); "
+    print(f"  ESNRegressor(30, horizon=300, readout_rank={readout_rank}), mean of "
+          f"{len(seeds)} draws (range), {len(r_one.X)} windows in the rice trial; "
           f"{time.perf_counter() - t0:.0f} s")
     for k, v in results.items():
         print(f"    {k:<42} {five(v)}")
@@ -360,6 +373,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--sections", default="1,2,3,4")
+    parser.add_argument("--readout-rank", default="128",
+                        help="section 2: the ESNs' readout_rank (an integer, or none: the "
+                             "setting of the one-window Woodbury update)")
     parser.add_argument("--drift-variants", choices=("all", "grouped"), default="all",
                         help="section 3: every variant, or only forgetting 0.95 with each "
                              "held-out recording a group")
@@ -369,7 +385,8 @@ def main():
     if 1 in sections:
         exactness()
     if 2 in sections:
-        contents(args.quick)
+        contents(args.quick, None if args.readout_rank.lower() == "none"
+                 else int(args.readout_rank))
     if 3 in sections:
         drift(args.quick, **({} if args.drift_variants == "all"
                              else {"variants": ((0.95, True),)}))

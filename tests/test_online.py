@@ -163,11 +163,14 @@ def test_horizon_basis_is_the_first_calls():
     dict(alpha=1e-2, horizon_rank=None, readout_rank=None),
     dict(alpha="auto", horizon_rank=4, readout_rank=None),  # a horizon basis, alpha kept
     dict(alpha="auto", horizon_rank=4, readout_rank=None, readout_dtype="float32"),
+    # a reduced rank: reduced again from the updated readout
+    dict(alpha=1e-2, horizon_rank=None, readout_rank=5),
+    dict(alpha="auto", horizon_rank=4, readout_rank=5),
 ])
 def test_one_window_calls_update_the_kept_inverse_exactly(params):
     # a call of one window without groups and without forgetting updates the readout
     # by the Woodbury identity from the kept inverse: the same readout as the solve on
-    # the kept sums, and (no factors, a numeric alpha) as fit on all the windows
+    # the kept sums, and (no horizon basis, a numeric alpha) as fit on all the windows
     p = {**ESN, **params}
     est = ESNRegressor(**p).partial_fit(X[:120], Y[:120])
     assert est._online.update is None
@@ -186,17 +189,21 @@ def test_one_window_calls_update_the_kept_inverse_exactly(params):
     exact, _ = solved._solve_direct_online()
     assert _rel(est._online.update.W, exact) < 1e-9
     tol = 1e-8 if est.readout_dtype == "float64" else 1e-6
-    assert _rel(est.readout_, solved.readout_) < tol
+    # the readout as a whole (a reduced rank's factors are defined up to their signs)
+    eye = np.eye(est.readout_.shape[0])
+    assert _rel(est._apply_readout(eye), solved._apply_readout(eye)) < tol
+    assert (est.readout_basis_ is None) == (params["readout_rank"] is None)
     if params["alpha"] != "auto":
         full = ESNRegressor(**p).fit(X[:150], Y[:150])
-        assert _rel(est.readout_, full.readout_) < 1e-8
+        assert _rel(est._apply_readout(eye), full._apply_readout(eye)) < 1e-8
 
 
 def test_the_kept_inverse_is_dropped_by_other_calls():
-    # components of a reduced rank are chosen again at each solve: no kept inverse
-    reduced = ESNRegressor(**{**ESN, "readout_rank": 5}).partial_fit(X[:120], Y[:120])
+    # ranks chosen from the held-out sums ("auto") at each solve: no kept inverse
+    reduced = ESNRegressor(**{**ESN, "alpha": "auto", "readout_rank": "auto"}).partial_fit(
+        X[:120], Y[:120])
     reduced.partial_fit(X[120:121], Y[120:121])
-    assert reduced.readout_basis_ is not None and reduced._online.update is None
+    assert reduced._online.update is None
     est = ESNRegressor(**{**ESN, "alpha": "auto", "readout_rank": None}).partial_fit(
         X[:120], Y[:120])
     est.partial_fit(X[120:121], Y[120:121])

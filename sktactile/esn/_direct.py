@@ -269,13 +269,14 @@ class DirectStrategy:
         of :meth:`_direct_partial_rows`) to the kept sums, then solve.
 
         A call of few rows (at most ``D / 8``: one window has one) with the fitted ridge
-        choice kept (no ``groups``, ``forgetting_factor=1``) and a readout without
-        components (``readout_basis_`` None: the components of a reduced rank are
-        chosen again at every solve) updates the readout kept with its inverse Gram
+        choice kept (no ``groups``, ``forgetting_factor=1``) and factors of a fixed
+        size (no ``"auto"`` ranks) updates the ridge readout kept with its inverse Gram
         matrix (:class:`~sktactile.utils._ridge.RidgeUpdate`, the Woodbury identity:
-        about a millisecond) instead of solving again; the first such call solves and
-        keeps the inverse. Either way the readout is the solve on the sums with the call
-        added (to round-off).
+        a fraction of a millisecond) instead of solving again; the first such call
+        solves and keeps the inverse. A reduced rank (``readout_basis_``) is then
+        reduced again from the updated readout (an eigendecomposition: tens of
+        milliseconds; without one the call takes about a millisecond). Either way the
+        readout is the solve on the sums with the call added (to round-off).
         """
         first, last = steps
         n_steps = last - first + 1
@@ -292,14 +293,17 @@ class DirectStrategy:
                     online.add_row(int(k), z, y, 1.0)  # drops online.update
                 readout = update.add_rows(Z, Yc)
             online.update = update
-            self.readout_ = readout.astype(np.dtype(self.readout_dtype))
+            if getattr(self, "readout_basis_", None) is None:
+                self.readout_ = readout.astype(np.dtype(self.readout_dtype))
+            else:  # the reduction to readout_rank_ made again on the updated readout
+                self._set_online_readout(online.sums(), None, readout, self.n_outputs_)
             return
         sums = ridge.BlockSums(n_rows, 1, row_blocks)
         for _, Z, Y in self._direct_rows(U, first, last, rng):
             sums.add(Z, self._targets_on_basis(Y, self.n_outputs_))
         online.add_call(sums.by_block(), self.forgetting_factor)  # drops online.update
         readout, choice = self._solve_direct_online()
-        if (small and getattr(self, "readout_basis_", None) is None
+        if (small and not self._chooses_readout_factors()
                 and choice.groups == [None] and np.isfinite(choice.alphas[0])):
             blocks = online.sums()
             online.update = ridge.RidgeUpdate(sum(b[0] for b in blocks), readout,

@@ -759,11 +759,13 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         round-off); with a horizon basis, it is the ridge on the targets' coordinates on
         the first call's basis. A later call's rows are held out as one block (each call
         in turn, or each of its ``groups``). A call of a few windows with the fitted
-        choice kept (no ``groups``, ``forgetting_factor=1``; direct strategy with
-        ``readout_rank=None``) updates the readout by the Woodbury identity from the
-        inverse Gram matrix kept by the call before (about a millisecond for the main
-        job's model instead of a solve's tens; the same readout to round-off; see the
-        :ref:`User Guide <online>`). The recursive strategy keeps the
+        choice kept (no ``groups``, ``forgetting_factor=1``; direct strategy, no
+        ``"auto"`` ranks) updates the readout by the Woodbury identity from the
+        inverse Gram matrix kept by the call before, the same readout to round-off; a
+        reduced rank (the default ``readout_rank=128``) is then reduced again, an
+        eigendecomposition: for the main job's model 29 ms with the default, 0.7 ms with
+        ``readout_rank=None`` (see the :ref:`User Guide <online>`). The recursive
+        strategy keeps the
         first call's open-loop choice of ``alpha``, and the interval calibration is the
         first call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit`
         starts over.

@@ -514,10 +514,20 @@ def ridge_cv_errors(folds, alphas, groups=None):
 
 # ----------------------------------------------------------------------------- factored readout
 def gram_root(G):
-    """``R`` with ``R^T R = G`` for a symmetric positive semi-definite ``G`` (by eigh)."""
+    """``R`` with ``R^T R = G`` for a symmetric positive semi-definite ``G``.
+
+    The upper Cholesky factor where ``G`` is positive definite (1 ms for 400 features),
+    else from the eigendecomposition (30 ms). The readout's factors depend on ``G``
+    only through ``R^T R`` (:func:`reduced_rank`, :func:`horizon_basis`), so any root
+    gives them.
+    """
     with limit_blas_threads(_solve_threads(G.shape[0])):
-        lam, U = np.linalg.eigh((G + G.T) / 2)
-        return np.sqrt(np.clip(lam, 0.0, None))[:, None] * U.T
+        S = (G + G.T) / 2
+        try:
+            return scipy.linalg.cholesky(S, lower=False, check_finite=False)
+        except np.linalg.LinAlgError:
+            lam, U = np.linalg.eigh(S)
+            return np.sqrt(np.clip(lam, 0.0, None))[:, None] * U.T
 
 
 def _leading(C, n):
