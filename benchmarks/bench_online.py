@@ -115,6 +115,16 @@ def exactness():
         part.partial_fit(X[i : i + 1], Y[i : i + 1])
     rows.append(("ESNRegressor direct, no factors, one window per later call (Woodbury)",
                  rel(part.readout_, ESNRegressor(**p).fit(X, Y).readout_)))
+    # the same with a reduced rank, reduced again after each update (the readout as a
+    # whole: the factors are defined up to their signs)
+    p = dict(base, horizon_rank=None, readout_rank=8)
+    part = ESNRegressor(**p).partial_fit(X[:160], Y[:160])
+    for i in range(160, len(X)):
+        part.partial_fit(X[i : i + 1], Y[i : i + 1])
+    eye = np.eye(part.readout_.shape[0])
+    rows.append(("ESNRegressor direct, readout_rank=8, one window per later call "
+                 "(Woodbury)", rel(part._apply_readout(eye),
+                                   ESNRegressor(**p).fit(X, Y)._apply_readout(eye))))
     Xa = rng.normal(size=(240, 6, 5))
     Ya = Xa[:, -2:, :2].sum(1)[:, None, :] + np.cumsum(rng.normal(size=(240, 10, 2)), 1)
     pa = dict(n_reservoir=30, alpha=0.1, standardize=False, random_state=0)

@@ -88,10 +88,12 @@ fig.tight_layout()
 # Learning in the stream
 # ----------------------
 # On the robot the frames come one at a time. A learning stream adds each window whose
-# 3 s future has now been measured to the readout's sums (a fraction of a millisecond)
-# and solves the readout every ``learning_period`` windows (a few hundred
-# milliseconds: choose the period so that the cost per frame stays within the
-# budget). It learns on its own copy of the estimator, ``stream.estimator_``.
+# 3 s future has now been measured to the readout's sums (a tenth of a millisecond)
+# and solves the readout every ``learning_period`` windows (tens of milliseconds:
+# choose the period so that the cost per frame stays within the budget). It learns on
+# its own copy of the estimator, ``stream.estimator_``. (Outside a stream,
+# ``partial_fit`` of one window is a Woodbury update: under a millisecond for this model
+# fitted with ``readout_rank=None``.)
 stream = static.stream(learning_period=50, n_warmup=150)
 for frame in rice[0]:
     stream.update(frame)
