@@ -66,3 +66,27 @@ def test_sequence_tags_declare_3d_input_and_multi_output(name, target_required):
     assert tags.input_tags.three_d_array
     assert tags.target_tags.multi_output
     assert tags.target_tags.required is target_required
+
+
+def test_limit_blas_threads_sets_and_restores_the_blas_threads():
+    import numpy as np  # noqa: F401  (loads the BLAS that the limit controls)
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    from sktactile.utils._threads import limit_blas_threads
+
+    def blas_threads():
+        return [d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"]
+
+    with threadpool_limits(limits=2, user_api="blas"):
+        start = blas_threads()
+        with limit_blas_threads(1):
+            assert set(blas_threads()) == {1}
+            with limit_blas_threads(None):  # no limit: the current setting stays
+                assert set(blas_threads()) == {1}
+            with limit_blas_threads(2):
+                assert set(blas_threads()) == {2}
+            assert set(blas_threads()) == {1}
+        assert blas_threads() == start
+        with pytest.raises(RuntimeError), limit_blas_threads(1):
+            raise RuntimeError  # restored on an error too
+        assert blas_threads() == start

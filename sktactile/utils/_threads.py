@@ -17,8 +17,9 @@ def limit_blas_threads(n_threads=1):
 
     Parameters
     ----------
-    n_threads : int, default=1
-        Threads allowed to the BLAS library inside the block.
+    n_threads : int or None, default=1
+        Threads allowed to the BLAS library inside the block; None: no limit (the
+        current setting stays).
 
     Yields
     ------
@@ -29,6 +30,9 @@ def limit_blas_threads(n_threads=1):
     # limit is set and restored on the BLAS libraries' controllers themselves (a few
     # microseconds), not through ThreadpoolController.limit, which takes an inventory of
     # every library each time (28 us: a twentieth of a one-window partial_fit).
+    if n_threads is None:  # no limit
+        yield
+        return
     libs = _blas_libraries()
     before = [lib.get_num_threads() for lib in libs]
     for lib, n in zip(libs, before, strict=True):
