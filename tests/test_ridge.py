@@ -175,3 +175,22 @@ def test_block_sums_by_labels_equal_the_sums_of_their_rows(rng):
     contiguous.add(Z, Y)
     assert [b.stop - b.start for b in ridge.contiguous_blocks(30, 4)] == list(
         np.diff(contiguous.edges))
+
+
+def test_gram_root_of_a_definite_and_of_a_singular_gram_matrix(rng):
+    Z = np.c_[np.ones(40), rng.randn(40, 4)]
+    G = Z.T @ Z
+    R = ridge.gram_root(G)  # positive definite: the upper Cholesky factor
+    assert_allclose(R, np.triu(R))
+    assert_allclose(R.T @ R, G, rtol=1e-12, atol=1e-10)
+    S = np.c_[Z, Z[:, 1] + Z[:, 2]]  # a column that repeats two others: singular
+    G = S.T @ S
+    R = ridge.gram_root(G)
+    assert_allclose(R.T @ R, G, rtol=1e-10, atol=1e-8)
+    # the reduced rank is the same from either root
+    W = rng.randn(S.shape[1], 7)
+    eig = np.linalg.eigh(G)
+    R_eig = np.sqrt(np.clip(eig[0], 0, None))[:, None] * eig[1].T
+    a = np.dot(*ridge.reduced_rank(G, W, 3))
+    b = np.dot(*ridge.reduced_rank(G, W, 3, R=R_eig))
+    assert_allclose(a, b, rtol=1e-8, atol=1e-10)
