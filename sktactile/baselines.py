@@ -13,7 +13,7 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator
-from sklearn.utils import check_array, check_random_state
+from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin, split_plan
@@ -23,6 +23,7 @@ from sktactile.utils import _ridge as ridge
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
+from sktactile.utils._validation import check_nd_array
 
 __all__ = [
     "LSTMForecaster",
@@ -34,7 +35,7 @@ __all__ = [
 
 
 def _sequences(X, name="X", ndim_ok=(2, 3)):
-    arr = check_array(X, allow_nd=True, dtype=np.float64, input_name=name)
+    arr = check_nd_array(X, input_name=name)
     if arr.ndim not in ndim_ok:
         raise ValueError(
             f"{name} must be 2-D (n_steps, n_channels) or 3-D (n_windows, n_steps, n_channels); "
@@ -594,8 +595,8 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Forecasts of the ``output_channels_``.
         """
         check_is_fitted(self)
-        arr = check_array(X, allow_nd=True, dtype=np.float64, input_name="X",
-                          ensure_all_finite=self.known_future is None)
+        arr = check_nd_array(X, input_name="X",
+                             ensure_all_finite=self.known_future is None)
         X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
         if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
             raise ValueError(

@@ -20,7 +20,7 @@ import numpy as np
 from sklearn import config_context
 from sklearn.base import BaseEstimator, MetaEstimatorMixin, clone
 from sklearn.pipeline import Pipeline
-from sklearn.utils import Bunch, check_array, check_random_state
+from sklearn.utils import Bunch, check_random_state
 from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin
@@ -29,6 +29,7 @@ from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
+from sktactile.utils._validation import check_nd_array
 
 __all__ = ["AudioTactileWindows", "FusionStream", "WeightedFusion", "make_audio_tactile_windows"]
 
@@ -539,7 +540,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
                 "sktactile.fusion.make_audio_tactile_windows); got "
                 f"{type(X).__name__}."
             )
-        tactile = check_array(X.tactile, allow_nd=True, dtype=np.float64, input_name="X.tactile")
+        tactile = check_nd_array(X.tactile, input_name="X.tactile")
         if reset:
             self.n_features_in_ = tactile.shape[2]
             self.audio_rate_ = X.audio_rate
@@ -678,7 +679,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
             )
         tactile = self._check_X(X, reset=True)
         n, _, C = tactile.shape
-        y = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
+        y = check_nd_array(y, input_name="y")
         if y.ndim != 3 or y.shape[0] != n or y.shape[2] != C:
             raise ValueError(
                 f"y must hold the tactile future after each primer, shape ({n}, n_future, "

@@ -638,7 +638,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
     def _join_future(self, primer, plan, y, known, outputs, was_2d):
         n, P, C = primer.shape
         H = self.horizon
-        y_arr = check_array(y, allow_nd=True, dtype=np.float64, input_name="y")
+        y_arr = check_nd_array(y, input_name="y")
         Y3, y_2d = as_sequences(y_arr, "y")
         if y_2d != was_2d or Y3.shape != (n, H, outputs.size):
             expected = (H, outputs.size) if was_2d else (n, H, outputs.size)
