@@ -16,6 +16,7 @@ from sklearn.utils import check_random_state
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.utils import _ridge as ridge
+from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions
 
@@ -245,7 +246,9 @@ class _BaseESN(BaseEstimator):
         wins (per group) those readout columns are 0 and the alpha is ``inf``. With
         fewer than two blocks there is nothing to hold out: the error says so.
         """
-        n_features = blocks[0][0].shape[0]
+        rows = isinstance(blocks, ridge_rows.RowForm)
+        n_features = blocks.n_features if rows else blocks[0][0].shape[0]
+        n_blocks = blocks.n_blocks if rows else len(blocks)
         weights = (np.ones((1, n_features)) if penalty_weights is None
                    else np.asarray(penalty_weights, dtype=float))
         if not isinstance(self.alpha, str):
@@ -254,16 +257,20 @@ class _BaseESN(BaseEstimator):
             self.alpha_ = float(self.alpha)
             self.__dict__.pop("alpha_errors_", None)  # from an earlier fit with "auto"
             return _RidgeChoice([None], [self.alpha_], [weights[0]]).solve, 0
-        if len(blocks) < 2:
+        if n_blocks < 2:
             raise ValueError(
                 f'alpha="auto" holds out blocks of {rows_name} to choose the ridge '
-                f"strength, but the training data have only {len(blocks)} such block "
-                f"(n_samples = {len(blocks)}); give more training data or set alpha to "
+                f"strength, but the training data have only {n_blocks} such block "
+                f"(n_samples = {n_blocks}); give more training data or set alpha to "
                 "a number."
             )
         grid = self._alpha_grid()
         errors = []
         for w in weights:
+            if rows:  # from the rows (fewer rows than features): the same numbers
+                plain = np.all(w[1:] == 1.0)
+                errors.append(blocks.cv_errors(grid, None if plain else w, groups))
+                continue
             # a penalty alpha * w on a feature is the plain penalty alpha on the
             # feature scaled by d = 1 / sqrt(w)
             d = 1.0 / np.sqrt(w)
@@ -280,7 +287,8 @@ class _BaseESN(BaseEstimator):
         choice, alpha = best // grid.size, grid[best % grid.size]
         if zero_candidate:
             # held-out error of predicting 0: the held-out targets' sum of squares
-            yty = sum(np.asarray(b[2], dtype=float) for b in blocks)
+            yty = (blocks.yty() if rows
+                   else sum(np.asarray(b[2], dtype=float) for b in blocks))
             zero = (np.array([np.sum(yty)]) if groups is None
                     else np.array([np.sum(yty[np.asarray(g)]) for g in groups]))
             alpha = np.where(zero < flat[best, np.arange(best.size)], np.inf, alpha)
@@ -321,7 +329,9 @@ class _BaseESN(BaseEstimator):
             raise ValueError(
                 f"readout_dtype must be 'float64' or 'float32'; got {self.readout_dtype!r}."
             )
-        D, K = readout.shape
+        rows = isinstance(blocks, ridge_rows.RowForm)
+        D, K = (blocks.n_features, blocks.n_targets) if rows else readout.shape
+        n_blocks = blocks.n_blocks if rows else len(blocks)
         H = K // n_channels
         self.__dict__.pop("readout_rank_errors_", None)  # from an earlier fit with "auto"
         auto = [p for p in ("horizon_rank", "readout_rank") if getattr(self, p) == "auto"]
@@ -339,15 +349,17 @@ class _BaseESN(BaseEstimator):
             ranks = np.array([full if self.readout_rank is None else int(self.readout_rank)])
         k, rank = ks[0], int(ranks[0])
         if auto:
-            if len(blocks) < 2:
+            if n_blocks < 2:
                 named = " and ".join(f'{p}="auto"' for p in auto)
                 raise ValueError(
                     f"{named} holds out blocks of {rows_name} to choose the readout's "
-                    f"factors, but the training data have only {len(blocks)} such block "
-                    f"(n_samples = {len(blocks)}); give more training data or set "
+                    f"factors, but the training data have only {n_blocks} such block "
+                    f"(n_samples = {n_blocks}); give more training data or set "
                     f"{' and '.join(auto)} to a number (or None: no reduction)."
                 )
-            errors = ridge.factored_cv_errors(blocks, solve, n_channels, ks, ranks)
+            # the choice of the factors' ranks runs on the Gram sums in either form
+            sums = blocks.block_sums() if rows else blocks
+            errors = ridge.factored_cv_errors(sums, solve, n_channels, ks, ranks)
             self.readout_rank_errors_ = errors
             sizes = np.array([[_factored_weights(D, H, n_channels, kk, r) for r in ranks]
                               for kk in ks])
@@ -357,8 +369,12 @@ class _BaseESN(BaseEstimator):
         coords = (H if k is None else k) * n_channels
         # a reduction that would not save weights is not made
         reduce = None if rank * (D + coords) >= D * coords else rank
-        left, basis, phi = ridge.factored_readout(sum(b[0] for b in blocks), readout,
-                                                  n_channels, k, reduce)
+        if rows:
+            left, basis, phi = ridge_rows.factored_readout(blocks, solve.__self__,
+                                                           n_channels, k, reduce)
+        else:
+            left, basis, phi = ridge.factored_readout(sum(b[0] for b in blocks), readout,
+                                                      n_channels, k, reduce)
         self.horizon_rank_ = int(H if phi is None else phi.shape[1])
         self.readout_rank_ = int(min(D, coords) if basis is None else basis.shape[0])
         return tuple(None if a is None else a.astype(dtype, copy=False)
@@ -398,6 +414,8 @@ class _BaseESN(BaseEstimator):
     def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
         """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
         readout of the blocks other than its own (``fold``, positions in ``blocks``).
+        From the rows (``blocks`` a :class:`~sktactile.utils._ridge_rows.RowForm`),
+        ``Z`` holds the indices of the rows instead of their features.
 
         Each block's readout is the ridge choice ``solve`` of the fit on the other
         blocks' sums, in the coordinates of the fitted readout's factors
@@ -408,12 +426,16 @@ class _BaseESN(BaseEstimator):
         phi, basis = (None if a is None else np.asarray(a, dtype=np.float64)
                       for a in (getattr(self, "horizon_basis_", None),
                                 getattr(self, "readout_basis_", None)))
-        K = blocks[0][1].shape[1]
+        rows = isinstance(blocks, ridge_rows.RowForm)
+        K = blocks.n_targets if rows else blocks[0][1].shape[1]
 
         def project(B, cols):
             return ridge.project_columns(B, cols, phi, basis, n_channels, K // n_channels)
 
         choice = solve.__self__
+        if rows:
+            return ridge.expand_columns(blocks.held_out(choice, Z, project), phi, basis,
+                                        n_channels)
         G_all = sum(b[0] for b in blocks)
         Z_all = sum(b[1] for b in blocks)
         out = np.empty((Z.shape[0], K))

@@ -21,6 +21,7 @@ from sktactile.esn._base import _RidgeChoice
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
+from sktactile.utils import _ridge_rows as ridge_rows
 
 # Elements of the targets block accumulated at once by the direct readout.
 _DIRECT_CHUNK = 4_000_000
@@ -141,14 +142,30 @@ class DirectStrategy:
         # every fit keeps `cv` blocks (or the groups' folds): the held-out forecasts of
         # the interval calibration come from them, as alpha="auto"'s errors do
         sums = self._block_sums(n, steps.size, folds, n_blocks=self.cv)
-        keep = conformal.calibration_rows(n * steps.size, H * self.n_outputs_)
-        kept = []
+        n_rows = n * steps.size
+        keep = conformal.calibration_rows(n_rows, H * self.n_outputs_)
+        kept, rows_Z, rows_Y = [], [], []
         for s, Z, Y in self._direct_rows(U, first, last, rng):
+            # fewer rows than features (partial_fit's first call aside, which keeps the
+            # sums): the readout from the rows, else from their Gram sums
+            if s == 0:
+                from_rows = not keep_sums and ridge_rows.use_rows(n_rows, Z.shape[1])
+            if from_rows:
+                rows_Z.append(Z)
+                rows_Y.append(Y)
+                continue
             sums.add(Z, Y)
             r0 = s * steps.size
             mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
             kept.append(Z[mine - r0])
         n_features = Z.shape[1]
+        if from_rows:
+            blocks = ridge_rows.RowForm(np.concatenate(rows_Z), np.concatenate(rows_Y),
+                                        sums.row_blocks(np.arange(n_rows)))
+            kept, fold_kept = keep, blocks.fold[keep]
+        else:
+            blocks = sums.sums()
+            kept, fold_kept = np.concatenate(kept), sums.fold_of(keep)
         # the frames and the plan follow the bias and the states
         n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
         if isinstance(self.input_alpha_ratio, str):
@@ -164,17 +181,17 @@ class DirectStrategy:
             n_out = self.n_outputs_
             groups = [np.arange(a * n_out, b * n_out)
                       for a, b in zip(edges[:-1], edges[1:], strict=True)]
-        blocks = sums.sums()
         solve, choice = self._choose_ridge(
             blocks, "training windows", groups, penalty_weights=weights,
             zero_candidate=self.alpha_per_step and self.target == "delta",
         )
-        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
+        readout = None if from_rows else solve(sum(b[0] for b in blocks),
+                                               sum(b[1] for b in blocks))
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
             blocks, solve, readout, "training windows", self.n_outputs_)
         rows = (keep // steps.size, steps[keep % steps.size])  # (sequence, forecast origin)
         self.calibration_ = self._direct_calibration(
-            U, rows, np.concatenate(kept), blocks, sums.fold_of(keep), solve)
+            U, rows, kept, blocks, fold_kept, solve)
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))
@@ -374,7 +391,7 @@ class DirectStrategy:
         ``Z[j]``) is forecast by the readout of the blocks other than its own
         (``fold[j]``; :meth:`_held_out_readouts`). None with a single block.
         """
-        if len(blocks) < 2:
+        if (blocks.n_blocks if isinstance(blocks, ridge_rows.RowForm) else len(blocks)) < 2:
             return None
         H, C = self.horizon, self.n_outputs_
         outputs = self.output_channels_

@@ -33,6 +33,8 @@ LEVELS = np.unique(np.r_[np.linspace(0.0, 0.8, 41), np.linspace(0.8, 0.95, 61),
                          np.linspace(0.95, 1.0, 101)])
 # Held-out forecast values (windows x steps x channels) kept by a fit for calibration,
 # and held-out windows: the windows are subsampled evenly beyond either.
+# A column of held-out errors this small against the largest counts as constant.
+_ROUNDING_SCALE = 1e-9
 MAX_CALIBRATION_VALUES = 8_000_000
 MAX_CALIBRATION_WINDOWS = 4096
 # Normalised scores sorted per block of lead times, at most (an even subsample beyond).
@@ -165,7 +167,12 @@ class ConformalCalibration:
             raise ValueError(f"residuals must be (n_windows, n_steps, n_channels); got {r.shape}")
         m, H, _ = r.shape
         scale = r.mean(axis=0)
-        varies = scale > 0
+        # a column whose held-out error is at rounding level against the largest (a
+        # section that the content never touches) is constant: its scores would be
+        # rounding noise over rounding noise, so it is left out of the pool as a zero
+        # error is (its width stays its rounding-level scale)
+        top = float(scale.max()) if scale.size else 0.0
+        varies = scale > _ROUNDING_SCALE * top
         scores = np.divide(r, np.where(varies, scale, 1.0), out=r)
         edges = lead_block_edges(H)
         quantiles = np.empty((edges.size - 1, LEVELS.size))

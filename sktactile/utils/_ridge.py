@@ -170,6 +170,14 @@ class BlockSums:
         numbers are the labels' when given)."""
         return {k: tuple(b) for k, b in enumerate(self.blocks) if b is not None}
 
+    def row_blocks(self, rows):
+        """The position in :meth:`sums` of the block of each row index of ``rows``, for
+        rows not added (every block that any of ``rows`` falls in counts as filled)."""
+        rows = np.asarray(rows, dtype=np.intp)
+        block = (self.labels[rows] if self.labels is not None
+                 else np.searchsorted(self.edges, rows, side="right") - 1)
+        return np.unique(block, return_inverse=True)[1].ravel().astype(np.intp)
+
     def fold_of(self, rows):
         """The position in :meth:`sums` of the block of each row index of ``rows``."""
         rows = np.asarray(rows, dtype=np.intp)

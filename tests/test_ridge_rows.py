@@ -1,0 +1,149 @@
+"""The row form of the ridge readout (n x n arrays) against the Gram form and brute force."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from sktactile.esn._base import _RidgeChoice
+from sktactile.utils import _ridge as ridge
+from sktactile.utils import _ridge_rows as ridge_rows
+
+
+def _problem(rng, n=40, D=70, K=36, n_blocks=4):
+    """Fewer rows than features: the row form's case; targets with some structure."""
+    F = rng.normal(size=(n, D - 1)) * rng.uniform(0.2, 3.0, size=D - 1)
+    Z = np.hstack([np.ones((n, 1)), F + rng.normal(size=D - 1)])
+    W = rng.normal(size=(D, K)) / np.sqrt(D)
+    Y = Z @ W + 0.3 * rng.normal(size=(n, K)) + 2.0
+    fold = np.repeat(np.arange(n_blocks), n // n_blocks)
+    return Z, Y, fold
+
+
+def _brute_force_readout(Z, Y, alpha, w):
+    """The ridge readout by its normal equations on the explicitly centred data."""
+    F = Z[:, 1:]
+    m, ybar = F.mean(axis=0), Y.mean(axis=0)
+    Fc, Yc = F - m, Y - ybar
+    WF = np.linalg.solve(Fc.T @ Fc + alpha * np.diag(w[1:]), Fc.T @ Yc)
+    return np.vstack([ybar - m @ WF, WF])
+
+
+@pytest.mark.parametrize("weighted", [False, True])
+def test_cv_errors_equal_the_gram_form_and_brute_force_refits(rng, weighted):
+    Z, Y, fold = _problem(rng)
+    form = ridge_rows.RowForm(Z, Y, fold)
+    alphas = np.logspace(-3, 3, 7)
+    w = np.ones(Z.shape[1])
+    if weighted:
+        w[40:] = 0.1
+    errors = form.cv_errors(alphas, weights=w if weighted else None)
+    # the Gram form, on the sums of the features scaled by 1 / sqrt(w)
+    d = 1.0 / np.sqrt(w)
+    d[0] = 1.0
+    blocks = [(G * d[:, None] * d[None, :], ZtY * d[:, None], yty)
+              for G, ZtY, yty in form.block_sums()]
+    assert_allclose(errors, ridge.ridge_cv_errors(blocks, alphas), rtol=1e-9)
+    for a, e in zip(alphas, errors, strict=True):
+        brute = 0.0
+        for k in range(4):
+            tr, te = fold != k, fold == k
+            W = _brute_force_readout(Z[tr], Y[tr], a, w)
+            brute += np.sum((Y[te] - Z[te] @ W) ** 2)
+        assert_allclose(e, brute, rtol=1e-9)
+
+
+def test_cv_errors_per_group_of_columns_equal_the_gram_form(rng):
+    Z, Y, fold = _problem(rng)
+    form = ridge_rows.RowForm(Z, Y, fold)
+    groups = [np.arange(0, 6), np.arange(6, 20), np.arange(20, 36)]
+    alphas = np.logspace(-2, 2, 5)
+    errors = form.cv_errors(alphas, groups=groups)
+    assert errors.shape == (5, 3)
+    assert_allclose(errors, ridge.ridge_cv_errors(form.block_sums(), alphas, groups),
+                    rtol=1e-9)
+    assert_allclose(errors.sum(axis=1), form.cv_errors(alphas), rtol=1e-10)
+
+
+def test_cv_errors_at_alpha_zero_take_the_pseudo_inverse_as_the_gram_form_does(rng):
+    # more rows than features here, so that the least-squares readout is unique
+    Z, Y, fold = _problem(rng, n=80, D=12)
+    form = ridge_rows.RowForm(Z, Y, fold)
+    assert_allclose(form.cv_errors([0.0, 1e-6]),
+                    ridge.ridge_cv_errors(form.block_sums(), [0.0, 1e-6]), rtol=1e-7)
+
+
+def test_block_sums_equal_block_sums_of_the_rows(rng):
+    Z, Y, fold = _problem(rng)
+    sums = ridge.BlockSums(Z.shape[0], 4, fold)
+    sums.add(Z, Y)
+    for a, b in zip(ridge_rows.RowForm(Z, Y, fold).block_sums(), sums.sums(), strict=True):
+        for x, y in zip(a, b, strict=True):
+            assert_allclose(x, y, rtol=1e-12, atol=1e-10)
+
+
+def test_readout_equals_the_gram_solve_and_brute_force(rng):
+    Z, Y, fold = _problem(rng)
+    w = np.ones(Z.shape[1])
+    w[50:] = 0.01
+    choice = _RidgeChoice([None], [3.0], [w])
+    form = ridge_rows.RowForm(Z, Y, fold)
+    W = form.full_readout(choice)
+    assert_allclose(W, _brute_force_readout(Z, Y, 3.0, w), rtol=1e-8, atol=1e-10)
+    assert_allclose(W, choice.solve(Z.T @ Z, Z.T @ Y), rtol=1e-8, atol=1e-10)
+    assert_allclose(form.fitted(choice), Z @ W, rtol=1e-9, atol=1e-9)
+
+
+def test_readout_per_group_with_a_zero_group_equals_the_gram_solve(rng):
+    Z, Y, fold = _problem(rng)
+    groups = [np.arange(0, 6), np.arange(6, 36)]
+    choice = _RidgeChoice(groups, [np.inf, 2.0], [np.ones(Z.shape[1])] * 2)
+    W = ridge_rows.RowForm(Z, Y, fold).full_readout(choice)
+    assert np.all(W[:, :6] == 0)
+    assert_allclose(W, choice.solve(Z.T @ Z, Z.T @ Y), rtol=1e-8, atol=1e-10)
+
+
+@pytest.mark.parametrize("horizon_rank, rank", [(4, 5), (4, None), (None, 5), (None, None)])
+def test_factored_readout_forecasts_as_the_gram_form(rng, horizon_rank, rank):
+    Z, Y, fold = _problem(rng, K=12 * 3)  # 12 steps of 3 channels
+    choice = _RidgeChoice([None], [1.0], [np.ones(Z.shape[1])])
+    form = ridge_rows.RowForm(Z, Y, fold)
+    G = Z.T @ Z
+    gram = ridge.factored_readout(G, choice.solve(G, Z.T @ Y), 3, horizon_rank, rank)
+    rows = ridge_rows.factored_readout(form, choice, 3, horizon_rank, rank)
+    for a, b in zip(gram, rows, strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert a.shape == b.shape
+
+    def forecast(left, basis, phi, Zq):
+        return ridge.expand_columns(Zq @ left, phi, basis, 3)
+
+    Zq = Z[:5] + rng.normal(size=(5, Z.shape[1]))
+    assert_allclose(forecast(*rows, Zq), forecast(*gram, Zq), rtol=1e-8, atol=1e-9)
+
+
+def test_held_out_forecasts_equal_the_readouts_of_the_other_blocks(rng):
+    Z, Y, fold = _problem(rng)
+    groups = [np.arange(0, 6), np.arange(6, 36)]
+    w = np.ones(Z.shape[1])
+    choice = _RidgeChoice(groups, [0.5, 20.0], [w, w])
+    form = ridge_rows.RowForm(Z, Y, fold)
+    rows = np.array([0, 3, 11, 25, 39])
+    out = form.held_out(choice, rows, lambda B, cols: ridge_rows._scatter(B, cols, 36))
+    for i, r in enumerate(rows):
+        tr = fold != fold[r]
+        W = choice.solve(Z[tr].T @ Z[tr], Z[tr].T @ Y[tr])
+        assert_allclose(out[i], Z[r] @ W, rtol=1e-8, atol=1e-9)
+
+
+def test_use_rows_by_shape_and_forced():
+    assert ridge_rows.use_rows(100, 400)
+    assert not ridge_rows.use_rows(400, 100)
+    with ridge_rows.forced_form("gram"):
+        assert not ridge_rows.use_rows(100, 400)
+    with ridge_rows.forced_form("rows"):
+        assert ridge_rows.use_rows(400, 100)
+    assert ridge_rows.use_rows(100, 400)
+    with pytest.raises(ValueError, match="form must be"):
+        with ridge_rows.forced_form("dual"):
+            pass
