@@ -20,6 +20,7 @@ from sktactile.esn._base import SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
+from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils import import_optional_dependency
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
@@ -424,10 +425,19 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
                                    None if folds is None else np.repeat(folds, steps.size))
             fold_sums.append(sums)
             Z, Y = self._rows(U, steps, k)
-            sums.add(Z, Y)
-            blocks = sums.sums()
-            if len(blocks) >= 2:
-                errors[i] = ridge.ridge_cv_errors(blocks, grid)
+            # fewer rows than features (partial_fit's first call aside, which keeps the
+            # sums): the choice from the rows, else from their Gram sums; the same numbers
+            if not keep_sums and ridge_rows.use_rows(Z.shape[0], Z.shape[1]):
+                blocks = ridge_rows.RowForm(Z, Y, sums.row_blocks(np.arange(Z.shape[0])))
+                n_blocks = blocks.n_blocks
+                if n_blocks >= 2:
+                    errors[i] = blocks.cv_errors(grid)
+            else:
+                sums.add(Z, Y)
+                blocks = sums.sums()
+                n_blocks = len(blocks)
+                if n_blocks >= 2:
+                    errors[i] = ridge.ridge_cv_errors(blocks, grid)
             candidates.append(blocks)
         if np.all(~np.isfinite(errors)):
             raise ValueError(
@@ -439,9 +449,13 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self.n_lags_ = int(lags[i])
         self.alpha_ = float(grid[j])
         self.cv_errors_ = errors
-        self.coef_ = ridge.ridge_solve(
-            sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
-        )
+        if isinstance(blocks, ridge_rows.RowForm):
+            choice = ridge.RidgeChoice([None], [self.alpha_], [None])
+            self.coef_ = blocks.full_readout(choice)
+        else:
+            self.coef_ = ridge.ridge_solve(
+                sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
+            )
         self.n_weights_ = int(self.coef_.size)
         self.calibration_ = self._ridge_calibration(U, steps, blocks, fold_sums[i])
         if keep_sums:
@@ -553,11 +567,18 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         ``Z_w (G - G_k + alpha I)^-1 (Z^T Y - Z_k^T Y_k)``, solved for the held-out
         windows' features (as many right-hand sides as windows, not as target columns).
         """
-        if len(blocks) < 2:
+        rows = isinstance(blocks, ridge_rows.RowForm)
+        if (blocks.n_blocks if rows else len(blocks)) < 2:
             return None
         n, H = U.shape[0], self.horizon
         out, known = self.output_channels_, self.known_future_
         keep = conformal.calibration_rows(n * steps.size, H * out.size)
+        if rows:  # the rows are the targets: held-out forecasts of the kept ones
+            choice = ridge.RidgeChoice([None], [self.alpha_], [None])
+            pred = blocks.held_out(choice, keep, lambda B, cols: B)
+            residuals = (blocks.Y[keep] - pred).reshape(-1, H, out.size)
+            return conformal.ConformalCalibration.from_residuals(
+                residuals * self.scale_[out])
         seq, origin = keep // steps.size, steps[keep % steps.size]
         fold = sums.fold_of(keep)
         k = self.n_lags_

@@ -143,3 +143,24 @@ def test_scorer_on_windows_from_trials_with_esn():
         fitted = clone(est).fit(w.X[train], w.y[train])
         assert score == pytest.approx(-cop_error(w.y[test], fitted.predict(w.X[test])))
         assert score < 0
+
+
+def test_score_of_a_channel_at_rounding_level_counts_as_constant(rng):
+    from numpy.testing import assert_allclose
+    from sklearn.metrics import r2_score
+
+    from sktactile.utils._scoring import sequence_r2_score
+
+    y = rng.normal(size=(20, 5, 3))
+    pred = y + 0.1 * rng.normal(size=y.shape)
+    live = r2_score(y[:, :, :2].reshape(-1, 2), pred[:, :, :2].reshape(-1, 2),
+                    multioutput="raw_values")
+    # a section that nothing touches: rounding noise (variance 5e-24), predicted 0
+    y[:, :, 2] = 2e-12 * rng.normal(size=(20, 5))
+    pred[:, :, 2] = 0.0
+    assert_allclose(sequence_r2_score(y, pred), (live.sum() + 1.0) / 3)
+    pred[:, :, 2] = 0.5  # a wrong prediction of the constant channel scores 0
+    assert_allclose(sequence_r2_score(y, pred), live.sum() / 3)
+    # without such a channel, scikit-learn's r2_score unchanged
+    assert sequence_r2_score(y[:, :, :2], pred[:, :, :2]) == r2_score(
+        y[:, :, :2].reshape(-1, 2), pred[:, :, :2].reshape(-1, 2))

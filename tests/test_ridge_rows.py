@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sktactile.esn._base import _RidgeChoice
+from sktactile.utils._ridge import RidgeChoice as _RidgeChoice
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 
@@ -147,3 +147,74 @@ def test_use_rows_by_shape_and_forced():
     with pytest.raises(ValueError, match="form must be"):
         with ridge_rows.forced_form("dual"):
             pass
+
+
+def _fit_both_forms(make, X, y, groups=None):
+    out = {}
+    for form in ("gram", "rows"):
+        with ridge_rows.forced_form(form):
+            out[form] = make().fit(X, y, groups=groups)
+    return out["gram"], out["rows"]
+
+
+@pytest.mark.parametrize("params", [
+    {},  # the default: alpha="auto", horizon basis, reduced rank
+    {"alpha_per_step": True, "input_alpha_ratio": "auto"},
+    {"readout_rank": None, "horizon_rank": None, "alpha": 2.0},
+    {"readout_rank": "auto", "horizon_rank": None},
+])
+def test_esn_forecasts_and_intervals_are_the_same_in_either_form(rng, params):
+    from sktactile.esn import ESNRegressor
+
+    t = np.arange(40 * 60).reshape(40, 60) * 0.07 + rng.uniform(0, 6, size=(40, 1))
+    series = np.stack([np.sin(t), np.cos(1.3 * t), np.sin(0.5 * t) ** 2], axis=2)
+    X, y = series[:, :40], series[:, 40:]
+    groups = np.repeat(np.arange(4), 10)
+
+    def make():
+        return ESNRegressor(20, horizon=20, random_state=0, **params)
+
+    gram, rows = _fit_both_forms(make, X, y, groups)
+    assert_allclose(rows.predict(X[:5]), gram.predict(X[:5]), rtol=1e-8, atol=1e-10)
+    # the calibration keeps its scales and quantiles in float32
+    assert_allclose(rows.predict_interval(X[:5]), gram.predict_interval(X[:5]),
+                    rtol=1e-5, atol=1e-8)
+    assert_allclose(np.asarray(rows.alpha_), np.asarray(gram.alpha_))
+    assert rows.readout_rank_ == gram.readout_rank_
+    assert rows.horizon_rank_ == gram.horizon_rank_
+
+
+def test_audio_esn_forecasts_and_intervals_are_the_same_in_either_form(rng):
+    from sktactile.esn import AudioESNForecaster
+
+    X = rng.normal(size=(30, 6, 10))
+    y = np.cumsum(rng.normal(size=(30, 8, 2)), axis=1) + X[:, -1, :2][:, None, :]
+
+    def make():
+        return AudioESNForecaster(n_reservoir=40, horizon=8, random_state=0)
+
+    gram, rows = _fit_both_forms(make, X, y)
+    assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-8, atol=1e-10)
+    assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]),
+                    rtol=1e-5, atol=1e-8)
+    assert rows.alpha_ == gram.alpha_
+
+
+
+def test_lagged_ridge_forecasts_and_intervals_are_the_same_in_either_form(rng):
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    t = np.arange(30 * 50).reshape(30, 50) * 0.05 + rng.uniform(0, 6, size=(30, 1))
+    series = np.stack([np.sin(t), np.cos(1.7 * t)], axis=2) + 0.01 * rng.normal(
+        size=(30, 50, 2))
+    X, y = series[:, :30], series[:, 30:]
+
+    def make():
+        return LaggedRidgeForecaster(horizon=20, lags=(2, 8, 16))
+
+    gram, rows = _fit_both_forms(make, X, y, np.repeat(np.arange(3), 10))
+    assert rows.n_lags_ == gram.n_lags_ and rows.alpha_ == gram.alpha_
+    assert_allclose(rows.cv_errors_, gram.cv_errors_, rtol=1e-9)
+    assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-8, atol=1e-10)
+    assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]),
+                    rtol=1e-5, atol=1e-8)

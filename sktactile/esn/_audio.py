@@ -15,6 +15,7 @@ from sktactile.esn._base import (
 )
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
+from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._ridge import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
@@ -399,23 +400,31 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         Z = self._features(X3)
         # `cv` blocks even with a numeric alpha: the held-out forecasts of the intervals
         members = (fold_members(folds) if folds is not None else _contiguous(n, self.cv))
-        blocks = [
-            (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
-            for b in members
-        ]
+        fold = np.empty(n, dtype=np.intp)
+        for k, b in enumerate(members):
+            fold[b] = k
+        # fewer windows than features (partial_fit's first call aside, which keeps the
+        # sums): the readout from the rows, else from their Gram sums; the same numbers
+        from_rows = not keep_sums and ridge_rows.use_rows(n, Z.shape[1])
+        if from_rows:
+            blocks = ridge_rows.RowForm(Z, Y, fold)
+        else:
+            blocks = [
+                (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
+                for b in members
+            ]
         solve, _ = self._choose_ridge(blocks, "training windows")
-        readout = solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks))
-        n_channels = out_shape[-1] if len(out_shape) == 2 else readout.shape[1]
+        readout = None if from_rows else solve(sum(b[0] for b in blocks),
+                                               sum(b[1] for b in blocks))
+        n_channels = out_shape[-1] if len(out_shape) == 2 else Y.shape[1]
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
             blocks, solve, readout, "training windows", n_channels)
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
         self.calibration_ = None
-        if len(blocks) >= 2:
-            fold = np.empty(n, dtype=np.intp)
-            for k, b in enumerate(members):
-                fold[b] = k
-            pred = self._held_out_readouts(Z, fold, blocks, solve, n_channels)
+        if len(members) >= 2:
+            held = np.arange(n) if from_rows else Z
+            pred = self._held_out_readouts(held, fold, blocks, solve, n_channels)
             self.calibration_ = conformal.ConformalCalibration.from_residuals(
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:

@@ -486,45 +486,8 @@ def _factored_weights(D, H, C, horizon_rank, rank):
     return min(rank * (D + coords), D * coords) + shapes
 
 
-class _RidgeChoice:
-    """A chosen ridge readout: per group of target columns, an alpha and penalty weights.
-
-    ``groups`` ``[None]`` means all columns; an alpha of ``inf`` makes those columns 0
-    (the zero readout).
-    """
-
-    def __init__(self, groups, alphas, weights):
-        self.groups, self.alphas, self.weights = groups, alphas, weights
-
-    def solve(self, G, ZtY):
-        if self.groups == [None]:
-            a = self.alphas[0]
-            return (np.zeros_like(ZtY) if np.isinf(a)
-                    else ridge.ridge_solve(G, ZtY, a, weights=self.weights[0]))
-        readout = np.zeros_like(ZtY)
-        for g, a, w in zip(self.groups, self.alphas, self.weights, strict=True):
-            if np.isfinite(a):
-                readout[:, g] = ridge.ridge_solve(G, ZtY[:, g], a, weights=w)
-        return readout
-
-    def solve_projected(self, G, ZtY, project):
-        """The readout of :meth:`solve` mapped by ``project(columns, column_indices)``.
-
-        ``project`` is linear (the coordinates of a factored readout,
-        :func:`~sktactile.utils._ridge.project_columns`), so each group's columns are
-        projected before they are solved: one solve per group with as many right-hand
-        sides as coordinates, instead of one per target column.
-        """
-        groups = [slice(None)] if self.groups == [None] else [
-            slice(int(g[0]), int(g[-1]) + 1)
-            if np.array_equal(g, np.arange(g[0], g[-1] + 1)) else g for g in self.groups]
-        out = None
-        for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
-            part = project(ZtY[:, g], g)
-            part = (np.zeros_like(part) if np.isinf(a)
-                    else ridge.ridge_solve(G, part, a, weights=w))
-            out = part if out is None else out + part
-        return out
+# the chosen ridge readout (one mechanism for every readout: utils._ridge)
+_RidgeChoice = ridge.RidgeChoice
 
 
 class SequenceRegressorMixin(RegressorMixin):

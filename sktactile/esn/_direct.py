@@ -416,7 +416,10 @@ class DirectStrategy:
         out = self._apply_readout(Z).reshape(U.shape[0], self.horizon, outputs.size)
         if self.target == "delta":
             out += U[:, -1:, outputs]
-        return out * self.scale_[outputs] + self.center_[outputs]
+        # in place: the forecast is written once (374 MB for 4000 windows of 300 x 39)
+        out *= self.scale_[outputs]
+        out += self.center_[outputs]
+        return out
 
 
 class DirectStream(ESNStream):

@@ -427,6 +427,47 @@ def ridge_solve(G, ZtY, alpha, n_unpenalized=1, weights=None):
     return W_s / d[:, None]
 
 
+class RidgeChoice:
+    """A chosen ridge readout: per group of target columns, an alpha and penalty weights.
+
+    ``groups`` ``[None]`` means all columns; an alpha of ``inf`` makes those columns 0
+    (the zero readout).
+    """
+
+    def __init__(self, groups, alphas, weights):
+        self.groups, self.alphas, self.weights = groups, alphas, weights
+
+    def solve(self, G, ZtY):
+        if self.groups == [None]:
+            a = self.alphas[0]
+            return (np.zeros_like(ZtY) if np.isinf(a)
+                    else ridge_solve(G, ZtY, a, weights=self.weights[0]))
+        readout = np.zeros_like(ZtY)
+        for g, a, w in zip(self.groups, self.alphas, self.weights, strict=True):
+            if np.isfinite(a):
+                readout[:, g] = ridge_solve(G, ZtY[:, g], a, weights=w)
+        return readout
+
+    def solve_projected(self, G, ZtY, project):
+        """The readout of :meth:`solve` mapped by ``project(columns, column_indices)``.
+
+        ``project`` is linear (the coordinates of a factored readout,
+        :func:`project_columns`), so each group's columns are
+        projected before they are solved: one solve per group with as many right-hand
+        sides as coordinates, instead of one per target column.
+        """
+        groups = [slice(None)] if self.groups == [None] else [
+            slice(int(g[0]), int(g[-1]) + 1)
+            if np.array_equal(g, np.arange(g[0], g[-1] + 1)) else g for g in self.groups]
+        out = None
+        for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
+            part = project(ZtY[:, g], g)
+            part = (np.zeros_like(part) if np.isinf(a)
+                    else ridge_solve(G, part, a, weights=w))
+            out = part if out is None else out + part
+        return out
+
+
 def ridge_cv_errors(folds, alphas, groups=None):
     """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
 

@@ -29,6 +29,7 @@ of cost only (:func:`use_rows`): the results are the same to round-off.
 import contextlib
 
 import numpy as np
+import scipy.linalg.blas
 
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._threads import limit_blas_threads
@@ -127,7 +128,9 @@ class RowForm:
         if key not in self._grams:
             Y = self.Y if cols is None else self.Y[:, cols]
             with limit_blas_threads(ridge._product_threads(self.n_rows ** 2 * Y.shape[1])):
-                self._grams[key] = Y @ Y.T
+                # the symmetric product (BLAS syrk): half the multiply-adds of Y @ Y.T
+                upper = scipy.linalg.blas.dsyrk(1.0, np.asfortranarray(Y.T), trans=1)
+            self._grams[key] = np.triu(upper) + np.triu(upper, 1).T
         return self._grams[key]
 
     def _train(self, k):
@@ -266,19 +269,17 @@ class RowForm:
         """Forecasts of ``rows`` (indices) by the readout of the blocks other than their
         own, in the coordinates ``project(B, cols)``: ``(rows.size, r)``."""
         rows = np.asarray(rows, dtype=np.intp)
-        out = None
+        parts = self._groups(choice)
+        # the coordinates are linear row by row: every row's projected once
+        coords = [project(self.Y[:, g], g) for g, _, _ in parts]
+        out = np.zeros((rows.size, project(self.Y[:1], slice(None)).shape[1]))
         for k in range(self.n_blocks):
             mine = np.flatnonzero(self.fold[rows] == k)
             if not mine.size:
                 continue
-            for g, a, w in self._groups(choice):
+            for (_, a, w), B in zip(parts, coords, strict=True):
                 T, Hat = self._hat(a, w, k, rows[mine])
-                part = Hat @ project(self.Y[T][:, g], g)
-                if out is None:
-                    out = np.zeros((rows.size, part.shape[1]))
-                out[mine] += part
-        if out is None:
-            out = np.zeros((rows.size, project(self.Y[:1], slice(None)).shape[1]))
+                out[mine] += Hat @ B[T]
         return out
 
     def full_readout(self, choice):
