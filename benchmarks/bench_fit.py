@@ -91,9 +91,10 @@ def section_fit(repeats):
         Z, Y = _model_rows(model, X, y)
         F = Z[:, 1:]
         ridge_all = median_time(
-            lambda: RidgeCV(alphas=default_alphas()).fit(F, Y), repeats)
+            lambda F=F, Y=Y: RidgeCV(alphas=default_alphas()).fit(F, Y), repeats)
         ridge_624 = median_time(
-            lambda: RidgeCV(alphas=default_alphas()).fit(F, Y[:, :16 * 39]), repeats)
+            lambda F=F, Y=Y: RidgeCV(alphas=default_alphas()).fit(F, Y[:, :16 * 39]),
+            repeats)
         print(f"{name:<34}{Z.shape[1]:>9}{times['gram']:>14.3f}s{times[None]:>8.3f}s"
               f"{times['gram'] / times[None]:>7.1f}x{diff:>15.1e}{ridge_all:>10.3f}s"
               f"{ridge_624:>12.3f}s{times[None] / ridge_624:>11.1f}x")
@@ -111,13 +112,12 @@ def section_growth(sizes, before_max):
         model = ESNRegressor(30, horizon=300, random_state=0)
         form = "rows" if ridge_rows.use_rows(n, 1 + 8 * 30 + 4 * 39) else "Gram"
         repeats = 3 if n <= 2000 else 1
-        t = median_time(lambda m=model: m.fit(X, y), repeats)
+        t = median_time(lambda m=model, X=X, y=y: m.fit(X, y), repeats)
         before = ""
         if n <= before_max and form == "rows":
             with ridge_rows.forced_form("gram"):
-                before = f"{median_time(lambda m=model: m.fit(X, y), repeats):>10.3f}s"
+                before = f"{median_time(lambda m=model, X=X, y=y: m.fit(X, y), repeats):>10.3f}s"
         print(f"{n:>8}{form:>6}{t:>8.3f}s{1000 * t / n:>9.3f}s{before:>11}")
-        del X, y, series
 
 
 def section_search(before):

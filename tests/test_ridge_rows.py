@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from sktactile.utils._ridge import RidgeChoice as _RidgeChoice
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
+from sktactile.utils._ridge import RidgeChoice as _RidgeChoice
 
 
 def _problem(rng, n=40, D=70, K=36, n_blocks=4):

@@ -19,6 +19,7 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import _RidgeChoice
 from sktactile.esn._stream import ESNStream
+from sktactile.linear_model._multistep import step_block_edges
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
@@ -47,15 +48,6 @@ def plan_features(plan, degree):
     idx = np.linspace(0, H - 1, min(H, _PLAN_POINTS)).round().astype(int)
     p = plan[:, idx].reshape(m, -1)
     return np.concatenate([p**d for d in range(1, degree + 1)], axis=1)
-
-
-def step_block_edges(horizon):
-    """Edges of the blocks of forecast steps 1, 2, 3-4, 5-8, ...: block i is steps
-    ``edges[i] .. edges[i + 1] - 1`` (0-based)."""
-    edges = [0]
-    while edges[-1] < horizon:
-        edges.append(min(horizon, max(1, 2 * edges[-1])))
-    return np.array(edges)
 
 
 class DirectStrategy:
@@ -396,11 +388,14 @@ class DirectStrategy:
         H, C = self.horizon, self.n_outputs_
         outputs = self.output_channels_
         residuals = self._held_out_readouts(Z, fold, blocks, solve, C).reshape(-1, H, C)
-        seq, origin = rows
-        steps = origin[:, None] + np.arange(H)
-        truth = U[seq[:, None, None], steps[:, :, None], outputs]  # one gather
-        if self.target == "delta":
-            truth -= U[seq, origin - 1][:, None, outputs]
+        if isinstance(blocks, ridge_rows.RowForm):  # the rows' targets are the truth
+            truth = blocks.Y[Z].reshape(-1, H, C)
+        else:
+            seq, origin = rows
+            steps = origin[:, None] + np.arange(H)
+            truth = U[seq[:, None, None], steps[:, :, None], outputs]  # one gather
+            if self.target == "delta":
+                truth -= U[seq, origin - 1][:, None, outputs]
         np.subtract(truth, residuals, out=residuals)  # in place: the errors
         residuals *= self.scale_[outputs]
         return conformal.ConformalCalibration.from_residuals(residuals)

@@ -29,7 +29,6 @@ of cost only (:func:`use_rows`): the results are the same to round-off.
 import contextlib
 
 import numpy as np
-import scipy.linalg.blas
 
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._threads import limit_blas_threads
@@ -128,9 +127,7 @@ class RowForm:
         if key not in self._grams:
             Y = self.Y if cols is None else self.Y[:, cols]
             with limit_blas_threads(ridge._product_threads(self.n_rows ** 2 * Y.shape[1])):
-                # the symmetric product (BLAS syrk): half the multiply-adds of Y @ Y.T
-                upper = scipy.linalg.blas.dsyrk(1.0, np.asfortranarray(Y.T), trans=1)
-            self._grams[key] = np.triu(upper) + np.triu(upper, 1).T
+                self._grams[key] = Y @ Y.T
         return self._grams[key]
 
     def _train(self, k):
@@ -239,11 +236,17 @@ class RowForm:
         """The fitted values ``Z W`` (n, K) of the readout of every row (the training
         rows' forecasts): their Gram matrix is ``W^T G W``, the ``E^T E`` of the
         factored readout's shapes and components."""
-        out = np.zeros_like(self.Y)
         rows = np.arange(self.n_rows)
-        for g, a, w in self._groups(choice):
+        parts = self._groups(choice)
+        threads = ridge._product_threads(self.Y.size * self.n_rows)
+        if len(parts) == 1 and parts[0][0] == slice(None):  # one product, no copy
+            _, Hat = self._hat(parts[0][1], parts[0][2], None, rows)
+            with limit_blas_threads(threads):
+                return Hat @ self.Y
+        out = np.zeros_like(self.Y)
+        for g, a, w in parts:
             _, Hat = self._hat(a, w, None, rows)
-            with limit_blas_threads(ridge._product_threads(self.Y[:, g].size * self.n_rows)):
+            with limit_blas_threads(threads):
                 out[:, g] = Hat @ self.Y[:, g]
         return out
 

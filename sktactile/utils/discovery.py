@@ -9,6 +9,7 @@ from sklearn.base import BaseEstimator
 # import optional heavy modules (mujoco, matplotlib) as a side effect.
 _ESTIMATOR_MODULES = [
     "sktactile.esn",
+    "sktactile.linear_model",
     "sktactile.fusion",
     "sktactile.preprocessing",
     "sktactile.model_selection",
