@@ -20,6 +20,7 @@ _submodules = [
     "experiments",
     "fusion",
     "io",
+    "linear_model",
     "metrics",
     "model_selection",
     "plotting",

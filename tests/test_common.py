@@ -42,7 +42,7 @@ def test_import_stays_light():
     code = (
         "import sys, sktactile\n"
         "for m in ('esn', 'fusion', 'preprocessing', 'model_selection', 'metrics', 'datasets',"
-        " 'io', 'experiments', 'utils', 'control', 'baselines', 'plotting'):\n"
+        " 'io', 'experiments', 'utils', 'control', 'baselines', 'plotting', 'linear_model'):\n"
         "    __import__('sktactile.' + m)\n"
         "from sktactile.utils import all_estimators; all_estimators()\n"
         "heavy = ['mujoco', 'librosa', 'optuna', 'matplotlib', 'numba', 'torch']\n"

@@ -156,3 +156,18 @@ def test_shapes_pickle_and_errors(rng):
         MultiStepRidge(alpha_per_step=True).fit(X, y[:, 0])
     with pytest.raises(ValueError, match="target shape of the first fit"):
         MultiStepRidge().fit(X, y).partial_fit(X, y[:, :5])
+
+
+def test_raw_taxel_windows_are_refused_before_any_work_with_the_size(monkeypatch):
+    from sktactile.esn import ESNRegressor
+    from sktactile.esn import _direct
+
+    X = np.zeros((3, 20, 1050))
+    y = np.zeros((3, 10, 1050))
+    monkeypatch.setattr(_direct, "_memory_budget", lambda: 2**20)  # 1 MiB here
+    rows = []
+    monkeypatch.setattr(_direct.DirectStrategy, "_direct_rows",
+                        lambda *a, **k: rows.append(1) or iter(()))
+    with pytest.raises(ValueError, match=r"GiB.*TekscanSectioner"):
+        ESNRegressor(10, horizon=10).fit(X, y)
+    assert not rows  # refused before the first row was computed

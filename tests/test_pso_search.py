@@ -661,3 +661,30 @@ def test_pipeline_searches_mel_and_audio_esn_together(seed):
         pipe, space, n_particles=2, n_iter=2, cv=GroupKFold(3), random_state=seed
     ).fit(X, y, groups=np.arange(6) % 3)
     assert set(search.best_params_) == set(space)
+
+
+def test_search_warns_when_its_folds_hold_out_overlapping_windows():
+    import warnings
+
+    from sklearn.model_selection import GroupKFold, TimeSeriesSplit
+
+    from sktactile.baselines import LaggedRidgeForecaster
+    from sktactile.model_selection import PSOSearchCV
+
+    rng = np.random.default_rng(0)
+    series = rng.normal(size=(400, 2))
+    W = np.stack([series[i : i + 30] for i in range(0, 370, 5)])  # stride 5: 5 neighbours
+    X, y = W[:, :20], W[:, 20:]
+
+    def search(cv):
+        return PSOSearchCV(LaggedRidgeForecaster(lags=(1, 2), horizon=10, cv=2),
+                           {"forgetting_factor": (0.5, 1.0)}, n_particles=2, n_iter=1,
+                           cv=cv, random_state=0)
+
+    with pytest.warns(UserWarning, match=r"overlap \(each shares samples with 5"):
+        search(3).fit(X, y)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", UserWarning)
+        search(TimeSeriesSplit(3, gap=5)).fit(X, y)  # a gap wide enough
+        search(GroupKFold(2)).fit(X, y, groups=np.arange(len(X)) // 37)
+        search(3).fit(rng.normal(size=X.shape), rng.normal(size=y.shape))  # no overlap

@@ -218,3 +218,59 @@ def test_lagged_ridge_forecasts_and_intervals_are_the_same_in_either_form(rng):
     assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-8, atol=1e-10)
     assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]),
                     rtol=1e-5, atol=1e-8)
+
+
+def test_purge_width_counts_the_neighbours_that_share_samples(rng):
+    series = rng.normal(size=(300, 2))
+    for L, s in [(40, 10), (40, 7), (40, 40), (40, 50)]:
+        S = np.stack([series[i : i + L] for i in range(0, 300 - L, s)])
+        assert ridge.purge_width(S) == (max(0, -(-L // s) - 1))
+    assert ridge.purge_width(rng.normal(size=(5, 30, 2))) == 0
+
+
+def _overlapping_windows(rng, n_series=2, L=60, stride=6):
+    t = np.arange(400) * 0.07
+    windows = []
+    for k in range(n_series):
+        s = np.stack([np.sin(t + k), np.cos(1.3 * t + k), np.sin(0.5 * t) ** 2], axis=1)
+        s += 0.05 * rng.normal(size=s.shape)
+        windows += [s[i : i + L] for i in range(0, 400 - L, stride)]
+    return np.stack(windows)
+
+
+def test_esn_without_groups_purges_the_overlapping_neighbours_of_each_block(rng):
+    from sktactile.esn import ESNRegressor
+
+    W = _overlapping_windows(rng)  # 2 x 57 windows of 60 steps, stride 6: 9 neighbours
+    X, y = W[:, :40], W[:, 40:]
+    width = ridge.purge_width(np.concatenate([X, y], axis=1))
+    assert width == 9
+    gram, rows = _fit_both_forms(lambda: ESNRegressor(20, horizon=20, random_state=0), X, y)
+    assert_allclose(rows.alpha_errors_, gram.alpha_errors_, rtol=1e-8)
+    assert_allclose(rows.predict(X[:5]), gram.predict(X[:5]), rtol=1e-8, atol=1e-10)
+    assert_allclose(rows.predict_interval(X[:5]), gram.predict_interval(X[:5]), rtol=1e-5,
+                    atol=1e-8)
+    # against a hand-made purged split of the ESN's own rows, brute force
+    U = rows._standardize(np.concatenate([X, y], axis=1))
+    _, Z, Y = next(rows._direct_rows(U, 40, 40, np.random.default_rng(0)))
+    n = Z.shape[0]
+    edges = np.linspace(0, n, 6).round().astype(int)
+    for j, a in enumerate(ridge.default_alphas()[::5]):
+        err = 0.0
+        for k in range(5):
+            test = np.arange(edges[k], edges[k + 1])
+            far = (np.arange(n) < edges[k] - width) | (np.arange(n) >= edges[k + 1] + width)
+            F, ybar = Z[far, 1:], Y[far].mean(axis=0)
+            m = F.mean(axis=0)
+            WF = np.linalg.solve((F - m).T @ (F - m) + a * np.eye(F.shape[1]),
+                                 (F - m).T @ (Y[far] - ybar))
+            err += np.sum((Y[test] - ybar - (Z[test, 1:] - m) @ WF) ** 2)
+        assert_allclose(rows.alpha_errors_[5 * j], err, rtol=1e-7)
+
+
+def test_blocks_too_short_to_purge_are_warned_of(rng):
+    from sktactile.esn import ESNRegressor
+
+    W = _overlapping_windows(rng, n_series=1, stride=20)[:12]  # 3 neighbours, 12 windows
+    with pytest.warns(UserWarning, match="too short to purge"):
+        ESNRegressor(10, horizon=20, random_state=0).fit(W[:, :40], W[:, 40:])

@@ -12,6 +12,7 @@ components and ``readout_basis_`` the components to the forecast steps.
 """
 
 import collections
+import warnings
 from numbers import Integral
 
 import numpy as np
@@ -34,6 +35,16 @@ _FEW_ROWS = 8
 # readout small.
 _PLAN_POINTS = 30
 _INPUT_ALPHA_RATIOS = (1.0, 0.1, 0.01)
+
+
+def _memory_budget():
+    """Bytes a fit's readout may use: half the machine's physical memory."""
+    import os
+
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2
+    except (ValueError, OSError, AttributeError):  # not POSIX: no limit known
+        return float("inf")
 
 
 def plan_features(plan, degree):
@@ -131,10 +142,27 @@ class DirectStrategy:
         self.n_readout_frames_ = self.n_readout_frames
         first, last = self._direct_start(P, L)
         steps = np.arange(first, last + 1)
+        self._check_readout_memory(n * steps.size, C, folds)
         # every fit keeps `cv` blocks (or the groups' folds): the held-out forecasts of
         # the interval calibration come from them, as alpha="auto"'s errors do
-        sums = self._block_sums(n, steps.size, folds, n_blocks=self.cv)
         n_rows = n * steps.size
+        # without groups the blocks are contiguous runs of windows: those that share
+        # samples with a held-out block (overlapping windows of one recording, or the
+        # next horizon steps of one sequence) are purged from its training rows
+        labels = None
+        if folds is None:
+            width = H if steps.size > 1 else ridge.purge_width(U)
+            labels = ridge.purged_labels(n_rows, self.cv, width) if width else None
+            if width and labels is None:
+                warnings.warn(
+                    f"The training windows overlap their neighbours ({width} on each side) "
+                    f"and the cv={self.cv} blocks are too short to purge them: the "
+                    "held-out errors of alpha and of the interval calibration score "
+                    "windows against fitted neighbours that share their samples. Give "
+                    "groups (the recording of each window), more windows or a lower cv.",
+                    UserWarning, stacklevel=4)
+        sums = (self._block_sums(n, steps.size, folds, n_blocks=self.cv) if labels is None
+                else ridge.BlockSums(n_rows, 1, labels))
         keep = conformal.calibration_rows(n_rows, H * self.n_outputs_)
         kept, rows_Z, rows_Y = [], [], []
         for s, Z, Y in self._direct_rows(U, first, last, rng):
@@ -151,13 +179,22 @@ class DirectStrategy:
             mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
             kept.append(Z[mine - r0])
         n_features = Z.shape[1]
-        if from_rows:
-            blocks = ridge_rows.RowForm(np.concatenate(rows_Z), np.concatenate(rows_Y),
-                                        sums.row_blocks(np.arange(n_rows)))
-            kept, fold_kept = keep, blocks.fold[keep]
+        if labels is not None:  # a fold is three sub-blocks; its neighbours' edges purged
+            row_fold = labels // 3
         else:
-            blocks = sums.sums()
-            kept, fold_kept = np.concatenate(kept), sums.fold_of(keep)
+            row_fold = sums.row_blocks(np.arange(n_rows))
+        if from_rows:
+            purged = None if labels is None else [
+                np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
+                for k in range(int(row_fold.max()) + 1)]
+            blocks = ridge_rows.RowForm(np.concatenate(rows_Z), np.concatenate(rows_Y),
+                                        row_fold, purged)
+            kept = keep
+        else:
+            blocks = (sums.sums() if labels is None
+                      else ridge.purged_folds(sums.by_block()))
+            kept = np.concatenate(kept)
+        fold_kept = row_fold[keep]
         # the frames and the plan follow the bias and the states
         n_inputs = n_features - 1 - self.state_delays_.size * self.n_reservoir
         if isinstance(self.input_alpha_ratio, str):
@@ -193,7 +230,42 @@ class DirectStrategy:
                 np.repeat(self.input_alpha_ratio_, np.diff(edges)))
         else:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
-        return self._direct_coordinates(blocks, U, first, last, sums) if keep_sums else None
+        if not keep_sums:
+            return None
+        return self._direct_coordinates([b[:3] for b in blocks], U, first, last, row_fold)
+
+    def _check_readout_memory(self, n_rows, C, folds):
+        """Refuse, before any work, a readout whose arrays would not fit in memory.
+
+        The estimate counts the readout's own arrays: from the rows (fewer rows than
+        features) the rows and targets, their fitted values and the readout's
+        coordinates; from the Gram sums, the sums of every held-out block (``D**2 + D
+        K`` numbers each).
+        """
+        H = self.horizon
+        K = H * self.n_outputs_
+        D = (1 + self.state_delays_.size * self.n_reservoir + self.n_readout_frames_ * C
+             + self.known_future_.size * min(H, _PLAN_POINTS) * self.known_future_degree)
+        coords = K if self.horizon_rank is None else min(K, 32 * self.n_outputs_)
+        n_blocks = self.cv if folds is None else int(folds.max()) + 1
+        if ridge_rows.use_rows(n_rows, D):
+            need = 8 * (n_rows * (D + 3 * K) + D * coords)
+        else:
+            need = 8 * ((n_blocks + 1) * (D * D + D * K) + 2 * _DIRECT_CHUNK)
+        budget = _memory_budget()
+        if need > budget:
+            hint = (" The frames look like raw Tekscan taxels (1050 channels): put a "
+                    "TekscanSectioner before the ESN (make_pipeline(TekscanSectioner(), "
+                    "ESNRegressor(...))) to forecast the 39 section channels."
+                    if C == 1050 else
+                    " Forecast fewer channels or steps, or set horizon_rank (the targets' "
+                    "coordinates on a few shapes over the steps).")
+            raise ValueError(
+                f"The direct readout of {n_rows} windows, {D} features and {K} target "
+                f"values per window (horizon={H} x {self.n_outputs_} channels) needs about "
+                f"{need / 2**30:.1f} GiB, more than the {budget / 2**30:.1f} GiB this fit "
+                f"may use (half the machine's memory).{hint}"
+            )
 
     def _direct_rows(self, U, first, last, rng):
         """``(s, Z, Y)``: the readout rows of the windows of sequences ``s, s + 1, ...``
@@ -237,7 +309,7 @@ class DirectStrategy:
             yield (s, np.stack(Z, axis=1).reshape(-1, Z[0].shape[1]),
                    np.stack(Y, axis=1).reshape(-1, Y[0].shape[1]))
 
-    def _direct_coordinates(self, blocks, U, first, last, sums):
+    def _direct_coordinates(self, blocks, U, first, last, row_fold):
         """The fold sums of the first ``partial_fit`` call on the horizon basis just fitted
         (kept for the later calls, whose targets are projected on the same basis)."""
         if getattr(self, "horizon_basis_", None) is None:
@@ -248,7 +320,7 @@ class DirectStrategy:
         yty = [np.zeros(phi.shape[1] * C) for _ in blocks]
         for t_i, t in enumerate(steps):  # the targets again (no reservoir), projected
             Yc = self._targets_on_basis(self._direct_targets(U, t), C)
-            fold = sums.fold_of(np.arange(U.shape[0]) * steps.size + t_i)
+            fold = row_fold[np.arange(U.shape[0]) * steps.size + t_i]
             for k in np.unique(fold):
                 yty[k] += np.einsum("ij,ij->j", Yc[fold == k], Yc[fold == k])
         return [(G_k, ridge.to_horizon_basis(Z_k, phi, C), y_k)

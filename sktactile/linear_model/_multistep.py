@@ -138,8 +138,9 @@ class MultiStepReadoutMixin:
             d = 1.0 / np.sqrt(w)
             d[0] = 1.0
             scaled = blocks if np.all(d == 1.0) else [
-                (G_k * d[:, None] * d[None, :], Z_k * d[:, None], yty_k)
-                for G_k, Z_k, yty_k in blocks
+                (b[0] * d[:, None] * d[None, :], b[1] * d[:, None], b[2])
+                + ((b[3] * d[:, None] * d[None, :], b[4] * d[:, None]) if len(b) > 3 else ())
+                for b in blocks
             ]
             errors.append(ridge.ridge_cv_errors(scaled, grid, groups))
         errors = np.stack(errors)  # (n_candidates, n_alphas[, n_groups])
@@ -301,10 +302,11 @@ class MultiStepReadoutMixin:
         G_all = sum(b[0] for b in blocks)
         Z_all = sum(b[1] for b in blocks)
         out = np.empty((Z.shape[0], K))
-        for k, (G_k, Z_k, _) in enumerate(blocks):
+        for k, block in enumerate(blocks):
             held = np.flatnonzero(fold == k)
             if held.size:
-                left = choice.solve_projected(G_all - G_k, Z_all - Z_k, project)
+                left = choice.solve_projected(*ridge.training_sums(G_all, Z_all, block),
+                                              project)
                 out[held] = ridge.expand_columns(Z[held] @ left, phi, basis, n_channels)
         return out
 

@@ -16,6 +16,7 @@ from sktactile.model_selection._pso import (
     DEFAULT_VELOCITY_CLAMP,
     ParticleSwarm,
 )
+from sktactile.utils._ridge import purge_width
 from sktactile.utils._sklearn_compat import (
     BaseSearchCV,
     HasMethods,
@@ -310,10 +311,37 @@ class PSOSearchCV(BaseSearchCV):
         self._objective_key_ = self._objective_key()
         # the splitter BaseSearchCV.fit checks (kept by scikit-learn >= 1.7 itself)
         self._checked_cv = check_cv(self.cv, y, classifier=is_classifier(self.estimator))
+        self._warn_overlapping_folds(X, y, params.get("groups"))
         super().fit(X, y, **params)
         for key in ("iteration", "particle"):
             self.cv_results_[key] = np.asarray(self.cv_results_[key], dtype=np.int64)
         return self
+
+    def _warn_overlapping_folds(self, X, y, groups):
+        """Warn when the splitter holds out windows that overlap fitted ones.
+
+        Windows cut from one recording every few frames share samples with their
+        neighbours (``utils._ridge.purge_width`` finds how many, from the data); a
+        splitter without ``groups`` and without a gap that wide scores each held-out
+        window against fitted neighbours that share its samples.
+        """
+        if groups is not None or not isinstance(X, np.ndarray) or X.ndim != 3:
+            return
+        S = X
+        if (isinstance(y, np.ndarray) and y.ndim == 3 and y.shape[0] == X.shape[0]
+                and y.shape[2] == X.shape[2]):
+            S = np.concatenate([X, y], axis=1)
+        width = purge_width(S)
+        if not width or getattr(self._checked_cv, "gap", 0) >= width:
+            return
+        warnings.warn(
+            f"The windows of X overlap (each shares samples with {width} neighbours on "
+            f"either side) and the splitter {self._checked_cv!r} holds them out without "
+            "groups or a gap: each held-out window is scored against fitted neighbours "
+            "that share its samples, so the cross-validated scores are optimistic. Pass "
+            "groups (the trial or recording of each window) with GroupKFold, or a "
+            f"splitter with gap >= {width} (TimeSeriesSplit(gap=...)).",
+            UserWarning, stacklevel=3)
 
     def _run_search(self, evaluate_candidates):
         if self.init_swarm is not None:

@@ -468,6 +468,80 @@ class RidgeChoice:
         return out
 
 
+def training_sums(G_all, Z_all, fold):
+    """The sums a held-out block's readout is fitted on: every block's but its own, and
+    but the rows purged beside it (a fold ``(G_k, ZtY_k, yty_k, G_purged, ZtY_purged)``:
+    the neighbours that share samples with the held-out windows, see
+    :func:`purge_width`)."""
+    G, Zy = G_all - fold[0], Z_all - fold[1]
+    if len(fold) > 3:
+        G, Zy = G - fold[3], Zy - fold[4]
+    return G, Zy
+
+
+def purge_width(S):
+    """Neighbouring windows of ``S`` (n, L, C) that share samples with a window: 0 when
+    consecutive windows do not overlap.
+
+    Windows cut from one recording at a stride ``s < L`` share ``L - s`` steps with the
+    next: ``ceil(L / s) - 1`` neighbours on each side overlap it. A held-out block of
+    windows is separated from the fitted ones by that many windows (purged folds, as
+    ``TimeSeriesSplit(gap=...)``); the stride is read from the first pair of
+    consecutive windows that overlap (a window whose first frame recurs in the one
+    before it, the rest matching).
+    """
+    n, L = S.shape[:2]
+    if n < 2 or L < 2:
+        return 0
+    for i in range(n - 1):
+        hits = np.flatnonzero(np.all(S[i, 1:] == S[i + 1, 0], axis=-1)) + 1
+        for s in hits:
+            if np.array_equal(S[i, s:], S[i + 1, : L - s]):
+                return int(-(-L // s)) - 1
+    return 0
+
+
+def purged_labels(n_rows, n_blocks, width):
+    """Sub-block labels of ``n_rows`` rows in ``n_blocks`` contiguous blocks, for folds
+    purged by ``width`` rows: ``3 k`` the first ``width`` rows of block ``k``, ``3 k + 2``
+    its last ``width``, ``3 k + 1`` the rest. None where a block is too short to keep
+    ``width`` rows apart on both sides (``2 width + 1`` rows).
+
+    Held out, block ``k`` is fitted without itself and without the last ``width`` rows
+    of block ``k - 1`` and the first ``width`` of block ``k + 1``
+    (:func:`purged_folds`).
+    """
+    labels = np.empty(n_rows, dtype=np.intp)
+    for k, sl in enumerate(contiguous_blocks(n_rows, n_blocks)):
+        size = sl.stop - sl.start
+        if size < 2 * width + 1:
+            return None
+        part = np.ones(size, dtype=np.intp)
+        part[:width], part[size - width :] = 0, 2
+        labels[sl] = 3 * k + part
+    return labels
+
+
+def purged_folds(sub_blocks):
+    """Folds ``(G_k, ZtY_k, yty_k, G_purged, ZtY_purged)`` from the sums of the
+    sub-blocks of :func:`purged_labels` (``{label: (G, ZtY, yty)}``)."""
+    n_blocks = max(sub_blocks) // 3 + 1
+
+    def total(labels):
+        parts = [sub_blocks[j] for j in labels if j in sub_blocks]
+        return tuple(sum(p[i] for p in parts) for i in range(3)) if parts else None
+
+    out = []
+    for k in range(n_blocks):
+        own = total([3 * k, 3 * k + 1, 3 * k + 2])
+        purged = total([j for j in (3 * k - 1, 3 * k + 3) if 0 <= j < 3 * n_blocks])
+        if purged is None:
+            out.append(own)
+        else:
+            out.append(own + purged[:2])
+    return out
+
+
 def ridge_cv_errors(folds, alphas, groups=None):
     """Held-out squared errors of the ridge readout for each alpha, from Gram matrices.
 
@@ -512,10 +586,10 @@ def ridge_cv_errors(folds, alphas, groups=None):
     errors = np.zeros((alphas.size, len(cols)))
     D, K = G_all.shape[0], Z_all.shape[1]
     big = _product_threads(D * D * K)
-    for G_k, Z_k, yty_k in folds:
+    for fold in folds:
+        G_k, Z_k, yty_k = fold[:3]
         with limit_blas_threads(_solve_threads(D)):
-            G = G_all - G_k
-            Zy = Z_all - Z_k
+            G, Zy = training_sums(G_all, Z_all, fold)
             n = G[0, 0]
             if n <= 0:
                 raise ValueError("every training fold needs at least one row")
@@ -745,9 +819,10 @@ def factored_cv_errors(folds, solve, n_channels, horizon_ranks, ranks):
     Z_all = sum(f[1] for f in folds)
     errors = np.zeros((len(horizon_ranks), ranks.size))
     projected = horizon_ranks[0] is not None
-    for G_k, Z_k, yty_k in folds:
-        G = G_all - G_k
-        W = solve(G, Z_all - Z_k)
+    for fold in folds:
+        G_k, Z_k, yty_k = fold[:3]
+        G, Zy = training_sums(G_all, Z_all, fold)
+        W = solve(G, Zy)
         D = W.shape[0]
         R = gram_root(G)
         with limit_blas_threads(_product_threads(D * W.size)):

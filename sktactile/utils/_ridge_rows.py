@@ -80,10 +80,13 @@ class RowForm:
     the alpha choice, the readout and the held-out forecasts share them.
     """
 
-    def __init__(self, Z, Y, fold):
+    def __init__(self, Z, Y, fold, purged=None):
         self.Z = np.ascontiguousarray(Z, dtype=np.float64)
         self.Y = np.ascontiguousarray(Y, dtype=np.float64)
         self.fold = np.asarray(fold, dtype=np.intp)
+        # per block, the rows left out of its training rows beside its own (purged
+        # folds: the neighbours that share samples with the held-out windows)
+        self.purged = purged
         if self.Z.shape[0] != self.Y.shape[0] or self.fold.shape != (self.Z.shape[0],):
             raise ValueError("Z, Y and fold must have one entry per row")
         self.n_blocks = int(self.fold.max()) + 1 if self.fold.size else 0
@@ -132,7 +135,12 @@ class RowForm:
 
     def _train(self, k):
         """The rows that fit when block ``k`` is held out (None: every row)."""
-        return np.arange(self.n_rows) if k is None else np.flatnonzero(self.fold != k)
+        if k is None:
+            return np.arange(self.n_rows)
+        train = self.fold != k
+        if self.purged is not None:
+            train[self.purged[k]] = False
+        return np.flatnonzero(train)
 
     def _eig(self, weights, k):
         """``(T, lam, Qc)``: the training rows without block ``k``, the eigenvalues and
@@ -292,13 +300,18 @@ class RowForm:
 
     def block_sums(self):
         """The blocks' Gram sums ``[(Z_k^T Z_k, Z_k^T Y_k, sum of Y_k**2 per column)]``,
-        in block order (those of :class:`~sktactile.utils._ridge.BlockSums`)."""
+        in block order (those of :class:`~sktactile.utils._ridge.BlockSums`), with the
+        sums of the purged rows ``(G_purged, ZtY_purged)`` after them for purged folds."""
         out = []
         for k in range(self.n_blocks):
             held = self.fold == k
             if held.any():
                 z, y = self.Z[held], self.Y[held]
-                out.append((*ridge.accumulate_gram(z, y), np.einsum("ij,ij->j", y, y)))
+                block = (*ridge.accumulate_gram(z, y), np.einsum("ij,ij->j", y, y))
+                if self.purged is not None and len(self.purged[k]):
+                    p = self.purged[k]
+                    block = block + ridge.accumulate_gram(self.Z[p], self.Y[p])
+                out.append(block)
         return out
 
 
