@@ -159,8 +159,7 @@ def test_shapes_pickle_and_errors(rng):
 
 
 def test_raw_taxel_windows_are_refused_before_any_work_with_the_size(monkeypatch):
-    from sktactile.esn import ESNRegressor
-    from sktactile.esn import _direct
+    from sktactile.esn import ESNRegressor, _direct
 
     X = np.zeros((3, 20, 1050))
     y = np.zeros((3, 10, 1050))
