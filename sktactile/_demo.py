@@ -53,7 +53,10 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
          "3 s forecast", t0)
 
     # the library's default forecaster: direct strategy, ridge alpha chosen from the data
-    esn = make_esn({}, random_state, strategy="direct").fit(train.X, train.y)
+    # alpha held out by trial: the windows of one trial overlap, holding them out against
+    # each other would leak
+    esn = make_esn({}, random_state, strategy="direct").fit(train.X, train.y,
+                                                            groups=train.groups)
     _log(f"fitted the 30-unit ESN (direct strategy, alpha {esn.alpha_:g} chosen by "
          f"cross-validation; readout factored into {esn.horizon_rank_} shapes over the "
          f"horizon and rank {esn.readout_rank_}: {esn.n_weights_:,} weights)", t0)
@@ -65,7 +68,8 @@ def run_demo(output="sktactile-demo", random_state=0, plot=True, material="water
 
     models = {
         "esn_30": esn,
-        "lagged_ridge": LaggedRidgeForecaster(horizon=300).fit(train.X, train.y),
+        "lagged_ridge": LaggedRidgeForecaster(horizon=300).fit(train.X, train.y,
+                                                              groups=train.groups),
         "repeat_last": RepeatLastForecaster(horizon=300).fit(train.X),
         "linear_10ms": LinearExtrapolationForecaster(1, horizon=300).fit(train.X),
     }

@@ -14,7 +14,7 @@ from sktactile.datasets._synthetic import make_quasi_periodic
 from sktactile.esn import ESNRegressor
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.model_selection import PSOSearchCV
-from sktactile.utils._ridge import BlockSums, default_alphas, ridge_solve
+from sktactile.utils._ridge import BlockSums, default_alphas, purge_width, ridge_solve
 
 
 def _cut(trials, n_primer, horizon, stride):
@@ -54,16 +54,31 @@ def periodic():
 # ------------------------------------------------------------------ alpha choice
 
 
-def _brute_force_alpha_errors(make, X, y, alphas, n_blocks):
-    edges = BlockSums(X.shape[0], n_blocks).edges
+def _splits(X, y, n_blocks, purge=True):
+    """``(train mask, held-out slice)`` of the contiguous blocks of ``fit`` without groups:
+    with ``purge`` (the direct strategy), the windows that share samples with a held-out
+    block are left out of its training windows, in as many of the blocks as can keep
+    them apart."""
+    n = X.shape[0]
+    width = purge_width(np.concatenate([X, y], axis=1)) if purge else 0
+    if width:
+        n_blocks = min(n_blocks, n // (2 * width + 1))
+    edges = BlockSums(n, n_blocks).edges
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        keep = np.ones(n, bool)
+        keep[max(0, lo - width) : hi + width] = False
+        out.append((keep, slice(lo, hi)))
+    return out
+
+
+def _brute_force_alpha_errors(make, X, y, alphas, n_blocks, purge=True):
     errors = []
     for a in alphas:
         total = 0.0
-        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-            keep = np.ones(X.shape[0], bool)
-            keep[lo:hi] = False
+        for keep, held in _splits(X, y, n_blocks, purge):
             est = make(a).fit(X[keep], y[keep])
-            total += np.sum((est.predict(X[lo:hi]) - y[lo:hi]) ** 2)
+            total += np.sum((est.predict(X[held]) - y[held]) ** 2)
         errors.append(total)
     return np.array(errors)
 
@@ -80,7 +95,8 @@ def test_auto_alpha_matches_brute_force_search(periodic, strategy):
         # some small alphas diverge in the brute-force refits; that is what they are scored on
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
         brute = _brute_force_alpha_errors(
-            lambda a: ESNRegressor(alpha=a, **common), X, y, alphas, 4
+            lambda a: ESNRegressor(alpha=a, **common), X, y, alphas, 4,
+            purge=strategy == "direct",
         )
     assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
     assert auto.alpha_ == alphas[np.argmin(brute)]
@@ -169,10 +185,11 @@ def test_auto_rank_matches_brute_force_search(periodic, by_groups):
     auto = ESNRegressor(readout_rank="auto", readout_ranks=ranks, horizon_rank="auto",
                         horizon_ranks=horizon_ranks, cv=4, **common).fit(X, y, groups=groups)
     if by_groups:
-        folds = [held for _, held in GroupKFold(n_splits=4).split(X, groups=g)]
+        folds = [(np.setdiff1d(np.arange(X.shape[0]), held), held)
+                 for _, held in GroupKFold(n_splits=4).split(X, groups=g)]
     else:
-        edges = BlockSums(X.shape[0], 4).edges
-        folds = [np.arange(lo, hi) for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+        folds = [(np.flatnonzero(keep), np.arange(X.shape[0])[held])
+                 for keep, held in _splits(X, y, 4)]
     brute = np.zeros((horizon_ranks.size, ranks.size))
     weights = np.zeros_like(brute)
     for i, k in enumerate(horizon_ranks):
@@ -181,8 +198,7 @@ def test_auto_rank_matches_brute_force_search(periodic, by_groups):
             make = lambda k=k, r=r: ESNRegressor(alpha=auto.alpha_, readout_rank=int(r),  # noqa: E731
                                                  horizon_rank=int(k), **common)
             weights[i, j] = make().fit(X, y).n_weights_
-            for held in folds:
-                keep = np.setdiff1d(np.arange(X.shape[0]), held)
+            for keep, held in folds:
                 est = make().fit(X[keep], y[keep])
                 brute[i, j] += np.sum((est.predict(X[held]) - y[held]) ** 2)
     assert_allclose(auto.readout_rank_errors_, brute, rtol=1e-6)
@@ -196,8 +212,7 @@ def test_auto_rank_matches_brute_force_search(periodic, by_groups):
     # a factored readout forecasts better held out than the full one
     full = ESNRegressor(alpha=auto.alpha_, readout_rank=None, horizon_rank=None, **common)
     full_error = 0.0
-    for held in folds:
-        keep = np.setdiff1d(np.arange(X.shape[0]), held)
+    for keep, held in folds:
         full_error += np.sum((full.fit(X[keep], y[keep]).predict(X[held]) - y[held]) ** 2)
     assert_allclose(full_error, np.min(auto.alpha_errors_), rtol=1e-6)
     assert brute.min() < full_error
@@ -272,14 +287,11 @@ def test_readout_rank_errors(periodic):
 
 def _per_step_brute_force(make, X, y, alphas, n_blocks):
     """Held-out squared error of each alpha and forecast step, by refitting."""
-    edges = BlockSums(X.shape[0], n_blocks).edges
     errors = np.zeros((len(alphas), y.shape[1]))
     for i, a in enumerate(alphas):
-        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-            keep = np.ones(X.shape[0], bool)
-            keep[lo:hi] = False
+        for keep, held in _splits(X, y, n_blocks):
             est = make(a).fit(X[keep], y[keep])
-            errors[i] += np.sum((est.predict(X[lo:hi]) - y[lo:hi]) ** 2, axis=(0, 2))
+            errors[i] += np.sum((est.predict(X[held]) - y[held]) ** 2, axis=(0, 2))
     return errors
 
 

@@ -65,7 +65,9 @@ def test_regressor_groups_hold_out_whole_groups_like_brute_force(windows, strate
 
 
 def test_groups_as_the_contiguous_blocks_give_the_same_fit(windows):
-    X, y = windows
+    # windows that share no sample (overlapping ones are purged without groups:
+    # tests/test_ridge_rows.py)
+    X, y = windows[0][::5], windows[1][::5]
     n = 3 * (X.shape[0] // 3)
     X, y = X[:n], y[:n]
     blocks = np.repeat(np.arange(3), n // 3)

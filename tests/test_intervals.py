@@ -75,7 +75,9 @@ def test_width_near_the_noise_for_a_good_forecaster(noisy):
     train, test = noisy
     est = ESNRegressor(50, horizon=30, random_state=0).fit(train.X, train.y)
     width = np.diff(est.predict_interval(test.X, 0.9), axis=-1).mean()
-    assert 1.0 < width / (2 * 1.645 * SIGMA) < 1.25
+    # the held-out models of the purged folds fit on fewer windows than the model (the
+    # neighbours of each held-out block are left out), hence a little wider
+    assert 1.0 < width / (2 * 1.645 * SIGMA) < 1.3
 
 
 def test_coverage_by_lead_time(noisy):
@@ -196,11 +198,14 @@ def test_held_out_forecasts_are_those_of_models_fitted_without_the_fold(strategy
     folds = list(GroupKFold(n_splits=3).split(X, y, groups))
     assert by_groups.n_windows == X.shape[0]
     assert_allclose(by_groups.scale, brute_force_scale(est, X, y, folds), rtol=1e-6)
-    # without groups: cv contiguous blocks of windows
+    # without groups: cv contiguous blocks of windows, the direct strategy's purged of
+    # the neighbours that share samples with the held-out block
     by_windows = clone(est).fit(X, y).calibration_
-    blocks = ridge.contiguous_blocks(X.shape[0], 3)
+    width = ridge.purge_width(np.concatenate([X, y], axis=1)) if strategy == "direct" else 0
+    n_blocks = min(3, X.shape[0] // (2 * width + 1)) if width else 3
     index = np.arange(X.shape[0])
-    folds = [(np.setdiff1d(index, index[b]), index[b]) for b in blocks]
+    folds = [(np.setdiff1d(index, index[max(0, b.start - width) : b.stop + width]), index[b])
+             for b in ridge.contiguous_blocks(X.shape[0], n_blocks)]
     assert_allclose(by_windows.scale, brute_force_scale(est, X, y, folds), rtol=1e-6)
 
 

@@ -571,6 +571,8 @@ def test_tactile_space_follows_the_strategy_of_its_estimator(strategy):
     assert ("n_readout_frames" in space) == (est.strategy == "direct")
 
 
+# each candidate chooses its alpha on the windows of one trial, which all overlap: it says so
+@pytest.mark.filterwarnings("ignore:The .* training windows overlap:UserWarning")
 def test_default_space_search_keeps_alpha_auto():
     """PSOSearchCV(ESNRegressor(horizon=H), tactile_esn_space()) tunes the estimator as it
     is: its best estimator still chooses alpha from the data."""

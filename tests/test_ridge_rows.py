@@ -268,9 +268,9 @@ def test_esn_without_groups_purges_the_overlapping_neighbours_of_each_block(rng)
         assert_allclose(rows.alpha_errors_[5 * j], err, rtol=1e-7)
 
 
-def test_blocks_too_short_to_purge_are_warned_of(rng):
+def test_windows_too_few_to_purge_are_warned_of(rng):
     from sktactile.esn import ESNRegressor
 
-    W = _overlapping_windows(rng, n_series=1, stride=20)[:12]  # 3 neighbours, 12 windows
-    with pytest.warns(UserWarning, match="too short to purge"):
+    W = _overlapping_windows(rng, n_series=1, stride=20)[:8]  # 2 neighbours, 8 windows
+    with pytest.warns(UserWarning, match="too many to hold out two blocks"):
         ESNRegressor(10, horizon=20, random_state=0).fit(W[:, :40], W[:, 40:])

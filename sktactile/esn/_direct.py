@@ -152,14 +152,18 @@ class DirectStrategy:
         labels = None
         if folds is None:
             width = H if steps.size > 1 else ridge.purge_width(U)
-            labels = ridge.purged_labels(n_rows, self.cv, width) if width else None
-            if width and labels is None:
+            # as many of the cv blocks as can each keep `width` rows apart on both sides
+            n_blocks = min(self.cv, n_rows // (2 * width + 1)) if width else 0
+            labels = ridge.purged_labels(n_rows, n_blocks, width) if n_blocks >= 2 else None
+            chooses = self._chooses_from_data() or self._chooses_readout_factors()
+            if width and labels is None and chooses:
                 warnings.warn(
-                    f"The training windows overlap their neighbours ({width} on each side) "
-                    f"and the cv={self.cv} blocks are too short to purge them: the "
-                    "held-out errors of alpha and of the interval calibration score "
-                    "windows against fitted neighbours that share their samples. Give "
-                    "groups (the recording of each window), more windows or a lower cv.",
+                    f"The {n_rows} training windows overlap their neighbours ({width} on "
+                    "each side), too many to hold out two blocks apart from the rest: the "
+                    "held-out errors that choose the ridge strength (and the interval "
+                    "calibration) score windows against fitted neighbours that share "
+                    "their samples. Give groups (the trial or recording of each window), "
+                    "more windows, or a numeric alpha.",
                     UserWarning, stacklevel=4)
         sums = (self._block_sums(n, steps.size, folds, n_blocks=self.cv) if labels is None
                 else ridge.BlockSums(n_rows, 1, labels))
