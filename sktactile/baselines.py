@@ -160,7 +160,8 @@ class _UnfittedForecasterMixin(_ForecasterMixin):
         X3, Y3, _ = self._check_fit_windows(X, y)
         self.n_features_in_ = X3.shape[2]
         self.n_weights_ = self._n_weights
-        self.calibration_ = self._training_calibration(X3, Y3)
+        self.calibration_ = (self._training_calibration(X3, Y3) if conformal.calibrating()
+                             else None)
         return self
 
     # the shortest primer the forecast reads
@@ -457,7 +458,8 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
                 sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
             )
         self.n_weights_ = int(self.coef_.size)
-        self.calibration_ = self._ridge_calibration(U, steps, blocks, fold_sums[i])
+        self.calibration_ = (self._ridge_calibration(U, steps, blocks, fold_sums[i])
+                             if conformal.calibrating() else None)
         if keep_sums:
             self._online = ridge.OnlineSums(blocks, self.cv, groups, folds)
         return self
@@ -830,7 +832,8 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         self.n_primer_ = X3.shape[1]
         self.n_weights_ = int(sum(w.size for w in self.mlp_.coefs_)
                               + sum(b.size for b in self.mlp_.intercepts_))
-        self.calibration_ = self._refit_calibration(X3, Y3)
+        self.calibration_ = (self._refit_calibration(X3, Y3) if conformal.calibrating()
+                             else None)
         return self
 
     _calibration_requirement = (
@@ -993,7 +996,8 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
         }
         self.n_features_in_ = C
         self.n_weights_ = int(sum(p.numel() for p in params))
-        self.calibration_ = self._refit_calibration(X3, Y3)
+        self.calibration_ = (self._refit_calibration(X3, Y3) if conformal.calibrating()
+                             else None)
         return self
 
     _calibration_requirement = (

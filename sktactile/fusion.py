@@ -25,6 +25,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.preprocessing._windows import _check_rate
+from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
@@ -732,6 +733,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
                 raise ValueError(f"weights must lie in [0, 1]; got {w.ravel().tolist()}.")
             self.weights_ = w.reshape(Ha, dims.size).copy()
         self.calibration_ = (None if getattr(self, "_in_calibration", False)
+                             or not conformal.calibrating()
                              else self._fold_calibration(X, y, groups))
         return self
 

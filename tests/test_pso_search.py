@@ -690,3 +690,38 @@ def test_search_warns_when_its_folds_hold_out_overlapping_windows():
         search(TimeSeriesSplit(3, gap=5)).fit(X, y)  # a gap wide enough
         search(GroupKFold(2)).fit(X, y, groups=np.arange(len(X)) // 37)
         search(3).fit(rng.normal(size=X.shape), rng.normal(size=y.shape))  # no overlap
+
+
+def test_no_candidate_computes_the_interval_calibration_only_the_refit(monkeypatch):
+    from sklearn.model_selection import GroupKFold
+
+    from sktactile.esn import ESNRegressor
+    from sktactile.esn._direct import DirectStrategy
+    from sktactile.metrics import get_scorer
+
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 20, 2)), rng.normal(size=(40, 10, 2))
+    groups = np.repeat(np.arange(4), 10)
+    calls = []
+    original = DirectStrategy._direct_calibration
+    monkeypatch.setattr(DirectStrategy, "_direct_calibration",
+                        lambda self, *a: calls.append(1) or original(self, *a))
+
+    def search(scoring):
+        return PSOSearchCV(ESNRegressor(10, horizon=10, random_state=0),
+                           {"spectral_radius": (0.1, 1.0)}, n_particles=3, n_iter=2,
+                           cv=GroupKFold(2), scoring=scoring, random_state=0).fit(
+                               X, y, groups=groups)
+
+    for scoring in (None, get_scorer("neg_forecast_mse")):
+        calls.clear()
+        best = search(scoring).best_estimator_
+        assert len(calls) == 1 and best.calibration_ is not None  # the refit's
+        assert best.predict_interval(X[:2]).shape == (2, 10, 2, 2)
+
+    def interval_width(est, X_, y_):  # a scorer of the intervals: the candidates need them
+        return -float(np.diff(est.predict_interval(X_), axis=-1).mean())
+
+    calls.clear()
+    search(interval_width)
+    assert len(calls) == 3 * 2 * 2 + 1

@@ -10,6 +10,14 @@ from sktactile.__main__ import main
 from sktactile.experiments import reproduce
 from sktactile.io import write_audio, write_tekscan
 
+# the studies fit on the overlapping windows of one recording (tiny ones here): the ESN
+# and the search say that their held-out errors cannot be kept apart (a warning the CLI
+# shows; the tests run with warnings as errors)
+pytestmark = [
+    pytest.mark.filterwarnings("ignore:The .* training windows overlap:UserWarning"),
+    pytest.mark.filterwarnings("ignore:The windows of X overlap:UserWarning"),
+]
+
 pytest.importorskip("soundfile")
 pytest.importorskip("librosa")
 

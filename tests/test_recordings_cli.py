@@ -27,6 +27,14 @@ from sktactile.io import (
 )
 from sktactile.preprocessing import TekscanSectioner
 
+# the studies fit on the overlapping windows of one recording (tiny ones here): the ESN
+# and the search say that their held-out errors cannot be kept apart (a warning the CLI
+# shows; the tests run with warnings as errors)
+pytestmark = [
+    pytest.mark.filterwarnings("ignore:The .* training windows overlap:UserWarning"),
+    pytest.mark.filterwarnings("ignore:The windows of X overlap:UserWarning"),
+]
+
 pytest.importorskip("soundfile")
 
 RATE, SR = 100, 8000

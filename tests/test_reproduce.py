@@ -14,6 +14,14 @@ from sktactile.experiments import (
     reproduce,  # noqa: E402
 )
 
+# the studies fit on the overlapping windows of one recording (tiny ones here): the ESN
+# and the search say that their held-out errors cannot be kept apart (a warning the CLI
+# shows; the tests run with warnings as errors)
+pytestmark = [
+    pytest.mark.filterwarnings("ignore:The .* training windows overlap:UserWarning"),
+    pytest.mark.filterwarnings("ignore:The windows of X overlap:UserWarning"),
+]
+
 ERROR_KEYS = {"cop_error_mm", "cop_error_std", "force_error_n", "force_error_std"}
 
 

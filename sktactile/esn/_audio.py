@@ -422,7 +422,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
         self.calibration_ = None
-        if len(members) >= 2:
+        if len(members) >= 2 and conformal.calibrating():
             held = np.arange(n) if from_rows else Z
             pred = self._held_out_readouts(held, fold, blocks, solve, n_channels)
             self.calibration_ = conformal.ConformalCalibration.from_residuals(

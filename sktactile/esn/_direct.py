@@ -223,8 +223,8 @@ class DirectStrategy:
         self.readout_, self.readout_basis_, self.horizon_basis_ = self._fit_factored_readout(
             blocks, solve, readout, "training windows", self.n_outputs_)
         rows = (keep // steps.size, steps[keep % steps.size])  # (sequence, forecast origin)
-        self.calibration_ = self._direct_calibration(
-            U, rows, kept, blocks, fold_kept, solve)
+        self.calibration_ = (self._direct_calibration(U, rows, kept, blocks, fold_kept, solve)
+                             if conformal.calibrating() else None)
         self.input_alpha_ratio_ = ratios[choice]
         if self.alpha_per_step:
             self.alpha_ = np.repeat(self.alpha_, np.diff(edges))

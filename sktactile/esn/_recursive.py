@@ -97,7 +97,8 @@ class RecursiveStrategy:
             readout = self._solve_readout(blocks, "training steps")
             row_fold = sums.fold_of(np.arange(n * rows_per_sequence))
         self.readout_ = self._with_identity(readout)
-        self.calibration_ = self._recursive_calibration(U, P, blocks, row_fold)
+        self.calibration_ = (self._recursive_calibration(U, P, blocks, row_fold)
+                             if conformal.calibrating() else None)
         self._check_closed_loop(U, P)
         return blocks if keep_sums else None
 

@@ -618,7 +618,7 @@ class MultiStepRidge(MultiStepReadoutMixin, IntervalForecasterMixin, RegressorMi
             self.penalty_weights_ = np.repeat(chosen, np.diff(edges), axis=0)
         self.calibration_ = None
         n_blocks = blocks.n_blocks if from_rows else len(blocks)
-        if n_blocks >= 2:
+        if n_blocks >= 2 and conformal.calibrating():
             keep = conformal.calibration_rows(n, Y.shape[1])
             held = keep if from_rows else Z[keep]
             fold = np.unique(folds, return_inverse=True)[1].ravel()[keep]

@@ -1,5 +1,6 @@
 """PSOSearchCV: hyper-parameter search by particle swarm optimisation."""
 
+import contextlib
 import numbers
 import warnings
 
@@ -16,6 +17,7 @@ from sktactile.model_selection._pso import (
     DEFAULT_VELOCITY_CLAMP,
     ParticleSwarm,
 )
+from sktactile.utils import _conformal as conformal
 from sktactile.utils._ridge import purge_width
 from sktactile.utils._sklearn_compat import (
     BaseSearchCV,
@@ -343,7 +345,27 @@ class PSOSearchCV(BaseSearchCV):
             f"splitter with gap >= {width} (TimeSeriesSplit(gap=...)).",
             UserWarning, stacklevel=3)
 
+    def _scores_forecasts_only(self):
+        """Whether every scorer reads ``predict`` or ``score`` only (None, a name, or a
+        scorer of ``make_scorer`` that calls ``predict``): the candidates then need no
+        interval calibration."""
+        scoring = self.scoring
+        if scoring is None or isinstance(scoring, str):
+            return True
+        values = (scoring.values() if isinstance(scoring, dict)
+                  else scoring if isinstance(scoring, (list, tuple, set)) else [scoring])
+        return all(isinstance(v, str)
+                   or getattr(v, "_response_method", None) in ("predict", ("predict",))
+                   for v in values)
+
     def _run_search(self, evaluate_candidates):
+        # the candidates are scored by their forecasts: no candidate computes the interval
+        # calibration, which the refit of the best one (after this) does
+        skip = self._scores_forecasts_only()
+        with conformal.calibration_skipped() if skip else contextlib.nullcontext():
+            self._run_swarm(evaluate_candidates)
+
+    def _run_swarm(self, evaluate_candidates):
         if self.init_swarm is not None:
             swarm = self.init_swarm.copy()
         else:

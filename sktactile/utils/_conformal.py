@@ -22,6 +22,7 @@ adaptive conformal inference (Gibbs and Candès, 2021): the miscoverage level of
 lead time moves by ``gamma * (target - err)`` after each measured frame.
 """
 
+import contextlib
 import math
 
 import numpy as np
@@ -100,6 +101,30 @@ def conformal_levels(coverages, n_windows):
         level = np.ceil(np.round((n + 1) * c, 9)) / n
     level = np.where(c <= 0, 0.0, level)
     return np.where(level > 1.0, np.inf, level)
+
+
+# Whether fits compute their interval calibration: a search turns it off while it scores
+# its candidates by their forecasts (calibration_skipped), so that only the refit pays
+_CALIBRATE = {"on": True}
+
+
+@contextlib.contextmanager
+def calibration_skipped():
+    """Within the block, forecasters fit without their interval calibration
+    (``calibration_`` None): what a search does while it scores its candidates by
+    ``predict`` or ``score``. In this process and its threads only."""
+    before = _CALIBRATE["on"]
+    _CALIBRATE["on"] = False
+    try:
+        yield
+    finally:
+        _CALIBRATE["on"] = before
+
+
+def calibrating():
+    """Whether a fit computes its interval calibration now (see
+    :func:`calibration_skipped`)."""
+    return _CALIBRATE["on"]
 
 
 def calibration_rows(n_rows, values_per_row):
