@@ -571,8 +571,9 @@ def test_tactile_space_follows_the_strategy_of_its_estimator(strategy):
     assert ("n_readout_frames" in space) == (est.strategy == "direct")
 
 
-# each candidate chooses its alpha on the windows of one trial, which all overlap: it says so
-@pytest.mark.filterwarnings("ignore:The .* training windows overlap:UserWarning")
+# each candidate chooses its alpha on the windows of one trial, which all overlap: the
+# search silences that (its scores are its own folds'); the refit on both trials purges
+@pytest.mark.filterwarnings("error")
 def test_default_space_search_keeps_alpha_auto():
     """PSOSearchCV(ESNRegressor(horizon=H), tactile_esn_space()) tunes the estimator as it
     is: its best estimator still chooses alpha from the data."""

@@ -20,6 +20,7 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import _RidgeChoice
 from sktactile.esn._stream import ESNStream
+from sktactile.exceptions import OverlappingWindowsWarning
 from sktactile.linear_model._multistep import step_block_edges
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -164,7 +165,7 @@ class DirectStrategy:
                     "calibration) score windows against fitted neighbours that share "
                     "their samples. Give groups (the trial or recording of each window), "
                     "more windows, or a numeric alpha.",
-                    UserWarning, stacklevel=4)
+                    OverlappingWindowsWarning, stacklevel=4)
         sums = (self._block_sums(n, steps.size, folds, n_blocks=self.cv) if labels is None
                 else ridge.BlockSums(n_rows, 1, labels))
         keep = conformal.calibration_rows(n_rows, H * self.n_outputs_)

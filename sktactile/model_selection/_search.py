@@ -9,6 +9,7 @@ from sklearn.base import is_classifier
 from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import check_cv
 
+from sktactile.exceptions import OverlappingWindowsWarning
 from sktactile.model_selection._dimensions import check_search_space
 from sktactile.model_selection._pso import (
     DEFAULT_COGNITIVE,
@@ -362,7 +363,11 @@ class PSOSearchCV(BaseSearchCV):
         # the candidates are scored by their forecasts: no candidate computes the interval
         # calibration, which the refit of the best one (after this) does
         skip = self._scores_forecasts_only()
-        with conformal.calibration_skipped() if skip else contextlib.nullcontext():
+        with (conformal.calibration_skipped() if skip else contextlib.nullcontext(),
+              warnings.catch_warnings()):
+            # a candidate's own held-out choice on overlapping windows: its score is this
+            # search's held-out error all the same (the refit says it, if it applies)
+            warnings.simplefilter("ignore", OverlappingWindowsWarning)
             self._run_swarm(evaluate_candidates)
 
     def _run_swarm(self, evaluate_candidates):
