@@ -388,7 +388,9 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Fitted estimator.
         """
         self.__dict__.pop("_online", None)
-        return self._fit(X, y, groups)
+        # the ridge's sums (or, with fewer rows than features, its rows) are kept for a
+        # later partial_fit
+        return self._fit(X, y, groups, keep_sums=True)
 
     def _fit(self, X, y, groups, keep_sums=False):
         from sktactile.esn import ESNRegressor
@@ -428,7 +430,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Z, Y = self._rows(U, steps, k)
             # fewer rows than features (partial_fit's first call aside, which keeps the
             # sums): the choice from the rows, else from their Gram sums; the same numbers
-            if not keep_sums and ridge_rows.use_rows(Z.shape[0], Z.shape[1]):
+            if ridge_rows.use_rows(Z.shape[0], Z.shape[1]):
                 blocks = ridge_rows.RowForm(Z, Y, sums.row_blocks(np.arange(Z.shape[0])))
                 n_blocks = blocks.n_blocks
                 if n_blocks >= 2:
@@ -461,7 +463,9 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         self.calibration_ = (self._ridge_calibration(U, steps, blocks, fold_sums[i])
                              if conformal.calibrating() else None)
         if keep_sums:
-            self._online = ridge.OnlineSums(blocks, self.cv, groups, folds)
+            kept = (ridge.KeptRows(blocks.Z, blocks.Y, blocks.fold)
+                    if isinstance(blocks, ridge_rows.RowForm) else blocks)
+            self._online = ridge.OnlineSums(kept, self.cv, groups, folds)
         return self
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -478,6 +482,11 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         equals :meth:`fit`'s on all the parts at once, for the same lags and alpha. A
         later call's windows are held out as one block (each call in turn, or each of
         its ``groups``). The interval calibration is the first call's.
+
+        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
+        (with fewer windows than readout features, the rows themselves, which are
+        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
+        estimators go on from ``fit``.
 
         Parameters
         ----------

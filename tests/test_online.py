@@ -59,7 +59,8 @@ def test_partial_fit_equals_fit_on_all_parts(params):
     if full.__dict__.get("readout_basis_") is not None:
         assert _rel(part.readout_basis_, full.readout_basis_) < 1e-8
     assert _rel(part.predict(Xk[:7]), full.predict(Xk[:7])) < 1e-8
-    assert part.online_nbytes_ > 0 and "online_nbytes_" not in vars(full)
+    # fit keeps what a later partial_fit needs too
+    assert part.online_nbytes_ > 0 and full.online_nbytes_ > 0
 
 
 def test_partial_fit_sequence_regression_equals_fit():
@@ -245,7 +246,7 @@ def test_noise_goes_on_from_the_first_calls_generator():
 def test_fit_starts_over():
     est = _in_parts(ESNRegressor(**ESN), X, Y)
     est.fit(X[:50], Y[:50])
-    assert "_online" not in vars(est)
+    assert est._online.n_calls == 1  # the kept sums are the new fit's only
     np.testing.assert_allclose(est.predict(X[:3]),
                                ESNRegressor(**ESN).fit(X[:50], Y[:50]).predict(X[:3]))
 
@@ -348,9 +349,6 @@ def test_recursive_learning_stream_equals_partial_fit_on_the_sequence(alpha):
 
 
 def test_learning_stream_errors():
-    plain = ESNRegressor(**ESN).fit(X, Y)
-    with pytest.raises(ValueError, match="partial_fit"):
-        plain.stream(learning_period=10)
     est = ESNRegressor(**ESN).partial_fit(X, Y)
     for bad in (0, 2.5, -3):
         with pytest.raises(ValueError, match="learning_period"):
@@ -400,14 +398,36 @@ def test_backtest_with_partial_fit_equals_refit_where_partial_fit_is_exact():
     assert not np.allclose(static.forecasts, online.forecasts)
 
 
-def test_partial_fit_after_fit_is_an_error_that_keeps_the_model():
-    for est, X_, y_ in [(ESNRegressor(**ESN), X, Y),
-                        (LaggedRidgeForecaster(lags=2, horizon=H), X, Y)]:
-        est.fit(X_[:90], y_[:90])
-        before = est.predict(X_[:3])
-        with pytest.raises(ValueError, match="fitted by fit"):
-            est.partial_fit(X_[90:], y_[90:])
-        np.testing.assert_array_equal(est.predict(X_[:3]), before)
+@pytest.mark.parametrize("make", [
+    lambda: ESNRegressor(**ESN),                                     # rows kept (n < D)
+    lambda: ESNRegressor(**{**ESN, "horizon_rank": None}),
+    lambda: ESNRegressor(**{**ESN, "strategy": "recursive"}),
+    lambda: LaggedRidgeForecaster(lags=2, horizon=H),                # sums kept (n > D)
+    lambda: LaggedRidgeForecaster(lags=(2, 16), horizon=H, cv=3),
+])
+def test_partial_fit_after_fit_continues_from_the_fitted_model(make):
+    # as scikit-learn's incremental estimators: a model fitted by fit (a search's
+    # best_estimator_) is adapted by partial_fit, as if its fit had been a first call
+    fitted = make().fit(X[:90], Y[:90])
+    assert fitted.online_nbytes_ > 0 if hasattr(fitted, "online_nbytes_") else True
+    started = make().partial_fit(X[:90], Y[:90])
+    np.testing.assert_array_equal(fitted.predict(X[:3]), started.predict(X[:3]))
+    fitted.partial_fit(X[90:], Y[90:])
+    started.partial_fit(X[90:], Y[90:])
+    np.testing.assert_allclose(fitted.predict(X[:5]), started.predict(X[:5]), rtol=1e-10,
+                               atol=1e-12)
+    again = pickle.loads(pickle.dumps(make().fit(X[:90], Y[:90]))).partial_fit(X[90:], Y[90:])
+    np.testing.assert_allclose(again.predict(X[:5]), started.predict(X[:5]), rtol=1e-10,
+                               atol=1e-12)
+
+
+def test_partial_fit_after_fit_of_a_model_pickled_without_sums_is_refused():
+    est = ESNRegressor(**ESN).fit(X[:90], Y[:90])
+    del est._online  # what a model fitted before fit kept its sums looks like
+    before = est.predict(X[:3])
+    with pytest.raises(ValueError, match="keeps no readout sums"):
+        est.partial_fit(X[90:], Y[90:])
+    np.testing.assert_array_equal(est.predict(X[:3]), before)
 
 
 def test_a_later_call_chooses_alpha_again_only_with_groups():

@@ -387,7 +387,10 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             Fitted estimator.
         """
         self.__dict__.pop("_online", None)
-        return self._fit(X, y, groups)
+        # the readout's sums (or its rows) are kept for a later partial_fit
+        self._fit(X, y, groups, keep_sums=True)
+        self.online_nbytes_ = self._online.nbytes
+        return self
 
     def _fit(self, X, y, groups, keep_sums=False):
         X3 = self._validate_X(X, reset=True)
@@ -403,9 +406,9 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         fold = np.empty(n, dtype=np.intp)
         for k, b in enumerate(members):
             fold[b] = k
-        # fewer windows than features (partial_fit's first call aside, which keeps the
-        # sums): the readout from the rows, else from their Gram sums; the same numbers
-        from_rows = not keep_sums and ridge_rows.use_rows(n, Z.shape[1])
+        # fewer windows than features: the readout from the rows, else from their Gram
+        # sums; the same numbers
+        from_rows = ridge_rows.use_rows(n, Z.shape[1])
         if from_rows:
             blocks = ridge_rows.RowForm(Z, Y, fold)
         else:
@@ -429,8 +432,9 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:
             Yc = self._targets_on_basis(Y, n_channels)
-            coords = [(G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
-                      for (G_k, _, _), b in zip(blocks, members, strict=True)]
+            coords = (ridge.KeptRows(Z, Yc, fold) if from_rows else [
+                (G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
+                for (G_k, _, _), b in zip(blocks, members, strict=True)])
             self._online = ridge.OnlineSums(coords, self.cv, groups, folds)
         self._set_size()
         return self
@@ -455,6 +459,11 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         as by default), it equals :meth:`fit` on all the parts at once for a numeric
         ``alpha``. A later call's windows are held out as one block (each call in turn,
         or each of its ``groups``); the interval calibration is the first call's.
+
+        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
+        (with fewer windows than readout features, the rows themselves, which are
+        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
+        estimators go on from ``fit``.
 
         Parameters
         ----------

@@ -174,7 +174,7 @@ class DirectStrategy:
             # fewer rows than features (partial_fit's first call aside, which keeps the
             # sums): the readout from the rows, else from their Gram sums
             if s == 0:
-                from_rows = not keep_sums and ridge_rows.use_rows(n_rows, Z.shape[1])
+                from_rows = ridge_rows.use_rows(n_rows, Z.shape[1])
             if from_rows:
                 rows_Z.append(Z)
                 rows_Y.append(Y)
@@ -237,6 +237,9 @@ class DirectStrategy:
             self.input_alpha_ratio_ = float(self.input_alpha_ratio_)
         if not keep_sums:
             return None
+        if from_rows:  # the rows themselves, on the targets' coordinates: smaller than sums
+            return ridge.KeptRows(blocks.Z, self._targets_on_basis(blocks.Y, self.n_outputs_),
+                                  row_fold)
         return self._direct_coordinates([b[:3] for b in blocks], U, first, last, row_fold)
 
     def _check_readout_memory(self, n_rows, C, folds):

@@ -305,8 +305,10 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         calibration): about the size of the pickled model.
 
     online_nbytes_ : int
-        Only after :meth:`partial_fit`: bytes of the readout's sums it keeps for the next
-        call (pickled with the model, beside ``nbytes_``).
+        Bytes of what :meth:`fit` and :meth:`partial_fit` keep for the next
+        :meth:`partial_fit` call: the readout's sums per held-out block, or, after a fit
+        of fewer windows than readout features, the rows themselves (smaller; pickled
+        with the model, beside ``nbytes_``).
 
     alpha_ : float or ndarray of shape (horizon,)
         Ridge strength used (``alpha``, or the one chosen by ``alpha="auto"``); with
@@ -690,7 +692,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             Fitted estimator.
         """
         self.__dict__.pop("_online", None)
-        return self._fit(X, y, groups)
+        # the readout's sums (or, with fewer rows than features, its rows) are kept for a
+        # later partial_fit: online_nbytes_
+        self._fit(X, y, groups, keep_sums=True)
+        self.online_nbytes_ = self._online.nbytes
+        return self
 
     def _fit(self, X, y, groups, keep_sums=False):
         if self.alpha_per_step and not (self._direct and isinstance(self.alpha, str)):
@@ -769,6 +775,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         first call's open-loop choice of ``alpha``, and the interval calibration is the
         first call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit`
         starts over.
+
+        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
+        (with fewer windows than readout features, the rows themselves, which are
+        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
+        estimators go on from ``fit``.
 
         Parameters
         ----------

@@ -674,7 +674,8 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         X3 = self._validate_sequences(X, reset=True)
         y = self._check_y(y, X3.shape[0])
         self.__dict__.pop("_online", None)
-        return self._fit(X3, y, groups)
+        # the readout's sums are kept for a later partial_fit
+        return self._fit(X3, y, groups, keep_sums=True)
 
     def _fit(self, X3, y, groups, keep_sums=False):
         folds = self._group_folds(groups, X3.shape[0])
@@ -715,6 +716,11 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         first call's summary axes, the readout equals :meth:`fit`'s on all the parts at
         once for a numeric ``alpha``. A later call's sequences are held out as one fold
         (each call in turn, or each of its ``groups``).
+
+        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
+        (with fewer windows than readout features, the rows themselves, which are
+        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
+        estimators go on from ``fit``.
 
         Parameters
         ----------

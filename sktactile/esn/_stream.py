@@ -50,9 +50,9 @@ class ESNStream:
         if learning_period is not None:
             if getattr(estimator, "_online", None) is None:
                 raise ValueError(
-                    "A stream learns into the readout's sums that partial_fit keeps: fit "
-                    "the estimator with partial_fit (its first call fits as fit does), "
-                    "then ask for stream(learning_period=...)."
+                    "A stream learns into the readout's sums that fit and partial_fit "
+                    "keep; this model keeps none (fitted by an earlier version): refit "
+                    "it, then ask for stream(learning_period=...)."
                 )
             estimator = copy.deepcopy(estimator)  # the stream learns on its own copy
         self.learning_period = learning_period

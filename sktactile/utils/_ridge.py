@@ -17,6 +17,7 @@ never penalised) to its targets ``Y``. Everything here works on sums over blocks
 * :func:`group_folds`: the held-out folds of ``fit(..., groups=...)``, whole groups.
 """
 
+import collections
 import warnings
 
 import numpy as np
@@ -189,6 +190,12 @@ class BlockSums:
         return filled[block]
 
 
+KeptRows = collections.namedtuple("KeptRows", "Z Y fold")
+KeptRows.__doc__ = """Readout rows ``Z`` (n, D) and targets ``Y`` (n, K) with the held-out
+block of each row: what :class:`OnlineSums` keeps of a first call of fewer rows than
+features."""
+
+
 class OnlineSums:
     """Readout sums kept from one ``partial_fit`` call to the next, per held-out block.
 
@@ -206,10 +213,19 @@ class OnlineSums:
         """``blocks``: the first call's ``(G_k, ZtY_k, yty_k)``; at least ``cv`` blocks in
         all; ``groups`` and ``folds`` (the fold of each training sequence, as
         :func:`group_folds` gives it, or None): each group's block remembered; ``rng``:
-        the first call's random generator, which the later calls go on with."""
-        blocks = [None if b is None else [np.array(a, dtype=float) for a in b]
-                  for b in blocks]
-        self.blocks = blocks + [None] * max(0, cv - len(blocks))
+        the first call's random generator, which the later calls go on with. ``blocks``
+        a :class:`KeptRows` instead: the first call's rows, kept as they are (fewer rows
+        than features: smaller than their sums) and summed per block when the sums are
+        first needed."""
+        self._cv = cv
+        self._rows_kept = None
+        if isinstance(blocks, KeptRows):
+            Z, Y, fold = blocks
+            self._rows_kept = (np.array(Z, dtype=float), np.array(Y, dtype=float),
+                               np.asarray(fold, dtype=np.intp))
+            self._blocks = None
+        else:
+            self._blocks = self._padded(blocks, cv)
         self.block_of_label = ({} if folds is None else
                                {g: int(f) for g, f in zip(np.asarray(groups).tolist(), folds,
                                                           strict=True)})
@@ -221,6 +237,35 @@ class OnlineSums:
         # whether alpha was chosen by something the sums do not hold (the recursive
         # strategy's open-loop forecasts): it then stays
         self.fixed_alpha = False
+
+    @staticmethod
+    def _padded(blocks, cv):
+        blocks = [None if b is None else [np.array(a, dtype=float) for a in b]
+                  for b in blocks]
+        return blocks + [None] * max(0, cv - len(blocks))
+
+    @property
+    def blocks(self):
+        """The per-block sums ``[G_k, ZtY_k, yty_k]`` (None: a block without rows yet)."""
+        if self._blocks is None:  # the kept rows, summed now
+            Z, Y, fold = self._rows_kept
+            sums = BlockSums(Z.shape[0], 1, fold)
+            sums.add(Z, Y)
+            self._blocks = self._padded([sums.by_block().get(k) for k in
+                                         range(int(fold.max()) + 1)], self._cv)
+            self._rows_kept = None
+        return self._blocks
+
+    @blocks.setter
+    def blocks(self, value):
+        self._blocks, self._rows_kept = value, None
+
+    def __setstate__(self, state):
+        if "blocks" in state:  # pickled before the rows could be kept
+            state["_blocks"] = state.pop("blocks")
+            state.setdefault("_rows_kept", None)
+            state.setdefault("_cv", len(state["_blocks"]))
+        self.__dict__.update(state)
 
     # rows buffered by add_row before they are added to the sums in one product each
     _ROW_BUFFER = 64
@@ -331,7 +376,9 @@ class OnlineSums:
         extra = 0 if buf is None else sum(a.nbytes for a in buf[:4])
         if self.update is not None:
             extra += self.update.nbytes
-        return int(sum(a.nbytes for b in self.blocks if b is not None for a in b)) + extra
+        if self._blocks is None:
+            return int(sum(a.nbytes for a in self._rows_kept)) + extra
+        return int(sum(a.nbytes for b in self._blocks if b is not None for a in b)) + extra
 
 
 class RidgeUpdate:
@@ -896,12 +943,12 @@ def expand_columns(P, phi, basis, n_channels):
 
 
 def check_partial_fit_start(estimator, fitted_attr):
-    """Raise if ``estimator`` was fitted by ``fit`` (no kept sums) and ``partial_fit`` is
-    called: a later call needs the first call's sums, and starting over would lose the
-    fitted model."""
+    """Raise if ``estimator`` is fitted but keeps no readout sums (a model fitted and
+    pickled before ``fit`` kept them) and ``partial_fit`` is called: a later call needs
+    the first call's sums, and starting over would lose the fitted model."""
     if getattr(estimator, "_online", None) is None and hasattr(estimator, fitted_attr):
         raise ValueError(
-            f"This {type(estimator).__name__} was fitted by fit, which keeps no readout "
-            "sums, so partial_fit cannot add to it: start with partial_fit (its first call "
-            "fits as fit does and keeps them), or refit with fit."
+            f"This {type(estimator).__name__} keeps no readout sums (it was fitted by a "
+            "version whose fit kept none), so partial_fit cannot add to it: refit it with "
+            "fit or partial_fit (both keep them)."
         )

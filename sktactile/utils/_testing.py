@@ -122,14 +122,6 @@ _BASELINE_FAILED_CHECKS["MLPForecaster"]["check_non_transformer_estimators_n_ite
     _FORECASTS_FUTURES
 )
 
-# check_fit_score_takes_y calls partial_fit on a model fitted by fit.
-_PARTIAL_AFTER_FIT = (
-    "partial_fit adds to the readout's sums that its own first call keeps; fit keeps none "
-    "(they would make every fitted model 10 to 50 times larger), so partial_fit after fit "
-    "raises a ValueError that says so and keeps the model (tests/test_online.py); the "
-    "check's other methods take y"
-)
-
 # Estimator name -> {check name: reason}
 EXPECTED_FAILED_CHECKS = {
     "PSOSearchCV": {
@@ -154,10 +146,7 @@ EXPECTED_FAILED_CHECKS = {
     "ESNRegressor": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
-        "check_fit_score_takes_y": _PARTIAL_AFTER_FIT,
     },
-    "AudioESNForecaster": {"check_fit_score_takes_y": _PARTIAL_AFTER_FIT},
-    "ESNSequenceRegressor": {"check_fit_score_takes_y": _PARTIAL_AFTER_FIT},
     "Differencer": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
