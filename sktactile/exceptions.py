@@ -15,8 +15,7 @@ class ForecastDivergenceWarning(UserWarning):
 
 
 class OverlappingWindowsWarning(UserWarning):
-    """A choice by held-out error scores windows against fitted neighbours that share
-    their samples.
+    """A held-out choice scores windows against fitted neighbours sharing their samples.
 
     Raised by the direct :class:`~sktactile.esn.ESNRegressor` when it chooses something
     by held-out error (``alpha="auto"``, ``"auto"`` ranks) without ``groups`` on

@@ -233,8 +233,9 @@ def test_size_attributes_count_the_fitted_arrays(periodic):
                   if k.endswith("_") and not k.startswith("_") and isinstance(v, np.ndarray)]
         calibration = est.calibration_.scale.nbytes + est.calibration_.quantiles.nbytes
         assert est.nbytes_ == sum(a.nbytes for a in arrays) + calibration
-        # the pickle is the arrays and a little more
-        assert est.nbytes_ < len(pickle.dumps(est)) < est.nbytes_ + 20_000
+        # the pickle is the arrays, what a later partial_fit needs, and a little more
+        kept = est.nbytes_ + est.online_nbytes_
+        assert kept < len(pickle.dumps(est)) < kept + 20_000
         sizes[ranks] = est.n_weights_
     D = 1 + 8 * 40 + 4 * 4
     assert sizes[None, None] == D * 120 and sizes[4, None] == 4 * (D + 120)
@@ -254,7 +255,9 @@ def test_float32_readout_forecasts_as_float64_within_1e5_of_the_scale(periodic):
     pred = single.predict(X)
     assert pred.dtype == np.float64
     assert np.max(np.abs(pred - double.predict(X)) / double.scale_) < 1e-5
-    assert len(pickle.dumps(single)) < 0.6 * len(pickle.dumps(double))
+    # the model (what partial_fit keeps stays float64: it is summed again)
+    assert (len(pickle.dumps(single)) - single.online_nbytes_
+            < 0.6 * (len(pickle.dumps(double)) - double.online_nbytes_))
     stream = single.stream()
     for frame in X[2]:
         out = stream.update(frame)
