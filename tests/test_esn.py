@@ -399,3 +399,28 @@ def test_blas_threads_limited_in_hot_loop(monkeypatch, windows, seed):
     monkeypatch.setattr(reservoir.np, "tanh", spy_tanh)
     esn.predict(np.repeat(X, 10, axis=0))  # large batch: numpy path
     assert seen and all(n == 1 for threads in seen for n in threads)
+
+
+@pytest.mark.parametrize("params, named", [
+    ({"strategy": "recursive", "readout_rank": 4}, "readout_rank=4"),
+    ({"strategy": "recursive", "n_readout_frames": 2}, "n_readout_frames=2"),
+    ({"skip_connections": False}, "skip_connections=False"),
+    ({"horizon": None, "target": "absolute"}, "target='absolute'"),
+    ({"horizon": None, "state_delays": 2}, "state_delays=2"),
+    ({"known_future_degree": 2}, "known_future_degree=2"),
+])
+def test_a_parameter_the_mode_ignores_is_named_in_a_warning(params, named):
+    # as scikit-learn's LogisticRegression warns of an l1_ratio its penalty ignores
+    import re
+    import warnings
+
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(30, 20, 2))
+    horizon = params.pop("horizon", 5)
+    y = rng.normal(size=(30, 5, 2)) if horizon else X[:, :, 0]
+    with pytest.warns(UserWarning, match=re.escape(named) + " is only read by"):
+        ESNRegressor(10, horizon=horizon, random_state=0, **params).fit(X, y)
+    with warnings.catch_warnings():  # the defaults, and a parameter the mode reads: silent
+        warnings.simplefilter("error")
+        ESNRegressor(10, horizon=5, random_state=0, readout_rank=4).fit(X, y if horizon
+                                                                        else X[:, :5])

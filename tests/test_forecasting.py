@@ -54,6 +54,10 @@ def periodic():
 # ------------------------------------------------------------------ alpha choice
 
 
+# the full readout: the direct strategy's factors off (the recursive one has none)
+_FULL_READOUT = {"direct": {"readout_rank": None, "horizon_rank": None}, "recursive": {}}
+
+
 def _splits(X, y, n_blocks, purge=True):
     """``(train mask, held-out slice)`` of the contiguous blocks of ``fit`` without groups:
     with ``purge`` (the direct strategy), the windows that share samples with a held-out
@@ -89,7 +93,7 @@ def test_auto_alpha_matches_brute_force_search(periodic, strategy):
     alphas = np.logspace(-4, 4, 9)
     # the full-rank readout: alpha is chosen for it (the rank after it)
     common = dict(n_reservoir=30, horizon=30, strategy=strategy, standardize=False,
-                  readout_rank=None, horizon_rank=None, random_state=0)
+                  random_state=0, **_FULL_READOUT[strategy])
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=4, **common).fit(X, y)
     with warnings.catch_warnings():
         # some small alphas diverge in the brute-force refits; that is what they are scored on

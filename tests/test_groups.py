@@ -51,7 +51,9 @@ def test_regressor_groups_hold_out_whole_groups_like_brute_force(windows, strate
         common = dict(n_reservoir=25, horizon=None, standardize=False, random_state=0)
     else:
         common = dict(n_reservoir=25, horizon=20, strategy=strategy, standardize=False,
-                      readout_rank=None, horizon_rank=None, random_state=0)
+                      random_state=0)
+        if strategy == "direct":  # the full readout (the recursive one has no factors)
+            common.update(readout_rank=None, horizon_rank=None)
     auto = ESNRegressor(alpha="auto", alphas=alphas, cv=5, **common).fit(X, y, groups=groups)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ForecastDivergenceWarning)

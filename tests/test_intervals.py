@@ -192,8 +192,9 @@ def test_held_out_forecasts_are_those_of_models_fitted_without_the_fold(strategy
     # fold is exactly a clone fitted on the other folds (the same reservoir)
     train, _ = noisy
     X, y, groups = train.X, train.y, train.groups
+    full = {"readout_rank": None, "horizon_rank": None} if strategy == "direct" else {}
     est = ESNRegressor(30, horizon=30, strategy=strategy, alpha=1e-2, standardize=False,
-                       readout_rank=None, horizon_rank=None, cv=3, random_state=0)
+                       cv=3, random_state=0, **full)
     by_groups = clone(est).fit(X, y, groups=groups).calibration_
     folds = list(GroupKFold(n_splits=3).split(X, y, groups))
     assert by_groups.n_windows == X.shape[0]

@@ -123,7 +123,9 @@ def test_forgetting_is_a_weighted_batch_ridge(strategy):
     # with forgetting 1/2, parts (A, B) weigh (1/2, 1): the ridge of the sums
     # (A + 2 B) / 2 with alpha / 2, i.e. the parts (A, B, B) without forgetting and
     # twice the alpha
-    p = {**ESN, "strategy": strategy, "horizon_rank": None, "readout_rank": None}
+    p = {**ESN, "strategy": strategy}
+    if strategy == "direct":  # the factors are the direct readout's only
+        p.update(horizon_rank=None, readout_rank=None)
     A, B = slice(0, 90), slice(90, None)
     forget = _in_parts(ESNRegressor(**p, forgetting_factor=0.5), X, Y, [A, B])
     p["alpha"] = 2 * ESN["alpha"]

@@ -9,6 +9,8 @@ paper's); the stream of each mode is a subclass of :class:`~sktactile.esn.ESNStr
 
 from numbers import Integral, Real
 
+import warnings
+
 import numpy as np
 from sklearn.utils import check_array
 from sklearn.utils.validation import check_is_fitted, validate_data
@@ -698,7 +700,53 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
         self.online_nbytes_ = self._online.nbytes
         return self
 
+    # the parameters that only some modes read: (the parameters, the modes that read them)
+    _MODE_PARAMETERS = (
+        (("n_readout_frames", "state_delays", "input_alpha_ratio", "readout_rank",
+          "readout_ranks", "horizon_rank", "horizon_ranks", "readout_dtype"),
+         "the direct strategy (horizon set, strategy='direct')"),
+        (("skip_connections",),
+         "the recursive strategy and sequence regression (strategy='recursive', or "
+         "horizon=None)"),
+        (("strategy", "target"), "forecasting (horizon set)"),
+        (("known_future_degree",), "the direct strategy with known_future"),
+    )
+
+    def _mode(self):
+        if self.horizon is None:
+            return "regression"
+        return "direct" if self.strategy == "direct" else "recursive"
+
+    def _warn_ignored_parameters(self):
+        """Warn of each parameter set away from its default that this mode does not read
+        (as scikit-learn's LogisticRegression warns of ``l1_ratio``)."""
+        mode = self._mode()
+        reads = {
+            "the direct strategy (horizon set, strategy='direct')": mode == "direct",
+            "the recursive strategy and sequence regression (strategy='recursive', or "
+            "horizon=None)": mode in ("recursive", "regression"),
+            "forecasting (horizon set)": mode != "regression",
+            "the direct strategy with known_future": (mode == "direct"
+                                                      and self.known_future is not None),
+        }
+        defaults = type(self)().get_params()
+        here = {"direct": "the direct strategy", "recursive": "strategy='recursive'",
+                "regression": "sequence regression (horizon=None)"}[mode]
+        for names, modes in self._MODE_PARAMETERS:
+            if reads[modes]:
+                continue
+            for name in names:
+                value, default = getattr(self, name), defaults[name]
+                same = (np.array_equal(np.asarray(value, dtype=object),
+                                       np.asarray(default, dtype=object))
+                        if np.ndim(value) or np.ndim(default) else value == default)
+                if not same:
+                    warnings.warn(
+                        f"{name}={value!r} is only read by {modes}; it has no effect with "
+                        f"{here}.", UserWarning, stacklevel=4)
+
     def _fit(self, X, y, groups, keep_sums=False):
+        self._warn_ignored_parameters()
         if self.alpha_per_step and not (self._direct and isinstance(self.alpha, str)):
             raise ValueError(
                 "alpha_per_step=True chooses one alpha per block of forecast steps and "
