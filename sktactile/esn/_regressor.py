@@ -7,9 +7,8 @@ and ``_recursive.py`` (:class:`~sktactile.esn._recursive.RecursiveStrategy`, the
 paper's); the stream of each mode is a subclass of :class:`~sktactile.esn.ESNStream`.
 """
 
-from numbers import Integral, Real
-
 import warnings
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils import check_array
