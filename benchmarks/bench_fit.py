@@ -22,7 +22,7 @@ Figures printed:
    with the ratio of the fit to it.
 2. Growth as the rows grow: the default's fit on 100 ... 20,000 windows of a synthetic
    39-channel quasi-periodic set (150-step primers, 300-step futures), seconds and
-   seconds per 1000 rows, in the form the library chooses (and the Gram form beside it
+   seconds per 1000 rows, in the form the library chooses (and the other form beside it
    up to 2000 rows).
 3. ``PSOSearchCV`` 8 particles x 4 iterations over ``tactile_esn_space()`` with
    ``GroupKFold(2)`` on the 92 windows of two water trials (the docs' search):
@@ -105,17 +105,17 @@ def section_growth(sizes, before_max):
 
     print("\n2. Growth with the rows: ESNRegressor(30, horizon=300) on synthetic windows "
           "(39 channels, 150 + 300 steps), 5 contiguous blocks")
-    print(f"{'windows':>8}{'form':>6}{'fit':>9}{'per 1000':>10}{'Gram form':>11}")
+    print(f"{'windows':>8}{'form':>6}{'fit':>9}{'per 1000':>10}{'other form':>12}")
     for n in sizes:
         series = make_quasi_periodic(n, 450, 39, random_state=0)
         X, y = series[:, :150], series[:, 150:]
         model = ESNRegressor(30, horizon=300, random_state=0)
-        form = "rows" if ridge_rows.use_rows(n, 1 + 8 * 30 + 4 * 39) else "Gram"
+        form = "rows" if ridge_rows.use_rows(n, 1 + 8 * 30 + 4 * 39, 300 * 39) else "Gram"
         repeats = 3 if n <= 2000 else 1
         t = median_time(lambda m=model, X=X, y=y: m.fit(X, y), repeats)
         before = ""
-        if n <= before_max and form == "rows":
-            with ridge_rows.forced_form("gram"):
+        if n <= before_max:
+            with ridge_rows.forced_form("gram" if form == "rows" else "rows"):
                 before = f"{median_time(lambda m=model, X=X, y=y: m.fit(X, y), repeats):>10.3f}s"
         print(f"{n:>8}{form:>6}{t:>8.3f}s{1000 * t / n:>9.3f}s{before:>11}")
 

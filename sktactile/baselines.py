@@ -430,7 +430,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Z, Y = self._rows(U, steps, k)
             # fewer rows than features (partial_fit's first call aside, which keeps the
             # sums): the choice from the rows, else from their Gram sums; the same numbers
-            if ridge_rows.use_rows(Z.shape[0], Z.shape[1]):
+            if ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv):
                 blocks = ridge_rows.RowForm(Z, Y, sums.row_blocks(np.arange(Z.shape[0])))
                 n_blocks = blocks.n_blocks
                 if n_blocks >= 2:

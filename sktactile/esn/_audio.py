@@ -408,7 +408,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             fold[b] = k
         # fewer windows than features: the readout from the rows, else from their Gram
         # sums; the same numbers
-        from_rows = ridge_rows.use_rows(n, Z.shape[1])
+        from_rows = ridge_rows.use_rows(n, Z.shape[1], Y.shape[1], len(members))
         if from_rows:
             blocks = ridge_rows.RowForm(Z, Y, fold)
         else:

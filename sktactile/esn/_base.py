@@ -129,7 +129,9 @@ class _BaseESN(MultiStepReadoutMixin, BaseEstimator):
         self.scale_ = np.where(scale > tiny, scale, 1.0)
 
     def _standardize(self, X):
-        return np.ascontiguousarray((X - self.center_) / self.scale_)
+        out = np.subtract(X, self.center_)  # one new array, scaled in place
+        out /= self.scale_
+        return np.ascontiguousarray(out)
 
     def _rng(self):
         return check_random_state(self.random_state)

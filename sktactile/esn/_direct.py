@@ -132,9 +132,16 @@ class DirectStrategy:
 
     def _direct_targets(self, U, t):
         outputs = self.output_channels_
-        fut = U[:, t : t + self.horizon][:, :, outputs]
+        # a run of channels is a slice (a view), not a gather
+        cols = (slice(int(outputs[0]), int(outputs[-1]) + 1)
+                if outputs.size and np.array_equal(outputs, np.arange(outputs[0],
+                                                                      outputs[-1] + 1))
+                else outputs)
+        fut = U[:, t : t + self.horizon, cols]
         if self.target == "delta":
-            fut = fut - U[:, t - 1 : t, outputs]
+            fut = fut - U[:, t - 1 : t, cols]
+        else:
+            fut = np.ascontiguousarray(fut)
         return fut.reshape(fut.shape[0], -1)
 
     def _fit_direct(self, U, P, rng, folds=None, keep_sums=False):
@@ -174,7 +181,7 @@ class DirectStrategy:
             # fewer rows than features (partial_fit's first call aside, which keeps the
             # sums): the readout from the rows, else from their Gram sums
             if s == 0:
-                from_rows = ridge_rows.use_rows(n_rows, Z.shape[1])
+                from_rows = ridge_rows.use_rows(n_rows, Z.shape[1], Y.shape[1], self.cv)
             if from_rows:
                 rows_Z.append(Z)
                 rows_Y.append(Y)
@@ -256,7 +263,7 @@ class DirectStrategy:
              + self.known_future_.size * min(H, _PLAN_POINTS) * self.known_future_degree)
         coords = K if self.horizon_rank is None else min(K, 32 * self.n_outputs_)
         n_blocks = self.cv if folds is None else int(folds.max()) + 1
-        if ridge_rows.use_rows(n_rows, D):
+        if ridge_rows.use_rows(n_rows, D, K, n_blocks):
             need = 8 * (n_rows * (D + 3 * K) + D * coords)
         else:
             need = 8 * ((n_blocks + 1) * (D * D + D * K) + 2 * _DIRECT_CHUNK)

@@ -598,7 +598,7 @@ class MultiStepRidge(MultiStepReadoutMixin, IntervalForecasterMixin, RegressorMi
         weights = self._penalty_candidates(Z.shape[1])
         cols, edges = self._column_groups()
         n_channels = self._n_channels()
-        from_rows = ridge_rows.use_rows(n, Z.shape[1])
+        from_rows = ridge_rows.use_rows(n, Z.shape[1], Y.shape[1], int(folds.max()) + 1)
         if from_rows:
             blocks = ridge_rows.RowForm(Z, Y, folds)
         else:

@@ -526,6 +526,10 @@ def training_sums(G_all, Z_all, fold):
     return G, Zy
 
 
+# Consecutive windows read by purge_width to find the stride.
+_OVERLAP_PAIRS = 64
+
+
 def purge_width(S):
     """Neighbouring windows of ``S`` (n, L, C) that share samples with a window: 0 when
     consecutive windows do not overlap.
@@ -540,7 +544,9 @@ def purge_width(S):
     n, L = S.shape[:2]
     if n < 2 or L < 2:
         return 0
-    for i in range(n - 1):
+    # the first pairs tell: windows cut from one recording overlap from the first pair
+    # on (of each recording; a batch of several recordings has its boundaries between)
+    for i in range(min(n - 1, _OVERLAP_PAIRS)):
         hits = np.flatnonzero(np.all(S[i, 1:] == S[i + 1, 0], axis=-1)) + 1
         for s in hits:
             if np.array_equal(S[i, s:], S[i + 1, : L - s]):

@@ -52,12 +52,25 @@ def forced_form(form):
         _FORCED = before
 
 
-def use_rows(n_rows, n_features):
-    """Whether a readout of ``n_rows`` rows and ``n_features`` features is computed from
-    its rows (fewer rows than features: ``n x n`` arrays instead of ``D x D``)."""
+def use_rows(n_rows, n_features, n_targets=None, n_blocks=5):
+    """Whether a readout of ``n_rows`` rows, ``n_features`` features and ``n_targets``
+    target columns, held out in ``n_blocks`` blocks, is computed from its rows.
+
+    By the cost of each form (multiply-adds, an eigendecomposition counted as ten per
+    cubed size): from the rows, the target Gram and the fitted values (``2 n^2 K``), the
+    kernel (``n^2 D``) and one ``n x n`` eigendecomposition per block; from the sums,
+    their accumulation (``n D K + n D^2``) and, per block, the products of the held-out
+    errors (``2 D^2 K``) and a ``D x D`` eigendecomposition. Without ``n_targets``: the
+    rows when there are fewer of them than features.
+    """
     if _FORCED is not None:
         return _FORCED == "rows"
-    return n_rows < n_features
+    if n_targets is None:
+        return n_rows < n_features
+    n, D, K, m = float(n_rows), float(n_features), float(n_targets), float(n_blocks)
+    rows = 2 * n * n * K + n * n * D + m * 10 * n**3
+    gram = n * D * K + n * D * D + m * (2 * D * D * K + 10 * D**3)
+    return rows < gram
 
 
 def _inverse_diagonal(lam, alphas):
