@@ -747,6 +747,14 @@ def horizon_basis(E, n_channels, rank):
     H = E.shape[1] // n_channels
     with limit_blas_threads(_product_threads(D * H * E.shape[1])):
         Et = E.reshape(D, H, n_channels).transpose(1, 0, 2).reshape(H, -1)
+    return horizon_basis_of_steps(Et, rank)
+
+
+def horizon_basis_of_steps(Et, rank):
+    """:func:`horizon_basis` from ``Et`` (n_steps, m): each step's row holding that
+    step of every channel of ``E`` (any order, the same in every row)."""
+    H = Et.shape[0]
+    with limit_blas_threads(_product_threads(H * Et.size)):
         M = Et @ Et.T
     # the first step is a shape of its own: the smallest change from the last frame, it
     # weighs little in the steps' variance, yet it is what a controller reads first

@@ -271,6 +271,24 @@ class RowForm:
                 out[:, g] = Hat @ self.Y[:, g]
         return out
 
+    def fitted_by_step(self, choice, n_channels):
+        """The fitted values by step: ``(n_steps, n_channels * n)``, row ``h`` holding step
+        ``h`` of every channel of every row (channel-major). The hat matrix of the rows
+        is symmetric, so this is ``Y^T Hat`` reshaped, without a transposed copy: what
+        the horizon basis reads."""
+        rows = np.arange(self.n_rows)
+        K = self.n_targets
+        out = np.zeros((K, self.n_rows))
+        threads = ridge._product_threads(self.Y.size * self.n_rows)
+        for g, a, w in self._groups(choice):
+            _, Hat = self._hat(a, w, None, rows)
+            with limit_blas_threads(threads):
+                if isinstance(g, slice) and g == slice(None):
+                    np.matmul(self.Y.T, (Hat + Hat.T) / 2, out=out)
+                else:
+                    out[g] = self.Y[:, g].T @ ((Hat + Hat.T) / 2)
+        return out.reshape(K // n_channels, -1)
+
     def coordinates(self, choice, project):
         """The readout of every row and its fitted values in the coordinates
         ``project(B, cols)`` of the target columns (linear; as for
@@ -347,7 +365,8 @@ def factored_readout(form, choice, n_channels, horizon_rank, rank):
     H = K // n_channels
     phi = None
     if horizon_rank is not None:
-        phi = ridge.horizon_basis(form.fitted(choice), n_channels, horizon_rank)
+        phi = ridge.horizon_basis_of_steps(form.fitted_by_step(choice, n_channels),
+                                           horizon_rank)
     if phi is None and rank is not None:
         # the components of the fitted values in target space, then the readout of the
         # targets' coordinates on them
