@@ -388,7 +388,7 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
             Fitted estimator.
         """
         self.__dict__.pop("_online", None)
-        # the ridge's sums (or, with fewer rows than features, its rows) are kept for a
+        # the ridge's sums (or, fitted from its rows, the rows) are kept for a
         # later partial_fit
         return self._fit(X, y, groups, keep_sums=True)
 
@@ -428,8 +428,8 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
                                    None if folds is None else np.repeat(folds, steps.size))
             fold_sums.append(sums)
             Z, Y = self._rows(U, steps, k)
-            # fewer rows than features (partial_fit's first call aside, which keeps the
-            # sums): the choice from the rows, else from their Gram sums; the same numbers
+            # the choice from the rows or from their Gram sums, whichever costs less; the
+            # same numbers
             if ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv):
                 blocks = ridge_rows.RowForm(Z, Y, sums.row_blocks(np.arange(Z.shape[0])))
                 n_blocks = blocks.n_blocks

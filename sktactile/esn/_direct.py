@@ -178,8 +178,8 @@ class DirectStrategy:
         keep = conformal.calibration_rows(n_rows, H * self.n_outputs_)
         kept, rows_Z, rows_Y = [], [], []
         for s, Z, Y in self._direct_rows(U, first, last, rng):
-            # fewer rows than features (partial_fit's first call aside, which keeps the
-            # sums): the readout from the rows, else from their Gram sums
+            # the readout from the rows or from their Gram sums, whichever costs less
+            # (the rows: up to about twice as many rows as features)
             if s == 0:
                 from_rows = ridge_rows.use_rows(n_rows, Z.shape[1], Y.shape[1], self.cv)
             if from_rows:

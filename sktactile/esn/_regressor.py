@@ -693,7 +693,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, DirectStrate
             Fitted estimator.
         """
         self.__dict__.pop("_online", None)
-        # the readout's sums (or, with fewer rows than features, its rows) are kept for a
+        # the readout's sums (or, fitted from its rows, the rows) are kept for a
         # later partial_fit: online_nbytes_
         self._fit(X, y, groups, keep_sums=True)
         self.online_nbytes_ = self._online.nbytes

@@ -129,7 +129,7 @@ class MultiStepReadoutMixin:
         grid = self._alpha_grid()
         errors = []
         for w in weights:
-            if rows:  # from the rows (fewer rows than features): the same numbers
+            if rows:  # from the rows: the same numbers
                 plain = np.all(w[1:] == 1.0)
                 errors.append(blocks.cv_errors(grid, None if plain else w, groups))
                 continue
@@ -392,7 +392,7 @@ class MultiStepRidge(MultiStepReadoutMixin, IntervalForecasterMixin, RegressorMi
       with forgetting.
 
     It computes in whichever form is cheaper for the shape: from the rows (``n x n``
-    kernels and target Grams, when there are fewer rows than features) or from the Gram
+    kernels and target Grams, up to about twice as many rows as features) or from the Gram
     sums (``D x D``); the results are the same to round-off.
 
     Parameters
