@@ -16,7 +16,7 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from sktactile.esn._base import SequenceRegressorMixin, split_plan
+from sktactile.esn._base import ForecastDataMixin, SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -244,7 +244,7 @@ class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
         return np.repeat(X3[:, -1:], self.horizon, axis=1)
 
 
-class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
+class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     """Ridge regression from the last frames of each primer to all future steps at once.
 
     The strongest simple baseline of the forecasting benchmark: the last ``k`` frames
@@ -393,14 +393,9 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         return self._fit(X, y, groups, keep_sums=True)
 
     def _fit(self, X, y, groups, keep_sums=False):
-        from sktactile.esn import ESNRegressor
-
-        # validation and the primer/future join are the ESN's (one set of rules)
-        proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
-        S, P, _, _ = proto._validate_fit_data(X, y)
+        # validation and the primer/future join: the forecasters' one set of rules
+        S, P, _, _ = self._validate_fit_data(X, y)
         folds = ridge.group_folds(groups, S.shape[0], self.cv)
-        self.n_features_in_ = proto.n_features_in_
-        self.known_future_, self.output_channels_ = proto.known_future_, proto.output_channels_
         lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
         if lags.min() < 1:
             raise ValueError(f"lags must be positive integers; got {self.lags!r}.")
@@ -506,16 +501,8 @@ class LaggedRidgeForecaster(_ForecasterMixin, BaseEstimator):
         ridge.check_partial_fit_start(self, "coef_")
         if getattr(self, "_online", None) is None:
             return self._fit(X, y, groups, keep_sums=True)
-        from sktactile.esn import ESNRegressor
-
         check_is_fitted(self)
-        proto = ESNRegressor(horizon=self.horizon, known_future=self.known_future)
-        S, P, _, _ = proto._validate_fit_data(X, y)
-        if S.shape[2] != self.n_features_in_:
-            raise ValueError(
-                f"X has {S.shape[2]} channels, but {type(self).__name__} was fitted on "
-                f"{self.n_features_in_}."
-            )
+        S, P, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
         n, L, C = S.shape
         H, k = self.horizon, self.n_lags_
         first = P if P is not None else k

@@ -266,7 +266,7 @@ def test_bad_later_call_changes_nothing():
     assert est._online.n_calls == calls
     np.testing.assert_array_equal(est.predict(X[:3]), before)
     lagged = LaggedRidgeForecaster(lags=2, horizon=H).partial_fit(X[:90], Y[:90])
-    with pytest.raises(ValueError, match="channels"):
+    with pytest.raises(ValueError, match="expecting 3 features"):
         lagged.partial_fit(X[90:, :, :2], Y[90:, :, :2])
 
 

@@ -12,13 +12,15 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
-from sklearn.utils import check_random_state
+from sklearn.utils import check_array, check_random_state
+from sklearn.utils.validation import validate_data
 
 from sktactile.esn import _reservoir as reservoir
 from sktactile.linear_model._multistep import MultiStepReadoutMixin
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions
+from sktactile.utils._validation import check_3d_input, check_nd_array
 
 
 def fold_members(folds):
@@ -61,6 +63,141 @@ def split_plan(X3, horizon, known, *, where):
         )
     return primer, plan
 
+
+
+class ForecastDataMixin:
+    """The checks of a forecaster's training data (not public): one set of rules for the
+    ESN and the baselines that take its conventions. ``X`` holds sequences (2-D: one),
+    with ``known_future`` each primer followed by ``horizon`` steps of the plan; ``y``
+    the futures (or, with ``horizon=None``, per-step targets). Reads ``horizon`` and
+    ``known_future``; sets ``known_future_``, ``output_channels_`` and
+    ``n_features_in_``."""
+
+    def _validate_X(self, X, *, reset):
+        """Validate X as one (2-D) or several (3-D) sequences; return (X3, was_2d)."""
+        arr = X if hasattr(X, "ndim") else np.asarray(X)
+        ndim = getattr(arr, "ndim", 2)
+        finite = self.known_future is None
+        if ndim == 3:
+            X3 = check_3d_input(
+                self, X, reset=reset, ensure_all_finite=finite,
+                empty_message="sequences need at least one step and one channel",
+            )
+            return X3, False
+        if ndim > 3:
+            as_sequences(arr, "X")  # raises with the shape
+        X2 = validate_data(self, X, reset=reset, dtype=np.float64, ensure_all_finite=finite)
+        return X2[None], True
+
+    def _check_known(self, C):
+        """(known channels, forecast channels) of C input channels."""
+        if self.known_future is None:
+            return np.empty(0, dtype=np.intp), np.arange(C)
+        if self.horizon is None:
+            raise ValueError(
+                "known_future names channels whose future is known during a forecast; it "
+                "needs horizon (forecasting mode), got horizon=None."
+            )
+        known = np.atleast_1d(np.asarray(self.known_future))
+        if (
+            known.ndim != 1 or known.size == 0
+            or not np.issubdtype(known.dtype, np.integer)
+            or known.min() < 0 or known.max() >= C
+            or np.unique(known).size != known.size
+        ):
+            raise ValueError(
+                f"known_future must be distinct channel indices in [0, {C}); got "
+                f"{self.known_future!r}."
+            )
+        if known.size == C:
+            raise ValueError(
+                f"known_future names all {C} channels: at least one channel must be left "
+                "to forecast."
+            )
+        known = np.sort(known).astype(np.intp)
+        return known, np.setdiff1d(np.arange(C), known).astype(np.intp)
+
+    def _split_plan(self, X3, known, *, where):
+        return split_plan(X3, self.horizon, known, where=where)
+
+    def _validate_fit_data(self, X, y, reset=True):
+        """Return (X3, was_2d, inputs, targets, y_1d) or, forecasting, the full sequences.
+
+        ``reset=False`` (a later ``partial_fit`` call): checked against the fitted
+        channels, nothing set."""
+        X3, was_2d = self._validate_X(X, reset=reset)
+        n, T, C = X3.shape
+        known, outputs = self._check_known(C)
+        if reset:
+            self.known_future_, self.output_channels_ = known, outputs
+        if self.horizon is None:
+            if y is None:
+                raise ValueError(
+                    f"{type(self).__name__} requires y to be passed, but the target y is None: "
+                    "with horizon=None (sequence regression) give one target per time step "
+                    "of X, or set horizon to forecast X itself."
+                )
+            y_arr = check_array(
+                y, ensure_2d=False, allow_nd=True, dtype=np.float64, input_name="y"
+            )
+            expected = (T,) if was_2d else (n, T)
+            if y_arr.shape[: len(expected)] != expected or y_arr.ndim > len(expected) + 1:
+                raise ValueError(
+                    f"y must have shape {expected} or {expected + ('n_outputs',)} to align "
+                    f"with the steps of X of shape {X3.shape[1:] if was_2d else X3.shape}; "
+                    f"got {y_arr.shape}."
+                )
+            return X3, None, y_arr.reshape(n, T, -1), y_arr.ndim == len(expected)
+        # forecasting: the full training sequences S (primer, then future) and where the
+        # primers end (P)
+        if known.size:
+            if y is None:
+                if not np.all(np.isfinite(X3)):
+                    raise ValueError(
+                        "fit(X) without y learns from X itself, which must then be finite "
+                        "everywhere; give the futures of the forecast channels as y, or "
+                        "X without NaN."
+                    )
+                S, P = X3, None
+            else:
+                primer, plan = self._split_plan(X3, known, where="in fit")
+                S = self._join_future(primer, plan, y, known, outputs, was_2d)
+                P = primer.shape[1]
+        else:
+            S, P = X3, None
+            if y is not None:
+                y_arr = check_nd_array(y, input_name="y")
+                Y3, y_2d = as_sequences(y_arr, "y")
+                if y_2d != was_2d or Y3.shape[0] != n or Y3.shape[2] != C:
+                    raise ValueError(
+                        f"The futures y of shape {y_arr.shape} do not match the primers X of "
+                        f"shape {(T, C) if was_2d else (n, T, C)}: expected "
+                        f"{f'(n_future, {C})' if was_2d else f'({n}, n_future, {C})'}."
+                    )
+                S, P = np.concatenate([X3, Y3], axis=1), T
+        if S.shape[1] < 2:
+            raise ValueError(
+                f"Forecasting needs sequences of at least 2 steps to learn one-step-ahead "
+                f"prediction; got {S.shape[1]} step (n_samples = {S.shape[1]})."
+            )
+        return S, P, None, False
+
+    def _join_future(self, primer, plan, y, known, outputs, was_2d):
+        n, P, C = primer.shape
+        H = self.horizon
+        y_arr = check_nd_array(y, input_name="y")
+        Y3, y_2d = as_sequences(y_arr, "y")
+        if y_2d != was_2d or Y3.shape != (n, H, outputs.size):
+            expected = (H, outputs.size) if was_2d else (n, H, outputs.size)
+            raise ValueError(
+                f"With known_future={known.tolist()}, y holds the futures of the "
+                f"{outputs.size} forecast channels: expected shape {expected}, got "
+                f"{y_arr.shape}."
+            )
+        future = np.empty((n, H, C))
+        future[:, :, known] = plan
+        future[:, :, outputs] = Y3
+        return np.concatenate([primer, future], axis=1)
 
 # The parameters of the factored readout of the estimators that forecast many steps at
 # once from one readout (the direct strategy, the audio ESN).
