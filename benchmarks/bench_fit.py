@@ -31,6 +31,8 @@ Figures printed:
 """
 
 import argparse
+import pathlib
+import sys
 import time
 
 import numpy as np
@@ -38,16 +40,10 @@ import numpy as np
 from sktactile.esn import ESNRegressor
 from sktactile.utils import _ridge_rows as ridge_rows
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from bench_esn import median_time  # noqa: E402  (the timing helper of the ESN benchmark)
+
 LARGEST = {"n_readout_frames": 16, "state_delays": 16, "input_alpha_ratio": 0.1}
-
-
-def median_time(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def water_windows(n_trials=4):
