@@ -9,6 +9,7 @@ Every baseline takes primers ``X`` of shape ``(n_windows, n_primer, n_channels)`
 number of parameters fitted to data.
 """
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -18,6 +19,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import ForecastDataMixin, SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
+from sktactile.exceptions import OverlappingWindowsWarning
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
@@ -417,26 +419,48 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         grid = self._alpha_grid()
         errors = np.full((lags.size, grid.size), np.inf)
         candidates, fold_sums = [], []
+        n_rows = n * steps.size
+        # without groups the blocks are contiguous runs of windows: those that share
+        # samples with a held-out block are purged from its training rows (as the ESN's;
+        # windows cut at every step of sequences without y are not yet)
+        labels = None
+        if folds is None and steps.size == 1:  # windows with their futures y
+            width = ridge.purge_width(S)
+            n_purged = min(self.cv, n_rows // (2 * width + 1)) if width else 0
+            labels = ridge.purged_labels(n_rows, n_purged, width) if n_purged >= 2 else None
+            if width and labels is None and n_rows >= 2:
+                warnings.warn(
+                    f"The {n_rows} training windows overlap their neighbours ({width} on "
+                    "each side), too many to hold out two blocks apart from the rest: the "
+                    "held-out errors that choose the lags and the ridge strength (and the "
+                    "interval calibration) score windows against fitted neighbours that "
+                    "share their samples. Give groups (the trial or recording of each "
+                    "window) or more windows.", OverlappingWindowsWarning, stacklevel=4)
+        row_fold = (labels // 3 if labels is not None else ridge.BlockSums(
+            n_rows, self.cv, None if folds is None else np.repeat(folds, steps.size)
+        ).row_blocks(np.arange(n_rows)))
+        purged = None if labels is None else [
+            np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
+            for k in range(int(row_fold.max()) + 1)]
         for i, k in enumerate(lags):
-            # rows sequence-major: each sequence's rows in its group's fold
-            sums = ridge.BlockSums(n * steps.size, self.cv,
-                                   None if folds is None else np.repeat(folds, steps.size))
-            fold_sums.append(sums)
-            Z, Y = self._rows(U, steps, k)
+            Z, Y = self._rows(U, steps, k)  # rows sequence-major
             # the choice from the rows or from their Gram sums, whichever costs less; the
             # same numbers
             if ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv):
-                blocks = ridge_rows.RowForm(Z, Y, sums.row_blocks(np.arange(Z.shape[0])))
+                blocks = ridge_rows.RowForm(Z, Y, row_fold, purged)
                 n_blocks = blocks.n_blocks
                 if n_blocks >= 2:
                     errors[i] = blocks.cv_errors(grid)
             else:
+                sums = ridge.BlockSums(n_rows, 1, row_fold if labels is None else labels)
                 sums.add(Z, Y)
-                blocks = sums.sums()
+                blocks = (list(sums.by_block().values()) if labels is None
+                          else ridge.purged_folds(sums.by_block()))
                 n_blocks = len(blocks)
                 if n_blocks >= 2:
                     errors[i] = ridge.ridge_cv_errors(blocks, grid)
             candidates.append(blocks)
+            fold_sums.append(row_fold)
         if np.all(~np.isfinite(errors)):
             raise ValueError(
                 "LaggedRidgeForecaster chooses lags and alpha on held-out windows and needs at "
@@ -459,7 +483,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                              if conformal.calibrating() else None)
         if keep_sums:
             kept = (ridge.KeptRows(blocks.Z, blocks.Y, blocks.fold)
-                    if isinstance(blocks, ridge_rows.RowForm) else blocks)
+                    if isinstance(blocks, ridge_rows.RowForm) else [b[:3] for b in blocks])
             self._online = ridge.OnlineSums(kept, self.cv, groups, folds)
         return self
 
@@ -557,7 +581,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         "windows"
     )
 
-    def _ridge_calibration(self, U, steps, blocks, sums):
+    def _ridge_calibration(self, U, steps, blocks, row_fold):
         """Calibration from held-out forecasts of the training windows.
 
         Each kept window is forecast by the ridge of the blocks other than its own
@@ -578,7 +602,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             return conformal.ConformalCalibration.from_residuals(
                 residuals * self.scale_[out])
         seq, origin = keep // steps.size, steps[keep % steps.size]
-        fold = sums.fold_of(keep)
+        fold = row_fold[keep]
         k = self.n_lags_
         Z = np.empty((keep.size, self.coef_.shape[0]))
         for t in np.unique(origin):
@@ -592,11 +616,12 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         G_all = sum(b[0] for b in blocks)
         Z_all = sum(b[1] for b in blocks)
         residuals = np.empty((keep.size, H, out.size))
-        for j, (G_j, ZtY_j, _) in enumerate(blocks):
+        for j, block in enumerate(blocks):
             held = np.flatnonzero(fold == j)
             if held.size:
-                T = ridge.ridge_solve(G_all - G_j, Z[held].T, self.alpha_)
-                pred = (T.T @ (Z_all - ZtY_j)).reshape(-1, H, out.size)
+                G, ZtY = ridge.training_sums(G_all, Z_all, block)
+                T = ridge.ridge_solve(G, Z[held].T, self.alpha_)
+                pred = (T.T @ ZtY).reshape(-1, H, out.size)
                 residuals[held] = truth[held] - pred
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
 

@@ -614,14 +614,13 @@ def test_lagged_ridge_choice_against_brute_force(periodic):
     X, y, _ = periodic
     alphas = np.logspace(-2, 2, 5)
     ridge = LaggedRidgeForecaster(horizon=30, lags=(2, 4), alphas=alphas, cv=3).fit(X, y)
-    edges = BlockSums(X.shape[0], 3).edges
     for i, k in enumerate((2, 4)):
         brute = []
         for a in alphas:
             total = 0.0
-            for lo, hi in zip(edges[:-1], edges[1:], strict=True):
-                keep = np.ones(X.shape[0], bool)
-                keep[lo:hi] = False
+            # the contiguous blocks, each purged of its overlapping neighbours (as the ESN's)
+            for keep, held in _splits(X, y, 3):
+                lo, hi = held.start, held.stop
                 # refit by hand in the standardised units of the full fit, which is what
                 # the closed form scores
                 Zk = np.c_[np.ones(keep.sum()),

@@ -274,3 +274,16 @@ def test_windows_too_few_to_purge_are_warned_of(rng):
     W = _overlapping_windows(rng, n_series=1, stride=20)[:8]  # 2 neighbours, 8 windows
     with pytest.warns(UserWarning, match="too many to hold out two blocks"):
         ESNRegressor(10, horizon=20, random_state=0).fit(W[:, :40], W[:, 40:])
+
+
+def test_lagged_ridge_without_groups_purges_in_either_form(rng):
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    W = _overlapping_windows(rng)  # 9 overlapping neighbours on each side
+    X, y = W[:, :40], W[:, 40:]
+    gram, rows = _fit_both_forms(lambda: LaggedRidgeForecaster(horizon=20, lags=(2, 8)), X, y)
+    assert_allclose(rows.cv_errors_, gram.cv_errors_, rtol=1e-8)
+    assert rows.alpha_ == gram.alpha_ and rows.n_lags_ == gram.n_lags_
+    assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-8, atol=1e-10)
+    assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]), rtol=1e-5,
+                    atol=1e-8)
