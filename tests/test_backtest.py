@@ -16,6 +16,10 @@ from sktactile.baselines import LaggedRidgeForecaster, RepeatLastForecaster
 from sktactile.datasets import make_quasi_periodic
 from sktactile.model_selection import _backtest, backtest
 
+# a backtest refits on the windows of one recording, which all overlap: the lagged ridge
+# says its held-out choice cannot keep them apart (what the user sees too)
+pytestmark = pytest.mark.filterwarnings("ignore::sktactile.exceptions.OverlappingWindowsWarning")
+
 
 class MeanFuture(BaseEstimator):
     """Test double: forecasts the mean future it has learnt and logs every call.

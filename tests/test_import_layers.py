@@ -22,7 +22,7 @@ ALLOWED = {
     "datasets": {"preprocessing", "utils"},
     "plotting": {"preprocessing", "utils"},
     "control": {"preprocessing", "utils"},
-    "baselines": {"esn", "linear_model", "utils"},
+    "baselines": {"esn", "linear_model", "exceptions", "utils"},
     "fusion": {"esn", "preprocessing", "utils"},
     "esn": {"exceptions", "linear_model", "utils"},
     "linear_model": {"utils"},
