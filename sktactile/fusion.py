@@ -817,25 +817,27 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
 
         Step by step, the weight of step ``h`` is the least-squares blend of the tactile
         ESN's readout at ``h`` (with the steps before it already blended and fed back) and
-        the audio forecast, clipped to ``[0, 1]``; the rollouts are the ESN family's own
-        (:meth:`ESNRegressor._rollout_from`, from the primed states).
+        the audio forecast, clipped to ``[0, 1]``; the rollouts are the ESN's own
+        (:meth:`ESNRegressor.rollout <sktactile.esn.ESNRegressor.rollout>`, from the
+        states after the primers, run once).
         """
         est = self.tactile_estimator_
-        center, scale = est.center_, est.scale_
+        scale = est.scale_
         dims = self.dims_
         Ha = A.shape[1]
-        U = est._standardize(tactile)
-        x = est._final_states(U)
-        Y_s = (y[:, :Ha][:, :, dims] - center[dims]) / scale[dims]
-        targets = np.zeros((U.shape[0], Ha, U.shape[2]))
-        targets[:, :, dims] = (A - center[dims]) / scale[dims]
-        blend = np.zeros((Ha, U.shape[2]))
+        x = est.final_states(tactile)
+        n, C = tactile.shape[0], tactile.shape[2]
+        Y = y[:, :Ha][:, :, dims]
+        targets = np.zeros((n, Ha, C))
+        targets[:, :, dims] = A
+        blend = np.zeros((Ha, C))
         for h in range(Ha):
             # step h unblended (its weight is still 0), the steps before it blended
-            yh = est._rollout_from(x, U[:, -1], h + 1, targets=targets[:, : h + 1],
-                                   weights=blend[: h + 1])[:, h, dims]
-            gap = targets[:, h, dims] - yh
-            num = np.sum((Y_s[:, h] - yh) * gap, axis=0)
+            yh = est.rollout(tactile, h + 1, blend=targets[:, : h + 1],
+                             blend_weights=blend[: h + 1], initial_states=x)[:, h, dims]
+            # least squares in the standardised units, as the readout was fitted
+            gap = (targets[:, h, dims] - yh) / scale[dims]
+            num = np.sum((Y[:, h] - yh) / scale[dims] * gap, axis=0)
             den = np.sum(gap * gap, axis=0)
             ok = den > 1e-12 * max(1.0, float(den.max()))
             blend[h, dims] = np.clip(np.where(ok, num / np.where(ok, den, 1.0), 0.0), 0, 1)
@@ -843,8 +845,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
 
     # ------------------------------------------------------------------ predict
     def _blend_plan(self, X, n, H):
-        """Audio targets (standardized, tactile channel space) and weights per step."""
-        est = self.tactile_estimator_
+        """Audio targets (tactile channel space, its units) and weights per step."""
         C = self.n_features_in_
         Ha = self.n_audio_steps_
         Hb = min(int(self._steps.max()) + Ha, H)
@@ -859,9 +860,8 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
                 )
             m = min(Ha, Hb - k)
             A_d = A[:, :m][:, :, cols] + self._audio_offset(X.tactile)
-            A_s = (A_d - est.center_[dims]) / est.scale_[dims]
             for j, d in enumerate(dims):
-                targets[:, k : k + m, d] = A_s[:, :, j]
+                targets[:, k : k + m, d] = A_d[:, :, j]
                 weights[k : k + m, d] = self.weights_[:m, j]
         return targets, weights
 
@@ -884,8 +884,7 @@ class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegres
         H = est.horizon
         n = tactile.shape[0]
         targets, weights = self._blend_plan(X, n, H)
-        out = est._rollout(est._standardize(tactile), H, targets=targets, weights=weights)
-        return out * est.scale_ + est.center_
+        return est.rollout(tactile, H, blend=targets, blend_weights=weights)
 
     # ------------------------------------------------------------------ streaming
     def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
@@ -1032,7 +1031,6 @@ class FusionStream:
         self._fusion = fusion
         # the tactile side is the ESN's own stream; the blend enters through its rollout
         self._tactile = est.stream()
-        self._center, self._scale = est.center_, est.scale_
         self._n_features = est.n_features_in_
         self.horizon = est.horizon
         self._n_clip = fusion.n_clip_
@@ -1117,25 +1115,23 @@ class FusionStream:
             raise ValueError(
                 f"audio must be a finite 1-D array of the new samples; got shape {a.shape}."
             )
-        u = self._tactile._advance(frame_raw)
-        self.n_seen += 1
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size
         m = min(self._targets.shape[0], self.horizon)
-        if self._buffer.size == self._n_clip:
+        if self._buffer.size < self._n_clip:  # no clip yet: the tactile forecast alone
+            out = self._tactile.update(frame_raw)
+        else:
             f = self._fusion
             A = self._audio_forecast()
-            dims = f.dims_
             A_d = A[:, f.audio_columns_]
             if f.audio_target == "delta":
-                A_d = A_d + frame_raw[dims]
-            self._targets[:, dims] = (A_d - self._center[dims]) / self._scale[dims]
-            weights = self._weights
-        else:
-            weights = np.zeros_like(self._weights)
-        out = self._tactile._rollout(u, self._targets[:m], np.ascontiguousarray(weights[:m]))
-        return frame_raw, out * self._scale + self._center
+                A_d = A_d + frame_raw[f.dims_]
+            self._targets[:, f.dims_] = A_d
+            out = self._tactile.update(frame_raw, blend=self._targets[:m],
+                                       blend_weights=self._weights[:m])
+        self.n_seen += 1
+        return frame_raw, out
 
     def _audio_forecast(self):
         if self._mel is not None:

@@ -292,6 +292,86 @@ def test_stream_rejects_bad_frames(windows, seed):
         ESNRegressor(30, horizon=4, random_state=seed).fit(X, y).stream(horizon=0)
 
 
+def _hand_blended_rollout(esn, primer, n_steps, blend, weights):
+    """The recursive rollout unfolded by hand: readout, blend, feed back, one step a time."""
+    u = (primer - esn.center_) / esn.scale_
+    x = np.zeros(esn.n_reservoir)
+    for frame in u:
+        x = (1 - esn.leak_rates_) * x + esn.leak_rates_ * np.tanh(
+            esn.W_ @ x + esn.W_in_ @ frame + esn.bias_)
+    b = (blend - esn.center_) / esn.scale_
+    readout = esn.readout_.reshape(esn.readout_.shape[0], -1)
+    last, out = u[-1], []
+    for h in range(n_steps):
+        z = np.concatenate([[1.0], x, last] if esn.skip_connections else [[1.0], x])
+        y = z @ readout  # a delta readout holds the identity of the last frame
+        if h < len(b):
+            y = y + weights[h] * (b[h] - y)
+        out.append(y)
+        x = (1 - esn.leak_rates_) * x + esn.leak_rates_ * np.tanh(
+            esn.W_ @ x + esn.W_in_ @ y + esn.bias_)
+        last = y
+    return np.array(out) * esn.scale_ + esn.center_
+
+
+def test_rollout_is_predict_and_blends_as_the_hand_loop(windows, seed, rng):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=40, strategy="recursive", random_state=seed).fit(X, y)
+    assert_allclose(esn.rollout(X), esn.predict(X), rtol=1e-10, atol=1e-10)
+    assert_allclose(esn.rollout(X[0], 7), esn.predict(X[:1])[0, :7], rtol=1e-10, atol=1e-10)
+    blend = rng.normal(size=(X.shape[0], 5, X.shape[2]))
+    weights = rng.uniform(size=(5, X.shape[2]))
+    weights[2] = 0.0  # an untouched step
+    weights[4, :3] = 1.0  # replaced channels
+    out = esn.rollout(X, 12, blend=blend, blend_weights=weights)
+    assert out.shape == (X.shape[0], 12, X.shape[2])
+    for i in (0, 3):
+        assert_allclose(out[i], _hand_blended_rollout(esn, X[i], 12, blend[i], weights),
+                        rtol=1e-9, atol=1e-9)
+    assert_allclose(out[:, 4, :3], blend[:, 4, :3], rtol=1e-12, atol=1e-12)
+    # from the states of final_states: the same rollout, priming skipped
+    states = esn.final_states(X)
+    assert states.shape == (X.shape[0], 30)
+    assert_array_equal(esn.rollout(X, 12, blend=blend, blend_weights=weights,
+                                   initial_states=states), out)
+    # the stream takes the same blend after the same frames
+    stream = esn.stream()
+    for frame in X[3][:-1]:
+        stream.update(frame)
+    assert_allclose(stream.state, esn.final_states(X[3][:-1]), rtol=1e-12, atol=1e-12)
+    last = stream.update(X[3][-1], blend=blend[3], blend_weights=weights)
+    assert_allclose(last, esn.rollout(X[3], 40, blend=blend[3], blend_weights=weights),
+                    rtol=1e-10, atol=1e-10)
+
+
+def test_rollout_refuses_what_it_cannot_do(windows, seed):
+    X, y, _ = windows
+    esn = ESNRegressor(30, horizon=10, strategy="recursive", random_state=seed).fit(X, y)
+    C = X.shape[2]
+    with pytest.raises(ValueError, match="blend and blend_weights go together"):
+        esn.rollout(X, blend=np.zeros((len(X), 2, C)))
+    with pytest.raises(ValueError, match=rf"blend must have shape \({len(X)}, n_blend, {C}\)"):
+        esn.rollout(X, blend=np.zeros((len(X), 2, C + 1)), blend_weights=np.zeros((2, C + 1)))
+    with pytest.raises(ValueError, match=rf"blend_weights must have shape \(2, {C}\)"):
+        esn.rollout(X, blend=np.zeros((len(X), 2, C)), blend_weights=np.zeros((3, C)))
+    with pytest.raises(ValueError, match=r"lie in \[0, 1\]"):
+        esn.rollout(X, blend=np.zeros((len(X), 2, C)), blend_weights=np.full((2, C), 1.5))
+    with pytest.raises(ValueError, match="n_steps must be a positive integer"):
+        esn.rollout(X, 0)
+    with pytest.raises(ValueError, match="initial_states must be finite, of shape"):
+        esn.rollout(X, initial_states=np.zeros((len(X), 29)))
+    direct = ESNRegressor(30, horizon=10, random_state=seed).fit(X, y)
+    with pytest.raises(ValueError, match="strategy='recursive'"):
+        direct.rollout(X)
+    s = direct.stream()
+    with pytest.raises(ValueError, match="recursive strategy only"):
+        s.update(X[0, 0], blend=np.zeros((2, C)), blend_weights=np.zeros((2, C)))
+    s = esn.stream()
+    with pytest.raises(ValueError, match="more than the stream's horizon=10"):
+        s.update(X[0, 0], blend=np.zeros((11, C)), blend_weights=np.zeros((11, C)))
+    assert s.n_seen == 0  # refused before the frame was fed
+
+
 # ------------------------------------------------------------------ sklearn integration
 def test_pipeline_cross_val_and_grid_search_with_group_kfold(windows, seed):
     X, y, groups = windows

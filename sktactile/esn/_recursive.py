@@ -402,8 +402,30 @@ class RecursiveStream(ESNStream):
             reservoir.blend_kernels()["blend_rollout"](
                 self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, out
             )
-        self._est._warn_if_diverged(out, "in stream", peak(u[None]))
+        reach = peak(u[None])  # as rollout: a forecast pulled far by a blend is no unstable loop
+        if targets is not None:
+            reach = np.maximum(reach, peak((targets * (weights > 0))[None]))
+        self._est._warn_if_diverged(out, "in stream", reach)
         return out
+
+    def _check_stream_blend(self, blend, blend_weights, plan_std):
+        if plan_std is not None:
+            raise ValueError("blend and a known_future plan cannot be given together.")
+        if blend is None or blend_weights is None:
+            raise ValueError("blend and blend_weights go together: give both or neither.")
+        targets, weights = self._est._check_blend(blend, blend_weights, 1, self._n_features,
+                                                  was_2d=True)
+        if targets.shape[1] > self.horizon:
+            raise ValueError(
+                f"blend has {targets.shape[1]} steps, more than the stream's "
+                f"horizon={self.horizon}."
+            )
+        return targets[0], weights
+
+    def _forecast_blended(self, u, targets, weights):
+        outputs = self._outputs
+        out = self._rollout(u, targets, weights)[:, outputs]
+        return out * self._scale[outputs] + self._center[outputs]
 
     def _forecast(self, u, plan_std):
         targets = weights = None

@@ -21,7 +21,7 @@ from sktactile.esn._base import (
     _BaseESN,
 )
 from sktactile.esn._direct import DirectStrategy, DirectStream
-from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream
+from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream, peak
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -808,6 +808,119 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
             if self.readout_.ndim == 1:
                 out = out[..., 0]
         return out[0] if was_2d else out
+
+    def final_states(self, X):
+        """The reservoir state after each sequence of ``X``, run from the zero state.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_steps, n_features) or (n_sequences, n_steps, n_features)
+            Input sequences (the fitted channels, in their units).
+
+        Returns
+        -------
+        states : ndarray of shape (n_reservoir,) or (n_sequences, n_reservoir)
+            What :meth:`rollout` starts from (``initial_states``), and what a stream
+            holds (:attr:`ESNStream.state`) after the same frames.
+        """
+        check_is_fitted(self)
+        X3, was_2d = self._validate_X(X, reset=False)
+        states = self._final_states(self._standardize(X3))
+        return states[0] if was_2d else states
+
+    def rollout(self, X, n_steps=None, *, blend=None, blend_weights=None,
+                initial_states=None):
+        """Open-loop forecast after each primer, its first steps pulled toward ``blend``.
+
+        The recursive strategy's rollout (as :meth:`predict` forecasts), with a hook
+        into the loop: the readout ``y`` of a step ``h`` below ``blend.shape[1]`` is
+        replaced by ``y + blend_weights[h] * (blend[:, h] - y)`` (per channel) before it
+        is stored and fed back, so the correction carries through the later steps. It
+        is how :class:`~sktactile.fusion.WeightedFusion` feeds its audio forecasts back
+        into the tactile rollout; without ``blend`` it is :meth:`predict`'s forecast.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_steps, n_features) or (n_sequences, n_steps, n_features)
+            Primers (the fitted channels, in their units).
+        n_steps : int, default=None
+            Steps to forecast; None: ``horizon``.
+        blend : array-like of shape (n_sequences, n_blend, n_features), default=None
+            Values (in the input's units) that the first ``n_blend`` steps are pulled
+            toward; ``(n_blend, n_features)`` for a 2-D ``X``.
+        blend_weights : array-like of shape (n_blend, n_features), default=None
+            Weight of ``blend`` at each of its steps and channels, in ``[0, 1]`` (0 leaves
+            a step as the readout gives it, 1 replaces it); required with ``blend``.
+        initial_states : array-like of shape (n_sequences, n_reservoir), default=None
+            The states after each primer, :meth:`final_states` of ``X`` (so that several
+            rollouts from the same primers run them once); None: computed here.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_sequences, n_steps, n_features)
+            The forecast of every input channel (the rollout feeds back all of them);
+            ``(n_steps, n_features)`` for a 2-D ``X``.
+        """
+        check_is_fitted(self)
+        if self.horizon is None or self._direct or self.known_future_.size:
+            raise ValueError(
+                "rollout needs a forecaster of the recursive strategy without known_future "
+                f"(horizon set, strategy='recursive'); this one has horizon={self.horizon!r}, "
+                f"strategy={self.strategy!r}, known_future={self.known_future!r}."
+            )
+        X3, was_2d = self._validate_X(X, reset=False)
+        n, _, C = X3.shape
+        H = self.horizon if n_steps is None else n_steps
+        if isinstance(H, bool) or not isinstance(H, Integral) or H < 1:
+            raise ValueError(f"n_steps must be a positive integer or None; got {n_steps!r}.")
+        targets = weights = None
+        if blend is not None or blend_weights is not None:
+            targets, weights = self._check_blend(blend, blend_weights, n, C, was_2d)
+        U = self._standardize(X3)
+        if initial_states is None:
+            x = self._final_states(U)
+        else:
+            x = np.asarray(initial_states, dtype=np.float64)
+            if was_2d and x.ndim == 1:
+                x = x[None]
+            if x.shape != (n, self.n_reservoir) or not np.all(np.isfinite(x)):
+                raise ValueError(
+                    f"initial_states must be finite, of shape ({n}, {self.n_reservoir}) (the "
+                    f"final_states of X); got {x.shape}."
+                )
+        pred = self._rollout_from(x, U[:, -1], int(H), None, targets, weights)
+        reach = peak(U)  # a forecast pulled far by its blend is no unstable loop
+        if targets is not None:
+            reach = np.maximum(reach, peak(targets * (weights > 0)))
+        self._warn_if_diverged(pred, "in rollout", reach)
+        pred *= self.scale_
+        pred += self.center_
+        return pred[0] if was_2d else pred
+
+    def _check_blend(self, blend, blend_weights, n, C, was_2d):
+        """Standardised blend targets (n, n_blend, C) and their weights (n_blend, C)."""
+        if blend is None or blend_weights is None:
+            raise ValueError("blend and blend_weights go together: give both or neither.")
+        targets = np.asarray(blend, dtype=np.float64)
+        if was_2d and targets.ndim == 2:
+            targets = targets[None]
+        weights = np.asarray(blend_weights, dtype=np.float64)
+        if targets.ndim != 3 or targets.shape[0] != n or targets.shape[2] != C:
+            raise ValueError(
+                f"blend must have shape ({n}, n_blend, {C}) (per primer, step and channel); "
+                f"got {np.shape(blend)}."
+            )
+        if weights.shape != targets.shape[1:]:
+            raise ValueError(
+                f"blend_weights must have shape {targets.shape[1:]} (n_blend, n_features), "
+                f"as blend's steps and channels; got {weights.shape}."
+            )
+        if not (np.all(weights >= 0) and np.all(weights <= 1)):
+            raise ValueError("blend_weights must lie in [0, 1].")
+        if not np.all(np.isfinite(targets)):
+            raise ValueError("blend contains NaN or infinity.")
+        targets = (targets - self.center_) / self.scale_
+        return np.ascontiguousarray(targets), np.ascontiguousarray(weights)
 
     def _forecast(self, X3):
         """Forecast ``horizon`` steps after each sequence of X3, in the input's units."""

@@ -182,7 +182,8 @@ class ESNStream:
         self.n_seen += 1
         return u
 
-    def update(self, frame, plan=None, *, return_interval=False):
+    def update(self, frame, plan=None, *, return_interval=False, blend=None,
+               blend_weights=None):
         """Advance by one measured frame and return the forecast from there.
 
         Parameters
@@ -196,6 +197,11 @@ class ESNStream:
             Also return the forecast's interval at the stream's ``coverage``: the one
             of ``predict_interval`` without adaptation, adapted online with
             ``adaptation_rate`` (see :meth:`ESNRegressor.stream`).
+        blend, blend_weights : array-like of shape (n_blend, n_features), default=None
+            The recursive strategy only: the first ``n_blend`` steps of the rollout are
+            pulled toward ``blend`` (in the input's units) by ``blend_weights`` (in
+            ``[0, 1]``), as :meth:`ESNRegressor.rollout` does; how
+            :class:`~sktactile.fusion.FusionStream` feeds its audio forecasts back.
 
         Returns
         -------
@@ -206,13 +212,16 @@ class ESNStream:
             Lower and upper bounds (only with ``return_interval=True``).
         """
         plan_std = self._check_plan(plan)
+        blend_std = (None if blend is None and blend_weights is None
+                     else self._check_stream_blend(blend, blend_weights, plan_std))
         if return_interval and self._intervals is None:
             raise ValueError(
                 "This stream has no interval calibration: the forecaster has none for its "
                 f"steps ({self._est._calibration_requirement})."
             )
         u = self._advance(frame)
-        forecast = self._forecast(u, plan_std)
+        forecast = self._forecast(u, plan_std) if blend_std is None else \
+            self._forecast_blended(u, *blend_std)
         intervals = self._intervals
         if intervals is None:
             return forecast
@@ -221,6 +230,14 @@ class ESNStream:
         interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
                                   return_interval)
         return (forecast, interval) if return_interval else forecast
+
+    def _check_stream_blend(self, blend, blend_weights, plan_std):
+        """Standardised (targets, weights) of ``update``'s blend (recursive streams)."""
+        raise ValueError(
+            "blend is taken by the streams of the recursive strategy only "
+            "(ESNRegressor(strategy='recursive')): the others do not feed their "
+            "forecast back."
+        )
 
     def _forecast(self, u, plan_std):
         """The output after the frame ``u`` (standardised) was fed: set by each mode."""
