@@ -23,6 +23,7 @@ _submodules = [
     "linear_model",
     "metrics",
     "model_selection",
+    "pipeline",
     "plotting",
     "preprocessing",
     "utils",

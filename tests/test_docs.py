@@ -324,6 +324,8 @@ def _check_forecast(ns):
     test = ns["test"]
     assert ns["forecast"].shape == (int(np.sum(test)), 300, 39)
     assert np.isfinite(ns["forecast"]).all()
+    if "now" in ns:  # the README's stream of raw frames ends where predict starts
+        np.testing.assert_allclose(ns["now"], ns["forecast"][0], rtol=1e-9, atol=1e-9)
 
 
 def _check_getting_started(ns):

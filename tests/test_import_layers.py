@@ -26,6 +26,7 @@ ALLOWED = {
     "fusion": {"esn", "preprocessing", "utils"},
     "esn": {"exceptions", "linear_model", "utils"},
     "linear_model": {"utils"},
+    "pipeline": set(),
     "model_selection": {"exceptions", "utils"},
     "metrics": {"preprocessing", "exceptions", "utils"},
     "io": {"preprocessing", "exceptions", "utils"},
@@ -46,6 +47,8 @@ HEAVY_AT_IMPORT = {
     "sktactile.esn._kernels": {"numba"},
     # the streams' interval kernels, imported by a stream with intervals on first use
     "sktactile.utils._conformal_kernels": {"numba"},
+    # the sectioner's one-frame kernel, imported by TekscanSectioner.stream on first use
+    "sktactile.preprocessing._frame_kernels": {"numba"},
 }
 
 

@@ -128,8 +128,10 @@ def test_one_recording_is_backtested(tmp_path):
 def test_cli_on_recordings_without_audio(tmp_path, capsys):
     (tmp_path / "data").mkdir()
     _write_trials(tmp_path / "data", n_trials=2, audio=False)
-    code = main(["reproduce", "--smoke", "--no-plot", "--data", str(tmp_path / "data"),
-                 "--output", str(tmp_path / "out"), "--n-primer", "50", "--horizon", "60"])
+    with pytest.warns(UserWarning, match="One trial trains"):
+        code = main(["reproduce", "--smoke", "--no-plot", "--data", str(tmp_path / "data"),
+                     "--output", str(tmp_path / "out"), "--n-primer", "50", "--horizon",
+                     "60"])
     assert code in (0, None)
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert "audio" not in results and results["data"]["audio_rate_hz"] is None

@@ -165,7 +165,8 @@ def test_cli_one_long_recording_is_backtested_or_split(tmp_path, capsys):
 
 # ------------------------------------------------------------ a sensor that is not the hand
 def test_cli_two_fscan_exports_of_a_foot_sensor_tuned(tmp_path, capsys, monkeypatch):
-    """Two trials: one trains, so the tuning folds are KFold over its windows (no groups)."""
+    """Two trials: one trains (with a warning), so the tuning folds are purged blocks of its
+    windows, or KFold where they are too few (no groups)."""
     data = tmp_path / "data"
     data.mkdir()
     for k in range(2):
@@ -173,7 +174,8 @@ def test_cli_two_fscan_exports_of_a_foot_sensor_tuned(tmp_path, capsys, monkeypa
     _describe(data)
     # the smoke run with a tiny tuning budget: the searches run (and split as they must)
     monkeypatch.setitem(_studies.CONFIGS["smoke"], "tune", {"n_particles": 2, "n_iter": 1})
-    code = _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60")
+    with pytest.warns(UserWarning, match="One trial trains, 1 test: .*--split-seconds"):
+        code = _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60")
     captured = capsys.readouterr()
     assert code == 0, captured.err
     _assert_no_third_party_output(captured.out + captured.err)
@@ -188,12 +190,26 @@ def test_cli_two_fscan_exports_of_a_foot_sensor_tuned(tmp_path, capsys, monkeypa
 
 
 def test_tuning_passes_groups_only_to_a_splitter_that_uses_them():
-    from sklearn.model_selection import GroupKFold, KFold
+    from sklearn.model_selection import GroupKFold, KFold, TimeSeriesSplit
+    from sklearn.utils import Bunch
 
-    cv, kw = _studies.trial_cv(np.zeros(6, int))
+    # one trial: windows cut at stride 2 from one recording overlap 4 neighbours on each
+    # side (10-step windows): purged folds in time order, 4 windows apart
+    series = np.arange(60, dtype=float)[:, None]
+    starts = np.arange(0, 50, 2)
+    X = np.stack([series[s : s + 6] for s in starts])
+    y = np.stack([series[s + 6 : s + 10] for s in starts])
+    one = Bunch(X=X, y=y, groups=np.zeros(len(starts), int))
+    cv, kw = _studies.trial_cv(one)
+    assert isinstance(cv, TimeSeriesSplit) and cv.gap == 4 and kw == {}
+    for train, test in cv.split(X):
+        assert test.min() - train.max() > 4  # no fitted window shares a held-out sample
+    # too few windows for the gap: KFold(2), whose overlap the search warns of
+    few = Bunch(X=X[:12], y=y[:12], groups=np.zeros(12, int))
+    cv, kw = _studies.trial_cv(few)
     assert isinstance(cv, KFold) and kw == {}
     groups = np.array([0, 0, 1, 1])
-    cv, kw = _studies.trial_cv(groups)
+    cv, kw = _studies.trial_cv(Bunch(X=X[:4], y=y[:4], groups=groups))
     assert isinstance(cv, GroupKFold) and kw["groups"] is groups
 
 
@@ -212,7 +228,9 @@ def test_no_audio_leaves_the_audio_files_out(tmp_path, capsys):
     assert [f["audio"] for f in quiet.filenames] == [None, None]
     assert _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60") == 2
     assert "(--no-audio)" in capsys.readouterr().err
-    code = _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60", "--no-audio")
+    with pytest.warns(UserWarning, match="One trial trains"):
+        code = _run(data, tmp_path / "out", "--n-primer", "50", "--horizon", "60",
+                    "--no-audio")
     assert code == 0, capsys.readouterr().err
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert "audio" not in results and results["data"]["audio_rate_hz"] is None

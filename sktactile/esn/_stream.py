@@ -167,7 +167,11 @@ class ESNStream:
         u = np.asarray(frame, dtype=np.float64)
         if u.shape != (self._n_features,):
             raise ValueError(
-                f"frame must have shape ({self._n_features},); got {u.shape}."
+                f"frame must have shape ({self._n_features},) (the channels the model was "
+                f"fitted on); got {u.shape}."
+                + (" If these are raw taxels, fit the model as a pipeline, e.g. "
+                   "sktactile.pipeline.make_pipeline(TekscanSectioner(), estimator): its "
+                   "stream() sections each frame." if u.size > self._n_features else "")
             )
         if not np.all(np.isfinite(u)):
             raise ValueError("frame contains NaN or infinity.")

@@ -147,7 +147,7 @@ def _check_windows(train, n_train, cfg, has_audio, n_primer, horizon, source=Non
     folds = []
     n = len(train.X)
     if cfg["tune"] is not None:
-        cv, fit_kw = _studies.trial_cv(train.groups)
+        cv, fit_kw = _studies.trial_cv(train)
         folds.append(("each fold of the tuning", cv, fit_kw))
     if has_audio:
         folds.append(("each fold of the audio-tactile fusion", _fusion_cv(n_train), {}))
@@ -278,6 +278,16 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
                       "n_test_trials": len(channels) - n_train}
         _studies.log(verbose, f"recordings: {len(channels)} trials ({n_train} train), "
               f"{len(train.X)} / {len(test.X)} windows, {layout.n_sections} section(s)")
+        if n_train == 1:
+            import warnings
+
+            warnings.warn(
+                f"One trial trains, {len(channels) - 1} test: the models learn one trial's "
+                "conditions, and the tuning can hold out only purged blocks of that trial's "
+                "windows (in time order), which tell less about another trial than a "
+                "trial held out does. Add recordings to the folder, or cut longer ones "
+                f"with {spell('split_seconds')}, for two training trials or more.",
+                UserWarning, stacklevel=2)
 
     def forecasts(model):
         """(truth, forecasts) of ``model`` on the test trials, or backtested on the one."""

@@ -168,17 +168,36 @@ def plan_windows(channels, wrist_angle, cfg):
     return tuple(out)
 
 
-def trial_cv(groups):
+def trial_cv(train):
     """The tuning searches' folds and the fit keywords that go with them.
 
     Two folds by trial (``GroupKFold``, fitted with ``groups``) when the training windows
-    come from two trials or more; ``KFold(2)`` over the windows of a single trial, fitted
-    without ``groups`` (which it would ignore, with a warning). Returns ``(cv, fit_kw)``.
+    ``train`` come from two trials or more. Over the windows of a single trial, which
+    overlap their neighbours, two purged folds in time order
+    (``TimeSeriesSplit(n_splits=2, gap=...)``, the gap the windows that share samples
+    with a held-out one), fitted without ``groups``; ``KFold(2)`` where the windows are
+    too few for that gap and two in each fit (the search then warns that its folds
+    overlap). Returns
+    ``(cv, fit_kw)``.
     """
-    from sklearn.model_selection import GroupKFold, KFold
+    from sklearn.model_selection import GroupKFold, KFold, TimeSeriesSplit
 
+    from sktactile.utils._ridge import purge_width
+
+    groups = train.groups
     if np.unique(groups).size >= 2:
         return GroupKFold(n_splits=2), {"groups": groups}
+    tactile = getattr(train.X, "tactile", train.X)
+    try:
+        width = purge_width(np.concatenate([np.asarray(tactile), np.asarray(train.y)], axis=1))
+    except ValueError:  # primers and futures of other channels: no overlap read
+        width = 0
+    cv = TimeSeriesSplit(n_splits=2, gap=width)
+    try:  # every fold's fit needs 2 windows (the direct readout holds out blocks)
+        if min(len(tr) for tr, _ in cv.split(np.zeros(len(groups)))) >= 2:
+            return cv, {}
+    except ValueError:
+        pass
     return KFold(2), {}
 
 
@@ -214,7 +233,7 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
         n_primer = train.X.shape[1] - (esn.horizon if esn.known_future is not None else 0)
         low, high = space["n_readout_frames"]
         space["n_readout_frames"] = (low, max(low, min(high, n_primer)))
-    cv, fit_kw = trial_cv(train.groups)
+    cv, fit_kw = trial_cv(train)
     search = PSOSearchCV(
         esn, space,
         n_particles=cfg["tune"]["n_particles"],
@@ -257,7 +276,7 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     space["alpha"] = (1e-6, 1e4, "log")
     frames = mel.fit_transform(train.X.clips(0))
     y = train.y - train.X.tactile[:, -1:, :] if audio_target == "delta" else train.y
-    cv, fit_kw = trial_cv(train.groups)
+    cv, fit_kw = trial_cv(train)
     search = PSOSearchCV(base, space, n_particles=cfg["tune"]["n_particles"],
                          n_iter=cfg["tune"]["n_iter"], cv=cv, refit=False,
                          random_state=random_state, error_score=np.nan)

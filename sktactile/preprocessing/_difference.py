@@ -117,6 +117,22 @@ class Differencer(TransformerMixin, BaseEstimator):
             np.subtract(X3[:, k:], X3[:, :-k], out=out[:, k:])
         return out[0] if was_2d else out
 
+    def stream(self):
+        """Return the one-frame form of :meth:`transform`, for real-time use.
+
+        ``update(frame)`` returns the frame's change over ``lag`` frames (0 for the
+        first ``lag`` frames after a ``reset()``), as :meth:`transform` differences a
+        sequence; it keeps the last ``lag`` frames in a ring buffer. What a fitted
+        :class:`sktactile.pipeline.Pipeline` runs for this step in its ``stream()``.
+
+        Returns
+        -------
+        stream : DifferencerStream
+            ``update(frame) -> (n_channels,)``, ``reset()``.
+        """
+        check_is_fitted(self)
+        return DifferencerStream(self.lag, self.n_features_in_)
+
     def get_feature_names_out(self, input_features=None):
         """Get the output channel names: ``diff_<channel>``.
 
@@ -138,3 +154,52 @@ class Differencer(TransformerMixin, BaseEstimator):
         tags = super().__sklearn_tags__()
         tags.input_tags.three_d_array = True
         return tags
+
+
+class DifferencerStream:
+    """One frame at a time through a fitted :class:`Differencer` (its ``stream()``).
+
+    Attributes
+    ----------
+    n_seen : int
+        Frames seen since the last :meth:`reset`.
+    """
+
+    def __init__(self, lag, n_features):
+        self._lag = int(lag)
+        self._n_features = int(n_features)
+        self._past = np.zeros((self._lag, self._n_features))
+        self._out = np.empty(self._n_features)
+        self.reset()
+
+    def reset(self):
+        """Forget the frames seen: the next ``lag`` changes are 0 again."""
+        self._past[:] = 0.0
+        self.n_seen = 0
+
+    def update(self, frame):
+        """The change of ``frame`` from the frame ``lag`` updates before.
+
+        Parameters
+        ----------
+        frame : array-like of shape (n_channels,)
+
+        Returns
+        -------
+        change : ndarray of shape (n_channels,)
+            This stream's buffer (the next update overwrites it).
+        """
+        u = np.asarray(frame, dtype=np.float64)
+        if u.shape != (self._n_features,) or not np.all(np.isfinite(u)):
+            raise ValueError(
+                f"frame must be a finite array of shape ({self._n_features},); got shape "
+                f"{u.shape}."
+            )
+        slot = self.n_seen % self._lag
+        if self.n_seen < self._lag:
+            self._out[:] = 0.0
+        else:
+            np.subtract(u, self._past[slot], out=self._out)
+        self._past[slot] = u
+        self.n_seen += 1
+        return self._out
