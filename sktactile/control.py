@@ -50,16 +50,6 @@ def _palm_channels(channels, layout):
     return x
 
 
-def _inside(points, poly):
-    """Whether points ``(..., 2)`` lie inside the polygon ``poly`` (n, 2) (ray casting)."""
-    x, y = points[..., 0, None], points[..., 1, None]
-    a, b = poly, np.roll(poly, -1, axis=0)
-    crosses = (a[:, 1] > y) != (b[:, 1] > y)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
-    return (np.count_nonzero(crosses & (x < at), axis=-1) % 2) == 1
-
-
 def _box_edge_distance(layout, lo, hi):
     """Least distance (mm) to the palm's edge over the CoP boxes ``[lo, hi]`` (..., 2).
 
@@ -67,16 +57,30 @@ def _box_edge_distance(layout, lo, hi):
     inside the box, or an infinite bound); otherwise the least distance of the box's corners, which
     is the least over the box for a convex outline such as the Allegro palm's.
     """
-    poly = layout.outlines_mm[layout.section_names.index("palm")]
+    k = layout.section_names.index("palm")
+    poly = layout.outlines_mm[k]
     # an unbounded box (an infinite interval) reaches the edge
     unbounded = ~(np.isfinite(lo).all(axis=-1) & np.isfinite(hi).all(axis=-1))
+    planes = layout._convex_planes(k)
+    if planes is not None:
+        # convex: each edge's least signed distance over the box is at the corner its
+        # inward normal points away from; the box is inside where all of them are >= 0
+        # (and a vertex of the outline can then touch the box only where one is 0)
+        normals, offsets = planes
+        nx, ny = normals[:, 0], normals[:, 1]
+        with np.errstate(invalid="ignore"):
+            signed = (np.where(nx > 0, lo[..., 0, None], hi[..., 0, None]) * nx
+                      + np.where(ny > 0, lo[..., 1, None], hi[..., 1, None]) * ny - offsets)
+        dist = signed.min(axis=-1)
+        return np.where(unbounded | ~(dist >= 0), 0.0, dist)
     lo, hi = np.where(unbounded[..., None], 0.0, lo), np.where(unbounded[..., None], 0.0, hi)
     corners = np.stack([np.stack([lo[..., 0], lo[..., 1]], -1),
                         np.stack([lo[..., 0], hi[..., 1]], -1),
                         np.stack([hi[..., 0], lo[..., 1]], -1),
                         np.stack([hi[..., 0], hi[..., 1]], -1)], axis=-2)
-    dist = layout.edge_distance_mm(corners, "palm").min(axis=-1)
-    out = unbounded | ~_inside(corners, poly).all(axis=-1)
+    dist, inside = layout._edge_distance_inside(corners, layout.section_names.index("palm"))
+    dist = dist.min(axis=-1)
+    out = unbounded | ~inside.all(axis=-1)
     vertex_in = np.any((poly[:, 0] >= lo[..., 0, None]) & (poly[:, 0] <= hi[..., 0, None])
                        & (poly[:, 1] >= lo[..., 1, None]) & (poly[:, 1] <= hi[..., 1, None]),
                        axis=-1)

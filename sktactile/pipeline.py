@@ -139,6 +139,16 @@ class Pipeline(_Pipeline):
 class PipelineStream:
     """The stream of a fitted :class:`Pipeline`: each frame through every step.
 
+    Made by :meth:`Pipeline.stream`.
+
+    Parameters
+    ----------
+    steps : list of (str, object)
+        The one-frame form of each transformer (``update(frame)``, ``reset()``), by step
+        name, in order.
+    final : object
+        The forecaster's stream.
+
     Attributes
     ----------
     steps : list of (str, object)
@@ -205,6 +215,7 @@ def make_pipeline(*steps, memory=None, transform_input=None, verbose=False):
     Returns
     -------
     p : Pipeline
+        The pipeline, its steps named after their classes in lower case.
 
     Examples
     --------
@@ -213,7 +224,7 @@ def make_pipeline(*steps, memory=None, transform_input=None, verbose=False):
     >>> from sktactile.preprocessing import TekscanSectioner
     >>> make_pipeline(TekscanSectioner(), ESNRegressor(30, horizon=300))
     Pipeline(steps=[('tekscansectioner', TekscanSectioner()),
-                    ('esnregressor', ESNRegressor(horizon=300))])
+                    ('esnregressor', ESNRegressor(horizon=300, n_reservoir=30))])
     """
     return Pipeline(_name_estimators(steps), memory=memory,
                     transform_input=transform_input, verbose=verbose)

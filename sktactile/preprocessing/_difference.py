@@ -159,6 +159,13 @@ class Differencer(TransformerMixin, BaseEstimator):
 class DifferencerStream:
     """One frame at a time through a fitted :class:`Differencer` (its ``stream()``).
 
+    Parameters
+    ----------
+    lag : int
+        The differencer's ``lag``.
+    n_features : int
+        Channels of a frame.
+
     Attributes
     ----------
     n_seen : int
@@ -183,6 +190,7 @@ class DifferencerStream:
         Parameters
         ----------
         frame : array-like of shape (n_channels,)
+            The newest frame.
 
         Returns
         -------

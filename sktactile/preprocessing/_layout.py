@@ -5,6 +5,7 @@ A foundation type: this module imports numpy only, so that metrics, plotting, io
 and the controller can use it without loading any estimator.
 """
 
+import functools
 import numbers
 
 import numpy as np
@@ -579,14 +580,45 @@ class TekscanLayout:
         10.0
         """
         k = self.section_names.index(section) if isinstance(section, str) else int(section)
+        return self._edge_distance_inside(np.asarray(points, dtype=float), k)[0]
+
+    def _edge_distance_inside(self, p, k):
+        """(distance to the outline of section ``k``, whether inside it) of points p (..., 2).
+
+        For a convex outline (every default one: rectangles) a point inside is as far from
+        the outline as from the nearest edge's line: one product with the edges' inward
+        normals, also telling inside from outside; the points outside (and every point
+        of a concave outline) take the distance to the nearest segment and ray casting.
+        """
         poly = self.outlines_mm[k]
-        p = np.asarray(points, dtype=float)[..., None, :]
-        a = poly
-        b = np.roll(poly, -1, axis=0)
-        ab = b - a
-        t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
-        closest = a + t[..., None] * ab
-        return np.sqrt(np.sum((p - closest) ** 2, axis=-1)).min(axis=-1)
+        planes = self._convex_planes(k)
+        if planes is not None:
+            normals, offsets = planes
+            signed = p @ normals.T - offsets  # (..., n_edges), >= 0 inside
+            dist = signed.min(axis=-1)
+            inside = dist >= 0
+            if inside.all():
+                return dist, inside
+            dist = np.where(inside, dist, _segment_distance(p, poly))
+            return dist, inside
+        return _segment_distance(p, poly), _ray_inside(p, poly)
+
+    def _convex_planes(self, k):
+        """Inward unit normals and offsets of the edges of a convex outline ``k`` (or None)."""
+        cache = self.__dict__.setdefault("_planes", {})
+        if k not in cache:
+            poly = self.outlines_mm[k]
+            edge = np.roll(poly, -1, axis=0) - poly
+            cross = edge[:, 0] * np.roll(edge, -1, axis=0)[:, 1] - \
+                edge[:, 1] * np.roll(edge, -1, axis=0)[:, 0]
+            length = np.hypot(edge[:, 0], edge[:, 1])
+            if np.all(length > 0) and (np.all(cross > 0) or np.all(cross < 0)):
+                turn = 1.0 if np.all(cross > 0) else -1.0  # counter-clockwise: inward is left
+                normals = turn * np.stack([-edge[:, 1], edge[:, 0]], axis=1) / length[:, None]
+                cache[k] = (normals, np.sum(normals * poly, axis=1))
+            else:
+                cache[k] = None
+        return cache[k]
 
     def __repr__(self):
         return f"TekscanLayout(n_sections={self.n_sections}, n_taxels={self.n_taxels})"
@@ -604,6 +636,37 @@ class TekscanLayout:
 
     __hash__ = None
 
+
+
+def _segment_distance(p, poly):
+    """Distance of points p (..., 2) to the nearest segment of the polygon ``poly``."""
+    p = p[..., None, :]
+    a = poly
+    ab = np.roll(poly, -1, axis=0) - a
+    t = np.clip(np.sum((p - a) * ab, axis=-1) / np.sum(ab * ab, axis=-1), 0.0, 1.0)
+    closest = a + t[..., None] * ab
+    return np.sqrt(np.sum((p - closest) ** 2, axis=-1)).min(axis=-1)
+
+
+def _ray_inside(points, poly):
+    """Whether points ``(..., 2)`` lie inside the polygon ``poly`` (n, 2) (ray casting)."""
+    x, y = points[..., 0, None], points[..., 1, None]
+    a, b = poly, np.roll(poly, -1, axis=0)
+    crosses = (a[:, 1] > y) != (b[:, 1] > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return (np.count_nonzero(crosses & (x < at), axis=-1) % 2) == 1
+
+
+@functools.cache
+def _allegro():
+    """The Allegro layout ``check_layout(None)`` gives: built once, its arrays read-only."""
+    layout = TekscanLayout.allegro()
+    for value in vars(layout).values():
+        for arr in value if isinstance(value, list) else [value]:
+            if isinstance(arr, np.ndarray):
+                arr.setflags(write=False)
+    return layout
 
 
 def check_layout(layout, n_taxels=None, *, sections=(), name="layout"):
@@ -643,7 +706,7 @@ def check_layout(layout, n_taxels=None, *, sections=(), name="layout"):
     ('strip',)
     """
     if layout is None:
-        layout = TekscanLayout.allegro()
+        layout = _allegro()
     elif callable(layout) and not isinstance(layout, TekscanLayout):
         if n_taxels is None:
             raise ValueError(f"The {name} factory {layout!r} needs the number of taxels.")

@@ -286,6 +286,11 @@ class SectionerStream:
     buffer of this stream's and returns it (a view, overwritten by the next update: copy
     it to keep it).
 
+    Parameters
+    ----------
+    sectioner : TekscanSectioner
+        A fitted sectioner.
+
     Attributes
     ----------
     n_seen : int
