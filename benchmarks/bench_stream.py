@@ -19,7 +19,10 @@ a loop. One thread for BLAS, as in a robot's loop. Printed per path: median, 90t
 5. the same with the slip rule on the forecast and its interval
    (:func:`sktactile.control.slip_rule` on the palm).
 
-with the ratio of each to the baseline measured in the same run.
+with the ratio of each to the baseline measured in the same run; then, in 5 fresh
+processes, the load of the pipeline saved by joblib, its ``stream()`` and its first update
+against the median of its later ones (the kernels are loaded from Numba's disk cache at
+``stream()``, not at the first frame).
 """
 
 import argparse
@@ -98,6 +101,47 @@ def main():
         med, p90, p99 = np.percentile(t, [50, 90, 99])
         print(f"{name:52s} {med:8.4f} {p90:8.4f} {p99:8.4f} {med / base:9.2f}x")
     print(f"stream after a 150-frame primer vs predict: largest difference {gap:.1e}")
+    _first_update_after_load(model, counts[:300])
+
+
+_FRESH = """
+import sys, time
+t0 = time.perf_counter()
+import joblib, numpy as np
+model = joblib.load(sys.argv[1])
+t1 = time.perf_counter()
+stream = model.stream()
+t2 = time.perf_counter()
+times = []
+for frame in np.load(sys.argv[2]):
+    a = time.perf_counter()
+    stream.update(frame)
+    times.append(time.perf_counter() - a)
+print(t1 - t0, t2 - t1, times[0], float(np.median(times[10:])))
+"""
+
+
+def _first_update_after_load(model, frames):
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    import joblib
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path, data = os.path.join(tmp, "model.joblib"), os.path.join(tmp, "frames.npy")
+        joblib.dump(model, path)
+        np.save(data, frames)
+        rows = []
+        for _ in range(5):
+            out = subprocess.run([sys.executable, "-c", _FRESH, path, data], check=True,
+                                 capture_output=True, text=True).stdout.split()
+            rows.append([float(v) * 1e3 for v in out])
+    load, make, first, later = np.median(np.array(rows), axis=0)
+    print(f"fresh process (median of 5): load {load:.0f} ms, stream() {make:.0f} ms, first "
+          f"update {first:.3f} ms, later updates {later:.3f} ms: first / later "
+          f"{first / later:.1f}x")
 
 
 if __name__ == "__main__":

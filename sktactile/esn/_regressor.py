@@ -1051,9 +1051,37 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
                     "alpha_per_step=True with a horizon basis cannot be learnt in parts "
                     "(see partial_fit): set horizon_rank=None.")
         if self.horizon is None:
-            return RegressionStream(self, horizon)
-        stream = DirectStream if self._direct else RecursiveStream
-        return stream(self, horizon, intervals, learning_period, n_warmup)
+            out = RegressionStream(self, horizon)
+        else:
+            stream = DirectStream if self._direct else RecursiveStream
+            out = stream(self, horizon, intervals, learning_period, n_warmup)
+        self._warm_up_stream(out if learning_period is None else None, horizon, intervals)
+        return out
+
+    def _warm_up_stream(self, stream, horizon, intervals):
+        """One update of ``stream`` (then reset), or of a throwaway stream like it when it
+        learns, so that its first real update does not pay for loading the compiled
+        kernels from Numba's disk cache (about 150 ms in a fresh process, e.g. after
+        loading a saved model) and for its first touch of its buffers; later calls cost
+        one update."""
+        import copy
+
+        scratch = stream
+        if scratch is None:
+            kind = DirectStream if self._direct else RecursiveStream
+            scratch = kind(self, horizon, copy.deepcopy(intervals), None, 0)
+        known = self.known_future_
+        plan = (np.broadcast_to(self.center_[known], (scratch._plan_steps(), known.size))
+                if known.size else None)
+        frame = self.center_
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            scratch.update(frame, plan, return_interval=intervals is not None)
+            if self.horizon is not None and not self._direct and plan is None:
+                # the blended rollout's kernel (the fusion's stream feeds back through it)
+                zeros = np.zeros((1, frame.size))
+                scratch.update(frame, blend=zeros + frame, blend_weights=zeros)
+        scratch.reset()
 
 
 

@@ -312,8 +312,11 @@ class SectionerStream:
         self._nan_zero = sectioner.nan_policy == "zero"
         self._empty = sectioner.empty
         self._centers = np.asarray(sectioner._centers, dtype=np.float64)
-        self._frame = np.empty(self._n_taxels)
+        self._frame = np.zeros(self._n_taxels)
         self._out = np.empty(3 * layout.n_sections)
+        # the kernel loaded (from Numba's disk cache, or compiled) here, not at the first frame
+        self._kernel(self._frame, self._section, self._px, self._py, self._threshold,
+                     self._npc, self._nan_zero, self._out)
         self.reset()
 
     def reset(self):
