@@ -261,13 +261,22 @@ def test_callable_refit(data, seed):
 
 
 @pytest.mark.filterwarnings("ignore:One or more of the test scores are non-finite")
-def test_error_score_and_partial_failures(data, seed):
+@pytest.mark.parametrize("verbose", [0, 1])
+def test_error_score_and_partial_failures(data, seed, verbose, capsys):
     X, y = data
     est = _FailAbove(threshold=1.0)
-    with pytest.warns(FitFailedWarning):
+    with pytest.warns(FitFailedWarning) as record:
         search = PSOSearchCV(
-            est, {"alpha": (1e-3, 1e3, "log")}, n_particles=6, n_iter=3, cv=3, random_state=seed
+            est, {"alpha": (1e-3, 1e3, "log")}, n_particles=6, n_iter=3, cv=3,
+            random_state=seed, verbose=verbose,
         ).fit(X, y)
+    # scored in batches to report progress (verbose=1), the failed fits are still
+    # checked once per iteration: a warning per iteration with failures, as one batch
+    failed_iterations = {it for it, p in zip(search.cv_results_["iteration"],
+                                             search.cv_results_["params"], strict=True)
+                         if p["alpha"] > 1.0}
+    assert len([w for w in record if "fits failed" in str(w.message)]) == \
+        len(failed_iterations)
     res = search.cv_results_
     alphas = np.array([p["alpha"] for p in res["params"]])
     assert np.all(np.isnan(res["mean_test_score"][alphas > 1.0]))
@@ -285,7 +294,8 @@ def test_error_score_and_partial_failures(data, seed):
         ).fit(X, y)
 
 
-def test_all_fits_failing_first_iteration_raises(data, seed):
+@pytest.mark.parametrize("verbose", [0, 1])
+def test_all_fits_failing_first_iteration_raises(data, seed, verbose, capsys):
     X, y = data
     with pytest.raises(ValueError, match="All the 9 fits failed"):
         PSOSearchCV(
@@ -295,6 +305,7 @@ def test_all_fits_failing_first_iteration_raises(data, seed):
             n_iter=2,
             cv=3,
             random_state=seed,
+            verbose=verbose,
         ).fit(X, y)
 
 
@@ -352,6 +363,33 @@ def test_verbose_prints_one_line_per_iteration(data, seed, capsys):
     out = capsys.readouterr().out
     lines = re.findall(r"\[PSOSearchCV\] iteration (\d)/3: (\d+) new candidates", out)
     assert [it for it, _ in lines] == ["1", "2", "3"]
+    # each with the candidates scored, the best so far, the time taken and the time left
+    assert re.search(r"iteration 1/3: .* best score so far -?[\d.]+; 3/9 candidates, "
+                     r"[\d.]+ s elapsed, at most about \d+ s left", out)
+    assert re.search(r"\[PSOSearchCV\] done: 9 candidates, best score -?[\d.]+, ", out)
+    assert "Fitting 2 folds" not in out  # scikit-learn's per-call line left out
+
+
+def test_verbose_reports_within_an_iteration_and_scores_the_same(data, seed, capsys,
+                                                                 monkeypatch):
+    from sktactile.utils import _progress
+
+    monkeypatch.setattr(_progress, "LINE_EVERY_S", 0.0)  # every batch gets its line
+    X, y = data
+    kw = dict(n_particles=4, n_iter=2, cv=2, random_state=seed)
+    quiet = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, **kw).fit(X, y)
+    capsys.readouterr()
+    loud = PSOSearchCV(Ridge(), {"alpha": (1e-3, 1e3, "log")}, verbose=1, **kw).fit(X, y)
+    out = capsys.readouterr().out
+    within = re.findall(r"\[PSOSearchCV\] (\d)/8 candidates, iteration 1/2, best score "
+                        r"(-?[\d.]+), [\d.]+ s elapsed", out)
+    assert [int(n) for n, _ in within] == [1, 2, 3, 4]  # one candidate a batch (1 job)
+    best = [float(b) for _, b in within]
+    assert best == sorted(best)  # the best so far only rises
+    for key in ("mean_test_score", "iteration", "particle"):
+        assert_equal = np.testing.assert_array_equal
+        assert_equal(loud.cv_results_[key], quiet.cv_results_[key])
+    assert loud.verbose == 1 and loud.best_params_ == quiet.best_params_
 
 
 def test_pipeline_search(data, seed):

@@ -179,6 +179,10 @@ def test_cli_two_fscan_exports_of_a_foot_sensor_tuned(tmp_path, capsys, monkeypa
     captured = capsys.readouterr()
     assert code == 0, captured.err
     _assert_no_third_party_output(captured.out + captured.err)
+    # the searches report as they go: each iteration, then the best and the time taken
+    assert re.search(r"\[PSOSearchCV\] iteration 1/1: 2 new candidates, .* s elapsed",
+                     captured.out)
+    assert re.search(r"\[PSOSearchCV\] done: 2 candidates, best score", captured.out)
     results = json.loads((tmp_path / "out" / "results.json").read_text())
     assert results["esn_params_source"] == "PSOSearchCV"
     assert results["data"]["sections"] == SECTIONS

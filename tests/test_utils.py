@@ -90,3 +90,30 @@ def test_limit_blas_threads_sets_and_restores_the_blas_threads():
         with pytest.raises(RuntimeError), limit_blas_threads(1):
             raise RuntimeError  # restored on an error too
         assert blas_threads() == start
+
+
+def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere(capsys, monkeypatch):
+    import io
+
+    from sktactile.utils import _progress
+
+    class Terminal(io.StringIO):
+        def isatty(self):
+            return True
+
+    term = Terminal()
+    bar = _progress.Progress(3, "[work]", "candidates", file=term)
+    for _ in range(3):
+        bar.update(1, "best 0.5")
+    bar.close()
+    assert "3/3" in term.getvalue() and "best 0.5" in term.getvalue()
+    assert capsys.readouterr().out == ""  # the bar only
+    monkeypatch.setattr(_progress, "LINE_EVERY_S", 3600.0)
+    lines = _progress.Progress(4, "[work]", "candidates", file=io.StringIO())
+    lines.update(1, "best 1")  # within the interval: no line
+    lines.update(1, "best 2", force=True)
+    lines.close("best 2")
+    out = capsys.readouterr().out.splitlines()
+    assert len(out) == 2
+    assert out[0].startswith("[work] 2/4 candidates, best 2, ") and "s left" in out[0]
+    assert out[1].startswith("[work] done: 2 candidates, best 2, ")

@@ -239,6 +239,7 @@ def tune_esn(train, cfg, *, strategy="recursive", sections="palm", random_state=
         n_particles=cfg["tune"]["n_particles"],
         n_iter=cfg["tune"]["n_iter"], scoring=get_scorer("neg_cop_error", sections=sections),
         cv=cv, refit=False, random_state=random_state, error_score=np.nan,
+        verbose=int(bool(verbose)),  # its progress: candidates, best, time left
     )
     with warnings.catch_warnings():
         # candidates whose closed loop diverges are scored as they are (and lose)
@@ -279,7 +280,8 @@ def tune_audio(train, mel, cfg, *, audio_target="delta", random_state=0, verbose
     cv, fit_kw = trial_cv(train)
     search = PSOSearchCV(base, space, n_particles=cfg["tune"]["n_particles"],
                          n_iter=cfg["tune"]["n_iter"], cv=cv, refit=False,
-                         random_state=random_state, error_score=np.nan)
+                         random_state=random_state, error_score=np.nan,
+                         verbose=int(bool(verbose)))
     search.fit(frames, y[:, : base.horizon], **fit_kw)
     best = search.best_params_
     log(verbose, f"  audio PSO best R2 {search.best_score_:.3f} with "

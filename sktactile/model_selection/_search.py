@@ -5,6 +5,7 @@ import numbers
 import warnings
 
 import numpy as np
+from joblib import effective_n_jobs
 from sklearn.base import is_classifier
 from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import check_cv
@@ -19,6 +20,7 @@ from sktactile.model_selection._pso import (
     ParticleSwarm,
 )
 from sktactile.utils import _conformal as conformal
+from sktactile.utils._progress import Progress
 from sktactile.utils._ridge import purge_width
 from sktactile.utils._sklearn_compat import (
     BaseSearchCV,
@@ -27,9 +29,23 @@ from sktactile.utils._sklearn_compat import (
     _fit_context,
     all_fits_failed,
     checked_search_cv,
+    deferred_fit_failure_check,
 )
 
 __all__ = ["PSOSearchCV"]
+
+
+@contextlib.contextmanager
+def _quiet(search):
+    """``verbose`` 0 for the block: scikit-learn's "Fitting N folds for each of M
+    candidates" line, printed at each ``evaluate_candidates`` call, left out where the
+    search reports its own progress per batch."""
+    verbose = search.verbose
+    search.verbose = 0
+    try:
+        yield
+    finally:
+        search.verbose = verbose
 
 
 class _RecordingSplitter:
@@ -109,7 +125,15 @@ class PSOSearchCV(BaseSearchCV):
         iteration are recorded and replayed at every later iteration, so a shuffling
         splitter without a seed still gives all particles the same folds.
     verbose : int, default=0
-        ``> 0`` prints one progress line per iteration (plus sklearn's own messages).
+        ``1`` reports the progress within and across iterations: on a terminal a bar
+        (:mod:`tqdm`) with the best score so far, the time taken and the time left;
+        elsewhere a line at most every 10 s within an iteration and one at its end
+        (candidates scored, best so far, elapsed, time left at most), then a last line.
+        To report within an iteration, the candidates are scored in batches of as many
+        as there are workers (``n_jobs``): the same fits and scores, and the failed
+        fits still checked once per iteration; ``cv_results_`` then also holds the
+        candidates of an iteration whose fits all failed (their scores NaN). ``> 1``
+        also prints scikit-learn's own messages, one batch per iteration.
     pre_dispatch : int or str, default="2*n_jobs"
         As in :class:`~sklearn.model_selection.GridSearchCV`.
     random_state : int, RandomState instance or None, default=None
@@ -370,6 +394,57 @@ class PSOSearchCV(BaseSearchCV):
             warnings.simplefilter("ignore", OverlappingWindowsWarning)
             self._run_swarm(evaluate_candidates)
 
+    def _score_candidates(self, evaluate_candidates, params, cv, more, objective, progress,
+                          best, iteration):
+        """The objective's mean test score of each candidate of one iteration.
+
+        Without progress to report, one ``evaluate_candidates`` call (one parallel batch);
+        with ``verbose=1``, batches of as many candidates as there are workers, each
+        reported as it ends (scikit-learn's per-batch message is left out, and its check
+        of failed fits made once on the whole iteration, as in the single call).
+        """
+        column = f"mean_test_{objective}"
+
+        def scores_of(results, n):
+            if column not in results:
+                raise ValueError(
+                    f"the search cannot find {column!r} in the results: with a callable "
+                    "scoring that returns several metrics, set objective."
+                )
+            return np.asarray(results[column][-n:], dtype=float)
+
+        if progress is None or self.verbose > 1:
+            out = scores_of(evaluate_candidates(params, cv=cv, more_results=more),
+                            len(params))
+            if progress is not None:
+                progress.update(len(params))
+            return out
+        size = max(1, effective_n_jobs(self.n_jobs))
+        out, caught = [], []
+        with deferred_fit_failure_check() as fits, _quiet(self):
+            for start in range(0, len(params), size):
+                part = params[start : start + size]
+                part_more = {k: v[start : start + size] for k, v in more.items()}
+                last = start + size >= len(params)
+                with warnings.catch_warnings(record=True) as record:
+                    warnings.filterwarnings("always", ".*test scores are non-finite",
+                                            UserWarning)
+                    results = evaluate_candidates(part, cv=cv, more_results=part_more)
+                # scikit-learn's "non-finite test scores" warning of the results so far:
+                # once per iteration, from its last batch, as from one call
+                caught += [w for w in record if last or not (
+                    issubclass(w.category, UserWarning)
+                    and "test scores are non-finite" in str(w.message))]
+                scores = scores_of(results, len(part))
+                out.append(scores)
+                best = max([best] + scores[np.isfinite(scores)].tolist())
+                progress.update(len(part), f"iteration {iteration + 1}/{self.n_iter}, "
+                                f"best {objective} {best:.6g}")
+            fits.check(self.error_score)  # raises (all failed) or warns, as one call would
+        for w in caught:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        return np.concatenate(out)
+
     def _run_swarm(self, evaluate_candidates):
         if self.init_swarm is not None:
             swarm = self.init_swarm.copy()
@@ -390,8 +465,12 @@ class PSOSearchCV(BaseSearchCV):
         n_scored = 0
         best = -np.inf
         self.n_iterations_ = 0
+        progress = None
         for iteration in range(self.n_iter):
             candidates = swarm.ask()
+            if progress is None and self.verbose > 0:
+                progress = Progress(len(candidates) * self.n_iter, "[PSOSearchCV]",
+                                    "candidates")
             keys = [_candidate_key(c) for c in candidates]
             new_params, new_keys, particles = [], [], []
             for particle, (key, params) in enumerate(zip(keys, candidates, strict=True)):
@@ -399,6 +478,8 @@ class PSOSearchCV(BaseSearchCV):
                     new_keys.append(key)
                     new_params.append(params)
                     particles.append(particle)
+            if progress is not None:  # the candidates scored before count as done
+                progress.update(len(candidates) - len(new_params))
             if new_params:
                 if recorder is None:
                     recorder = _RecordingSplitter(checked_search_cv(self, self._checked_cv))
@@ -407,7 +488,9 @@ class PSOSearchCV(BaseSearchCV):
                     cv = _FixedSplits(recorder.splits)
                 more = {"iteration": [iteration] * len(new_params), "particle": particles}
                 try:
-                    results = evaluate_candidates(new_params, cv=cv, more_results=more)
+                    scores = self._score_candidates(evaluate_candidates, new_params, cv,
+                                                    more, objective, progress, best,
+                                                    iteration)
                 except ValueError as exc:
                     if n_scored == 0 or not all_fits_failed(exc):
                         raise
@@ -420,13 +503,6 @@ class PSOSearchCV(BaseSearchCV):
                     )
                     scores = np.full(len(new_params), np.nan)
                 else:
-                    column = f"mean_test_{objective}"
-                    if column not in results:
-                        raise ValueError(
-                            f"the search cannot find {column!r} in the results: with a "
-                            "callable scoring that returns several metrics, set objective."
-                        )
-                    scores = np.asarray(results[column][-len(new_params) :], dtype=float)
                     n_scored += len(new_params)
                 for key, score in zip(new_keys, scores, strict=True):
                     cache[key] = score
@@ -436,17 +512,21 @@ class PSOSearchCV(BaseSearchCV):
                 best = max(best, float(finite.max()))
             swarm.tell(-scores)
             self.n_iterations_ = iteration + 1
-            if self.verbose > 0:
-                print(
-                    f"[PSOSearchCV] iteration {iteration + 1}/{self.n_iter}: "
-                    f"{len(new_params)} new candidates, "
-                    f"{len(candidates) - len(new_params)} already scored; "
-                    f"best {objective} so far {best:.6g}"
+            if progress is not None:
+                progress.line(
+                    f"iteration {iteration + 1}/{self.n_iter}: {len(new_params)} new "
+                    f"candidates, {len(candidates) - len(new_params)} already scored; best "
+                    f"{objective} so far {best:.6g}; {progress.done}/{progress.total} "
+                    f"candidates, {progress.elapsed:.1f} s elapsed"
+                    + ("" if iteration + 1 == self.n_iter
+                       else f", at most about {progress.left():.0f} s left")
                 )
             if swarm.stop_:
-                if self.verbose > 0:
-                    print(
-                        f"[PSOSearchCV] early stop: no improvement for {self.patience} iterations"
+                if progress is not None:
+                    progress.line(
+                        f"early stop: no improvement for {self.patience} iterations"
                     )
                 break
+        if progress is not None:
+            progress.close(f"best {objective} {best:.6g}")
         self.swarm_ = swarm

@@ -8,6 +8,7 @@ change in scikit-learn is mended in one file. The supported range is the one in
 ``pyproject.toml``; ``.ci/run`` tests its lowest and its highest scikit-learn.
 """
 
+import contextlib
 import re
 
 from sklearn.base import _fit_context
@@ -31,6 +32,7 @@ __all__ = [
     "_safe_indexing",
     "all_fits_failed",
     "checked_search_cv",
+    "deferred_fit_failure_check",
     "validate_params",
 ]
 
@@ -62,6 +64,45 @@ def all_fits_failed(exc):
     False
     """
     return isinstance(exc, ValueError) and _ALL_FITS_FAILED.search(str(exc)) is not None
+
+
+class _FitFailures:
+    """The fit results of the ``evaluate_candidates`` calls in a
+    :func:`deferred_fit_failure_check` block, checked at once by :meth:`check`."""
+
+    def __init__(self, original):
+        self._original = original
+        self.results = []
+
+    def record(self, results, error_score):
+        self.results.extend(results)
+
+    def check(self, error_score):
+        if self.results:
+            self._original(self.results, error_score)
+
+
+@contextlib.contextmanager
+def deferred_fit_failure_check():
+    """Let a search call ``evaluate_candidates`` in parts yet check its failed fits once.
+
+    Inside the block, scikit-learn's check of each call's fits (which raises "All the N
+    fits failed" when every fit of that call failed, and otherwise warns of the failed
+    ones) only records them; the yielded object's ``check(error_score)`` makes the check
+    on all of them, as one call of all the candidates would. For a search that scores
+    one iteration's candidates in batches to report its progress: the same errors and
+    warnings as one batch. (``sklearn.model_selection._search`` imports the check by
+    name, from 1.0 to 1.9: it is replaced there for the block.)
+    """
+    from sklearn.model_selection import _search
+
+    original = _search._warn_or_raise_about_fit_failures
+    failures = _FitFailures(original)
+    _search._warn_or_raise_about_fit_failures = failures.record
+    try:
+        yield failures
+    finally:
+        _search._warn_or_raise_about_fit_failures = original
 
 
 def checked_search_cv(search, fallback):
