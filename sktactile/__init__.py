@@ -21,6 +21,7 @@ _submodules = [
     "fusion",
     "io",
     "linear_model",
+    "lsl",
     "metrics",
     "model_selection",
     "pipeline",

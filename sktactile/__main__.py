@@ -95,7 +95,7 @@ def _build_parser():
         "reproduce", help="run the paper's studies on simulated data (or, with --data, on "
                           "your recordings), write results.json"
     )
-    rep.add_argument("--quick", action="store_true", help="the smaller run: 4 trials x 4 rotations, 12 x 8 PSO (more than 40 min on 2 cores; default: the full run)")
+    rep.add_argument("--quick", action="store_true", help="the smaller run: 4 trials x 4 rotations, 12 x 8 PSO (about 6.5 min on 2 cores; default: the full run)")
     rep.add_argument("--smoke", action="store_true", help="a seconds-long run (tests)")
     rep.add_argument("--output", default="sktactile-results", help="folder for the results")
     rep.add_argument("--random-state", type=int, default=0)
@@ -103,6 +103,31 @@ def _build_parser():
                      choices=["table3", "materials", "frequency", "audio", "slip"],
                      help="the simulated studies to run (default: all; not with --data)")
     rep.add_argument("--no-plot", action="store_true", help="do not save figures")
+    srv = sub.add_parser(
+        "serve", help="forecast live: read frames from a Lab Streaming Layer stream, publish "
+                      "the forecasts on another (needs pylsl: pip install 'sktactile[lsl]')")
+    srv.add_argument("model", help="a fitted forecaster or pipeline saved by "
+                                   "sktactile.io.save_model (.joblib or .skops)")
+    srv.add_argument("--input", required=True, metavar="NAME",
+                     help="name of the input LSL stream (one sample a frame)")
+    srv.add_argument("--output", default=None, metavar="NAME",
+                     help="name of the output stream (default: NAME-forecast)")
+    srv.add_argument("--rate", type=float, default=None, metavar="HZ", dest="rate_hz",
+                     help="the frame rate the model was fitted at: the input's must match "
+                          "(default: not checked)")
+    srv.add_argument("--interval", action="store_true",
+                     help="also publish the interval's lower and upper bounds")
+    srv.add_argument("--coverage", type=float, default=0.9,
+                     help="coverage of the intervals (default 0.9)")
+    srv.add_argument("--slip", action="store_true",
+                     help="also publish the slip rule's decision (1 or 0) as the last value")
+    srv.add_argument("--nan-policy", choices=["hold", "drop"], default="hold",
+                     help="a frame with NaN: hold each channel's last value (default) or "
+                          "drop the frame; counted either way")
+    srv.add_argument("--duration", type=float, default=None, metavar="S",
+                     help="seconds to serve (default: until Ctrl-C)")
+    srv.add_argument("--resolve-timeout", type=float, default=10.0, metavar="S",
+                     help="seconds to wait for the input stream (default 10)")
     own = rep.add_argument_group(
         "your recordings", "run the forecasting comparison (and the audio study where there is "
         "audio) on a folder of Tekscan exports and audio files of the same names; --quick, "
@@ -120,6 +145,17 @@ def main(argv=None):
         from sktactile._demo import run_demo
 
         run_demo(output=args.output, random_state=args.random_state, plot=not args.no_plot)
+    elif args.command == "serve":
+        from sktactile.lsl import serve
+
+        try:
+            serve(args.model, args.input, output=args.output, duration=args.duration,
+                  rate_hz=args.rate_hz, interval=args.interval, coverage=args.coverage,
+                  slip=args.slip, nan_policy=args.nan_policy,
+                  resolve_timeout=args.resolve_timeout)
+        except (ValueError, FileNotFoundError, ImportError) as exc:
+            print(f"sktactile serve: {exc}", file=sys.stderr)
+            return 2
     elif args.command == "reproduce":
         from sktactile.experiments import reproduce
         from sktactile.utils._options import option_spelling

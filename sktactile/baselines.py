@@ -24,6 +24,7 @@ from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils import import_optional_dependency
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_nd_array
@@ -47,7 +48,8 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
     return (arr[None], True) if arr.ndim == 2 else (arr, False)
 
 
-class _ForecasterMixin(conformal.IntervalForecasterMixin, SequenceRegressorMixin):
+class _ForecasterMixin(VersionedStateMixin, conformal.IntervalForecasterMixin,
+                       SequenceRegressorMixin):
     """Shared validation, scoring, intervals and tags of the window forecasters."""
 
     # the steps every forecaster forecasts

@@ -1,6 +1,6 @@
 """Warnings and errors of sktactile (as :mod:`sklearn.exceptions`)."""
 
-__all__ = ["ForecastDivergenceWarning", "OverlappingWindowsWarning"]
+__all__ = ["ForecastDivergenceWarning", "InconsistentVersionWarning", "OverlappingWindowsWarning"]
 
 
 class ForecastDivergenceWarning(UserWarning):
@@ -25,3 +25,37 @@ class OverlappingWindowsWarning(UserWarning):
     :class:`~sktactile.model_selection.PSOSearchCV` silences it in its candidates, whose
     scores are its own splitter's held-out errors.
     """
+
+
+class InconsistentVersionWarning(UserWarning):
+    """A model saved by another version of sktactile was loaded.
+
+    As scikit-learn's :class:`~sklearn.exceptions.InconsistentVersionWarning` for its
+    own estimators: every sktactile estimator keeps the library's version in its
+    pickled (joblib, skops) state, and warns when it is loaded by another version, whose
+    fitted attributes may differ. Refit the model with this version, or load it with the
+    version that saved it.
+
+    Parameters
+    ----------
+    estimator_name : str
+        The estimator's class.
+    current_version : str
+        This sktactile's version.
+    original_version : str
+        The version that saved the model (``"unknown"`` for a model saved before the
+        version was kept).
+    """
+
+    def __init__(self, *, estimator_name, current_version, original_version):
+        self.estimator_name = estimator_name
+        self.current_version = current_version
+        self.original_version = original_version
+
+    def __str__(self):
+        return (
+            f"Trying to load {self.estimator_name} from sktactile version "
+            f"{self.original_version} when using version {self.current_version}: its "
+            "fitted attributes may differ, and it may break or give other results. Refit "
+            "it with this version, or load it with the one that saved it."
+        )

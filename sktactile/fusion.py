@@ -28,6 +28,7 @@ from sktactile.preprocessing._windows import _check_rate
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import HasMethods, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_nd_array
@@ -316,8 +317,8 @@ def _int_indices(value, name, *, low=0, high=None, allow_empty=False):
     return arr.astype(np.intp)
 
 
-class WeightedFusion(IntervalForecasterMixin, MetaEstimatorMixin, SequenceRegressorMixin,
-                     BaseEstimator):
+class WeightedFusion(VersionedStateMixin, IntervalForecasterMixin, MetaEstimatorMixin,
+                     SequenceRegressorMixin, BaseEstimator):
     """Tactile ESN rollout with audio forecasts blended in and fed back (audio-tactile ESN).
 
     A meta-estimator over a tactile open-loop forecaster (an

@@ -15,6 +15,8 @@ from sklearn.pipeline import _name_estimators
 from sklearn.utils.metaestimators import available_if
 from sklearn.utils.validation import check_is_fitted
 
+from sktactile.utils._persistence import VersionedStateMixin
+
 __all__ = ["Pipeline", "PipelineStream", "make_pipeline"]
 
 
@@ -28,7 +30,7 @@ def _final_estimator_has(attr):
     return check
 
 
-class Pipeline(_Pipeline):
+class Pipeline(VersionedStateMixin, _Pipeline):
     """A scikit-learn pipeline that also streams and gives intervals, as its forecaster.
 
     The same as :class:`sklearn.pipeline.Pipeline` (every parameter and method, cloning,

@@ -181,6 +181,7 @@ SKIPPED = {
     ],
     "user_guide/realtime.rst": [
         "the robot's loop: running, read_frame, predicted_slip and close_hand are the robot's",
+        "needs ROS 2 (rclpy and a message package), which PyPI does not provide",
     ],
 }
 

@@ -18,6 +18,7 @@ from sklearn.utils.validation import validate_data
 from sktactile.esn import _reservoir as reservoir
 from sktactile.linear_model._multistep import MultiStepReadoutMixin
 from sktactile.utils import _ridge as ridge
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions
 from sktactile.utils._validation import check_3d_input, check_nd_array
@@ -210,7 +211,7 @@ READOUT_CONSTRAINTS = {
 }
 
 
-class _BaseESN(MultiStepReadoutMixin, BaseEstimator):
+class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
     """Shared machinery of the echo state network estimators (not public)."""
 
     _parameter_constraints: dict = {

@@ -23,6 +23,7 @@ from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils._conformal import IntervalForecasterMixin
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._scoring import sequence_r2_score
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
@@ -365,8 +366,8 @@ def step_block_columns(edges, n_channels):
             for a, b in zip(edges[:-1], edges[1:], strict=True)]
 
 
-class MultiStepRidge(MultiStepReadoutMixin, IntervalForecasterMixin, RegressorMixin,
-                     BaseEstimator):
+class MultiStepRidge(VersionedStateMixin, MultiStepReadoutMixin, IntervalForecasterMixin,
+                     RegressorMixin, BaseEstimator):
     """Ridge regression to many target columns at once, the readout of the forecasters.
 
     The readout that every direct forecaster of the library fits on its own feature rows

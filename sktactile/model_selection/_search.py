@@ -20,6 +20,7 @@ from sktactile.model_selection._pso import (
     ParticleSwarm,
 )
 from sktactile.utils import _conformal as conformal
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._progress import Progress
 from sktactile.utils._ridge import purge_width
 from sktactile.utils._sklearn_compat import (
@@ -88,7 +89,7 @@ def _candidate_key(params):
     return tuple(items)
 
 
-class PSOSearchCV(BaseSearchCV):
+class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
     """Search over hyper-parameters by particle swarm optimisation with cross-validation.
 
     A drop-in alternative to :class:`~sklearn.model_selection.RandomizedSearchCV`: the

@@ -6,11 +6,12 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, _check_feature_names_in, _fit_context
 from sktactile.utils._validation import check_3d_input
 
 
-class Differencer(TransformerMixin, BaseEstimator):
+class Differencer(VersionedStateMixin, TransformerMixin, BaseEstimator):
     """Change of each channel over ``lag`` steps, along the time axis of each sequence.
 
     ``out[t] = x[t] - x[t - lag]`` for ``t >= lag``, and 0 for the first ``lag`` steps

@@ -7,12 +7,13 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from sktactile.utils import import_optional_dependency
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
 _AMIN = 1e-10  # floor of the power before taking logs (librosa's default amin)
 
 
-class MelSpectrogram(TransformerMixin, BaseEstimator):
+class MelSpectrogram(VersionedStateMixin, TransformerMixin, BaseEstimator):
     """Raw audio clips to sequences of Mel-band frames.
 
     Each clip ``(n_samples,)`` is cut into windows of ``window_length`` seconds that overlap

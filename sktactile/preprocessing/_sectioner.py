@@ -7,10 +7,11 @@ from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from sktactile.preprocessing._layout import TekscanLayout, check_layout
+from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
 
-class TekscanSectioner(TransformerMixin, BaseEstimator):
+class TekscanSectioner(VersionedStateMixin, TransformerMixin, BaseEstimator):
     """Raw Tekscan counts to per-section centre of pressure and total force.
 
     For each section of the layout, the transformer computes the force-weighted centre of

@@ -15,6 +15,8 @@ _EXTRAS = {
     "torch": ("torch", "torch"),
     "dask": ("dask[distributed]", "distributed"),
     "distributed": ("dask[distributed]", "distributed"),
+    "skops": ("skops", "skops"),
+    "pylsl": ("pylsl", "lsl"),
 }
 
 
