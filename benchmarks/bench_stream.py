@@ -22,7 +22,9 @@ a loop. One thread for BLAS, as in a robot's loop. Printed per path: median, 90t
 with the ratio of each to the baseline measured in the same run; then, in 5 fresh
 processes, the load of the pipeline saved by joblib, its ``stream()`` and its first update
 against the median of its later ones (the kernels are loaded from Numba's disk cache at
-``stream()``, not at the first frame).
+``stream()``, not at the first frame); last, the lagged ridge's one-window ``predict``
+(one BLAS thread for a few windows) quiet and beside another job, against the same
+product on every BLAS thread.
 """
 
 import argparse
@@ -102,6 +104,52 @@ def main():
         print(f"{name:52s} {med:8.4f} {p90:8.4f} {p99:8.4f} {med / base:9.2f}x")
     print(f"stream after a 150-frame primer vs predict: largest difference {gap:.1e}")
     _first_update_after_load(model, counts[:300])
+    _lagged_ridge_one_window(w, sectioner)
+
+
+_BUSY = """
+import numpy as np
+a = np.random.rand(600, 600)
+while True:
+    a = a @ a
+    a /= np.abs(a).max()
+"""
+
+
+def _lagged_ridge_one_window(w, sectioner):
+    """The lagged ridge's one-window predict, quiet and beside another job (a process
+    multiplying matrices on every core), against its product on every BLAS thread."""
+    import subprocess
+    import sys
+
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    train = w.groups < 3
+    X, y = sectioner.transform(w.X[train]), sectioner.transform(w.y[train])
+    ridge = LaggedRidgeForecaster(horizon=300).fit(X, y, groups=w.groups[train])
+    one = X[:1]
+    U = (one - ridge.center_) / ridge.scale_
+    Z = ridge._features(U, U.shape[1], ridge.n_lags_, None)
+
+    def all_threads(_):
+        return Z @ ridge.coef_
+
+    def rows(label, t):
+        med, p99 = np.percentile(t, [50, 99])
+        print(f"  {label:48s} {med:8.3f} {p99:8.3f}")
+
+    print("Lagged ridge, one window (ms, median and p99 of 500)")
+    for load in (False, True):
+        busy = (subprocess.Popen([sys.executable, "-c", _BUSY]) if load else None)
+        try:
+            if busy is not None:
+                time.sleep(1.0)
+            tag = "beside another job" if load else "quiet"
+            rows(f"predict ({tag})", _times(ridge.predict, [one], 500))
+            rows(f"its product on every BLAS thread ({tag})", _times(all_threads, [one], 500))
+        finally:
+            if busy is not None:
+                busy.kill()
 
 
 _FRESH = """

@@ -23,7 +23,7 @@ from sktactile.exceptions import OverlappingWindowsWarning
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
-from sktactile.utils import import_optional_dependency
+from sktactile.utils import import_optional_dependency, limit_blas_threads
 from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
@@ -46,6 +46,10 @@ def _sequences(X, name="X", ndim_ok=(2, 3)):
             f"got shape {arr.shape}."
         )
     return (arr[None], True) if arr.ndim == 2 else (arr, False)
+
+
+# Windows forecast with one BLAS thread (their product is latency-bound).
+_FEW_WINDOWS = 16
 
 
 class _ForecasterMixin(VersionedStateMixin, conformal.IntervalForecasterMixin,
@@ -658,9 +662,12 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         if X3.shape[1] < k:
             raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
         U = (X3 - self.center_) / self.scale_
-        pred = (self._features(U, U.shape[1], k, plan) @ self.coef_).reshape(
-            U.shape[0], self.horizon, out.size
-        )
+        # a few windows: one product too small to share, which on every BLAS thread
+        # waits for the busiest core (8-12 ms instead of 0.1 with other jobs running)
+        with limit_blas_threads(1 if U.shape[0] <= _FEW_WINDOWS else None):
+            pred = (self._features(U, U.shape[1], k, plan) @ self.coef_).reshape(
+                U.shape[0], self.horizon, out.size
+            )
         if self.target == "delta":
             pred += U[:, -1:, out]
         pred = pred * self.scale_[out] + self.center_[out]
