@@ -89,7 +89,8 @@ def _build_parser():
         help="fit a tactile ESN on built-in data, forecast 3 s ahead, compare with a baseline",
     )
     demo.add_argument("--output", default="sktactile-demo", help="folder for the figure")
-    demo.add_argument("--random-state", type=int, default=0)
+    demo.add_argument("--random-state", type=int, default=0,
+                      help="seed of the simulated data and of the models (default 0)")
     demo.add_argument("--no-plot", action="store_true", help="do not save a figure")
     rep = sub.add_parser(
         "reproduce", help="run the paper's studies on simulated data (or, with --data, on "
@@ -98,7 +99,8 @@ def _build_parser():
     rep.add_argument("--quick", action="store_true", help="the smaller run: 4 trials x 4 rotations, 12 x 8 PSO (about 6.5 min on 2 cores; default: the full run)")
     rep.add_argument("--smoke", action="store_true", help="a seconds-long run (tests)")
     rep.add_argument("--output", default="sktactile-results", help="folder for the results")
-    rep.add_argument("--random-state", type=int, default=0)
+    rep.add_argument("--random-state", type=int, default=0,
+                     help="seed of the data, the models and the searches (default 0)")
     rep.add_argument("--studies", nargs="+", default=None,
                      choices=["table3", "materials", "frequency", "audio", "slip"],
                      help="the simulated studies to run (default: all; not with --data)")

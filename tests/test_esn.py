@@ -504,3 +504,14 @@ def test_a_parameter_the_mode_ignores_is_named_in_a_warning(params, named):
         warnings.simplefilter("error")
         ESNRegressor(10, horizon=5, random_state=0, readout_rank=4).fit(X, y if horizon
                                                                         else X[:, :5])
+
+
+def test_messages_name_what_fixes_them(rng):
+    X, y = rng.normal(size=(20, 30, 3)), rng.normal(size=(20, 8, 3))
+    with pytest.raises(ValueError, match=r"horizon=None \(sequence regression\).* These look "
+                                         r"like the futures of the primers: set horizon=8"):
+        ESNRegressor(10).fit(X, y)
+    esn = ESNRegressor(10, horizon=8, random_state=0).fit(X, y)
+    with pytest.raises(ValueError, match=r"got a 1-D array of shape \(3,\)\. Reshape your "
+                                         r"data: .* the stream's: stream\(\)\.update\(frame\)"):
+        esn.predict(np.zeros(3))

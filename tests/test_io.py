@@ -552,3 +552,11 @@ def test_fast_parse_matches_the_line_by_line_rules(tmp_path, rng):
                          ("1,2B,B", "'2B' is neither"), ("1,inf,B", "values must be finite")):
         with pytest.raises(ValueError, match=f"line 6: {message}"):
             read_tekscan(_write_text(tmp_path, text.replace("1e2,-0,.25", bad)))
+
+
+def test_written_spacings_and_area_carry_no_binary_rounding(tmp_path):
+    path = tmp_path / "grip.asf"
+    write_tekscan(path, np.ones((2, 3, 4)), row_spacing=4.6, units="KPa")
+    header = path.read_text().splitlines()
+    assert "SENSEL_AREA 21.16 mm2" in header and "ROW_SPACING 4.6 mm" in header
+    assert read_tekscan(path).sensel_area == pytest.approx(21.16, rel=1e-12)

@@ -19,6 +19,7 @@ from sktactile.datasets._data_home import (
     save_cache,
 )
 from sktactile.preprocessing._layout import check_layout
+from sktactile.utils._progress import Progress
 from sktactile.utils._sklearn_compat import Interval, StrOptions, validate_params
 
 GENERATOR_VERSION = "3"  # 3: foam-like skin contact (smooth CoP); 2: palm layout 20 x 24
@@ -93,7 +94,8 @@ def make_bottle_rotation(material, *, n_trials=4, n_rotations=10, period=3.0, am
     n_jobs : int, default=None
         Parallel trials (joblib; ``None``: 1).
     verbose : int, default=0
-        Verbosity of joblib's progress messages.
+        ``> 0``: a line as each trial's simulation ends (trials done, elapsed, time
+        left; a bar on a terminal).
 
     Returns
     -------
@@ -126,11 +128,20 @@ def make_bottle_rotation(material, *, n_trials=4, n_rotations=10, period=3.0, am
     get_content(material)
     rs = check_random_state(random_state)
     seeds = rs.randint(0, 2**31 - 1, size=n_trials)
-    results = Parallel(n_jobs=n_jobs, verbose=verbose)(
+    jobs = Parallel(n_jobs=n_jobs, return_as="generator")(
         delayed(_run_trial)(material, int(s), n_rotations, float(period), float(amplitude_deg),
                             float(grasp_torque_nm))
         for s in seeds
     )
+    progress = (Progress(n_trials, f"[make_bottle_rotation] {material}:", "trials simulated")
+                if verbose else None)
+    results = []
+    for trial in jobs:  # in order, as each ends
+        results.append(trial)
+        if progress is not None:
+            progress.update(1, force=True)
+    if progress is not None:
+        progress.close()
     params = {
         "n_trials": int(n_trials),
         "n_rotations": int(n_rotations),

@@ -87,6 +87,13 @@ class ForecastDataMixin:
             return X3, False
         if ndim > 3:
             as_sequences(arr, "X")  # raises with the shape
+        if ndim == 1:
+            raise ValueError(
+                f"X must be 2-D (n_steps, n_channels) for one sequence or 3-D (n_sequences, "
+                f"n_steps, n_channels); got a 1-D array of shape {np.shape(arr)}. Reshape "
+                "your data: one frame as a sequence is X[None] (shape (1, n_channels)); one "
+                "frame at a time, in real time, is the stream's: stream().update(frame)."
+            )
         X2 = validate_data(self, X, reset=reset, dtype=np.float64, ensure_all_finite=finite)
         return X2[None], True
 
@@ -143,10 +150,15 @@ class ForecastDataMixin:
             )
             expected = (T,) if was_2d else (n, T)
             if y_arr.shape[: len(expected)] != expected or y_arr.ndim > len(expected) + 1:
+                shape = "(T,) or (T, n_outputs)" if was_2d else "(n, T) or (n, T, n_outputs)"
+                futures = (not was_2d and y_arr.ndim == 3 and y_arr.shape[0] == n
+                           and y_arr.shape[2] == C)
                 raise ValueError(
-                    f"y must have shape {expected} or {expected + ('n_outputs',)} to align "
-                    f"with the steps of X of shape {X3.shape[1:] if was_2d else X3.shape}; "
-                    f"got {y_arr.shape}."
+                    f"With horizon=None (sequence regression) y holds a target per step of "
+                    f"X: shape {shape} = {expected} or {expected + ('n_outputs',)} for X of "
+                    f"shape {X3.shape[1:] if was_2d else X3.shape}; got {y_arr.shape}."
+                    + (f" These look like the futures of the primers: set "
+                       f"horizon={y_arr.shape[1]} to forecast them." if futures else "")
                 )
             return X3, None, y_arr.reshape(n, T, -1), y_arr.ndim == len(expected)
         # forecasting: the full training sequences S (primer, then future) and where the

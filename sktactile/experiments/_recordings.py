@@ -48,7 +48,7 @@ def _summary(per_section):
             for key in ("cop_error_mm", "force_error_n")}
 
 
-def _baselines(cfg, horizon, random_state):
+def _baselines(cfg, horizon, random_state, verbose=True):
     from sktactile.baselines import (
         LaggedRidgeForecaster,
         LinearExtrapolationForecaster,
@@ -62,7 +62,8 @@ def _baselines(cfg, horizon, random_state):
     try:
         import torch  # noqa: F401
     except ImportError:
-        pass
+        _studies.log(verbose, "  torch is not installed: the LSTM row is skipped "
+                              "(pip install 'sktactile[torch]')")
     else:
         from sktactile.baselines import LSTMForecaster
 
@@ -310,7 +311,7 @@ def recordings_study(data, *, mode="quick", n_primer=None, horizon=None, random_
     models = {"esn_30": _studies.make_esn({**esn_params, "horizon": horizon}, random_state),
               "esn_30_direct": _studies.make_esn({**direct_params, "horizon": horizon}, random_state,
                                           strategy="direct"),
-              **_baselines(cfg, horizon, random_state)}
+              **_baselines(cfg, horizon, random_state, verbose)}
     if test is not None:
         rows = {"repeat_last": _section_errors(
             test.y, np.repeat(test.X[:, -1:], horizon, axis=1), layout)}

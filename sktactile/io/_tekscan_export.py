@@ -606,6 +606,12 @@ _SPACING_UNITS = {"mm": (1.0, "mm", "mm2"), "cm": (10.0, "cm", "cm2"),
                   "inches": (25.4, "inches", "sq_inches")}
 
 
+def _written(value):
+    """A spacing or an area as Tekscan writes it: 12 significant digits, so that a
+    product's binary rounding (4.6 * 4.6 = 21.159999999999997) does not show."""
+    return f"{float(value):.12g}"
+
+
 def write_tekscan(
     path,
     frames,
@@ -716,9 +722,9 @@ def write_tekscan(
         fields = {
             "ROWS": rows,
             "COLS": cols,
-            "ROW_SPACING": f"{row_spacing / scale!r} {length}",
-            "COL_SPACING": f"{col_spacing / scale!r} {length}",
-            "SENSEL_AREA": f"{area / scale**2!r} {area_unit}",
+            "ROW_SPACING": f"{_written(row_spacing / scale)} {length}",
+            "COL_SPACING": f"{_written(col_spacing / scale)} {length}",
+            "SENSEL_AREA": f"{_written(area / scale**2)} {area_unit}",
             "SECONDS_PER_FRAME": None if seconds_per_frame is None else repr(
                 float(seconds_per_frame)),
             "START_FRAME": int(start_frame),
