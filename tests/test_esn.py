@@ -433,7 +433,7 @@ def test_channel_count_and_futures_must_match(windows, seed):
         ESNRegressor(10, horizon=5).fit(X, y[:-1])
     with pytest.raises(ValueError, match="do not match the primers"):
         ESNRegressor(10, horizon=5).fit(X, y[..., :3])
-    with pytest.raises(ValueError, match="align with the steps of X"):
+    with pytest.raises(ValueError, match=r"a target per step of X.*set horizon=40"):
         ESNRegressor(10).fit(X, y)
 
 
