@@ -95,4 +95,16 @@ axes[0].legend(loc="upper right", fontsize=7)
 axes[1].set_xlabel("time (s)")
 fig.suptitle("The stream of a loaded model: 3 s forecasts with 90 % intervals")
 fig.tight_layout()
+
+# %%
+# Interpretation
+# --------------
+# The loaded model streams what the fitted one predicts (to round-off), from the raw
+# taxels, at a few hundredths of a millisecond a frame: the sectioner's one-frame form
+# costs about a tenth of the ESN's update (``benchmarks/bench_stream.py`` prints the
+# whole path's percentiles, the first update after loading included). Each forecast
+# starts where the measurement is and carries its interval, which widens with the lead
+# time as the held-out errors do; the forecasts made after a primer's worth of frames
+# follow the palm's next 3 s, those made earlier (before frame 150) come from a reservoir
+# that has not seen a primer yet.
 plt.show()
