@@ -142,18 +142,49 @@ def slip_margins(channels, *, layout=None, interval=None):
     """
     layout = _palm_layout(layout)
     palm = _palm_channels(channels, layout)
+    iv = None
+    if interval is not None:
+        iv = _palm_interval(interval, layout)
+        if iv.shape[:-2] != palm.shape[:-1]:
+            raise ValueError(
+                f"interval of shape {iv.shape} does not match channels of shape "
+                f"{np.shape(channels)}: expected the bounds of each channel, (..., 3, 2)."
+            )
+    k = layout.section_names.index("palm")
+    planes = layout._convex_planes(k)
+    if planes is not None and palm.size >= 3 * _KERNEL_MIN_STEPS:
+        return _convex_margins(palm, iv, planes, layout.outlines_mm[k])
     force, edge = palm[..., 2], layout.edge_distance_mm(palm[..., :2], "palm")
-    if interval is None:
+    if iv is None:
         return force, edge
-    iv = _palm_interval(interval, layout)
-    if iv.shape[:-2] != palm.shape[:-1]:
-        raise ValueError(
-            f"interval of shape {iv.shape} does not match channels of shape "
-            f"{np.shape(channels)}: expected the bounds of each channel, (..., 3, 2)."
-        )
     box = _box_edge_distance(layout, iv[..., :2, 0], iv[..., :2, 1])
     return np.minimum(force, iv[..., 2, 0]), np.where(np.isnan(edge), box,
                                                        np.minimum(edge, box))
+
+
+# From this many steps (a forecast) on, the margins of a convex palm come from one Numba
+# pass (a few microseconds) instead of some thirty NumPy passes (about 60 us for 300).
+_KERNEL_MIN_STEPS = 16
+
+
+def _convex_margins(palm, iv, planes, poly):
+    """:func:`slip_margins` on a convex outline by the kernel (the same numbers)."""
+    from sktactile.preprocessing import _frame_kernels
+
+    flat = np.ascontiguousarray(palm.reshape(-1, 3), dtype=np.float64)
+    m = flat.shape[0]
+    if iv is None:
+        lo = hi = np.empty((0, 3))
+    else:
+        bounds = iv.reshape(m, 3, 2)
+        lo = np.ascontiguousarray(bounds[..., 0])
+        hi = np.ascontiguousarray(bounds[..., 1])
+    force, edge = np.empty(m), np.empty(m)
+    normals, offsets = planes
+    _frame_kernels.slip_margins_convex(flat, lo, hi, iv is not None, normals, offsets,
+                                       np.ascontiguousarray(poly, dtype=np.float64),
+                                       force, edge)
+    return force.reshape(palm.shape[:-1]), edge.reshape(palm.shape[:-1])
 
 
 def slip_rule(channels, *, layout=None, force_threshold_n=SLIP_FORCE_N,

@@ -153,3 +153,24 @@ def test_control_imports_no_simulator_and_no_plotting():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("with_interval", [False, True])
+def test_forecast_margins_by_the_kernel_are_numpys(with_interval, monkeypatch):
+    from sktactile import control
+
+    rng = np.random.default_rng(0)
+    palm = np.c_[rng.uniform(-10, 120, 500), rng.uniform(-10, 120, 500),
+                 rng.uniform(0, 8, 500)]  # CoPs inside and outside the outline
+    palm[5, 0], palm[7, 2] = np.nan, np.nan
+    interval = None
+    if with_interval:
+        interval = np.stack([palm - rng.uniform(0, 10, palm.shape),
+                             palm + rng.uniform(0, 10, palm.shape)], axis=-1)
+        interval[9, 0, 1], interval[11, 2, 0] = np.inf, np.nan
+    fast = control.slip_margins(palm, interval=interval)  # 500 steps: the kernel
+    monkeypatch.setattr(control, "_KERNEL_MIN_STEPS", 10**9)
+    slow = control.slip_margins(palm, interval=interval)  # NumPy
+    for a, b in zip(fast, slow, strict=True):
+        np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
