@@ -47,9 +47,16 @@ def _outlet(pylsl, name, frames, rate):
 
 
 def _receive(pylsl, inlet, stop, got):
-    """Collect (input timestamp, arrival time) of every forecast until ``stop``."""
+    """Collect (input timestamp, arrival time) of every forecast until ``stop`` (into a
+    float32 buffer: no Python float per value)."""
+    buffer = np.empty((256, inlet.channel_count), dtype=np.float32)
     while not stop.is_set():
-        _, stamps = inlet.pull_chunk(timeout=0.05)
+        # what has arrived, polled every 0.2 ms (a chunk pull with a timeout would wait
+        # for a full chunk)
+        _, stamps = inlet.pull_chunk(timeout=0.0, max_samples=256, dest_obj=buffer)
+        if not stamps:
+            time.sleep(2e-4)
+            continue
         now = pylsl.local_clock()
         got.extend((t, now) for t in stamps)
 

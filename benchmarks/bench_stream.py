@@ -23,8 +23,8 @@ with the ratio of each to the baseline measured in the same run; then, in 5 fres
 processes, the load of the pipeline saved by joblib, its ``stream()`` and its first update
 against the median of its later ones (the kernels are loaded from Numba's disk cache at
 ``stream()``, not at the first frame); last, the lagged ridge's one-window ``predict``
-(one BLAS thread for a few windows) quiet and beside another job, against the same
-product on every BLAS thread.
+(one BLAS thread for a few windows) quiet and beside another job (a process busy on one
+core), against the same product on every BLAS thread.
 """
 
 import argparse
@@ -118,7 +118,8 @@ while True:
 
 def _lagged_ridge_one_window(w, sectioner):
     """The lagged ridge's one-window predict, quiet and beside another job (a process
-    multiplying matrices on every core), against its product on every BLAS thread."""
+    multiplying matrices on one core), against its product on every BLAS thread."""
+    import os
     import subprocess
     import sys
 
@@ -136,11 +137,15 @@ def _lagged_ridge_one_window(w, sectioner):
 
     def rows(label, t):
         med, p99 = np.percentile(t, [50, 99])
-        print(f"  {label:48s} {med:8.3f} {p99:8.3f}")
+        print(f"  {label:56s} {med:8.3f} {p99:8.3f}")
 
     print("Lagged ridge, one window (ms, median and p99 of 500)")
     for load in (False, True):
-        busy = (subprocess.Popen([sys.executable, "-c", _BUSY]) if load else None)
+        # another job: a process multiplying matrices on one core of the two (as a
+        # simulation or a search beside the robot's loop)
+        env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+                   MKL_NUM_THREADS="1")
+        busy = (subprocess.Popen([sys.executable, "-c", _BUSY], env=env) if load else None)
         try:
             if busy is not None:
                 time.sleep(1.0)

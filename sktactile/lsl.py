@@ -171,9 +171,12 @@ class LSLServer:
                 f"at rate_hz={self.rate_hz:g} Hz (its forecast steps are frames of that "
                 "rate): resample the input, or refit."
             )
-        inlet = pylsl.StreamInlet(info, max_buflen=60, recover=False,
-                                  processing_flags=pylsl.proc_clocksync)
+        # no clock-sync post-processing (its first estimate holds the first samples back
+        # about half a second): the timestamps are published as the input stamped them,
+        # and the latency is measured with the clock offset estimated here once
+        inlet = pylsl.StreamInlet(info, max_buflen=60, recover=False)
         inlet.open_stream(timeout=timeout)
+        self._clock_offset = inlet.time_correction(timeout=max(timeout, 1.0))
         return inlet, info
 
     def _make_outlet(self, info):
@@ -220,6 +223,7 @@ class LSLServer:
                   + ("" if self.rate_hz is not None else " (rate not checked: pass rate_hz)")
                   + f"; publishing {self.output!r}: {self.n_outputs} values per frame")
         outlet = self._make_outlet(info)
+        buffer = np.empty((1, self.n_outputs), dtype=np.float32)
         lost_error = _lost_error(pylsl)
         held = np.zeros(self.n_inputs)
         last_ts = -np.inf
@@ -253,10 +257,12 @@ class LSLServer:
                     self.stats["held_nan"] += 1
                     frame = np.where(bad, held, frame)
                 held = frame
-                out = self._forecast(frame)
-                outlet.push_sample(out.astype(np.float32), ts)
+                # one sample as a chunk: pylsl hands a contiguous float32 array to liblsl
+                # as it is (push_sample converts each of the thousands of values)
+                np.copyto(buffer[0], self._forecast(frame), casting="same_kind")
+                outlet.push_chunk(buffer, ts)
                 self.stats["forecasts_out"] += 1
-                self._latency.append(pylsl.local_clock() - ts)
+                self._latency.append(pylsl.local_clock() - (ts + self._clock_offset))
         except KeyboardInterrupt:
             pass
         finally:
