@@ -73,7 +73,7 @@ def test_serves_the_streams_forecasts_with_the_inputs_timestamps(model, capsys):
     sent = frames[:60].copy()
     sent[25, 4] = np.nan  # held at the last value: counted, forecast all the same
     t0 = pylsl.local_clock()
-    stamps = t0 + np.arange(60) / 100.0
+    stamps = t0 - (60 - np.arange(60)) / 100.0  # increasing, up to now
     for frame, ts in zip(sent, stamps, strict=True):
         outlet.push_sample(frame, ts)
     outlet.push_sample(frames[60], stamps[10])  # out of order: dropped
