@@ -935,60 +935,6 @@ def _with_chosen_alpha(estimator):
     return copy
 
 
-class _IncrementalMel:
-    """Mel frames of a sliding clip, computed once per frame position and cached.
-
-    Reproduces :class:`~sktactile.preprocessing.MelSpectrogram` (periodic Hann window, no
-    centring, power spectrum, librosa's Mel filter bank, then dB / log / power) on frames
-    at absolute sample positions, so a frame shared by successive clips is computed once:
-    with a hop that is a multiple of the samples per update, each update computes one
-    new frame, the newest.
-    """
-
-    def __init__(self, mel, clip_length):
-        import scipy.signal
-
-        from sktactile.utils import import_optional_dependency
-
-        librosa = import_optional_dependency("librosa", purpose="Mel spectrograms")
-        sr = float(mel.sample_rate)
-        self.n_fft = mel.n_fft_
-        self.hop = mel.hop_length_
-        self.n_frames = mel.n_frames_out_
-        self.scale = mel.scale
-        self.flatten = mel.flatten
-        fmax = sr / 2 if mel.fmax is None else float(mel.fmax)
-        self.basis = librosa.filters.mel(
-            sr=sr, n_fft=self.n_fft, n_mels=mel.n_mels, fmin=mel.fmin, fmax=fmax
-        ).astype(np.float64)
-        self.window = scipy.signal.get_window("hann", self.n_fft, fftbins=True)
-        self.L = clip_length
-        self.first = 1 + (clip_length - self.n_fft) // self.hop - self.n_frames
-        self.cache = {}
-
-    def frames(self, buffer, end):
-        """Mel frames of the clip ``buffer`` (the last L samples, ending at sample ``end``)."""
-        start = end - self.L
-        out = np.empty((self.n_frames, self.basis.shape[0]))
-        for k in range(self.n_frames):
-            p = start + (self.first + k) * self.hop
-            frame = self.cache.get(p)
-            if frame is None:
-                seg = buffer[p - start : p - start + self.n_fft]
-                spec = np.fft.rfft(self.window * seg)
-                power = spec.real**2 + spec.imag**2
-                frame = self.basis @ power
-                if self.scale == "db":
-                    frame = 10.0 * np.log10(np.maximum(frame, 1e-10))
-                elif self.scale == "log":
-                    frame = np.log(np.maximum(frame, 1e-10))
-                self.cache[p] = frame
-            out[k] = frame
-        for p in [p for p in self.cache if p < start]:
-            del self.cache[p]
-        return out
-
-
 class FusionStream:
     """Real-time driver of a fitted :class:`WeightedFusion` (see :meth:`WeightedFusion.stream`).
 
@@ -1058,7 +1004,7 @@ class FusionStream:
         self._n_samples = 0
         self.n_seen = 0
         self._mel = (
-            _IncrementalMel(self._mel_model, self._n_clip) if self._esn is not None else None
+            self._mel_model.stream() if self._esn is not None else None
         )
         if self._intervals is not None:
             self._intervals.reset()
@@ -1119,6 +1065,8 @@ class FusionStream:
         if a.size:
             self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size
+            if self._mel is not None:
+                self._mel.append(a)
         m = min(self._targets.shape[0], self.horizon)
         if self._buffer.size < self._n_clip:  # no clip yet: the tactile forecast alone
             out = self._tactile.update(frame_raw)
@@ -1136,6 +1084,6 @@ class FusionStream:
 
     def _audio_forecast(self):
         if self._mel is not None:
-            frames = self._mel.frames(self._buffer, self._n_samples)
+            frames = self._mel.frames()
             return self._esn.predict(frames[None])[0]
         return np.asarray(self._fusion.audio_estimator_.predict(self._buffer[None]))[0]

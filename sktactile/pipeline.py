@@ -5,9 +5,11 @@ imbalanced-learn has its own) that offers, when its last step does, the forecast
 ``predict_interval`` and ``stream()``: the stream runs each frame through every step's
 one-frame form (their ``stream()``: :meth:`TekscanSectioner.stream
 <sktactile.preprocessing.TekscanSectioner.stream>`, :meth:`Differencer.stream
-<sktactile.preprocessing.Differencer.stream>`) and then through the forecaster's
-stream, so a model fitted on raw taxels forecasts from raw taxels in real time. Every
-other method is scikit-learn's.
+<sktactile.preprocessing.Differencer.stream>`, :meth:`MelSpectrogram.stream
+<sktactile.preprocessing.MelSpectrogram.stream>`) and then through the forecaster's
+stream, so a model fitted on raw taxels forecasts from raw taxels in real time, and
+``MelSpectrogram -> AudioESNForecaster`` forecasts from the audio samples as they come.
+Every other method is scikit-learn's.
 """
 
 from sklearn.pipeline import Pipeline as _Pipeline
@@ -131,8 +133,8 @@ class Pipeline(VersionedStateMixin, _Pipeline):
                 raise ValueError(
                     f"Step {name!r} ({type(transformer).__name__}) has no one-frame form (a "
                     "stream() method), so the pipeline cannot stream; steps that can: "
-                    "TekscanSectioner, Differencer. Transform the frames yourself and use "
-                    "the last step's stream(), or drop the step."
+                    "TekscanSectioner, Differencer, MelSpectrogram. Transform the frames "
+                    "yourself and use the last step's stream(), or drop the step."
                 )
             transforms.append((name, transformer.stream()))
         return PipelineStream(transforms, self.steps[-1][1].stream(**params))

@@ -163,3 +163,33 @@ def test_differencer_stream_is_transform():
         assert_array_equal(stream.update(X[5]), np.zeros(3))
     with pytest.raises(ValueError, match=r"frame must be a finite array of shape \(3,\)"):
         stream.update(np.zeros(4))
+
+
+def test_audio_pipeline_streams_from_the_samples():
+    pytest.importorskip("librosa")
+    from sktactile.esn import AudioESNForecaster
+    from sktactile.preprocessing import MelSpectrogram
+
+    rng = np.random.RandomState(3)
+    rate, clip, hop = 4000, 1200, 40  # 40 samples an update
+    audio = rng.normal(size=(12, clip + 40 * 30))
+    clips = np.stack([a[:clip] for a in audio])
+    y = rng.normal(size=(12, 10, 3))
+    model = make_pipeline(MelSpectrogram(sample_rate=rate, window_length=0.02, overlap=0.5,
+                                         n_mels=8),
+                          AudioESNForecaster(n_reservoir=20, horizon=10, alpha=1.0,
+                                             random_state=0))
+    model.fit(clips, y)
+    stream = model.stream()
+    for k in range(0, audio.shape[1] - hop + 1, hop):  # samples as they come
+        forecast = stream.update(audio[4, k : k + hop])
+    last = audio[4, audio.shape[1] - clip :]
+    assert_allclose(forecast, model.predict(last[None])[0], rtol=1e-6, atol=1e-6)
+    assert stream.horizon == 10
+    # the Mel step alone: its frames are transform's on the clip that ends now
+    mel = model[0].stream()
+    for k in range(0, audio.shape[1] - hop + 1, hop):
+        frames = mel.update(audio[4, k : k + hop])
+    assert_allclose(frames, model[0].transform(last[None])[0], rtol=1e-5, atol=1e-4)
+    with pytest.raises(ValueError, match="finite 1-D array of the new audio samples"):
+        mel.update(np.zeros((2, 3)))

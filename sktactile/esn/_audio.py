@@ -557,9 +557,86 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         Yp = self._apply_readout(self._features(X3))
         return Yp.reshape((X3.shape[0],) + self._out_shape)
 
+    def stream(self, *, coverage=0.9):
+        """Return a real-time driver: ``update(frames)`` -> the forecast of that clip.
+
+        The audio ESN reads a whole clip's Mel frames (its reservoir runs over them from
+        the zero state), so each update forecasts from the frames it is given: with a
+        :class:`sktactile.pipeline.Pipeline` ``MelSpectrogram -> AudioESNForecaster``,
+        the Mel step's stream hands it the frames of the last clip after each batch of
+        audio samples (one new Mel frame computed per update), a live audio forecast.
+
+        Parameters
+        ----------
+        coverage : float, default=0.9
+            Coverage of the intervals ``update(frames, return_interval=True)`` returns
+            (those of :meth:`predict_interval`).
+
+        Returns
+        -------
+        stream : AudioStream
+            ``update(frames) -> (horizon, n_channels)`` (the shape of one window's
+            :meth:`predict`), ``reset()``.
+        """
+        check_is_fitted(self)
+        return AudioStream(self, coverage)
+
     def _score_select(self, y_true, y_pred):
         """The first ``horizon`` steps of the ``channels`` of a 3-D ``y`` (or ``y`` itself)."""
         if y_pred.ndim == 3 and y_true.ndim == 3:
             channels = self.channels_ if self.channels_ is not None else slice(None)
             y_true = y_true[:, : self.horizon][:, :, channels]
         return y_true
+
+
+class AudioStream:
+    """The stream of a fitted :class:`AudioESNForecaster` (its ``stream()``).
+
+    Parameters
+    ----------
+    estimator : AudioESNForecaster
+        The fitted forecaster.
+    coverage : float
+        Coverage of the intervals.
+
+    Attributes
+    ----------
+    n_seen : int
+        Updates since the last :meth:`reset`.
+    horizon : int
+        The forecaster's ``horizon``.
+    """
+
+    def __init__(self, estimator, coverage):
+        self._est = estimator
+        self.coverage = coverage
+        self.horizon = estimator.horizon
+        self.reset()
+
+    def reset(self):
+        """Forget the updates (each forecast reads only its own frames)."""
+        self.n_seen = 0
+
+    def update(self, frames, *, return_interval=False):
+        """The forecast (and interval) of one clip's Mel frames.
+
+        Parameters
+        ----------
+        frames : array-like of shape (n_frames, n_mels)
+            The clip's Mel frames (a Mel stream's output).
+        return_interval : bool, default=False
+            Also return the interval at the stream's ``coverage``.
+
+        Returns
+        -------
+        forecast : ndarray
+            One window's :meth:`AudioESNForecaster.predict`.
+        interval : ndarray
+            Its interval (with ``return_interval=True``).
+        """
+        X = np.asarray(frames, dtype=np.float64)[None]
+        self.n_seen += 1
+        if return_interval:
+            interval = self._est.predict_interval(X, coverage=self.coverage)[0]
+            return self._est.predict(X)[0], interval
+        return self._est.predict(X)[0]

@@ -229,6 +229,26 @@ class MelSpectrogram(VersionedStateMixin, TransformerMixin, BaseEstimator):
             out = out.reshape(out.shape[0], -1)
         return out
 
+    def stream(self):
+        """Return the sample-by-sample form of :meth:`transform`, for real-time use.
+
+        ``update(samples)`` appends the audio samples recorded since the last update to
+        a clip of the ``n_features_in_`` samples seen in ``fit`` (silence before the
+        first sample) and returns that clip's Mel frames, as :meth:`transform` gives
+        them (to float rounding). A frame shared by successive clips is computed once:
+        with a hop that is a multiple of the samples per update, each update computes
+        one new frame. What a fitted :class:`sktactile.pipeline.Pipeline` runs for this
+        step in its ``stream()`` (``MelSpectrogram -> AudioESNForecaster``: a live audio
+        forecast), and what :class:`~sktactile.fusion.FusionStream` runs on its audio.
+
+        Returns
+        -------
+        stream : MelStream
+            ``update(samples) -> (n_frames_out_, n_mels)``, ``reset()``.
+        """
+        check_is_fitted(self)
+        return MelStream(self)
+
     def get_feature_names_out(self, input_features=None):
         """Get the names of the output features.
 
@@ -255,3 +275,103 @@ class MelSpectrogram(VersionedStateMixin, TransformerMixin, BaseEstimator):
         tags = super().__sklearn_tags__()
         tags.transformer_tags.preserves_dtype = ["float64", "float32"]
         return tags
+
+
+class MelStream:
+    """The clip of the last audio samples and its Mel frames, each computed once.
+
+    A :class:`MelSpectrogram`'s ``stream()``. Reproduces :meth:`MelSpectrogram.transform` (periodic Hann window, no centring, power
+    spectrum, librosa's Mel filter bank, then dB / log / power) on frames at absolute
+    sample positions, so a frame that successive clips share is computed once.
+
+    Parameters
+    ----------
+    mel : MelSpectrogram
+        A fitted transformer (its clip length is its ``n_features_in_``).
+
+    Attributes
+    ----------
+    n_seen : int
+        Audio samples received since the last :meth:`reset`.
+    """
+
+    def __init__(self, mel):
+        import scipy.signal
+
+        librosa = import_optional_dependency("librosa", purpose="Mel spectrograms")
+        sr = float(mel.sample_rate)
+        self.n_fft = mel.n_fft_
+        self.hop = mel.hop_length_
+        self.n_frames = mel.n_frames_out_
+        self.scale = mel.scale
+        self.flatten = mel.flatten
+        self.basis = librosa.filters.mel(
+            sr=sr, n_fft=self.n_fft, n_mels=mel.n_mels, fmin=mel.fmin, fmax=mel._fmax
+        ).astype(np.float64)
+        self.window = scipy.signal.get_window("hann", self.n_fft, fftbins=True)
+        self.clip_length = int(mel.n_features_in_)
+        self.first = 1 + (self.clip_length - self.n_fft) // self.hop - self.n_frames
+        self.reset()
+
+    def reset(self):
+        """Forget every sample: the clip is silence again."""
+        self._buffer = np.zeros(self.clip_length)
+        self._cache = {}
+        self.n_seen = 0
+
+    def update(self, samples):
+        """Append the new samples; return the Mel frames of the clip that ends with them.
+
+        Parameters
+        ----------
+        samples : array-like of shape (n_new_samples,)
+            Audio recorded since the previous update (e.g. 160 at 16 kHz and 100 Hz).
+
+        Returns
+        -------
+        frames : ndarray of shape (n_frames_out_, n_mels)
+            Or ``(n_frames_out_ * n_mels,)`` with ``flatten=True``.
+        """
+        self.append(samples)
+        return self.frames()
+
+    def append(self, samples):
+        """Append the new samples to the clip (no frame computed: see :meth:`frames`).
+
+        Parameters
+        ----------
+        samples : array-like of shape (n_new_samples,)
+            Audio recorded since the previous call.
+        """
+        a = np.asarray(samples, dtype=np.float64)
+        if a.ndim != 1 or not np.all(np.isfinite(a)):
+            raise ValueError(
+                f"samples must be a finite 1-D array of the new audio samples; got shape "
+                f"{a.shape}."
+            )
+        if a.size:
+            self._buffer = np.concatenate([self._buffer, a])[-self.clip_length :]
+            self.n_seen += a.size
+
+    def frames(self):
+        """The Mel frames of the current clip (the last ``clip_length`` samples)."""
+        end = self.n_seen
+        start = end - self.clip_length
+        out = np.empty((self.n_frames, self.basis.shape[0]))
+        for k in range(self.n_frames):
+            p = start + (self.first + k) * self.hop
+            frame = self._cache.get(p)
+            if frame is None:
+                seg = self._buffer[p - start : p - start + self.n_fft]
+                spec = np.fft.rfft(self.window * seg)
+                frame = self.basis @ (spec.real**2 + spec.imag**2)
+                if self.scale == "db":
+                    frame = 10.0 * np.log10(np.maximum(frame, _AMIN))
+                elif self.scale == "log":
+                    frame = np.log(np.maximum(frame, _AMIN))
+                if p >= 0:  # a frame of silence before the start is not kept
+                    self._cache[p] = frame
+            out[k] = frame
+        for p in [p for p in self._cache if p < start]:
+            del self._cache[p]
+        return out.reshape(-1) if self.flatten else out
