@@ -515,3 +515,48 @@ def test_messages_name_what_fixes_them(rng):
     with pytest.raises(ValueError, match=r"got a 1-D array of shape \(3,\)\. Reshape your "
                                          r"data: .* the stream's: stream\(\)\.update\(frame\)"):
         esn.predict(np.zeros(3))
+
+
+def test_recursive_alpha_holds_out_purged_blocks_of_overlapping_windows(seed):
+    """Windows cut every 10 steps from one series overlap 4 neighbours on each side: each
+    held-out block's open-loop error comes from a readout fitted without the block and
+    without the 4 windows on either side of it (a hand-made split)."""
+    from sktactile.utils import _ridge as ridge
+
+    series = make_quasi_periodic(1, 1200, n_channels=3, rate=50, period=1.0,
+                                 random_state=seed)[0]
+    starts = np.arange(0, 1200 - 50, 10)
+    X = np.stack([series[s : s + 30] for s in starts])
+    y = np.stack([series[s + 30 : s + 50] for s in starts])
+    esn = ESNRegressor(20, horizon=20, strategy="recursive", n_warmup=5, random_state=seed)
+    esn.fit(X, y)
+    n, width = len(X), 4
+    labels = ridge.purged_labels(n, 5, width)
+    U = esn._standardize(np.concatenate([X, y], axis=1))
+    inputs, nxt = U[:, :-1], U[:, 1:]
+    targets = nxt - inputs  # target="delta"
+    rows = U.shape[1] - 1 - esn.n_warmup
+    rng = np.random.RandomState(0)
+
+    def sums(idx):
+        part = ridge.BlockSums(idx.size * rows, 1)
+        esn._teacher_forced_rows(inputs[idx], targets[idx], rng, part)
+        return part.sums()[0]
+
+    errors = np.zeros(esn.alpha_errors_.size)
+    grid = esn._alpha_grid()
+    for k in range(5):
+        held = np.flatnonzero(labels // 3 == k)
+        lo, hi = held.min() - width, held.max() + width
+        train = np.flatnonzero((np.arange(n) < lo) | (np.arange(n) > hi))
+        G, Z, _ = sums(train)
+        for i, a in enumerate(grid):
+            readout = esn._with_identity(ridge.ridge_solve(G, Z, a))
+            pred = esn._rollout(U[held, :30], 20, readout)
+            errors[i] += np.sum((pred - U[held, 30:]) ** 2)
+    assert esn.noise == 0.0  # no training noise: the sums do not depend on its draws
+    np.testing.assert_allclose(esn.alpha_errors_, errors, rtol=1e-6)
+    # windows that do not overlap are not purged (contiguous blocks, as before)
+    apart = np.stack([series[s : s + 30] for s in range(0, 1150, 50)])
+    after = np.stack([series[s + 30 : s + 50] for s in range(0, 1150, 50)])
+    assert ridge.purge_width(np.concatenate([apart, after], axis=1)) == 0

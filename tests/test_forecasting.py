@@ -100,7 +100,7 @@ def test_auto_alpha_matches_brute_force_search(periodic, strategy):
         warnings.simplefilter("ignore", ForecastDivergenceWarning)
         brute = _brute_force_alpha_errors(
             lambda a: ESNRegressor(alpha=a, **common), X, y, alphas, 4,
-            purge=strategy == "direct",
+            purge=True,  # both strategies purge the overlapping neighbours
         )
     assert_allclose(auto.alpha_errors_, brute, rtol=1e-6)
     assert auto.alpha_ == alphas[np.argmin(brute)]
@@ -481,7 +481,8 @@ def test_first_step_no_worse_than_repeating_the_last_frame(periodic, strategy):
     X, y, g = periodic
     train, test = g < 3, g == 3
     est = ESNRegressor(50, horizon=30, strategy=strategy, random_state=0)
-    pred = est.fit(X[train], y[train]).predict(X[test])
+    # alpha held out by trial (the windows of one trial overlap)
+    pred = est.fit(X[train], y[train], groups=g[train]).predict(X[test])
     first = np.abs(pred[:, 0] - y[test][:, 0]).mean()
     repeat = np.abs(X[test][:, -1] - y[test][:, 0]).mean()
     assert first <= repeat

@@ -15,7 +15,7 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import fold_members
 from sktactile.esn._stream import ESNStream
-from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.exceptions import ForecastDivergenceWarning, OverlappingWindowsWarning
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 
@@ -68,9 +68,16 @@ class RecursiveStrategy:
         inputs, nxt = U[:, :-1], U[:, 1:]
         targets = nxt - inputs if self.target == "delta" else nxt
         rows_per_sequence = max(L - 1 - self.n_warmup, 0)
+        purges = None  # the sums of each held-out block's overlapping neighbours
         if isinstance(self.alpha, str) and P is not None and n >= 2:
-            # held-out error of the open-loop forecast: blocks of whole sequences
-            if folds is None:
+            # held-out error of the open-loop forecast: blocks of whole sequences; without
+            # groups, contiguous blocks whose overlapping neighbours (windows of one
+            # recording) are purged from each block's training sums
+            labels = self._purged_sequence_labels(U) if folds is None else None
+            if labels is not None:
+                members = [np.flatnonzero(labels // 3 == k)
+                           for k in range(int(labels.max()) // 3 + 1)]
+            elif folds is None:
                 edges = ridge.BlockSums(n, self.cv).edges
                 members = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
             else:
@@ -78,12 +85,16 @@ class RecursiveStrategy:
             seq_blocks = []
             seq_fold = np.empty(n, dtype=np.intp)
             for k, rows in enumerate(members):
-                held_in, held_targets = inputs[rows], targets[rows]
-                part = ridge.BlockSums(len(held_in) * rows_per_sequence, 1)
-                self._teacher_forced_rows(held_in, held_targets, rng, part)
-                seq_blocks.append((rows, part.sums()[0]))
+                seq_blocks.append((rows, self._sequence_sums(inputs[rows], targets[rows],
+                                                             rng, rows_per_sequence)))
                 seq_fold[rows] = k
-            readout = self._recursive_alpha_by_forecast(U, P, seq_blocks)
+            if labels is not None:  # the neighbours' sums: each block's edges, apart
+                purges = []
+                for k in range(len(members)):
+                    near = np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
+                    purges.append(None if not near.size else self._sequence_sums(
+                        inputs[near], targets[near], rng, rows_per_sequence))
+            readout = self._recursive_alpha_by_forecast(U, P, seq_blocks, purges)
             blocks = [b[1] for b in seq_blocks]
             row_fold = np.repeat(seq_fold, rows_per_sequence)
         else:
@@ -97,10 +108,36 @@ class RecursiveStrategy:
             readout = self._solve_readout(blocks, "training steps")
             row_fold = sums.fold_of(np.arange(n * rows_per_sequence))
         self.readout_ = self._with_identity(readout)
-        self.calibration_ = (self._recursive_calibration(U, P, blocks, row_fold)
+        self.calibration_ = (self._recursive_calibration(U, P, blocks, row_fold, purges)
                              if conformal.calibrating() else None)
         self._check_closed_loop(U, P)
         return blocks if keep_sums else None
+
+    def _sequence_sums(self, inputs, targets, rng, rows_per_sequence):
+        """(G, ZtY, yty) of the teacher-forced rows of some sequences."""
+        part = ridge.BlockSums(len(inputs) * rows_per_sequence, 1)
+        self._teacher_forced_rows(inputs, targets, rng, part)
+        return part.sums()[0]
+
+    def _purged_sequence_labels(self, U):
+        """Sub-block labels (:func:`~sktactile.utils._ridge.purged_labels`) of the
+        training windows U in contiguous blocks purged by their overlap, or None where
+        they do not overlap (or, with a warning, are too few to keep blocks apart)."""
+        n = U.shape[0]
+        width = ridge.purge_width(U)
+        if not width:
+            return None
+        n_blocks = min(self.cv, n // (2 * width + 1))
+        labels = ridge.purged_labels(n, n_blocks, width) if n_blocks >= 2 else None
+        if labels is None:
+            warnings.warn(
+                f"The {n} training windows overlap their neighbours ({width} on each "
+                "side), too many to hold out two blocks apart from the rest: the held-out "
+                "open-loop errors that choose the ridge strength (and the interval "
+                "calibration) score windows against fitted neighbours that share their "
+                "samples. Give groups (the trial or recording of each window), more "
+                "windows, or a numeric alpha.", OverlappingWindowsWarning, stacklevel=5)
+        return labels
 
     def _teacher_forced_sums(self, U, blocks_of_sequences, rng):
         """``{block: sums}`` of the teacher-forced rows of the sequences of U, each
@@ -126,11 +163,12 @@ class RecursiveStrategy:
             readout = self._solve_readout(blocks, "training steps")
         self.readout_ = self._with_identity(readout)
 
-    def _recursive_calibration(self, U, P, blocks, row_fold):
+    def _recursive_calibration(self, U, P, blocks, row_fold, purges=None):
         """Interval calibration from open-loop forecasts of held-out training windows.
 
-        Each block's readout is solved on the other blocks' sums (with the fitted
-        ``alpha_``) and rolled out from the primers of its own windows, the plan of the
+        Each block's readout is solved on the other blocks' sums (without those of its
+        overlapping neighbours, ``purges``; with the fitted ``alpha_``) and rolled out
+        from the primers of its own windows, the plan of the
         ``known_future`` channels fed as in :meth:`predict`. The windows: each training
         primer with its future (``fit(X, y)``); without futures, origins in the
         sequences whose ``horizon`` following rows all lie in one block (evenly spaced,
@@ -181,7 +219,10 @@ class RecursiveStrategy:
             held = np.flatnonzero(fold == k)
             if not held.size:
                 continue
-            readout = self._with_identity(ridge.ridge_solve(G_all - G_k, Z_all - Z_k, alpha))
+            G_train, Z_train = G_all - G_k, Z_all - Z_k
+            if purges is not None and purges[k] is not None:  # apart from its neighbours
+                G_train, Z_train = G_train - purges[k][0], Z_train - purges[k][1]
+            readout = self._with_identity(ridge.ridge_solve(G_train, Z_train, alpha))
             targets, weights = self._plan_blend(None if plan is None else plan[held], H)
             with np.errstate(over="ignore", invalid="ignore"):
                 pred = self._rollout_from(x[held], U[seq[held], origin[held] - 1], H, readout,
@@ -202,8 +243,10 @@ class RecursiveStrategy:
         readout[1 + N :] += np.eye(C)
         return readout
 
-    def _recursive_alpha_by_forecast(self, U, P, seq_blocks):
-        """Choose alpha by the open-loop error on held-out blocks of whole sequences."""
+    def _recursive_alpha_by_forecast(self, U, P, seq_blocks, purges=None):
+        """Choose alpha by the open-loop error on held-out blocks of whole sequences
+        (each fitted without its block and, with ``purges``, without the sums of the
+        neighbours that overlap it)."""
         grid = self._alpha_grid()
         if len(seq_blocks) < 2:
             raise ValueError(
@@ -216,11 +259,14 @@ class RecursiveStrategy:
         H = min(self.horizon, U.shape[1] - P)
         outputs = self.output_channels_
         errors = np.zeros(grid.size)
-        for rows, (G_k, Z_k, _) in seq_blocks:
+        for k, (rows, (G_k, Z_k, _)) in enumerate(seq_blocks):
+            G_train, Z_train = G_all - G_k, Z_all - Z_k
+            if purges is not None and purges[k] is not None:
+                G_train, Z_train = G_train - purges[k][0], Z_train - purges[k][1]
             primer, truth = U[rows, :P], U[rows, P : P + H][:, :, outputs]
             plan = U[rows, P : P + H][:, :, self.known_future_]
             for i, a in enumerate(grid):
-                readout = self._with_identity(ridge.ridge_solve(G_all - G_k, Z_all - Z_k, a))
+                readout = self._with_identity(ridge.ridge_solve(G_train, Z_train, a))
                 with np.errstate(over="ignore", invalid="ignore"):
                     pred = self._rollout(primer, H, readout, plan)[:, :, outputs]
                     err = float(np.sum((pred - truth) ** 2))
