@@ -24,6 +24,7 @@ _submodules = [
     "lsl",
     "metrics",
     "model_selection",
+    "nvar",
     "pipeline",
     "plotting",
     "preprocessing",

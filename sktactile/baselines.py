@@ -362,6 +362,13 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         tags.input_tags.allow_nan = self.known_future is not None
         return tags
 
+    def _lag_candidates(self):
+        """The numbers of last frames to choose among (sorted, checked)."""
+        lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
+        if lags.min() < 1:
+            raise ValueError(f"lags must be positive integers; got {self.lags!r}.")
+        return lags
+
     def _features(self, U, t, k, plan):
         m = U.shape[0]
         parts = [np.ones((m, 1)), U[:, t - k : t].reshape(m, -1)]
@@ -404,16 +411,15 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         # validation and the primer/future join: the forecasters' one set of rules
         S, P, _, _ = self._validate_fit_data(X, y)
         folds = ridge.group_folds(groups, S.shape[0], self.cv)
-        lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
-        if lags.min() < 1:
-            raise ValueError(f"lags must be positive integers; got {self.lags!r}.")
+        lags = self._lag_candidates()
         n, L, C = S.shape
         H = self.horizon
         first = P if P is not None else int(lags.max())
+        shortest = int(lags.min())
         lags = lags[lags <= first]
         if lags.size == 0 or first + H > L:
             raise ValueError(
-                f"LaggedRidgeForecaster needs primers of at least {int(np.min(self.lags))} "
+                f"{type(self).__name__} needs primers of at least {shortest} "
                 f"steps followed by horizon={H} steps; got sequences of {L} steps with "
                 f"{first} before the first forecast."
             )
@@ -469,7 +475,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             fold_sums.append(row_fold)
         if np.all(~np.isfinite(errors)):
             raise ValueError(
-                "LaggedRidgeForecaster chooses lags and alpha on held-out windows and needs at "
+                f"{type(self).__name__} chooses lags and alpha on held-out windows and needs at "
                 f"least 2 training windows; got {n * steps.size}."
             )
         i, j = np.unravel_index(int(np.argmin(errors)), errors.shape)
@@ -538,7 +544,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         first = P if P is not None else k
         if first < k or first + H > L:
             raise ValueError(
-                f"LaggedRidgeForecaster reads the last n_lags_={k} frames and learns "
+                f"{type(self).__name__} reads the last n_lags_={k} frames and learns "
                 f"from horizon={H} steps after them; got sequences of {L} steps with "
                 f"{first} before the first forecast."
             )

@@ -28,6 +28,7 @@ ALLOWED = {
     "linear_model": {"utils"},
     "pipeline": {"utils"},
     "lsl": {"utils"},
+    "nvar": {"baselines", "esn", "utils"},
     "model_selection": {"exceptions", "utils"},
     "metrics": {"preprocessing", "exceptions", "utils"},
     "io": {"preprocessing", "exceptions", "utils"},

@@ -52,6 +52,7 @@ def _baselines():
         MLPForecaster,
         RepeatLastForecaster,
     )
+    from sktactile.nvar import NVARForecaster
 
     return {
         "RepeatLastForecaster": [RepeatLastForecaster(horizon=2)],
@@ -59,11 +60,13 @@ def _baselines():
         "LinearExtrapolationForecaster": [LinearExtrapolationForecaster(horizon=2)],
         "MLPForecaster": [MLPForecaster((4,), horizon=2, max_iter=20, random_state=0)],
         "LSTMForecaster": [LSTMForecaster(4, horizon=2, n_epochs=2, n_warmup=1, random_state=0)],
+        "NVARForecaster": [NVARForecaster(delay=2, order=2, cv=2, horizon=2)],
     }
 
 
 _BASELINE_NAMES = ("RepeatLastForecaster", "LaggedRidgeForecaster",
-                   "LinearExtrapolationForecaster", "MLPForecaster", "LSTMForecaster")
+                   "LinearExtrapolationForecaster", "MLPForecaster", "LSTMForecaster",
+                   "NVARForecaster")
 
 # Estimator name -> callable returning a list of instances to check.
 # Estimators absent from this table are checked with their default parameters.
@@ -114,9 +117,10 @@ _BASELINE_FAILED_CHECKS = {name: dict.fromkeys(_FUTURES_Y_CHECKS, _FORECASTS_FUT
                            for name in _BASELINE_NAMES}
 # LaggedRidgeForecaster also has partial_fit, whose check fits a per-sample y as well
 # (tests/test_online.py checks that a change of channels between calls is an error).
-_BASELINE_FAILED_CHECKS["LaggedRidgeForecaster"]["check_estimators_partial_fit_n_features"] = (
-    _FORECASTS_FUTURES
-)
+for _name in ("LaggedRidgeForecaster", "NVARForecaster"):
+    _BASELINE_FAILED_CHECKS[_name]["check_estimators_partial_fit_n_features"] = (
+        _FORECASTS_FUTURES
+    )
 # MLPForecaster also has n_iter_, so this check runs for it, and fits a 1-D y as well.
 _BASELINE_FAILED_CHECKS["MLPForecaster"]["check_non_transformer_estimators_n_iter"] = (
     _FORECASTS_FUTURES

@@ -17,6 +17,9 @@ _ESTIMATOR_MODULES = [
     # common checks that fit 1-D per-sample targets are declared as expected failures, each
     # with its reason, in ``sktactile/utils/_testing.py``; the others run.
     "sktactile.baselines",
+    # NVAR is the lagged ridge's feature map with monomials: the same forecaster
+    # conventions and the same declared failures
+    "sktactile.nvar",
 ]
 
 
