@@ -31,6 +31,7 @@ from sktactile.utils._validation import check_nd_array
 
 __all__ = [
     "LSTMForecaster",
+    "LagStream",
     "LaggedRidgeForecaster",
     "LinearExtrapolationForecaster",
     "MLPForecaster",
@@ -362,6 +363,42 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         tags.input_tags.allow_nan = self.known_future is not None
         return tags
 
+    def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
+        """Return a real-time driver: ``update(frame)`` -> the forecast from there.
+
+        The stream keeps the last ``n_lags_`` frames (zeros before the first) and
+        forecasts from them after each frame as :meth:`predict` does from a primer's
+        last frames: after the frames of a primer, the forecast equals ``predict`` on
+        it. ``update(frame, return_interval=True)`` also returns the interval, as the
+        ESN's stream does (its ``coverage``, ``adaptation_rate`` and ``n_warmup``).
+
+        Parameters
+        ----------
+        coverage : float, default=0.9
+            Coverage of the intervals.
+        adaptation_rate : float, default=0.0
+            Step of the adaptive conformal inference of the intervals (see
+            :meth:`sktactile.esn.ESNRegressor.stream`); 0: none.
+        n_warmup : int, default=0
+            Frames after a reset whose forecasts do not adapt the intervals.
+
+        Returns
+        -------
+        stream : LagStream
+            ``update(frame) -> (horizon, n_outputs)``, ``reset()``.
+        """
+        check_is_fitted(self)
+        if self.known_future_.size:
+            raise ValueError(
+                "stream() of a forecaster fitted with known_future is not available: its "
+                "features need the plan after each frame; use predict on each primer "
+                "followed by its plan."
+            )
+        intervals = conformal.check_stream_intervals(
+            getattr(self, "calibration_", None), self.horizon, coverage, adaptation_rate,
+            n_warmup)
+        return LagStream(self, intervals)
+
     def _lag_candidates(self):
         """The numbers of last frames to choose among (sorted, checked)."""
         lags = np.unique(np.atleast_1d(np.asarray(self.lags, dtype=int)))
@@ -678,6 +715,88 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             pred += U[:, -1:, out]
         pred = pred * self.scale_[out] + self.center_[out]
         return pred[0] if was_2d else pred
+
+
+class LagStream:
+    """The stream of a fitted :class:`LaggedRidgeForecaster` (or NVAR forecaster).
+
+    Parameters
+    ----------
+    estimator : LaggedRidgeForecaster
+        The fitted forecaster.
+    intervals : object or None
+        Its stream intervals (made by ``stream()``).
+
+    Attributes
+    ----------
+    n_seen : int
+        Frames since the last :meth:`reset`.
+    horizon : int
+        Steps of each forecast.
+    """
+
+    def __init__(self, estimator, intervals=None):
+        self._est = estimator
+        self._intervals = intervals
+        self.horizon = int(estimator.horizon)
+        self._k = int(estimator.n_lags_)
+        self._C = int(estimator.n_features_in_)
+        self._out = estimator.output_channels_
+        self.coverage = None if intervals is None else intervals.coverage
+        self.reset()
+
+    def reset(self):
+        """Forget every frame (zeros before the next ones)."""
+        self._frames = np.zeros((1, self._k, self._C))
+        self.n_seen = 0
+        if self._intervals is not None:
+            self._intervals.reset()
+
+    def update(self, frame, *, return_interval=False):
+        """Advance by one frame; return the forecast from there (and its interval).
+
+        Parameters
+        ----------
+        frame : array-like of shape (n_channels,)
+            The newest frame.
+        return_interval : bool, default=False
+            Also return the interval at the stream's coverage.
+
+        Returns
+        -------
+        forecast : ndarray of shape (horizon, n_outputs)
+            The forecast from this frame on, in the input's units.
+        interval : ndarray of shape (horizon, n_outputs, 2)
+            Lower and upper bounds (only with ``return_interval=True``).
+        """
+        est = self._est
+        u = np.asarray(frame, dtype=np.float64)
+        if u.shape != (self._C,) or not np.all(np.isfinite(u)):
+            raise ValueError(
+                f"frame must be a finite array of shape ({self._C},); got shape {u.shape}."
+            )
+        if return_interval and self._intervals is None:
+            raise ValueError(
+                "This stream has no interval calibration: the forecaster has none "
+                f"({est._calibration_requirement})."
+            )
+        self._frames[0, :-1] = self._frames[0, 1:]
+        self._frames[0, -1] = (u - est.center_) / est.scale_
+        self.n_seen += 1
+        out = self._out
+        with limit_blas_threads(1):
+            z = est._features(self._frames, self._k, self._k, None)
+            pred = (z @ est.coef_).reshape(self.horizon, out.size)
+        if est.target == "delta":
+            pred += self._frames[0, -1, out]
+        forecast = pred * est.scale_[out] + est.center_[out]
+        intervals = self._intervals
+        if intervals is None:
+            return forecast
+        measured = u[out] if intervals.adaptation_rate > 0 else None
+        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
+                                  return_interval)
+        return (forecast, interval) if return_interval else forecast
 
 
 class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):

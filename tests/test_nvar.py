@@ -79,3 +79,25 @@ def test_refuses_primers_shorter_than_its_window(rng):
     X, y = rng.normal(size=(8, 4, 2)), rng.normal(size=(8, 3, 2))
     with pytest.raises(ValueError, match="NVARForecaster needs primers of at least 7 steps"):
         NVARForecaster(delay=4, strides=2, horizon=3).fit(X, y)
+
+
+@pytest.mark.parametrize("make", [
+    lambda: LaggedRidgeForecaster(horizon=10),
+    lambda: NVARForecaster(delay=3, strides=2, order=2, horizon=10),
+])
+def test_lag_streams_give_what_predict_gives(make, rng):
+    t = np.arange(2000) * 0.05
+    series = np.c_[np.sin(t), np.cos(1.3 * t)] + 0.05 * rng.normal(size=(2000, 2))
+    X, y = _windows(series, 30, 10, 25)
+    model = make().fit(X, y)
+    stream = model.stream(coverage=0.8)
+    for i in (0, 5):
+        stream.reset()
+        for frame in X[i]:
+            forecast, interval = stream.update(frame, return_interval=True)
+        assert_allclose(forecast, model.predict(X[i : i + 1])[0], rtol=1e-10, atol=1e-12)
+        assert_allclose(interval, model.predict_interval(X[i : i + 1], coverage=0.8)[0],
+                        rtol=1e-10, atol=1e-12)
+    assert stream.n_seen == 30
+    with pytest.raises(ValueError, match=r"frame must be a finite array of shape \(2,\)"):
+        stream.update(np.zeros(3))

@@ -94,10 +94,18 @@ def test_steps_without_a_one_frame_form_are_refused_by_name(fitted):
                     ("esn", ESNRegressor(20, horizon=20, random_state=0))]).fit(X, y)
     with pytest.raises(ValueError, match=r"Step 'log' \(FunctionTransformer\) has no one-frame"):
         odd.stream()
+    from sktactile.baselines import RepeatLastForecaster
+
+    persistence = make_pipeline(TekscanSectioner(), RepeatLastForecaster(horizon=20)).fit(X, y)
+    assert not hasattr(persistence, "stream")  # as sklearn's Pipeline hides predict_proba
+    assert hasattr(persistence, "predict_interval")
+    # the lagged ridge streams: raw frames through the sectioner, then its lags
     ridge = make_pipeline(TekscanSectioner(), LaggedRidgeForecaster(lags=(1, 2), horizon=20))
     ridge.fit(X, y)
-    assert not hasattr(ridge, "stream")  # as sklearn's Pipeline hides predict_proba
-    assert hasattr(ridge, "predict_interval")
+    stream = ridge.stream()
+    for frame in X[0]:
+        forecast = stream.update(frame)
+    assert_allclose(forecast, ridge.predict(X[:1])[0], rtol=1e-9, atol=1e-9)
 
 
 def test_pickled_pipeline_streams_the_same(fitted):
