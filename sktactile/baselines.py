@@ -475,8 +475,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         labels = None
         if folds is None and steps.size == 1:  # windows with their futures y
             width = ridge.purge_width(S)
-            n_purged = min(self.cv, n_rows // (2 * width + 1)) if width else 0
-            labels = ridge.purged_labels(n_rows, n_purged, width) if n_purged >= 2 else None
+            labels = ridge.purged_block_labels(n_rows, self.cv, width)
             if width and labels is None and n_rows >= 2:
                 warnings.warn(
                     f"The {n_rows} training windows overlap their neighbours ({width} on "

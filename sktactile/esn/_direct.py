@@ -161,8 +161,7 @@ class DirectStrategy:
         if folds is None:
             width = H if steps.size > 1 else ridge.purge_width(U)
             # as many of the cv blocks as can each keep `width` rows apart on both sides
-            n_blocks = min(self.cv, n_rows // (2 * width + 1)) if width else 0
-            labels = ridge.purged_labels(n_rows, n_blocks, width) if n_blocks >= 2 else None
+            labels = ridge.purged_block_labels(n_rows, self.cv, width)
             chooses = self._chooses_from_data() or self._chooses_readout_factors()
             if width and labels is None and chooses:
                 warnings.warn(

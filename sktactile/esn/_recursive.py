@@ -32,6 +32,16 @@ def peak(a):
     return np.maximum(flat.max(axis=1), -flat.min(axis=1))
 
 
+def reach(primers, targets=None, weights=None):
+    """How far each standardised primer (n, ...) went, or the blend (n, n_blend, C)
+    pulls its forecast where ``weights`` (n_blend, C) are not 0: the divergence guard's
+    reference (a forecast pulled far by its blend is no unstable loop)."""
+    out = peak(primers)
+    if targets is not None:
+        out = np.maximum(out, peak(targets * (weights > 0)))
+    return out
+
+
 class RecursiveStrategy:
     """The recursive strategy's fit, rollout and divergence guard (a mixin of ESNRegressor)."""
 
@@ -68,34 +78,35 @@ class RecursiveStrategy:
         inputs, nxt = U[:, :-1], U[:, 1:]
         targets = nxt - inputs if self.target == "delta" else nxt
         rows_per_sequence = max(L - 1 - self.n_warmup, 0)
-        purges = None  # the sums of each held-out block's overlapping neighbours
         if isinstance(self.alpha, str) and P is not None and n >= 2:
             # held-out error of the open-loop forecast: blocks of whole sequences; without
             # groups, contiguous blocks whose overlapping neighbours (windows of one
-            # recording) are purged from each block's training sums
+            # recording) are purged from each block's training sums (purged folds
+            # (G_k, ZtY_k, yty_k, G_purged, ZtY_purged), from the sums of the sub-blocks)
             labels = self._purged_sequence_labels(U) if folds is None else None
             if labels is not None:
                 members = [np.flatnonzero(labels // 3 == k)
                            for k in range(int(labels.max()) // 3 + 1)]
-            elif folds is None:
-                edges = ridge.BlockSums(n, self.cv).edges
-                members = [slice(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True)]
+                sub_blocks = {j: self._sequence_sums(inputs[labels == j],
+                                                     targets[labels == j], rng,
+                                                     rows_per_sequence)
+                              for j in np.unique(labels).tolist()}
+                fold_sums = ridge.purged_folds(sub_blocks)
             else:
-                members = fold_members(folds)
-            seq_blocks = []
+                if folds is None:
+                    edges = ridge.BlockSums(n, self.cv).edges
+                    members = [slice(a, b)
+                               for a, b in zip(edges[:-1], edges[1:], strict=True)]
+                else:
+                    members = fold_members(folds)
+                fold_sums = [self._sequence_sums(inputs[rows], targets[rows], rng,
+                                                 rows_per_sequence) for rows in members]
             seq_fold = np.empty(n, dtype=np.intp)
             for k, rows in enumerate(members):
-                seq_blocks.append((rows, self._sequence_sums(inputs[rows], targets[rows],
-                                                             rng, rows_per_sequence)))
                 seq_fold[rows] = k
-            if labels is not None:  # the neighbours' sums: each block's edges, apart
-                purges = []
-                for k in range(len(members)):
-                    near = np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
-                    purges.append(None if not near.size else self._sequence_sums(
-                        inputs[near], targets[near], rng, rows_per_sequence))
-            readout = self._recursive_alpha_by_forecast(U, P, seq_blocks, purges)
-            blocks = [b[1] for b in seq_blocks]
+            readout = self._recursive_alpha_by_forecast(
+                U, P, list(zip(members, fold_sums, strict=True)))
+            blocks = fold_sums
             row_fold = np.repeat(seq_fold, rows_per_sequence)
         else:
             if P is not None and n >= 2 and folds is None:
@@ -108,10 +119,10 @@ class RecursiveStrategy:
             readout = self._solve_readout(blocks, "training steps")
             row_fold = sums.fold_of(np.arange(n * rows_per_sequence))
         self.readout_ = self._with_identity(readout)
-        self.calibration_ = (self._recursive_calibration(U, P, blocks, row_fold, purges)
+        self.calibration_ = (self._recursive_calibration(U, P, blocks, row_fold)
                              if conformal.calibrating() else None)
         self._check_closed_loop(U, P)
-        return blocks if keep_sums else None
+        return [b[:3] for b in blocks] if keep_sums else None
 
     def _sequence_sums(self, inputs, targets, rng, rows_per_sequence):
         """(G, ZtY, yty) of the teacher-forced rows of some sequences."""
@@ -125,11 +136,8 @@ class RecursiveStrategy:
         they do not overlap (or, with a warning, are too few to keep blocks apart)."""
         n = U.shape[0]
         width = ridge.purge_width(U)
-        if not width:
-            return None
-        n_blocks = min(self.cv, n // (2 * width + 1))
-        labels = ridge.purged_labels(n, n_blocks, width) if n_blocks >= 2 else None
-        if labels is None:
+        labels = ridge.purged_block_labels(n, self.cv, width)
+        if width and labels is None:
             warnings.warn(
                 f"The {n} training windows overlap their neighbours ({width} on each "
                 "side), too many to hold out two blocks apart from the rest: the held-out "
@@ -163,11 +171,11 @@ class RecursiveStrategy:
             readout = self._solve_readout(blocks, "training steps")
         self.readout_ = self._with_identity(readout)
 
-    def _recursive_calibration(self, U, P, blocks, row_fold, purges=None):
+    def _recursive_calibration(self, U, P, blocks, row_fold):
         """Interval calibration from open-loop forecasts of held-out training windows.
 
-        Each block's readout is solved on the other blocks' sums (without those of its
-        overlapping neighbours, ``purges``; with the fitted ``alpha_``) and rolled out
+        Each block's readout is solved on the other blocks' sums (a purged fold: without
+        those of its overlapping neighbours; with the fitted ``alpha_``) and rolled out
         from the primers of its own windows, the plan of the
         ``known_future`` channels fed as in :meth:`predict`. The windows: each training
         primer with its future (``fit(X, y)``); without futures, origins in the
@@ -215,14 +223,12 @@ class RecursiveStrategy:
         Z_all = sum(b[1] for b in blocks)
         alpha = float(np.max(self.alpha_))
         residuals = np.empty((seq.size, H, outputs.size))
-        for k, (G_k, Z_k, _) in enumerate(blocks):
+        for k, block in enumerate(blocks):
             held = np.flatnonzero(fold == k)
             if not held.size:
                 continue
-            G_train, Z_train = G_all - G_k, Z_all - Z_k
-            if purges is not None and purges[k] is not None:  # apart from its neighbours
-                G_train, Z_train = G_train - purges[k][0], Z_train - purges[k][1]
-            readout = self._with_identity(ridge.ridge_solve(G_train, Z_train, alpha))
+            readout = self._with_identity(
+                ridge.ridge_solve(*ridge.training_sums(G_all, Z_all, block), alpha))
             targets, weights = self._plan_blend(None if plan is None else plan[held], H)
             with np.errstate(over="ignore", invalid="ignore"):
                 pred = self._rollout_from(x[held], U[seq[held], origin[held] - 1], H, readout,
@@ -243,10 +249,10 @@ class RecursiveStrategy:
         readout[1 + N :] += np.eye(C)
         return readout
 
-    def _recursive_alpha_by_forecast(self, U, P, seq_blocks, purges=None):
+    def _recursive_alpha_by_forecast(self, U, P, seq_blocks):
         """Choose alpha by the open-loop error on held-out blocks of whole sequences
-        (each fitted without its block and, with ``purges``, without the sums of the
-        neighbours that overlap it)."""
+        (``(rows, fold)`` pairs: each fitted without its block and, for a purged fold,
+        without the neighbours that overlap it)."""
         grid = self._alpha_grid()
         if len(seq_blocks) < 2:
             raise ValueError(
@@ -259,10 +265,8 @@ class RecursiveStrategy:
         H = min(self.horizon, U.shape[1] - P)
         outputs = self.output_channels_
         errors = np.zeros(grid.size)
-        for k, (rows, (G_k, Z_k, _)) in enumerate(seq_blocks):
-            G_train, Z_train = G_all - G_k, Z_all - Z_k
-            if purges is not None and purges[k] is not None:
-                G_train, Z_train = G_train - purges[k][0], Z_train - purges[k][1]
+        for rows, block in seq_blocks:
+            G_train, Z_train = ridge.training_sums(G_all, Z_all, block)
             primer, truth = U[rows, :P], U[rows, P : P + H][:, :, outputs]
             plan = U[rows, P : P + H][:, :, self.known_future_]
             for i, a in enumerate(grid):
@@ -448,10 +452,9 @@ class RecursiveStream(ESNStream):
             reservoir.blend_kernels()["blend_rollout"](
                 self._x, u, self._F, self._f, self._leak, self._W_in, targets, weights, out
             )
-        reach = peak(u[None])  # as rollout: a forecast pulled far by a blend is no unstable loop
-        if targets is not None:
-            reach = np.maximum(reach, peak((targets * (weights > 0))[None]))
-        self._est._warn_if_diverged(out, "in stream", reach)
+        self._est._warn_if_diverged(
+            out, "in stream", reach(u[None], None if targets is None else targets[None],
+                                    weights))
         return out
 
     def _check_stream_blend(self, blend, blend_weights, plan_std):

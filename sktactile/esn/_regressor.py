@@ -21,7 +21,7 @@ from sktactile.esn._base import (
     _BaseESN,
 )
 from sktactile.esn._direct import DirectStrategy, DirectStream
-from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream, peak
+from sktactile.esn._recursive import RecursiveStrategy, RecursiveStream, reach
 from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -889,10 +889,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
                     f"final_states of X); got {x.shape}."
                 )
         pred = self._rollout_from(x, U[:, -1], int(H), None, targets, weights)
-        reach = peak(U)  # a forecast pulled far by its blend is no unstable loop
-        if targets is not None:
-            reach = np.maximum(reach, peak(targets * (weights > 0)))
-        self._warn_if_diverged(pred, "in rollout", reach)
+        self._warn_if_diverged(pred, "in rollout", reach(U, targets, weights))
         pred *= self.scale_
         pred += self.center_
         return pred[0] if was_2d else pred

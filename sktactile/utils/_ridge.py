@@ -554,6 +554,16 @@ def purge_width(S):
     return 0
 
 
+def window_overlap(X, y=None):
+    """:func:`purge_width` of primers ``X`` (n, P, C), read with their futures ``y``
+    (n, H, C) where ``y`` has their windows and channels (else of ``X`` alone)."""
+    S = X
+    if (isinstance(y, np.ndarray) and y.ndim == 3 and y.shape[0] == X.shape[0]
+            and y.shape[2] == X.shape[2]):
+        S = np.concatenate([X, y], axis=1)
+    return purge_width(S)
+
+
 def purged_labels(n_rows, n_blocks, width):
     """Sub-block labels of ``n_rows`` rows in ``n_blocks`` contiguous blocks, for folds
     purged by ``width`` rows: ``3 k`` the first ``width`` rows of block ``k``, ``3 k + 2``
@@ -573,6 +583,14 @@ def purged_labels(n_rows, n_blocks, width):
         part[:width], part[size - width :] = 0, 2
         labels[sl] = 3 * k + part
     return labels
+
+
+def purged_block_labels(n_rows, n_blocks, width):
+    """:func:`purged_labels` in as many of ``n_blocks`` contiguous blocks as can each keep
+    ``width`` rows apart on both sides; None without overlap (``width`` 0) or where not
+    even two blocks fit (the caller warns)."""
+    n_fit = min(n_blocks, n_rows // (2 * width + 1)) if width else 0
+    return purged_labels(n_rows, n_fit, width) if n_fit >= 2 else None
 
 
 def purged_folds(sub_blocks):
