@@ -182,16 +182,13 @@ def trial_cv(train):
     """
     from sklearn.model_selection import GroupKFold, KFold, TimeSeriesSplit
 
-    from sktactile.utils._ridge import purge_width
+    from sktactile.utils._ridge import window_overlap
 
     groups = train.groups
     if np.unique(groups).size >= 2:
         return GroupKFold(n_splits=2), {"groups": groups}
-    tactile = getattr(train.X, "tactile", train.X)
-    try:
-        width = purge_width(np.concatenate([np.asarray(tactile), np.asarray(train.y)], axis=1))
-    except ValueError:  # primers and futures of other channels: no overlap read
-        width = 0
+    width = window_overlap(np.asarray(getattr(train.X, "tactile", train.X)),
+                           np.asarray(train.y))
     cv = TimeSeriesSplit(n_splits=2, gap=width)
     try:  # every fold's fit needs 2 windows (the direct readout holds out blocks)
         if min(len(tr) for tr, _ in cv.split(np.zeros(len(groups)))) >= 2:

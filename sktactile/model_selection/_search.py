@@ -22,7 +22,7 @@ from sktactile.model_selection._pso import (
 from sktactile.utils import _conformal as conformal
 from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._progress import Progress
-from sktactile.utils._ridge import purge_width
+from sktactile.utils._ridge import window_overlap
 from sktactile.utils._sklearn_compat import (
     BaseSearchCV,
     HasMethods,
@@ -355,11 +355,7 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
         """
         if groups is not None or not isinstance(X, np.ndarray) or X.ndim != 3:
             return
-        S = X
-        if (isinstance(y, np.ndarray) and y.ndim == 3 and y.shape[0] == X.shape[0]
-                and y.shape[2] == X.shape[2]):
-            S = np.concatenate([X, y], axis=1)
-        width = purge_width(S)
+        width = window_overlap(X, y)
         if not width or getattr(self._checked_cv, "gap", 0) >= width:
             return
         warnings.warn(
