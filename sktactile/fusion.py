@@ -1063,12 +1063,13 @@ class FusionStream:
                 f"audio must be a finite 1-D array of the new samples; got shape {a.shape}."
             )
         if a.size:
-            self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
             self._n_samples += a.size
-            if self._mel is not None:
+            if self._mel is not None:  # the Mel stream keeps the clip
                 self._mel.append(a)
+            else:
+                self._buffer = np.concatenate([self._buffer, a])[-self._n_clip :]
         m = min(self._targets.shape[0], self.horizon)
-        if self._buffer.size < self._n_clip:  # no clip yet: the tactile forecast alone
+        if self._n_samples < self._n_clip:  # no clip yet: the tactile forecast alone
             out = self._tactile.update(frame_raw)
         else:
             f = self._fusion
