@@ -61,24 +61,12 @@ def _box_edge_distance(layout, lo, hi):
     poly = layout.outlines_mm[k]
     # an unbounded box (an infinite interval) reaches the edge
     unbounded = ~(np.isfinite(lo).all(axis=-1) & np.isfinite(hi).all(axis=-1))
-    planes = layout._convex_planes(k)
-    if planes is not None:
-        # convex: each edge's least signed distance over the box is at the corner its
-        # inward normal points away from; the box is inside where all of them are >= 0
-        # (and a vertex of the outline can then touch the box only where one is 0)
-        normals, offsets = planes
-        nx, ny = normals[:, 0], normals[:, 1]
-        with np.errstate(invalid="ignore"):
-            signed = (np.where(nx > 0, lo[..., 0, None], hi[..., 0, None]) * nx
-                      + np.where(ny > 0, lo[..., 1, None], hi[..., 1, None]) * ny - offsets)
-        dist = signed.min(axis=-1)
-        return np.where(unbounded | ~(dist >= 0), 0.0, dist)
     lo, hi = np.where(unbounded[..., None], 0.0, lo), np.where(unbounded[..., None], 0.0, hi)
     corners = np.stack([np.stack([lo[..., 0], lo[..., 1]], -1),
                         np.stack([lo[..., 0], hi[..., 1]], -1),
                         np.stack([hi[..., 0], lo[..., 1]], -1),
                         np.stack([hi[..., 0], hi[..., 1]], -1)], axis=-2)
-    dist, inside = layout._edge_distance_inside(corners, layout.section_names.index("palm"))
+    dist, inside = layout._edge_distance_inside(corners, k)
     dist = dist.min(axis=-1)
     out = unbounded | ~inside.all(axis=-1)
     vertex_in = np.any((poly[:, 0] >= lo[..., 0, None]) & (poly[:, 0] <= hi[..., 0, None])

@@ -360,15 +360,14 @@ class SectionerStream:
             raise ValueError(
                 f"Tekscan counts are finite and >= 0; the frame holds {v} at taxel {i}."
             )
+        cop = out.reshape(-1, 3)
         if status:
-            cop = out.reshape(-1, 3)
             empty = np.isnan(cop[:, 0])
             if self._empty == "hold":
                 cop[empty, :2] = self._held[empty]
             elif self._empty == "center":
                 cop[empty, :2] = self._centers[empty]
         if self._empty == "hold":
-            cop = out.reshape(-1, 3)
             np.copyto(self._held, cop[:, :2])
         self.n_seen += 1
         return out
