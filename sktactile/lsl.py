@@ -24,6 +24,9 @@ from sktactile.utils import import_optional_dependency
 __all__ = ["LSLServer", "serve"]
 
 _NAN_POLICIES = ("hold", "drop")
+# Latencies kept for the percentiles: the last this many forecasts (8 MB; a server at
+# 1 kHz for a day would otherwise keep 86 million).
+_LATENCIES_KEPT = 1_000_000
 
 
 def _pylsl():
@@ -87,7 +90,7 @@ class LSLServer:
     stats : dict
         ``frames_in``, ``forecasts_out``, ``dropped_nan``, ``held_nan``,
         ``dropped_out_of_order``, ``reconnects``, and ``latency_ms``: the median, 90th
-        and 99th percentiles.
+        and 99th percentiles (of the last million forecasts).
     """
 
     def __init__(self, model, input, *, output=None, rate_hz=None, interval=False,
@@ -129,7 +132,7 @@ class LSLServer:
         self._stop = False
         self.stats = {"frames_in": 0, "forecasts_out": 0, "dropped_nan": 0, "held_nan": 0,
                       "dropped_out_of_order": 0, "reconnects": 0}
-        self._latency = []
+        self._latency = np.empty(_LATENCIES_KEPT)  # a ring: the last forecasts'
 
     # ------------------------------------------------------------------ the model
     def _forecast(self, frame):
@@ -261,8 +264,9 @@ class LSLServer:
                 # as it is (push_sample converts each of the thousands of values)
                 np.copyto(buffer[0], self._forecast(frame), casting="same_kind")
                 outlet.push_chunk(buffer, ts)
+                self._latency[self.stats["forecasts_out"] % _LATENCIES_KEPT] = (
+                    pylsl.local_clock() - (ts + self._clock_offset))
                 self.stats["forecasts_out"] += 1
-                self._latency.append(pylsl.local_clock() - (ts + self._clock_offset))
         except KeyboardInterrupt:
             pass
         finally:
@@ -294,7 +298,7 @@ class LSLServer:
         return None
 
     def _finish(self):
-        lat = np.asarray(self._latency) * 1e3
+        lat = self._latency[: min(self.stats["forecasts_out"], _LATENCIES_KEPT)] * 1e3
         pct = (np.percentile(lat, [50, 90, 99]) if lat.size else np.full(3, np.nan))
         self.stats["latency_ms"] = {"p50": float(pct[0]), "p90": float(pct[1]),
                                     "p99": float(pct[2])}
