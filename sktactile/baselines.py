@@ -19,7 +19,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import ForecastDataMixin, SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
-from sktactile.exceptions import OverlappingWindowsWarning
+from sktactile.linear_model._multistep import held_out_readouts
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
@@ -467,48 +467,25 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         steps = np.arange(first, L - H + 1)
         grid = self._alpha_grid()
         errors = np.full((lags.size, grid.size), np.inf)
-        candidates, fold_sums = [], []
+        candidates = []
         n_rows = n * steps.size
         # without groups the blocks are contiguous runs of windows: those that share
-        # samples with a held-out block are purged from its training rows (as the ESN's;
-        # windows cut at every step of sequences without y are not yet)
-        labels = None
-        if folds is None and steps.size == 1:  # windows with their futures y
-            width = ridge.purge_width(S)
-            labels = ridge.purged_block_labels(n_rows, self.cv, width)
-            if width and labels is None and n_rows >= 2:
-                warnings.warn(
-                    f"The {n_rows} training windows overlap their neighbours ({width} on "
-                    "each side), too many to hold out two blocks apart from the rest: the "
-                    "held-out errors that choose the lags and the ridge strength (and the "
-                    "interval calibration) score windows against fitted neighbours that "
-                    "share their samples. Give groups (the trial or recording of each "
-                    "window) or more windows.", OverlappingWindowsWarning, stacklevel=4)
-        row_fold = (labels // 3 if labels is not None else ridge.BlockSums(
-            n_rows, self.cv, None if folds is None else np.repeat(folds, steps.size)
-        ).row_blocks(np.arange(n_rows)))
-        purged = None if labels is None else [
-            np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
-            for k in range(int(row_fold.max()) + 1)]
+        # samples with a held-out block (overlapping windows of one recording, or the
+        # next horizon steps of one sequence) are purged from its training rows, as the
+        # ESN's
+        width = 0 if folds is not None else (H if steps.size > 1 else ridge.purge_width(S))
+        held = ridge.HeldOutRows(n_rows, self.cv, folds, width, steps.size)
+        held.warn(chosen="the lags and the ridge strength", numeric_alpha=False)
         for i, k in enumerate(lags):
             Z, Y = self._rows(U, steps, k)  # rows sequence-major
             # the choice from the rows or from their Gram sums, whichever costs less; the
             # same numbers
-            if ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv):
-                blocks = ridge_rows.RowForm(Z, Y, row_fold, purged)
-                n_blocks = blocks.n_blocks
-                if n_blocks >= 2:
-                    errors[i] = blocks.cv_errors(grid)
-            else:
-                sums = ridge.BlockSums(n_rows, 1, row_fold if labels is None else labels)
-                sums.add(Z, Y)
-                blocks = (list(sums.by_block().values()) if labels is None
-                          else ridge.purged_folds(sums.by_block()))
-                n_blocks = len(blocks)
-                if n_blocks >= 2:
-                    errors[i] = ridge.ridge_cv_errors(blocks, grid)
+            from_rows = ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv)
+            blocks = held.from_rows(Z, Y, from_rows)
+            if held.n_blocks >= 2:
+                errors[i] = (blocks.cv_errors(grid) if from_rows
+                             else ridge.ridge_cv_errors(blocks, grid))
             candidates.append(blocks)
-            fold_sums.append(row_fold)
         if np.all(~np.isfinite(errors)):
             raise ValueError(
                 f"{type(self).__name__} chooses lags and alpha on held-out windows and needs at "
@@ -527,7 +504,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                 sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
             )
         self.n_weights_ = int(self.coef_.size)
-        self.calibration_ = (self._ridge_calibration(U, steps, blocks, fold_sums[i])
+        self.calibration_ = (self._ridge_calibration(U, steps, blocks, held.fold)
                              if conformal.calibrating() else None)
         if keep_sums:
             kept = (ridge.KeptRows(blocks.Z, blocks.Y, blocks.fold)
@@ -643,34 +620,22 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         n, H = U.shape[0], self.horizon
         out, known = self.output_channels_, self.known_future_
         keep = conformal.calibration_rows(n * steps.size, H * out.size)
+        solve = ridge.RidgeChoice([None], [self.alpha_], [None]).solve
         if rows:  # the rows are the targets: held-out forecasts of the kept ones
-            choice = ridge.RidgeChoice([None], [self.alpha_], [None])
-            pred = blocks.held_out(choice, keep, lambda B, cols: B)
-            residuals = (blocks.Y[keep] - pred).reshape(-1, H, out.size)
-            return conformal.ConformalCalibration.from_residuals(
-                residuals * self.scale_[out])
-        seq, origin = keep // steps.size, steps[keep % steps.size]
-        fold = row_fold[keep]
-        k = self.n_lags_
-        Z = np.empty((keep.size, self.coef_.shape[0]))
-        for t in np.unique(origin):
-            rows = np.flatnonzero(origin == t)
-            Ut = U[seq[rows]]
-            plan = Ut[:, t : t + H][:, :, known] if known.size else None
-            Z[rows] = self._features(Ut, t, k, plan)
-        truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, out]
-        if self.target == "delta":
-            truth = truth - U[seq, origin - 1][:, None, out]
-        G_all = sum(b[0] for b in blocks)
-        Z_all = sum(b[1] for b in blocks)
-        residuals = np.empty((keep.size, H, out.size))
-        for j, block in enumerate(blocks):
-            held = np.flatnonzero(fold == j)
-            if held.size:
-                G, ZtY = ridge.training_sums(G_all, Z_all, block)
-                T = ridge.ridge_solve(G, Z[held].T, self.alpha_)
-                pred = (T.T @ ZtY).reshape(-1, H, out.size)
-                residuals[held] = truth[held] - pred
+            Z, truth = keep, blocks.Y[keep]
+        else:
+            seq, origin = keep // steps.size, steps[keep % steps.size]
+            Z = np.empty((keep.size, self.coef_.shape[0]))
+            for t in np.unique(origin):
+                at = np.flatnonzero(origin == t)
+                Ut = U[seq[at]]
+                plan = Ut[:, t : t + H][:, :, known] if known.size else None
+                Z[at] = self._features(Ut, t, self.n_lags_, plan)
+            truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, out]
+            if self.target == "delta":
+                truth = truth - U[seq, origin - 1][:, None, out]
+        pred = held_out_readouts(Z, row_fold[keep], blocks, solve, out.size)
+        residuals = (truth.reshape(keep.size, -1) - pred).reshape(-1, H, out.size)
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
 
     def predict(self, X):
@@ -955,8 +920,6 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         self : object
             Fitted estimator.
         """
-        import warnings
-
         from sklearn.exceptions import ConvergenceWarning
         from sklearn.neural_network import MLPRegressor
 

@@ -4,10 +4,13 @@ import pickle
 
 import numpy as np
 import pytest
+from numpy.testing import assert_allclose
+from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 
 from sktactile.esn import AudioESNForecaster
 from sktactile.preprocessing import MelSpectrogram
+from sktactile.utils._ridge_rows import forced_form
 
 
 def heard_future(rng, n=240, n_frames=12, n_bands=8, horizon=10):
@@ -181,3 +184,47 @@ def test_in_pipeline_with_mel_and_indexed_scalings(rng):
     assert pipe[-1].n_frames_in_ == 19  # 1 + (2000 - 200) // 100
     np.testing.assert_allclose(np.abs(pipe[-1].W_in_[:, 4:]).max(), 0.1, rtol=0.5)
     assert np.abs(pred - y).mean() < 0.05
+
+
+def test_overlapping_futures_are_purged_from_each_held_out_block(rng):
+    """Windows cut from one recording at a stride shorter than the horizon: without
+    groups, each block's alpha is fitted without the neighbours whose futures overlap its
+    windows' (brute force on the model's own feature rows), in either form."""
+    from sktactile.utils import _ridge as ridge
+
+    T, stride, H = 1400, 2, 10
+    t = np.arange(T) * 0.05
+    tactile = np.c_[np.sin(t), np.cos(0.6 * t)] + 0.05 * rng.randn(T, 2)
+    sound = np.c_[np.sin(t + 0.4), np.cos(0.6 * t + 0.4), rng.randn(T)]
+    starts = np.arange(12, T - H, stride)
+    X = np.stack([sound[s - 12 : s] for s in starts])
+    y = np.stack([tactile[s : s + H] for s in starts])
+    width = ridge.purge_width(y)
+    assert width == H // stride - 1
+    alphas = np.logspace(-3, 3, 5)
+    model = AudioESNForecaster(n_reservoir=15, horizon=H, readout_rank=None,
+                               horizon_rank=None, alphas=alphas, random_state=0).fit(X, y)
+    Z, Y = model._features(X), y.reshape(len(y), -1)
+    n = len(Z)
+    edges = np.linspace(0, n, 6).round().astype(int)
+    brute = np.zeros(alphas.size)
+    for k in range(5):
+        test = np.arange(edges[k], edges[k + 1])
+        far = (np.arange(n) < edges[k] - width) | (np.arange(n) >= edges[k + 1] + width)
+        for j, a in enumerate(alphas):
+            P = a * np.eye(Z.shape[1])
+            P[0, 0] = 0.0
+            W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
+            brute[j] += np.sum((Y[test] - Z[test] @ W) ** 2)
+    assert_allclose(model.alpha_errors_, brute, rtol=1e-7)
+    # a few windows (the rows' form) purge alike; the calibration's held-out forecasts
+    # come from the same folds
+    few = AudioESNForecaster(n_reservoir=40, horizon=H, readout_rank=None,
+                             horizon_rank=None, alphas=alphas, random_state=0)
+    with forced_form("rows"):
+        rows = clone(few).fit(X[:120], y[:120])
+    with forced_form("gram"):
+        gram = clone(few).fit(X[:120], y[:120])
+    assert_allclose(rows.alpha_errors_, gram.alpha_errors_, rtol=1e-8)
+    assert_allclose(rows.predict_interval(X[:3]), gram.predict_interval(X[:3]), rtol=1e-6,
+                    atol=1e-9)

@@ -764,3 +764,45 @@ def test_no_candidate_computes_the_interval_calibration_only_the_refit(monkeypat
     calls.clear()
     search(interval_width)
     assert len(calls) == 3 * 2 * 2 + 1
+
+
+def _lagged_ridge_reporting_calibration():
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    class CalibrationReporter(LaggedRidgeForecaster):
+        """Scores 1.0 where its fit computed the interval calibration."""
+
+        def score(self, X, y, sample_weight=None):
+            return float(self.calibration_ is not None)
+
+    return CalibrationReporter
+
+
+def test_candidates_in_worker_processes_skip_the_calibration_too():
+    """With n_jobs=2 (joblib's loky processes), the candidates pickled to the workers
+    carry the skipped calibration in their state, and the refit calibrates."""
+    import pickle
+
+    from sklearn.model_selection import GroupKFold
+
+    from sktactile.baselines import LaggedRidgeForecaster
+    from sktactile.utils._conformal import calibration_skipped
+
+    rng = np.random.default_rng(0)
+    X, y = rng.normal(size=(40, 20, 2)), rng.normal(size=(40, 10, 2))
+    groups = np.repeat(np.arange(4), 10)
+    # the mechanism: pickled within the block, the next fit (once) skips the calibration
+    with calibration_skipped():
+        blob = pickle.dumps(LaggedRidgeForecaster((1, 2), horizon=10))
+    loaded = pickle.loads(blob)
+    assert loaded.fit(X, y).calibration_ is None
+    assert loaded.fit(X, y).calibration_ is not None
+    assert pickle.loads(pickle.dumps(loaded)).fit(X, y).calibration_ is not None
+
+    reporter = _lagged_ridge_reporting_calibration()
+    for n_jobs in (1, 2):
+        search = PSOSearchCV(reporter((1, 2), horizon=10), {"lags": [1, 2, 4]},
+                             n_particles=3, n_iter=2, cv=GroupKFold(2), n_jobs=n_jobs,
+                             random_state=0).fit(X, y, groups=groups)
+        np.testing.assert_array_equal(search.cv_results_["mean_test_score"], 0.0)
+        assert search.best_estimator_.calibration_ is not None

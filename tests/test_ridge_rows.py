@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from numpy.testing import assert_allclose
+from numpy.testing import assert_allclose, assert_array_equal
 
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
@@ -287,3 +287,44 @@ def test_lagged_ridge_without_groups_purges_in_either_form(rng):
     assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-8, atol=1e-10)
     assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]), rtol=1e-5,
                     atol=1e-8)
+
+
+def test_purged_labels_purge_only_the_neighbours_of_one_sequence():
+    # 3 sequences of 10 rows, 2 blocks of 15: the edge at row 15 falls inside sequence 1
+    seq = np.arange(30) // 10
+    labels = ridge.purged_labels(30, 2, 3, seq)
+    plain = ridge.purged_labels(30, 2, 3)
+    assert_array_equal(plain[12:18], [2, 2, 2, 3, 3, 3])
+    # rows 12-17 all of sequence 1: purged as without sequences (the outer edges have
+    # no neighbour to purge either way)
+    assert_array_equal(labels[3:27], plain[3:27])
+    # an edge between two sequences purges nothing
+    labels = ridge.purged_labels(20, 2, 3, np.arange(20) // 10)
+    assert_array_equal(labels, np.repeat([1, 4], 10))
+
+
+def test_lagged_ridge_on_sequences_purges_the_rows_of_one_sequence(rng):
+    """Without y, the windows cut at every step of one sequence overlap their next
+    ``horizon`` neighbours: each held-out block's fit leaves them out (brute force)."""
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    t = np.arange(300) * 0.1
+    s = np.c_[np.sin(t), np.cos(0.7 * t)] + 0.05 * rng.normal(size=(300, 2))
+    H, k, alphas = 10, 4, np.array([1e-2, 1.0, 1e2])
+    model = LaggedRidgeForecaster(k, alphas=alphas, cv=3, horizon=H).fit(s)
+    U = (s - model.center_) / model.scale_
+    starts = np.arange(k, 300 - H + 1)  # the first forecast step of each row
+    Z = np.stack([np.r_[1.0, U[t0 - k : t0].ravel()] for t0 in starts])
+    Y = np.stack([(U[t0 : t0 + H] - U[t0 - 1]).ravel() for t0 in starts])
+    n = len(starts)
+    edges = np.linspace(0, n, 4).round().astype(int)
+    brute = np.zeros(alphas.size)
+    for b in range(3):
+        test = np.arange(edges[b], edges[b + 1])
+        far = (np.arange(n) < edges[b] - H) | (np.arange(n) >= edges[b + 1] + H)
+        for j, a in enumerate(alphas):
+            P = np.eye(Z.shape[1]) * a
+            P[0, 0] = 0.0
+            W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
+            brute[j] += np.sum((Y[test] - Z[test] @ W) ** 2)
+    assert_allclose(model.cv_errors_[0], brute, rtol=1e-8)

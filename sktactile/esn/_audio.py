@@ -11,13 +11,11 @@ from sktactile.esn._base import (
     SequenceRegressorMixin,
     _BaseESN,
     _RidgeChoice,
-    fold_members,
 )
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils._conformal import IntervalForecasterMixin
-from sktactile.utils._ridge import contiguous_blocks as _contiguous
 from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_3d_input
@@ -401,21 +399,21 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self._fit_standardizer(X3.reshape(-1, B))
         self.n_readout_frames_ = min(self.n_readout_frames, T)
         Z = self._features(X3)
-        # `cv` blocks even with a numeric alpha: the held-out forecasts of the intervals
-        members = (fold_members(folds) if folds is not None else _contiguous(n, self.cv))
-        fold = np.empty(n, dtype=np.intp)
-        for k, b in enumerate(members):
-            fold[b] = k
+        # `cv` blocks even with a numeric alpha: the held-out forecasts of the intervals;
+        # without groups, contiguous blocks purged of the neighbours whose futures
+        # overlap a held-out window's (windows cut from one recording at a stride
+        # shorter than the horizon)
+        width = 0
+        if folds is None and len(out_shape) == 2:
+            width = ridge.purge_width(Y.reshape((n,) + tuple(out_shape)))
+        held = ridge.HeldOutRows(n, self.cv, folds, width)
+        if self._chooses_from_data():
+            held.warn(stacklevel=5)
+        fold = held.fold
         # fewer windows than features: the readout from the rows, else from their Gram
         # sums; the same numbers
-        from_rows = ridge_rows.use_rows(n, Z.shape[1], Y.shape[1], len(members))
-        if from_rows:
-            blocks = ridge_rows.RowForm(Z, Y, fold)
-        else:
-            blocks = [
-                (Z[b].T @ Z[b], Z[b].T @ Y[b], float(np.einsum("ij,ij->", Y[b], Y[b])))
-                for b in members
-            ]
+        from_rows = ridge_rows.use_rows(n, Z.shape[1], Y.shape[1], held.n_blocks)
+        blocks = held.from_rows(Z, Y, from_rows)
         solve, _ = self._choose_ridge(blocks, "training windows")
         readout = None if from_rows else solve(sum(b[0] for b in blocks),
                                                sum(b[1] for b in blocks))
@@ -425,16 +423,17 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self.channels_ = channels
         self._out_shape = tuple(int(s) for s in out_shape)
         self.calibration_ = None
-        if len(members) >= 2 and conformal.calibrating():
-            held = np.arange(n) if from_rows else Z
-            pred = self._held_out_readouts(held, fold, blocks, solve, n_channels)
+        if held.n_blocks >= 2 and conformal.calibrating():
+            rows = np.arange(n) if from_rows else Z
+            pred = self._held_out_readouts(rows, fold, blocks, solve, n_channels)
             self.calibration_ = conformal.ConformalCalibration.from_residuals(
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:
             Yc = self._targets_on_basis(Y, n_channels)
             coords = (ridge.KeptRows(Z, Yc, fold) if from_rows else [
-                (G_k, Z[b].T @ Yc[b], np.einsum("ij,ij->j", Yc[b], Yc[b]))
-                for (G_k, _, _), b in zip(blocks, members, strict=True)])
+                (b[0], Z[fold == k].T @ Yc[fold == k],
+                 np.einsum("ij,ij->j", Yc[fold == k], Yc[fold == k]))
+                for k, b in enumerate(blocks)])
             self._online = ridge.OnlineSums(coords, self.cv, groups, folds)
         self._set_size()
         return self

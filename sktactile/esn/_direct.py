@@ -12,7 +12,6 @@ components and ``readout_basis_`` the components to the forecast steps.
 """
 
 import collections
-import warnings
 from numbers import Integral
 
 import numpy as np
@@ -20,7 +19,6 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import _RidgeChoice
 from sktactile.esn._stream import ESNStream
-from sktactile.exceptions import OverlappingWindowsWarning
 from sktactile.linear_model._multistep import step_block_edges
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
@@ -157,23 +155,11 @@ class DirectStrategy:
         # without groups the blocks are contiguous runs of windows: those that share
         # samples with a held-out block (overlapping windows of one recording, or the
         # next horizon steps of one sequence) are purged from its training rows
-        labels = None
-        if folds is None:
-            width = H if steps.size > 1 else ridge.purge_width(U)
-            # as many of the cv blocks as can each keep `width` rows apart on both sides
-            labels = ridge.purged_block_labels(n_rows, self.cv, width)
-            chooses = self._chooses_from_data() or self._chooses_readout_factors()
-            if width and labels is None and chooses:
-                warnings.warn(
-                    f"The {n_rows} training windows overlap their neighbours ({width} on "
-                    "each side), too many to hold out two blocks apart from the rest: the "
-                    "held-out errors that choose the ridge strength (and the interval "
-                    "calibration) score windows against fitted neighbours that share "
-                    "their samples. Give groups (the trial or recording of each window), "
-                    "more windows, or a numeric alpha.",
-                    OverlappingWindowsWarning, stacklevel=4)
-        sums = (self._block_sums(n, steps.size, folds, n_blocks=self.cv) if labels is None
-                else ridge.BlockSums(n_rows, 1, labels))
+        width = 0 if folds is not None else (H if steps.size > 1 else ridge.purge_width(U))
+        held = ridge.HeldOutRows(n_rows, self.cv, folds, width, steps.size)
+        if self._chooses_from_data() or self._chooses_readout_factors():
+            held.warn(stacklevel=6)
+        sums = held.block_sums()
         keep = conformal.calibration_rows(n_rows, H * self.n_outputs_)
         kept, rows_Z, rows_Y = [], [], []
         for s, Z, Y in self._direct_rows(U, first, last, rng):
@@ -190,20 +176,12 @@ class DirectStrategy:
             mine = keep[(keep >= r0) & (keep < r0 + Z.shape[0])]
             kept.append(Z[mine - r0])
         n_features = Z.shape[1]
-        if labels is not None:  # a fold is three sub-blocks; its neighbours' edges purged
-            row_fold = labels // 3
-        else:
-            row_fold = sums.row_blocks(np.arange(n_rows))
+        row_fold = held.fold
         if from_rows:
-            purged = None if labels is None else [
-                np.flatnonzero((labels == 3 * k - 1) | (labels == 3 * k + 3))
-                for k in range(int(row_fold.max()) + 1)]
-            blocks = ridge_rows.RowForm(np.concatenate(rows_Z), np.concatenate(rows_Y),
-                                        row_fold, purged)
+            blocks = held.row_form(np.concatenate(rows_Z), np.concatenate(rows_Y))
             kept = keep
         else:
-            blocks = (sums.sums() if labels is None
-                      else ridge.purged_folds(sums.by_block()))
+            blocks = held.folds_of(sums)
             kept = np.concatenate(kept)
         fold_kept = row_fold[keep]
         # the frames and the plan follow the bias and the states

@@ -15,7 +15,7 @@ import numpy as np
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import fold_members
 from sktactile.esn._stream import ESNStream
-from sktactile.exceptions import ForecastDivergenceWarning, OverlappingWindowsWarning
+from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 
@@ -134,18 +134,9 @@ class RecursiveStrategy:
         """Sub-block labels (:func:`~sktactile.utils._ridge.purged_labels`) of the
         training windows U in contiguous blocks purged by their overlap, or None where
         they do not overlap (or, with a warning, are too few to keep blocks apart)."""
-        n = U.shape[0]
-        width = ridge.purge_width(U)
-        labels = ridge.purged_block_labels(n, self.cv, width)
-        if width and labels is None:
-            warnings.warn(
-                f"The {n} training windows overlap their neighbours ({width} on each "
-                "side), too many to hold out two blocks apart from the rest: the held-out "
-                "open-loop errors that choose the ridge strength (and the interval "
-                "calibration) score windows against fitted neighbours that share their "
-                "samples. Give groups (the trial or recording of each window), more "
-                "windows, or a numeric alpha.", OverlappingWindowsWarning, stacklevel=5)
-        return labels
+        held = ridge.HeldOutRows(U.shape[0], self.cv, None, ridge.purge_width(U))
+        held.warn(errors="held-out open-loop errors", stacklevel=7)
+        return held.labels
 
     def _teacher_forced_sums(self, U, blocks_of_sequences, rng):
         """``{block: sums}`` of the teacher-forced rows of the sequences of U, each

@@ -276,40 +276,10 @@ class MultiStepReadoutMixin:
         self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
 
     def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
-        """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
-        readout of the blocks other than its own (``fold``, positions in ``blocks``).
-        From the rows (``blocks`` a :class:`~sktactile.utils._ridge_rows.RowForm`),
-        ``Z`` holds the indices of the rows instead of their features.
-
-        Each block's readout is the ridge choice ``solve`` of the fit on the other
-        blocks' sums, in the coordinates of the fitted readout's factors
-        (``horizon_basis_``, ``readout_basis_``): one solve per group of target columns
-        with as many right-hand sides as the readout has components. The held-out
-        forecasts of the interval calibration; none of them reads a row of its block.
-        """
-        phi, basis = (None if a is None else np.asarray(a, dtype=np.float64)
-                      for a in (getattr(self, "horizon_basis_", None),
-                                getattr(self, "readout_basis_", None)))
-        rows = isinstance(blocks, ridge_rows.RowForm)
-        K = blocks.n_targets if rows else blocks[0][1].shape[1]
-
-        def project(B, cols):
-            return ridge.project_columns(B, cols, phi, basis, n_channels, K // n_channels)
-
-        choice = solve.__self__
-        if rows:
-            return ridge.expand_columns(blocks.held_out(choice, Z, project), phi, basis,
-                                        n_channels)
-        G_all = sum(b[0] for b in blocks)
-        Z_all = sum(b[1] for b in blocks)
-        out = np.empty((Z.shape[0], K))
-        for k, block in enumerate(blocks):
-            held = np.flatnonzero(fold == k)
-            if held.size:
-                left = choice.solve_projected(*ridge.training_sums(G_all, Z_all, block),
-                                              project)
-                out[held] = ridge.expand_columns(Z[held] @ left, phi, basis, n_channels)
-        return out
+        """:func:`held_out_readouts` of this readout's factors."""
+        return held_out_readouts(Z, fold, blocks, solve, n_channels,
+                                 getattr(self, "horizon_basis_", None),
+                                 getattr(self, "readout_basis_", None))
 
     def _apply_readout(self, Z):
         """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
@@ -336,6 +306,49 @@ class MultiStepReadoutMixin:
         cal = getattr(self, "calibration_", None)
         if cal is not None:  # the interval calibration's arrays
             self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
+
+
+def held_out_readouts(Z, fold, blocks, solve, n_channels, horizon_basis=None,
+                      readout_basis=None):
+    """Forecasts ``(n_rows, n_steps * n_channels)`` of each feature row of ``Z`` by the
+    readout of the blocks other than its own (``fold``, positions in ``blocks``).
+    From the rows (``blocks`` a :class:`~sktactile.utils._ridge_rows.RowForm`), ``Z``
+    holds the indices of the rows instead of their features.
+
+    Each block's readout is the ridge choice ``solve`` of the fit on the other blocks'
+    sums (a purged fold: without its neighbours' rows either), in the coordinates of the
+    fitted readout's factors (``horizon_basis``, ``readout_basis``): one solve per group
+    of target columns with as many right-hand sides as the readout has components, or,
+    unfactored, as the block has held-out rows where they are fewer than the target
+    columns. The held-out forecasts of the interval calibration; none of them reads a
+    row of its block.
+    """
+    phi, basis = (None if a is None else np.asarray(a, dtype=np.float64)
+                  for a in (horizon_basis, readout_basis))
+    rows = isinstance(blocks, ridge_rows.RowForm)
+    K = blocks.n_targets if rows else blocks[0][1].shape[1]
+
+    def project(B, cols):
+        return ridge.project_columns(B, cols, phi, basis, n_channels, K // n_channels)
+
+    choice = solve.__self__
+    if rows:
+        return ridge.expand_columns(blocks.held_out(choice, Z, project), phi, basis,
+                                    n_channels)
+    G_all = sum(b[0] for b in blocks)
+    Z_all = sum(b[1] for b in blocks)
+    out = np.empty((Z.shape[0], K))
+    for k, block in enumerate(blocks):
+        held = np.flatnonzero(fold == k)
+        if not held.size:
+            continue
+        sums = ridge.training_sums(G_all, Z_all, block)
+        if phi is None and basis is None and held.size < K:
+            out[held] = choice.forecast_rows(*sums, Z[held])
+        else:
+            left = choice.solve_projected(*sums, project)
+            out[held] = ridge.expand_columns(Z[held] @ left, phi, basis, n_channels)
+    return out
 
 
 # Held-out errors this close to the least (relative) count as equal: of those factored

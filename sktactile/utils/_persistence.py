@@ -24,8 +24,14 @@ class VersionedStateMixin:
     """Keep the library's version in the pickled state; warn when another loads it."""
 
     def __getstate__(self):
-        state = super().__getstate__()
-        return dict(state, **{_KEY: _version()})
+        from sktactile.utils._conformal import calibrating
+
+        state = dict(super().__getstate__(), **{_KEY: _version()})
+        if not calibrating():
+            # pickled by a search that skips the candidates' interval calibration (to
+            # a worker process): the next fit there skips it too (_fit_context)
+            state["_calibration_skipped"] = True
+        return state
 
     def __setstate__(self, state):
         original = state.pop(_KEY, "unknown")

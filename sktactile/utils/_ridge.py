@@ -495,6 +495,17 @@ class RidgeChoice:
                 readout[:, g] = ridge_solve(G, ZtY[:, g], a, weights=w)
         return readout
 
+    def forecast_rows(self, G, ZtY, Z):
+        """``Z @ solve(G, ZtY)`` for a few rows ``Z``, without the readout: the penalised
+        Gram matrix is symmetric, so each group's solve takes the rows as right-hand
+        sides (as many as rows, where the readout has as many as target columns)."""
+        groups = [slice(None)] if self.groups == [None] else self.groups
+        out = np.zeros((Z.shape[0], ZtY.shape[1]))
+        for g, a, w in zip(groups, self.alphas, self.weights, strict=True):
+            if np.isfinite(a):
+                out[:, g] = ridge_solve(G, Z.T, a, weights=w).T @ ZtY[:, g]
+        return out
+
     def solve_projected(self, G, ZtY, project):
         """The readout of :meth:`solve` mapped by ``project(columns, column_indices)``.
 
@@ -564,7 +575,7 @@ def window_overlap(X, y=None):
     return purge_width(S)
 
 
-def purged_labels(n_rows, n_blocks, width):
+def purged_labels(n_rows, n_blocks, width, sequence=None):
     """Sub-block labels of ``n_rows`` rows in ``n_blocks`` contiguous blocks, for folds
     purged by ``width`` rows: ``3 k`` the first ``width`` rows of block ``k``, ``3 k + 2``
     its last ``width``, ``3 k + 1`` the rest. None where a block is too short to keep
@@ -572,7 +583,9 @@ def purged_labels(n_rows, n_blocks, width):
 
     Held out, block ``k`` is fitted without itself and without the last ``width`` rows
     of block ``k - 1`` and the first ``width`` of block ``k + 1``
-    (:func:`purged_folds`).
+    (:func:`purged_folds`). With ``sequence`` (the sequence of each row, rows
+    sequence-major), an edge row counts only where its neighbour across the edge is of
+    its own sequence: rows of two sequences share no sample.
     """
     labels = np.empty(n_rows, dtype=np.intp)
     for k, sl in enumerate(contiguous_blocks(n_rows, n_blocks)):
@@ -581,16 +594,22 @@ def purged_labels(n_rows, n_blocks, width):
             return None
         part = np.ones(size, dtype=np.intp)
         part[:width], part[size - width :] = 0, 2
+        if sequence is not None:
+            own = sequence[sl]
+            before = sequence[sl.start - 1] if sl.start > 0 else -1
+            after = sequence[sl.stop] if sl.stop < n_rows else -1
+            part[(part == 0) & (own != before)] = 1
+            part[(part == 2) & (own != after)] = 1
         labels[sl] = 3 * k + part
     return labels
 
 
-def purged_block_labels(n_rows, n_blocks, width):
+def purged_block_labels(n_rows, n_blocks, width, sequence=None):
     """:func:`purged_labels` in as many of ``n_blocks`` contiguous blocks as can each keep
     ``width`` rows apart on both sides; None without overlap (``width`` 0) or where not
     even two blocks fit (the caller warns)."""
     n_fit = min(n_blocks, n_rows // (2 * width + 1)) if width else 0
-    return purged_labels(n_rows, n_fit, width) if n_fit >= 2 else None
+    return purged_labels(n_rows, n_fit, width, sequence) if n_fit >= 2 else None
 
 
 def purged_folds(sub_blocks):
@@ -611,6 +630,89 @@ def purged_folds(sub_blocks):
         else:
             out.append(own + purged[:2])
     return out
+
+
+class HeldOutRows:
+    """Which training rows of a readout are held out together: the one rule of every
+    forecaster's held-out choice and interval calibration.
+
+    ``n_rows`` rows, sequence-major (``rows_per_sequence`` of each of the sequences).
+    With ``folds`` (the fold of each sequence, :func:`group_folds`) a row is held out with
+    its sequence's fold. Without, the rows fall in ``n_blocks`` contiguous blocks; when
+    neighbouring rows share samples (``width`` rows on each side, :func:`purge_width`)
+    the blocks are purged (:func:`purged_block_labels`: each held out without its
+    neighbours' nearest ``width`` rows), in as many blocks as can keep them apart. Where
+    not even two can, ``overlapping`` is True and :meth:`warn` says so.
+
+    Attributes: ``labels`` (the sub-block of each row of purged folds, else None),
+    ``fold`` (the held-out block of each row, ``0 .. n_blocks - 1``), ``purged`` (per
+    block, the rows left out of its training rows beside its own; None unpurged),
+    ``n_blocks``.
+    """
+
+    def __init__(self, n_rows, n_blocks, folds=None, width=0, rows_per_sequence=1):
+        self.n_rows, self.width = int(n_rows), int(width)
+        # rows of one sequence (windows cut at each of its steps) overlap their
+        # neighbours of that sequence only
+        sequence = (np.arange(n_rows) // rows_per_sequence if rows_per_sequence > 1
+                    else None)
+        self.labels = (purged_block_labels(n_rows, n_blocks, width, sequence)
+                       if folds is None and width else None)
+        self.overlapping = bool(folds is None and width and self.labels is None
+                                and n_rows >= 2)
+        if self.labels is not None:
+            self.fold = self.labels // 3
+            self.purged = [np.flatnonzero((self.labels == 3 * k - 1)
+                                          | (self.labels == 3 * k + 3))
+                           for k in range(int(self.fold.max()) + 1)]
+            self._layout = (n_rows, 1, self.labels)
+        else:
+            rows = None if folds is None else np.repeat(folds, rows_per_sequence)
+            self._layout = (n_rows, n_blocks, rows)
+            self.fold = BlockSums(*self._layout).row_blocks(np.arange(n_rows))
+            self.purged = None
+        self.n_blocks = int(self.fold.max()) + 1 if self.fold.size else 0
+
+    def block_sums(self):
+        """An empty :class:`BlockSums` that keeps the blocks (sub-blocks) apart."""
+        return BlockSums(*self._layout)
+
+    def folds_of(self, sums):
+        """The held-out folds ``[(G_k, ZtY_k, yty_k[, G_purged, ZtY_purged]), ...]`` of
+        the filled :meth:`block_sums`."""
+        return purged_folds(sums.by_block()) if self.labels is not None else sums.sums()
+
+    def row_form(self, Z, Y):
+        """The rows themselves, with these folds (:class:`~._ridge_rows.RowForm`)."""
+        from sktactile.utils._ridge_rows import RowForm
+
+        return RowForm(Z, Y, self.fold, self.purged)
+
+    def from_rows(self, Z, Y, from_rows):
+        """The folds of the rows ``Z``, ``Y``: a :class:`~._ridge_rows.RowForm`, or
+        (``from_rows`` False) their sums."""
+        if from_rows:
+            return self.row_form(Z, Y)
+        sums = self.block_sums()
+        sums.add(Z, Y)
+        return self.folds_of(sums)
+
+    def warn(self, chosen="the ridge strength", errors="held-out errors",
+             numeric_alpha=True, stacklevel=5):
+        """Warn (:class:`~sktactile.exceptions.OverlappingWindowsWarning`) when the rows
+        overlap their neighbours and are too few to purge."""
+        if not self.overlapping:
+            return
+        from sktactile.exceptions import OverlappingWindowsWarning  # above utils
+
+        remedy = ", more windows, or a numeric alpha" if numeric_alpha else " or more windows"
+        warnings.warn(
+            f"The {self.n_rows} training windows overlap their neighbours ({self.width} on "
+            f"each side), too many to hold out two blocks apart from the rest: the "
+            f"{errors} that choose {chosen} (and the interval calibration) score windows "
+            "against fitted neighbours that share their samples. Give groups (the trial "
+            f"or recording of each window){remedy}.", OverlappingWindowsWarning,
+            stacklevel=stacklevel)
 
 
 def ridge_cv_errors(folds, alphas, groups=None):
