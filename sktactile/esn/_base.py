@@ -240,17 +240,36 @@ class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
         "random_state": ["random_state"],
     }
 
+    def __setstate__(self, state):
+        # a model saved before deep reservoirs (one layer) has no layer bounds
+        if "W_" in state and "layer_bounds_" not in state:
+            state["layer_bounds_"] = np.array([0, np.shape(state["W_"])[0]])
+        super().__setstate__(state)
+
     # ------------------------------------------------------------------ setup
-    def _draw_reservoir(self, n_features, rng, time_constants=None):
-        """Draw ``W_``, ``W_in_``, ``bias_`` and ``leak_rates_`` for ``n_features`` inputs."""
+    def _draw_reservoir(self, n_features, rng, time_constants=None, n_layers=1,
+                        layer_scaling=1.0):
+        """Draw ``W_``, ``W_in_``, ``bias_``, ``leak_rates_`` and ``layer_bounds_`` for
+        ``n_features`` inputs (``n_layers`` stacked reservoirs: a deep one)."""
         scaling = reservoir.input_scaling_vector(self.input_scaling, n_features)
         if np.any(scaling < 0) or not np.all(np.isfinite(scaling)):
             raise ValueError(f"input_scaling must be finite and >= 0; got {self.input_scaling!r}.")
         N = self.n_reservoir
-        self.W_ = reservoir.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
-        self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, n_features)) * scaling
+        if n_layers == 1:
+            self.W_ = reservoir.init_reservoir(N, self.connectivity, self.spectral_radius, rng)
+            self.W_in_ = rng.uniform(-1.0, 1.0, size=(N, n_features)) * scaling
+            self.layer_bounds_ = np.array([0, N])
+        else:
+            self.W_, self.W_in_, self.layer_bounds_ = reservoir.init_deep_reservoir(
+                n_layers, N, n_features, self.connectivity, self.spectral_radius, scaling,
+                layer_scaling, rng)
         self.bias_ = rng.uniform(-1.0, 1.0, size=N) * self.bias_scaling
         self.leak_rates_ = reservoir.unit_leak_rates(N, self.leak_rate, time_constants)
+
+    def _layers(self):
+        """The layer bounds of a deep reservoir (``layer_bounds_``), None for one layer."""
+        bounds = self.layer_bounds_
+        return bounds if bounds.size > 2 else None
 
     def _check_time_constants(self):
         """``time_constants`` as a float array (None without), checked."""
@@ -300,6 +319,7 @@ class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
         W, W_in, b, leak = self.W_, self.W_in_, self.bias_, self.leak_rates_
         n, N = U.shape[0], W.shape[0]
         out = np.empty((n, len(ends) * N))
+        layers = self._layers()
         kernels = reservoir.numba_kernels()
         if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
             x = np.zeros(N)
@@ -307,7 +327,11 @@ class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
                 x[:] = 0.0
                 start = 0
                 for j, end in enumerate(ends):
-                    kernels["prime"](U[i, start:end], x, W, W_in, b, leak)
+                    if layers is None:
+                        kernels["prime"](U[i, start:end], x, W, W_in, b, leak)
+                    else:
+                        kernels["prime_layers"](U[i, start:end], x, W, W_in, b, leak,
+                                                layers)
                     out[i, j * N : (j + 1) * N] = x
                     start = end
             return out
@@ -316,7 +340,7 @@ class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
             x, start = None, 0
             for j, end in enumerate(ends):
                 x = reservoir.run_states_numpy(
-                    Uc[:, start:end], W, W_in, b, leak, x0=x, last_only=True
+                    Uc[:, start:end], W, W_in, b, leak, x0=x, last_only=True, layers=layers
                 )
                 out[s : s + reservoir._BATCH, j * N : (j + 1) * N] = x
                 start = end

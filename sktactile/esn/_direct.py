@@ -280,12 +280,12 @@ class DirectStrategy:
                 states = None
             elif steps.size == 1 and not delays[0]:
                 states = reservoir.run_states_numpy(
-                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True
-                )[:, None]
+                    Uc[:, :first], W, W_in, b, leak, noise=self.noise, rng=rng, last_only=True,
+                    layers=self._layers())[:, None]
             else:
                 states = reservoir.run_states_numpy(
-                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng
-                )
+                    Uc[:, :last], W, W_in, b, leak, noise=self.noise, rng=rng,
+                    layers=self._layers())
             Z = []
             Y = []
             for t in steps:

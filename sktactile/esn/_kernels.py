@@ -64,6 +64,40 @@ def advance(x, u, W, W_in, b, leak, x_new):
 
 
 @jit
+def advance_layers(x, u, W, W_in, b, leak, bounds, x_new):
+    """One update of a deep reservoir: its layers (units ``bounds[l] .. bounds[l + 1]``)
+    one after the other, layer ``l`` reading the input (the first) or layer ``l - 1``'s
+    new state, and its own previous state."""
+    N = x.shape[0]
+    C = u.shape[0]
+    pre = np.empty(N)
+    for i in range(N):
+        x_new[i] = x[i]
+    for layer in range(bounds.shape[0] - 1):
+        a, c = bounds[layer], bounds[layer + 1]
+        lo = bounds[layer - 1] if layer > 0 else a
+        for i in range(a, c):
+            s = b[i]
+            if layer == 0:
+                for j in range(C):
+                    s += W_in[i, j] * u[j]
+            for j in range(lo, c):  # the previous layer's new state, this layer's old
+                s += W[i, j] * x_new[j]
+            pre[i] = s
+        for i in range(a, c):
+            x_new[i] = (1.0 - leak[i]) * x[i] + leak[i] * tanh(pre[i])
+
+
+@jit
+def prime_layers(U, x, W, W_in, b, leak, bounds):
+    """Advance the deep reservoir's state x in place through the inputs U (T, C)."""
+    tmp = np.empty_like(x)
+    for t in range(U.shape[0]):
+        advance_layers(x, U[t], W, W_in, b, leak, bounds, tmp)
+        x[:] = tmp
+
+
+@jit
 def readout(x, u, W_outT, skip, y):
     """y = W_out [1; x; u] (u only with skip connections)."""
     K = W_outT.shape[0]

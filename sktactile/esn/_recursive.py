@@ -63,7 +63,7 @@ class RecursiveStrategy:
             Uc = U[start : start + per_chunk]
             states = reservoir.run_states_numpy(
                 Uc, self.W_, self.W_in_, self.bias_, self.leak_rates_,
-                noise=self.noise, rng=rng,
+                noise=self.noise, rng=rng, layers=self._layers(),
             )
             m = Uc.shape[0] * (T - w)
             Z = np.empty((m, D))

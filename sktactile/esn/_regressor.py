@@ -81,6 +81,21 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
     connectivity : float, default=0.1
         Fraction of non-zero entries of the recurrent matrix, in ``(0, 1]``.
 
+    n_layers : int, default=1
+        The direct strategy and sequence regression: stacked reservoirs (a deep ESN, Gallicchio et al. 2017). The
+        ``n_reservoir`` units are split into ``n_layers`` equal layers (``n_layers``
+        must divide ``n_reservoir``): the first is driven by the input, each next one
+        by the new state of the one before (within the same step), each with its own
+        recurrent weights rescaled to ``spectral_radius``; the readout reads every
+        layer's state, at every delay of ``state_delays``. With ``time_constants`` of
+        ``n_layers`` values each layer leaks at its own rate (a multi-timescale deep
+        reservoir). 1: one reservoir. ``state_delays`` reads one reservoir at several
+        past steps; the layers instead filter the input through several reservoirs in
+        series, each slower and smoother than the last (see the user guide).
+
+    layer_scaling : float, default=1.0
+        Scale of the uniform weights from each layer to the next (``n_layers > 1``).
+
     noise : float, default=0.0
         Amplitude of the uniform noise ``U(-noise, noise)`` added to the state update
         while the training states are collected (never at prediction).
@@ -419,6 +434,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
     _parameter_constraints: dict = {
         **_BaseESN._parameter_constraints,
         "time_constants": [None, "array-like"],
+        "n_layers": [Interval(Integral, 1, None, closed="left")],
+        "layer_scaling": [Interval(Real, 0, None, closed="left")],
         "noise": [Interval(Real, 0, None, closed="left")],
         "skip_connections": ["boolean"],
         "alpha_per_step": ["boolean"],
@@ -446,6 +463,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         leak_rate=1.0,
         time_constants=None,
         connectivity=0.1,
+        n_layers=1,
+        layer_scaling=1.0,
         noise=0.0,
         skip_connections=True,
         alpha="auto",
@@ -477,6 +496,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         self.leak_rate = leak_rate
         self.time_constants = time_constants
         self.connectivity = connectivity
+        self.n_layers = n_layers
+        self.layer_scaling = layer_scaling
         self.noise = noise
         self.skip_connections = skip_connections
         self.alpha = alpha
@@ -601,6 +622,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         defaults = type(self)().get_params()
         here = {"direct": "the direct strategy", "recursive": "strategy='recursive'",
                 "regression": "sequence regression (horizon=None)"}[mode]
+        if self.n_layers == 1 and self.layer_scaling != defaults["layer_scaling"]:
+            warnings.warn(
+                f"layer_scaling={self.layer_scaling!r} is only read by a deep reservoir "
+                "(n_layers > 1); it has no effect with n_layers=1.", UserWarning,
+                stacklevel=4)
         for names, modes in self._MODE_PARAMETERS:
             if reads[modes]:
                 continue
@@ -613,6 +639,21 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
                     warnings.warn(
                         f"{name}={value!r} is only read by {modes}; it has no effect with "
                         f"{here}.", UserWarning, stacklevel=4)
+
+    def _check_layers(self):
+        """Refuse a deep reservoir where it is not built (before any work)."""
+        if self.n_layers == 1:
+            return
+        if self._mode() == "recursive":
+            raise ValueError(
+                f"n_layers={self.n_layers} (a deep reservoir) is built for the direct "
+                "strategy and sequence regression; the recursive strategy folds its "
+                "readout into one reservoir update (strategy='recursive'). Set n_layers=1 "
+                "or strategy='direct'.")
+        if self.n_reservoir % self.n_layers:
+            raise ValueError(
+                f"n_layers={self.n_layers} splits the n_reservoir={self.n_reservoir} units "
+                "into equal layers: n_layers must divide n_reservoir.")
 
     def _fit(self, X, y, groups, keep_sums=False):
         self._warn_ignored_parameters()
@@ -631,8 +672,9 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         folds = self._group_folds(groups, S.shape[0], always=self.horizon is not None)
         C = S.shape[2]
         tc = self._check_time_constants()
+        self._check_layers()
         rng = self._rng()
-        self._draw_reservoir(C, rng, tc)
+        self._draw_reservoir(C, rng, tc, self.n_layers, self.layer_scaling)
         if self.horizon is None:
             self._fit_standardizer(S.reshape(-1, C))
             readout, blocks = self._fit_regression(self._standardize(S), targets, rng, folds)
@@ -937,7 +979,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         out = np.empty((n, T, K))
         kernels = reservoir.numba_kernels()
         readout = self._readout_2d()
-        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH:
+        layers = self._layers()
+        if kernels is not None and n <= reservoir._NUMBA_MAX_BATCH and layers is None:
             kernels["regress_batch"](
                 U, W, W_in, b, leak, np.ascontiguousarray(readout.T),
                 self.skip_connections, out,
@@ -947,7 +990,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         per_chunk = max(1, reservoir._CHUNK_ROWS // T)
         for s in range(0, n, per_chunk):
             Uc = U[s : s + per_chunk]
-            states = reservoir.run_states_numpy(Uc, W, W_in, b, leak)
+            states = reservoir.run_states_numpy(Uc, W, W_in, b, leak, layers=layers)
             y = states @ readout[1 : 1 + N]
             if self.skip_connections:
                 y += Uc @ readout[1 + N :]

@@ -73,6 +73,42 @@ def init_reservoir(n_reservoir, connectivity, spectral_radius, rng, max_draws=20
     )
 
 
+def init_deep_reservoir(n_layers, n_reservoir, n_features, connectivity, spectral_radius,
+                        input_scaling, layer_scaling, rng):
+    """The weights of ``n_layers`` stacked reservoirs (DeepESN, Gallicchio et al. 2017)
+    as one reservoir of ``n_reservoir`` units in ``n_layers`` equal layers.
+
+    Returns ``(W, W_in, bounds)``: the ``(N, N)`` matrix whose diagonal blocks are the
+    layers' recurrent weights (each drawn as :func:`init_reservoir`, rescaled to
+    ``spectral_radius``) and whose blocks below the diagonal, ``W[l, l - 1]``, are the
+    dense uniform weights from layer ``l - 1`` to layer ``l`` (scaled by
+    ``layer_scaling``); the input weights ``(N, C)`` reach the first layer only (rows of
+    the others zero); ``bounds`` the first unit of each layer and ``N``. Updated layer by
+    layer within a step (:func:`run_states_numpy` with ``layers``), layer ``l`` reads
+    layer ``l - 1``'s new state: the deep reservoir's update.
+    """
+    size = n_reservoir // n_layers
+    bounds = np.arange(n_layers + 1) * size
+    W = np.zeros((n_reservoir, n_reservoir))
+    for a, c in zip(bounds[:-1], bounds[1:], strict=True):
+        W[a:c, a:c] = init_reservoir(size, connectivity, spectral_radius, rng)
+    W_in = np.zeros((n_reservoir, n_features))
+    W_in[:size] = rng.uniform(-1.0, 1.0, size=(size, n_features)) * input_scaling
+    for a, c in zip(bounds[1:-1], bounds[2:], strict=True):
+        W[a:c, a - size : a] = rng.uniform(-1.0, 1.0, size=(size, size)) * layer_scaling
+    return W, W_in, bounds
+
+
+def layer_slices(layers):
+    """``(rows, columns read)`` of each layer of ``layers`` (bounds, or None: one layer):
+    a layer reads the previous layer's units and its own."""
+    if layers is None or len(layers) <= 2:
+        return None
+    b = [int(v) for v in layers]
+    return [(slice(b[k], b[k + 1]), slice(b[max(k - 1, 0)], b[k + 1]))
+            for k in range(len(b) - 1)]
+
+
 def unit_leak_rates(n_reservoir, leak_rate, time_constants):
     """Per-unit leaking rates.
 
@@ -111,7 +147,8 @@ def input_scaling_vector(input_scaling, n_features):
 
 
 # ----------------------------------------------------------------------------- numpy kernels
-def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_only=False):
+def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_only=False,
+                     layers=None):
     """Teacher-forced states for a batch of input sequences.
 
     Parameters
@@ -126,6 +163,10 @@ def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_onl
         Source of the noise.
     last_only : bool
         Return only the final states ``(n_sequences, N)``.
+    layers : ndarray of int, default=None
+        Bounds of the layers of a deep reservoir (:func:`init_deep_reservoir`), updated
+        one after the other within each step, each reading the new state of the one
+        before; None: one layer.
 
     Returns
     -------
@@ -142,7 +183,22 @@ def run_states_numpy(U, W, W_in, b, leak, x0=None, noise=0.0, rng=None, last_onl
         WT = np.ascontiguousarray(W.T)
         keep = 1.0 - leak
         pre = np.empty((n, N))
+        deep = layer_slices(layers)
         for t in range(T):
+            if deep is not None:
+                draw = (rng.uniform(-noise, noise, size=(n, N)) if noise > 0 else None)
+                for rows, cols in deep:
+                    p = x[:, cols] @ WT[cols, rows]
+                    p += drive[t][:, rows]
+                    np.tanh(p, out=p)
+                    if draw is not None:
+                        p += draw[:, rows]
+                    p *= leak[rows]
+                    x[:, rows] *= keep[rows]
+                    x[:, rows] += p
+                if states is not None:
+                    states[t] = x
+                continue
             np.matmul(x, WT, out=pre)
             pre += drive[t]
             np.tanh(pre, out=pre)
@@ -246,7 +302,8 @@ def rollout_numpy(x, u, F, f, leak, horizon, *, out=None, scale=None, center=Non
 
 
 # ----------------------------------------------------------------------------- numba kernels
-_KERNEL_NAMES = ("advance", "readout", "prime", "rollout", "forecast_batch", "regress_batch")
+_KERNEL_NAMES = ("advance", "readout", "prime", "rollout", "forecast_batch", "regress_batch",
+                 "advance_layers", "prime_layers")
 _BLEND_NAMES = ("blend_rollout", "blend_forecast_batch")
 
 

@@ -72,6 +72,7 @@ class ESNStream:
         self._known = getattr(estimator, "known_future_", np.empty(0, dtype=np.intp))
         self._outputs = getattr(estimator, "output_channels_", None)
         self._kernels = reservoir.numba_kernels()
+        self._layers = estimator._layers()  # a deep reservoir's layer bounds, or None
         self.horizon = horizon
         self.reset()
 
@@ -176,7 +177,12 @@ class ESNStream:
         if not np.all(np.isfinite(u)):
             raise ValueError("frame contains NaN or infinity.")
         u = (u - self._center) / self._scale
-        self._kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak, self._tmp)
+        if self._layers is None:
+            self._kernels["advance"](self._x, u, self._W, self._W_in, self._b, self._leak,
+                                     self._tmp)
+        else:
+            self._kernels["advance_layers"](self._x, u, self._W, self._W_in, self._b,
+                                            self._leak, self._layers, self._tmp)
         self._x[:] = self._tmp
         self._frames[:-1] = self._frames[1:]
         self._frames[-1] = u
