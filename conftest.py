@@ -7,9 +7,13 @@
   test or doctest not marked ``slow`` fails if it calls ``mujoco.mj_step``.
 """
 
+import importlib.util
 import os
 
 import pytest
+
+# sktactile/sktime.py subclasses sktime's BaseForecaster: its doctests need sktime
+collect_ignore = [] if importlib.util.find_spec("sktime") else ["sktactile/sktime.py"]
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 

@@ -49,7 +49,6 @@ from sktactile.datasets import make_mackey_glass
 from sktactile.esn import ESNRegressor
 from sktactile.preprocessing import make_windows
 
-
 # the ridge strengths every ESN row chooses among (held-out, alpha="auto")
 _ALPHAS = np.logspace(-9, 3, 25)
 

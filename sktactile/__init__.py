@@ -28,6 +28,7 @@ _submodules = [
     "pipeline",
     "plotting",
     "preprocessing",
+    "sktime",
     "utils",
 ]
 

@@ -187,6 +187,7 @@ SKIPPED = {
 
 # pages whose blocks need a package that the test extra does not install
 _NEEDS = {"user_guide/data_conventions.rst": "sktime",
+          "user_guide/sktime.rst": "sktime",
           "user_guide/tekscan_recordings.rst": "soundfile"}
 
 # pages whose comment line right after a ``print(...)`` holds what it prints

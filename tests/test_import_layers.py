@@ -29,6 +29,7 @@ ALLOWED = {
     "pipeline": {"utils"},
     "lsl": {"utils"},
     "nvar": {"baselines", "esn", "utils"},
+    "sktime": {"preprocessing", "utils"},
     "model_selection": {"exceptions", "utils"},
     "metrics": {"preprocessing", "exceptions", "utils"},
     "io": {"preprocessing", "exceptions", "utils"},

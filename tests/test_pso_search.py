@@ -207,12 +207,6 @@ def test_bad_spaces_fail_before_any_fit(data, space, kwargs, message):
         PSOSearchCV(_NeverFit(), space, **kwargs).fit(X, y)
 
 
-def test_list_of_dicts_refused(data):
-    X, y = data
-    with pytest.raises(ValueError, match="param_distributions"):
-        PSOSearchCV(_NeverFit(), [{"alpha": (0.1, 1.0)}]).fit(X, y)
-
-
 def test_multimetric_scoring(data, seed):
     X, y = data
     scoring = {"r2": "r2", "mae": "neg_mean_absolute_error"}
@@ -806,3 +800,297 @@ def test_candidates_in_worker_processes_skip_the_calibration_too():
                              random_state=0).fit(X, y, groups=groups)
         np.testing.assert_array_equal(search.cv_results_["mean_test_score"], 0.0)
         assert search.best_estimator_.calibration_ is not None
+
+
+# ------------------------------------------------------- a list of spaces: model families
+
+
+class _CountFits(RegressorMixin, BaseEstimator):
+    """Ridge that counts its fits (class-level, sequential searches only)."""
+
+    n_fits = 0
+
+    def __init__(self, alpha=1.0):
+        self.alpha = alpha
+
+    def fit(self, X, y):
+        type(self).n_fits += 1
+        self.model_ = Ridge(alpha=self.alpha).fit(X, y)
+        return self
+
+    def predict(self, X):
+        return self.model_.predict(X)
+
+
+def _blocks(series, n_primer, horizon):
+    """Windows ``(primer, future)`` cut from a 1-channel series without overlap."""
+    n = n_primer + horizon
+    m = len(series) // n
+    W = np.asarray(series[: m * n], dtype=float).reshape(m, n, 1)
+    return W[:, :n_primer], W[:, n_primer:]
+
+
+@pytest.fixture(scope="module")
+def logistic_windows():
+    """The logistic map, x' = 3.8 x (1 - x): its next value is a quadratic of this one,
+    which NVAR's monomials learn and a linear ridge of lags cannot."""
+    x = np.empty(2400)
+    x[0] = 0.4
+    for k in range(2399):
+        x[k + 1] = 3.8 * x[k] * (1 - x[k])
+    return _blocks(x, 20, 1)
+
+
+@pytest.fixture(scope="module")
+def two_sines_windows():
+    """Two incommensurate sines: linear, with four lags needed, which the lagged ridge
+    has and NVAR with at most two frames has not."""
+    t = np.arange(1650)
+    return _blocks(np.sin(2 * np.pi * t / 23) + 0.7 * np.sin(2 * np.pi * t / 7.3 + 1), 20, 10)
+
+
+def _family_search(**kwargs):
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    kw = dict(n_particles=4, n_iter=2, cv=KFold(3))
+    return PSOSearchCV(Pipeline([("model", LaggedRidgeForecaster())]), **{**kw, **kwargs})
+
+
+@pytest.mark.parametrize("dataset, winner, loser", [
+    ("logistic_windows", "NVARForecaster", "LaggedRidgeForecaster"),
+    ("two_sines_windows", "LaggedRidgeForecaster", "NVARForecaster"),
+])
+def test_a_list_of_family_spaces_finds_the_family_that_wins(dataset, winner, loser, request,
+                                                            seed):
+    from sktactile.model_selection import model_family_spaces
+
+    X, y = request.getfixturevalue(dataset)
+    spaces = model_family_spaces(horizon=y.shape[1], families=("lagged_ridge", "nvar"))
+    search = _family_search(param_distributions=spaces, random_state=seed).fit(X, y)
+    assert type(search.best_params_["model"]).__name__ == winner
+    assert type(search.best_estimator_.named_steps["model"]).__name__ == winner
+    res = search.cv_results_
+    family = np.array([type(m).__name__ for m in res["param_model"]])
+    best = {name: res["mean_test_score"][family == name].max() for name in (winner, loser)}
+    assert best[winner] > 0.99 and best[loser] < 0.6  # a clear win, found by the search
+    assert search.best_score_ == best[winner]
+
+
+def test_a_list_of_spaces_gives_masked_columns_and_the_space_of_each_candidate(
+        logistic_windows, seed):
+    from sktactile.baselines import LaggedRidgeForecaster
+    from sktactile.nvar import NVARForecaster
+
+    X, y = logistic_windows
+    ridge, nvar = LaggedRidgeForecaster(horizon=1), NVARForecaster(horizon=1)
+    spaces = [{"model": [ridge]},
+              {"model": [nvar], "model__delay": (1, 2), "model__strides": [1, 2, 3]}]
+    search = _family_search(param_distributions=spaces, random_state=seed).fit(X, y)
+    res = search.cv_results_
+    n = len(res["params"])
+    assert 2 <= n <= 1 + 4 * 2
+    for key in ("mean_test_score", "std_test_score", "rank_test_score", "iteration",
+                "particle", "space", "param_model", "param_model__delay",
+                "param_model__strides"):
+        assert len(res[key]) == n, key
+    assert res["space"].dtype == np.int64 and set(res["space"]) == {0, 1}
+    # one entry per candidate scored: the fixed space once, no candidate twice
+    assert np.sum(res["space"] == 0) == 1
+    assert res["iteration"][res["space"] == 0].tolist() == [0]
+    assert len({repr(sorted(p.items())) for p in res["params"]}) == n
+    # param columns as GridSearchCV's for a list of grids: masked where the space lacks it
+    for key in ("param_model__delay", "param_model__strides"):
+        assert isinstance(res[key], np.ma.MaskedArray)
+        np.testing.assert_array_equal(np.ma.getmaskarray(res[key]), res["space"] == 0)
+    assert not np.ma.getmaskarray(res["param_model"]).any()
+    assert set(res["param_model__strides"].compressed()) <= {1, 2, 3}
+    # the forecaster of each candidate, readable: the space's own object, never fitted
+    for model, space in zip(res["param_model"], res["space"], strict=True):
+        assert model is (ridge, nvar)[space]
+    assert [repr(m) for m in res["param_model"][:2]] == [
+        "LaggedRidgeForecaster(horizon=1)", "NVARForecaster(horizon=1)"]
+    assert not hasattr(ridge, "n_features_in_") and not hasattr(nvar, "n_features_in_")
+    fitted = search.best_estimator_.named_steps["model"]
+    assert fitted is not nvar and fitted.n_features_in_ == 1
+    assert fitted.delay == search.best_params_["model__delay"]
+    # ranked together, the best over all spaces
+    i = int(np.argmax(res["mean_test_score"]))
+    assert search.best_index_ == i and res["rank_test_score"][i] == 1
+    assert search.best_params_ == res["params"][i]
+    assert search.swarms_[0] is None and search.swarms_[1].n_iter_ == 2
+    assert not hasattr(search, "swarm_")  # several spaces: see swarms_
+    np.testing.assert_allclose(search.predict(X[:3]), fitted.predict(X[:3]))
+
+
+@pytest.mark.parametrize("space", [{"alpha": [0.5]}, {}, {"alpha": (0.5, 0.5)}],
+                         ids=["one-choice", "empty", "equal-bounds"])
+def test_a_space_without_searchable_dimension_is_evaluated_once(data, space, seed):
+    X, y = data
+    _CountFits.n_fits = 0
+    search = PSOSearchCV(_CountFits(), space, n_particles=5, n_iter=4, cv=3,
+                         random_state=seed).fit(X, y)
+    assert _CountFits.n_fits == 3 + 1  # one candidate's 3 folds, then the refit
+    assert search.cv_results_["params"] == [{"alpha": 0.5} if space else {}]
+    assert search.n_iterations_ == 1 and search.swarm_ is None
+    # beside a searched space: once, while the other swarm runs its n_iter iterations
+    _CountFits.n_fits = 0
+    both = PSOSearchCV(_CountFits(), [space, {"alpha": (1e-3, 1e3, "log")}], n_particles=5,
+                       n_iter=4, cv=3, refit=False, random_state=seed).fit(X, y)
+    res = both.cv_results_
+    assert np.sum(res["space"] == 0) == 1
+    assert _CountFits.n_fits == 3 * len(res["params"])
+    assert both.n_iterations_ == 4 and both.swarms_[1].n_iter_ == 4
+
+
+def test_a_one_element_list_is_the_search_of_its_dict(data, seed):
+    X, y = data
+    space = {"alpha": (1e-3, 1e3, "log"), "fit_intercept": [True, False]}
+    kw = dict(n_particles=4, n_iter=3, cv=KFold(3), random_state=seed, patience=2)
+    alone = PSOSearchCV(Ridge(), space, **kw).fit(X, y)
+    listed = PSOSearchCV(Ridge(), [space], **kw).fit(X, y)
+    assert listed.cv_results_["params"] == alone.cv_results_["params"]
+    for key in ("mean_test_score", "rank_test_score", "iteration", "particle", "space"):
+        np.testing.assert_array_equal(listed.cv_results_[key], alone.cv_results_[key])
+    assert set(alone.cv_results_["space"]) == {0}
+    assert listed.best_params_ == alone.best_params_
+    assert listed.n_iterations_ == alone.n_iterations_
+    np.testing.assert_array_equal(listed.swarm_.positions_, alone.swarm_.positions_)
+    assert listed.swarms_[0] is listed.swarm_
+
+
+def test_a_list_of_spaces_is_reproducible_and_parallel(data, seed):
+    X, y = data
+    # spaces 0 and 2 alike but for a fixed value: swarms with one seed each would agree
+    spaces = [{"alpha": (1e-3, 1e3, "log")}, {"alpha": [1.0]},
+              {"alpha": (1e-3, 1e3, "log"), "fit_intercept": [False]}]
+    kw = dict(n_particles=3, n_iter=2, cv=KFold(3))
+    a = PSOSearchCV(Ridge(), spaces, random_state=seed, **kw).fit(X, y)
+    b = PSOSearchCV(Ridge(), spaces, random_state=seed, n_jobs=2, **kw).fit(X, y)
+    assert a.cv_results_["params"] == b.cv_results_["params"]
+    for key in ("mean_test_score", "iteration", "particle", "space"):
+        np.testing.assert_array_equal(a.cv_results_[key], b.cv_results_[key])
+    assert a.best_params_ == b.best_params_
+    # one generator for the swarms, drawn in turn: not the same positions in spaces 0, 2
+    first = a.cv_results_["iteration"] == 0
+    alphas = {k: [p["alpha"] for p, s in zip(np.array(a.cv_results_["params"])[first],
+                                             a.cv_results_["space"][first], strict=True)
+                  if s == k] for k in (0, 2)}
+    assert alphas[0] and alphas[2] and not set(alphas[0]) & set(alphas[2])
+    c = PSOSearchCV(Ridge(), spaces, random_state=seed + 1, **kw).fit(X, y)
+    assert c.cv_results_["params"] != a.cv_results_["params"]
+
+
+def test_a_list_of_spaces_reports_its_progress(data, seed, capsys):
+    X, y = data
+    PSOSearchCV(Ridge(), [{"alpha": [1.0]}, {"alpha": (1e-3, 1e3, "log")},
+                          {"alpha": (1e-3, 1e3, "log"), "fit_intercept": [True, False]}],
+                n_particles=3, n_iter=2, cv=2, verbose=1, random_state=seed).fit(X, y)
+    out = capsys.readouterr().out
+    # 1 candidate of the fixed space, then 3 per swarm and iteration: 13 at most
+    assert re.search(r"\[PSOSearchCV\] iteration 1/2: 7 new candidates, 0 already scored; "
+                     r"best score so far -?[\d.]+; 7/13 candidates", out)
+    assert re.search(r"\[PSOSearchCV\] iteration 2/2: \d+ new candidates, \d+ already scored;"
+                     r" .* 13/13 candidates", out)
+    assert re.search(r"\[PSOSearchCV\] done: 13 candidates, best score -?[\d.]+, ", out)
+
+
+def test_a_list_of_swarms_continues_a_list_of_spaces(data, seed):
+    X, y = data
+    spaces = [{"alpha": [1.0]}, {"alpha": (1e-3, 1e3, "log")},
+              {"alpha": (1e-3, 1e3, "log"), "fit_intercept": [True, False]}]
+    kw = dict(n_particles=3, cv=KFold(3))
+    first = PSOSearchCV(Ridge(), spaces, n_iter=1, random_state=seed, **kw).fit(X, y)
+    second = PSOSearchCV(Ridge(), spaces, n_iter=2, init_swarm=first.swarms_, **kw).fit(X, y)
+    whole = PSOSearchCV(Ridge(), spaces, n_iter=3, random_state=seed, **kw).fit(X, y)
+    assert first.swarms_[1].n_iter_ == 1  # copied, not moved on
+    for k in (1, 2):
+        np.testing.assert_array_equal(second.swarms_[k].positions_, whole.swarms_[k].positions_)
+    with pytest.raises(ValueError, match="init_swarm: one swarm for 3 spaces"):
+        PSOSearchCV(Ridge(), spaces, init_swarm=first.swarms_[1], **kw).fit(X, y)
+    with pytest.raises(ValueError, match="init_swarm: 2 swarms for 3 spaces"):
+        PSOSearchCV(Ridge(), spaces, init_swarm=first.swarms_[1:], **kw).fit(X, y)
+    with pytest.raises(ValueError, match=r"init_swarm\[0\]: param_distributions\[0\] has no "
+                                         "searchable dimension"):
+        PSOSearchCV(Ridge(), spaces, init_swarm=[first.swarms_[1]] * 3, **kw).fit(X, y)
+
+
+@pytest.mark.parametrize("spaces, error, message", [
+    ([], ValueError, "param_distributions is an empty list: give at least one space"),
+    ([{"alpha": (0.1, 1.0)}, [("alpha", (0.1, 1.0))]], TypeError,
+     r"param_distributions\[1\] must be a dict .* got list"),
+    ([{"alpha": (0.1, 1.0)}, "alpha"], TypeError,
+     r"param_distributions\[1\] must be a dict .* got str"),
+    ([{"alpha": (0.1, 1.0)}, {"alpha": (2.0, 1.0)}], ValueError,
+     r"param_distributions\[1\]: parameter 'alpha': inverted bounds"),
+    ([{"alpha": (0.1, 1.0)}, {"alhpa": (0.1, 1.0)}], ValueError,
+     r"Invalid parameter 'alhpa' in param_distributions\[1\] for estimator"),
+    (({"alpha": (0.1, 1.0)},), ValueError, "'param_distributions' parameter of PSOSearchCV"),
+])
+def test_malformed_lists_of_spaces_fail_before_any_fit(data, spaces, error, message):
+    X, y = data
+    with pytest.raises(error, match=message):
+        PSOSearchCV(_NeverFit(), spaces).fit(X, y)
+
+
+def test_parameters_of_an_estimator_set_by_the_space_are_checked_before_any_fit(data):
+    X, y = data
+    pipe = Pipeline([("model", _NeverFit())])
+    # every estimator the space may set must have the parameter: DummyRegressor has no alpha
+    with pytest.raises(ValueError, match=r"Invalid parameter 'model__alpha' in "
+                                         r"param_distributions\[1\]: 'alpha' is not a "
+                                         r"parameter of model=DummyRegressor\(\)"):
+        PSOSearchCV(pipe, [{"model": [_NeverFit(), Ridge()], "model__alpha": (0.1, 1.0)},
+                           {"model": [_NeverFit(), DummyRegressor()],
+                            "model__alpha": (0.1, 1.0)}]).fit(X, y)
+    with pytest.raises(ValueError, match=r"'model__alpha' in param_distributions: 'alpha' is "
+                                         r"not a parameter of model=0.5 \(it is not an "
+                                         r"estimator\)"):
+        PSOSearchCV(pipe, {"model": [0.5], "model__alpha": (0.1, 1.0)}).fit(X, y)
+
+
+def test_model_family_spaces_and_the_family_spaces():
+    from sktactile.baselines import LaggedRidgeForecaster
+    from sktactile.esn import ESNRegressor
+    from sktactile.model_selection import (
+        lagged_ridge_space,
+        model_family_spaces,
+        nvar_space,
+    )
+    from sktactile.nvar import NVARForecaster
+
+    esn, deep, nvar, ridge = model_family_spaces(horizon=40, step="forecaster",
+                                                 n_reservoir=20, known_future=[2],
+                                                 random_state=3)
+    models = [space["forecaster"] for space in (esn, deep, nvar, ridge)]
+    assert all(isinstance(m, list) and len(m) == 1 for m in models)  # a fixed value each
+    assert [type(m[0]) for m in models] == [ESNRegressor, ESNRegressor, NVARForecaster,
+                                            LaggedRidgeForecaster]
+    assert all(m[0].horizon == 40 and m[0].known_future == [2] for m in models)
+    assert models[0][0].n_reservoir == 20 and models[0][0].random_state == 3
+    assert {k for k in esn if k != "forecaster"} == {
+        "forecaster__" + k for k in tactile_esn_space()}
+    # the deep ESN: the same units in 4 layers, a time constant each, the layers' scale
+    assert (models[1][0].n_layers, models[1][0].n_reservoir) == (4, 20)
+    assert {k for k in deep if k != "forecaster"} == {
+        "forecaster__" + k for k in tactile_esn_space(n_time_constant_groups=4)} | {
+        "forecaster__layer_scaling"}
+    assert model_family_spaces(horizon=5, n_reservoir=30)[1]["model"][0].n_layers == 3
+    assert nvar == {"forecaster": models[2], **nvar_space(prefix="forecaster__")}
+    assert ridge == {"forecaster": models[3]} and lagged_ridge_space(prefix="x__") == {}
+    kept = model_family_spaces(horizon=5, families=("lagged_ridge", "nvar"))
+    assert [type(s["model"][0]).__name__ for s in kept] == ["LaggedRidgeForecaster",
+                                                           "NVARForecaster"]
+    assert nvar_space() == {"delay": (1, 2), "strides": (1, 16)}
+    assert nvar_space(max_delay=3, max_strides=4, max_order=3) == {
+        "delay": (1, 3), "strides": (1, 4), "order": (2, 3)}
+    assert nvar_space(max_delay=1) == {"delay": [1]}  # NVAR's own default delay is 2
+    for kwargs, message in (({"families": ("esn", "deep")}, "families must be distinct"),
+                            ({"families": ("nvar", "nvar")}, "families must be distinct"),
+                            ({"families": ()}, "families must be distinct"),
+                            ({"step": "model__"}, "step must be the name"),
+                            ({"step": ""}, "step must be the name"),
+                            ({"horizon": 0}, "horizon must be an integer >= 1")):
+        with pytest.raises(ValueError, match=message):
+            model_family_spaces(**{"horizon": 5, **kwargs})
+    with pytest.raises(ValueError, match="max_order must be an integer >= 2"):
+        nvar_space(max_order=1)

@@ -1,7 +1,9 @@
 """Model selection: particle swarm optimisation and rolling-origin backtests.
 
-The PSO ask/tell core, ``PSOSearchCV`` and ``PSOSampler``; ``backtest`` scores a forecaster
-from rolling origins over continuous recordings.
+The PSO ask/tell core, ``PSOSearchCV`` and ``PSOSampler``; the ready search spaces (the
+paper's ESNs, NVAR, the lagged ridge, and ``model_family_spaces``, the list of them for a
+search that chooses the model family); ``backtest`` scores a forecaster from rolling
+origins over continuous recordings.
 
 ``PSOSampler`` subclasses ``optuna.samplers.BaseSampler``, so its module imports optuna.
 To keep ``import sktactile.model_selection`` free of optuna, that module is imported on
@@ -14,7 +16,13 @@ from sktactile.model_selection._backtest import backtest
 from sktactile.model_selection._dimensions import Categorical, Integer, Real, check_search_space
 from sktactile.model_selection._pso import ParticleSwarm
 from sktactile.model_selection._search import PSOSearchCV
-from sktactile.model_selection._search_spaces import audio_esn_space, tactile_esn_space
+from sktactile.model_selection._search_spaces import (
+    audio_esn_space,
+    lagged_ridge_space,
+    model_family_spaces,
+    nvar_space,
+    tactile_esn_space,
+)
 
 _LAZY = {"PSOSampler": "sktactile.model_selection._sampler"}
 
@@ -28,6 +36,9 @@ __all__ = [
     "audio_esn_space",
     "backtest",
     "check_search_space",
+    "lagged_ridge_space",
+    "model_family_spaces",
+    "nvar_space",
     "tactile_esn_space",
 ]
 

@@ -10,7 +10,8 @@ values and back:
 
 Categorical dimensions are accepted but searched as if their choices were ordered (in the
 order given): the swarm has no notion of distance between unordered values, so keep
-categorical dimensions few and short, or fix them and run one search per choice.
+categorical dimensions few and short, or fix them and give one space per choice
+(``PSOSearchCV`` takes a list of spaces, one swarm each).
 
 A parameter name of the form ``"name[i]"`` declares component ``i`` of a vector parameter:
 ``"time_constants[0]"``, ``"time_constants[1]"`` are searched as two scalars and passed to
@@ -371,6 +372,15 @@ class SearchSpace:
     def n_dims(self):
         return len(self.dimensions)
 
+    @property
+    def n_searchable(self):
+        """Number of dimensions with more than one value (the others are fixed values)."""
+        return sum(not _is_fixed(d) for d in self.dimensions)
+
+    def fixed_params(self):
+        """The one parameter dict of a space without a searchable dimension."""
+        return self.decode(np.full((1, self.n_dims), 0.5))[0]
+
     def estimator_param_names(self):
         """Names passed to ``set_params`` (vector components merged)."""
         return [k for k, _ in self._scalars] + list(self._vectors)
@@ -428,6 +438,57 @@ class SearchSpace:
         return U
 
 
+def _is_fixed(dim):
+    """Whether a dimension admits one value only (a list of one choice, equal bounds)."""
+    if isinstance(dim, Real) and dim.step is None:
+        return dim.low == dim.high
+    return dim._n == 1
+
+
+def check_search_spaces(param_distributions):
+    """Validate one space (a dict) or a list of spaces; return a list of
+    :class:`SearchSpace` (internal helper of ``PSOSearchCV``).
+
+    A list holds one dict per space, as scikit-learn's searches take a list of grids. An
+    empty dict is a space without parameters (the estimator as it is); an error in item
+    ``k`` of a list names ``param_distributions[k]``.
+    """
+    listed = isinstance(param_distributions, list)
+    if isinstance(param_distributions, dict):
+        items, where = [param_distributions], ["param_distributions"]
+    elif listed:
+        if len(param_distributions) == 0:
+            raise ValueError(
+                "param_distributions is an empty list: give at least one space (a dict "
+                "mapping parameter names to bounds, distributions or lists of choices)."
+            )
+        items = param_distributions
+        where = [f"param_distributions[{k}]" for k in range(len(items))]
+    else:
+        raise TypeError(
+            "param_distributions must be a dict (one space) or a list of dicts (several "
+            f"spaces), got {type(param_distributions).__name__}."
+        )
+    spaces = []
+    for item, name in zip(items, where, strict=True):
+        if not isinstance(item, dict):
+            raise TypeError(
+                f"{name} must be a dict mapping parameter names to bounds, distributions or "
+                f"lists of choices (one space), got {type(item).__name__}: {item!r}."
+            )
+        if not item:
+            spaces.append(SearchSpace([], []))
+            continue
+        if not listed:  # one dict: the messages of check_search_space
+            spaces.append(check_search_space(item))
+            continue
+        try:
+            spaces.append(check_search_space(item))
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"{name}: {exc}") from None
+    return spaces
+
+
 def check_search_space(param_distributions):
     """Validate ``param_distributions`` and return a :class:`SearchSpace`.
 
@@ -450,8 +511,8 @@ def check_search_space(param_distributions):
     if not isinstance(param_distributions, dict):
         raise TypeError(
             "param_distributions must be a dict mapping parameter names to bounds or "
-            f"distributions, got {type(param_distributions).__name__} (a list of dicts, as "
-            "RandomizedSearchCV allows, is not supported: run one search per sub-space)."
+            f"distributions, got {type(param_distributions).__name__} (a list of dicts is "
+            "a list of spaces, which PSOSearchCV takes: check each dict on its own)."
         )
     if len(param_distributions) == 0:
         raise ValueError("param_distributions is empty: nothing to search.")

@@ -1,6 +1,7 @@
 """PSOSearchCV: hyper-parameter search by particle swarm optimisation."""
 
 import contextlib
+import copy
 import numbers
 import warnings
 
@@ -9,9 +10,10 @@ from joblib import effective_n_jobs
 from sklearn.base import is_classifier
 from sklearn.exceptions import FitFailedWarning
 from sklearn.model_selection import check_cv
+from sklearn.utils import check_random_state
 
 from sktactile.exceptions import OverlappingWindowsWarning
-from sktactile.model_selection._dimensions import check_search_space
+from sktactile.model_selection._dimensions import Categorical, check_search_spaces
 from sktactile.model_selection._pso import (
     DEFAULT_COGNITIVE,
     DEFAULT_INERTIA,
@@ -77,6 +79,49 @@ class _FixedSplits:
         return iter(self.splits)
 
 
+def _estimator_valued_head(name, names):
+    """The longest other name of the space of which ``name`` is a parameter (``"model"``
+    for ``"model__order"`` where the space also sets ``"model"``), or None."""
+    parts = name.split("__")
+    for i in range(len(parts) - 1, 0, -1):
+        head = "__".join(parts[:i])
+        if head in names:
+            return head
+    return None
+
+
+def _check_param_names(space, estimator, where):
+    """Every name of ``space`` is a parameter of ``estimator``, or of every estimator
+    that the space sets in its place (``"model__order"`` beside ``"model": [NVAR()]``)."""
+    valid = estimator.get_params(deep=True)
+    names = space.estimator_param_names()
+    for name in names:
+        head = _estimator_valued_head(name, names)
+        if head is None:
+            if name not in valid:
+                raise ValueError(
+                    f"Invalid parameter {name!r} in {where} for estimator {estimator!r}. "
+                    f"Valid parameters are: {sorted(valid)!r}."
+                )
+            continue
+        rest = name[len(head) + 2 :]
+        dim = space.dimensions[space.names.index(head)] if head in space.names else None
+        if not isinstance(dim, Categorical):
+            raise ValueError(
+                f"Invalid parameter {name!r} in {where}: {head!r} is searched over {dim!r}, "
+                f"not over a list of estimators, so it has no parameter {rest!r}."
+            )
+        for choice in dim.choices:
+            sub = choice.get_params(deep=True) if hasattr(choice, "get_params") else None
+            if sub is None or rest not in sub:
+                detail = ("it is not an estimator" if sub is None
+                          else f"its parameters are: {sorted(sub)!r}")
+                raise ValueError(
+                    f"Invalid parameter {name!r} in {where}: {rest!r} is not a parameter of "
+                    f"{head}={choice!r} ({detail})."
+                )
+
+
 def _candidate_key(params):
     items = []
     for name in sorted(params):
@@ -93,23 +138,32 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
     """Search over hyper-parameters by particle swarm optimisation with cross-validation.
 
     A drop-in alternative to :class:`~sklearn.model_selection.RandomizedSearchCV`: the
-    same ``param_distributions`` (bounded scipy.stats distributions or tuples), the same
-    ``cv_results_``, ``best_params_``, ``best_estimator_``, ``refit``, multi-metric
-    ``scoring``, ``error_score``, ``return_train_score`` and ``n_jobs`` semantics. Each of
-    the ``n_iter`` swarm iterations evaluates the ``n_particles`` particle positions with
-    one call to ``evaluate_candidates``; the swarm then moves towards the best scores.
+    same ``param_distributions`` (bounded scipy.stats distributions or tuples, one dict or
+    a list of dicts), the same ``cv_results_``, ``best_params_``, ``best_estimator_``,
+    ``refit``, multi-metric ``scoring``, ``error_score``, ``return_train_score`` and
+    ``n_jobs`` semantics. Each of the ``n_iter`` swarm iterations evaluates the
+    ``n_particles`` particle positions with one call to ``evaluate_candidates``; the
+    swarm then moves towards the best scores. A list of spaces gets one swarm per space
+    (see Notes): with an estimator-valued parameter (a Pipeline step) set in each space,
+    the search chooses between model families (:func:`model_family_spaces`).
+
+    Read more in the :ref:`User Guide <model_selection>`.
 
     Parameters
     ----------
     estimator : estimator object
         The estimator (or Pipeline) to tune.
-    param_distributions : dict
-        Parameter name -> ``(low, high)`` (integers if both bounds are ``int``),
-        ``(low, high, "log")``, frozen ``scipy.stats.uniform`` / ``loguniform`` /
-        ``randint``, or a list of choices (searched in the order given, see Notes).
-        Names ``"p[0]"``, ``"p[1]"``, ... are assembled into one tuple parameter ``p``.
+    param_distributions : dict or list of dict
+        A space: parameter name -> ``(low, high)`` (integers if both bounds are
+        ``int``), ``(low, high, "log")``, frozen ``scipy.stats.uniform`` /
+        ``loguniform`` / ``randint``, or a list of choices (searched in the order given,
+        see Notes); a list of one value fixes it (an estimator object too, cloned for
+        every candidate). Names ``"p[0]"``, ``"p[1]"``, ... are assembled into one tuple
+        parameter ``p``. A list of such dicts searches each space with its own swarm
+        (see Notes); an empty dict is the estimator as it is.
     n_particles : int, default=10
-        Swarm size; at most ``n_particles * n_iter`` candidates are evaluated.
+        Swarm size (of each space's swarm); at most ``n_particles * n_iter`` candidates
+        are evaluated per space.
     n_iter : int, default=10
         Number of swarm iterations (generations).
     scoring : str, callable, list, tuple or dict, default=None
@@ -138,7 +192,8 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
     pre_dispatch : int or str, default="2*n_jobs"
         As in :class:`~sklearn.model_selection.GridSearchCV`.
     random_state : int, RandomState instance or None, default=None
-        Seeds the swarm (initial Latin hypercube and random coefficients).
+        Seeds the swarm (initial Latin hypercube and random coefficients); with several
+        spaces, their swarms draw from one generator, in the order of the list.
     error_score : "raise" or float, default=np.nan
         Score of a failed fit. A particle whose score is NaN counts as the worst.
     return_train_score : bool, default=False
@@ -149,27 +204,38 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
         Largest step per iteration as a fraction of each dimension's range.
     patience : int, default=None
         Stop early when the best score has not improved for ``patience`` iterations.
-    init_swarm : ParticleSwarm, default=None
+    init_swarm : ParticleSwarm or list, default=None
         Resume from a previous swarm (e.g. ``previous_search.swarm_``) instead of a new
-        random one; it is copied, never modified. Its space and size must match.
+        random one; it is copied, never modified. Its space and size must match. With a
+        list of spaces, a list of one swarm or None (a new swarm; always None for a space
+        without a searchable dimension) per space, e.g. ``previous_search.swarms_``.
 
     Attributes
     ----------
     cv_results_ : dict of numpy arrays
-        As in ``GridSearchCV``, plus ``iteration`` and ``particle`` columns (the swarm
-        iteration and the first particle that proposed each candidate).
+        As in ``GridSearchCV`` (with a list of spaces, a ``param_<name>`` column is
+        masked where a candidate's space lacks ``name``), plus ``iteration``,
+        ``particle`` and ``space`` columns: the swarm iteration, the first particle that
+        proposed each candidate and the index of its space in ``param_distributions``
+        (0 for a dict).
     best_estimator_, best_score_, best_params_, best_index_, scorer_, n_splits_,
     refit_time_, multimetric_ :
         As in ``GridSearchCV``.
-    swarm_ : ParticleSwarm
-        The swarm after the last iteration (pass it as ``init_swarm`` to continue).
+    swarms_ : list of ParticleSwarm or None
+        Each space's swarm after its last iteration; None for a space without a
+        searchable dimension (pass the list as ``init_swarm`` to continue).
+    swarm_ : ParticleSwarm or None
+        With one space (a dict, or a list of one dict): ``swarms_[0]``. Not set with
+        several spaces.
     n_iterations_ : int
-        Number of iterations run (fewer than ``n_iter`` after an early stop).
+        Number of iterations run (fewer than ``n_iter`` once every swarm has stopped
+        early; 1 when no space has a searchable dimension).
 
     See Also
     --------
     sklearn.model_selection.RandomizedSearchCV : Random search with the same interface.
     ParticleSwarm : The ask/tell core.
+    model_family_spaces : The spaces of the ESN, NVAR and the lagged ridge, as a list.
 
     Notes
     -----
@@ -183,6 +249,18 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
       iteration a :class:`~sklearn.exceptions.FitFailedWarning` is emitted, the particles
       get the worst score, and the search continues (their candidates are then absent
       from ``cv_results_``).
+    * **A list of spaces** (the budget rule): each space with a searchable dimension gets
+      its own swarm of ``n_particles``, for up to ``n_iter`` iterations (its own
+      ``patience``); a space whose every parameter is fixed (lists of one value, or an
+      empty dict) is one candidate, evaluated once, in the first iteration. At most
+      ``n_particles * n_iter`` candidates per searchable space, plus one per fixed space.
+      The swarms run side by side: iteration ``t`` asks every swarm still running and
+      scores all their new candidates in one batch (one ``evaluate_candidates`` call, so
+      ``n_jobs`` workers share the spaces), then tells each swarm its own scores. The
+      results are concatenated in ``cv_results_`` and ranked together; ``best_params_``
+      is the best over all spaces. A candidate that two spaces propose is scored once
+      (its ``space`` is the first that proposed it). A one-element list gives the search
+      of its dict.
 
     Examples
     --------
@@ -200,7 +278,7 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
 
     _parameter_constraints: dict = {
         **BaseSearchCV._parameter_constraints,
-        "param_distributions": [dict],
+        "param_distributions": [dict, list],
         "n_particles": [Interval(numbers.Integral, 1, None, closed="left")],
         "n_iter": [Interval(numbers.Integral, 1, None, closed="left")],
         "objective": [str, None],
@@ -210,7 +288,7 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
         "social": [Interval(numbers.Real, 0, 4, closed="both")],
         "velocity_clamp": [Interval(numbers.Real, 0, 1, closed="right")],
         "patience": [Interval(numbers.Integral, 1, None, closed="left"), None],
-        "init_swarm": [HasMethods(["ask", "tell"]), None],
+        "init_swarm": [HasMethods(["ask", "tell"]), list, None],
     }
 
     def __init__(
@@ -283,17 +361,44 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
             "objective='<metric name>' (or refit='<metric name>')."
         )
 
-    def _check_space(self):
-        space = check_search_space(self.param_distributions)
-        valid = self.estimator.get_params(deep=True)
-        for name in space.estimator_param_names():
-            if name not in valid:
+    def _check_spaces(self):
+        """The checked spaces, and the swarm given to resume for each (None: a new one)."""
+        spaces = check_search_spaces(self.param_distributions)
+        listed = isinstance(self.param_distributions, list)
+        for k, space in enumerate(spaces):
+            where = f"param_distributions[{k}]" if listed else "param_distributions"
+            _check_param_names(space, self.estimator, where)
+        return spaces, self._check_init_swarm(spaces, listed)
+
+    def _check_init_swarm(self, spaces, listed):
+        given = self.init_swarm
+        if given is None:
+            return [None] * len(spaces)
+        single = not isinstance(given, list)
+        if single:
+            if len(spaces) != 1:
                 raise ValueError(
-                    f"Invalid parameter {name!r} in param_distributions for estimator "
-                    f"{self.estimator!r}. Valid parameters are: {sorted(valid)!r}."
+                    f"init_swarm: one swarm for {len(spaces)} spaces; pass a list of one swarm "
+                    "(or None) per space, e.g. the swarms_ of the previous search."
                 )
-        if self.init_swarm is not None:
-            ws = self.init_swarm
+            given = [given]
+        elif len(given) != len(spaces):
+            raise ValueError(
+                f"init_swarm: {len(given)} swarms for {len(spaces)} spaces; pass one swarm "
+                "(or None) per space, e.g. the swarms_ of the previous search."
+            )
+        for k, (ws, space) in enumerate(zip(given, spaces, strict=True)):
+            if ws is None:
+                continue
+            name = "init_swarm" if single else f"init_swarm[{k}]"
+            where = f"param_distributions[{k}]" if listed else "param_distributions"
+            if not (hasattr(ws, "ask") and hasattr(ws, "tell")):
+                raise TypeError(f"{name} must be a ParticleSwarm or None, got {ws!r}.")
+            if space.n_searchable == 0:
+                raise ValueError(
+                    f"{name}: {where} has no searchable dimension (it is evaluated once, "
+                    "without a swarm): give None for it."
+                )
             same = (
                 getattr(ws, "space_", None) is not None
                 and ws.space_.names == space.names
@@ -301,15 +406,14 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
             )
             if not same:
                 raise ValueError(
-                    "init_swarm: the swarm was built on a different search space than "
-                    "param_distributions."
+                    f"{name}: the swarm was built on a different search space than {where}."
                 )
             if ws.n_particles != self.n_particles:
                 raise ValueError(
-                    f"init_swarm: the swarm has {ws.n_particles} particles, but "
+                    f"{name}: the swarm has {ws.n_particles} particles, but "
                     f"n_particles={self.n_particles}."
                 )
-        return space
+        return given
 
     @_fit_context(
         # PSOSearchCV.estimator is not validated yet
@@ -335,13 +439,14 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
             The fitted search (``best_params_``, ``cv_results_``, ``best_estimator_``).
         """
         # Everything that can be checked without fitting is checked first.
-        self._check_space()
+        self._spaces, self._resumed = self._check_spaces()
         self._objective_key_ = self._objective_key()
         # the splitter BaseSearchCV.fit checks (kept by scikit-learn >= 1.7 itself)
         self._checked_cv = check_cv(self.cv, y, classifier=is_classifier(self.estimator))
         self._warn_overlapping_folds(X, y, params.get("groups"))
+        self.__dict__.pop("swarm_", None)  # set again with one space only
         super().fit(X, y, **params)
-        for key in ("iteration", "particle"):
+        for key in ("iteration", "particle", "space"):
             self.cv_results_[key] = np.asarray(self.cv_results_[key], dtype=np.int64)
         return self
 
@@ -442,20 +547,36 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         return np.concatenate(out)
 
+    def _new_swarms(self):
+        """One swarm per space with a searchable dimension (None for the others): the
+        resumed ones copied (at once, so that swarms sharing a generator still share
+        one), the new ones drawing from one generator in the order of the spaces."""
+        resumed = copy.deepcopy(self._resumed)
+        rng = check_random_state(self.random_state)
+        items = (self.param_distributions if isinstance(self.param_distributions, list)
+                 else [self.param_distributions])
+        swarms = []
+        for item, space, swarm in zip(items, self._spaces, resumed, strict=True):
+            if space.n_searchable == 0:
+                swarm = None
+            elif swarm is None:
+                swarm = ParticleSwarm(
+                    item,
+                    n_particles=self.n_particles,
+                    inertia=self.inertia,
+                    cognitive=self.cognitive,
+                    social=self.social,
+                    velocity_clamp=self.velocity_clamp,
+                    patience=self.patience,
+                    random_state=rng,
+                )
+            swarms.append(swarm)
+        return swarms
+
     def _run_swarm(self, evaluate_candidates):
-        if self.init_swarm is not None:
-            swarm = self.init_swarm.copy()
-        else:
-            swarm = ParticleSwarm(
-                self.param_distributions,
-                n_particles=self.n_particles,
-                inertia=self.inertia,
-                cognitive=self.cognitive,
-                social=self.social,
-                velocity_clamp=self.velocity_clamp,
-                patience=self.patience,
-                random_state=self.random_state,
-            )
+        spaces = self._spaces
+        swarms = self._new_swarms()
+        running = [swarm is not None for swarm in swarms]
         objective = self._objective_key_
         cache = {}
         recorder = None
@@ -463,27 +584,39 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
         best = -np.inf
         self.n_iterations_ = 0
         progress = None
+        if self.verbose > 0:
+            total = sum(1 if swarm is None else self.n_particles * self.n_iter
+                        for swarm in swarms)
+            progress = Progress(total, "[PSOSearchCV]", "candidates")
         for iteration in range(self.n_iter):
-            candidates = swarm.ask()
-            if progress is None and self.verbose > 0:
-                progress = Progress(len(candidates) * self.n_iter, "[PSOSearchCV]",
-                                    "candidates")
-            keys = [_candidate_key(c) for c in candidates]
-            new_params, new_keys, particles = [], [], []
-            for particle, (key, params) in enumerate(zip(keys, candidates, strict=True)):
-                if key not in cache and key not in new_keys:
-                    new_keys.append(key)
-                    new_params.append(params)
-                    particles.append(particle)
+            # (space, its candidates): every swarm still running, and in the first
+            # iteration the one candidate of each space without a searchable dimension
+            asked = [(k, swarm.ask() if swarm is not None else [spaces[k].fixed_params()])
+                     for k, swarm in enumerate(swarms)
+                     if running[k] or (swarm is None and iteration == 0)]
+            keys = [[_candidate_key(c) for c in candidates] for _, candidates in asked]
+            new_params, new_keys, particles, origins = [], [], [], []
+            seen = set()
+            for (k, candidates), space_keys in zip(asked, keys, strict=True):
+                for particle, (key, params) in enumerate(zip(space_keys, candidates,
+                                                             strict=True)):
+                    if key not in cache and key not in seen:
+                        seen.add(key)
+                        new_keys.append(key)
+                        new_params.append(params)
+                        particles.append(particle)
+                        origins.append(k)
+            n_asked = sum(len(candidates) for _, candidates in asked)
             if progress is not None:  # the candidates scored before count as done
-                progress.update(len(candidates) - len(new_params))
+                progress.update(n_asked - len(new_params))
             if new_params:
                 if recorder is None:
                     recorder = _RecordingSplitter(checked_search_cv(self, self._checked_cv))
                     cv = recorder
                 else:
                     cv = _FixedSplits(recorder.splits)
-                more = {"iteration": [iteration] * len(new_params), "particle": particles}
+                more = {"iteration": [iteration] * len(new_params), "particle": particles,
+                        "space": origins}
                 try:
                     scores = self._score_candidates(evaluate_candidates, new_params, cv,
                                                     more, objective, progress, best,
@@ -503,27 +636,36 @@ class PSOSearchCV(VersionedStateMixin, BaseSearchCV):
                     n_scored += len(new_params)
                 for key, score in zip(new_keys, scores, strict=True):
                     cache[key] = score
-            scores = np.array([cache[k] for k in keys], dtype=float)
-            finite = scores[np.isfinite(scores)]
-            if finite.size:
-                best = max(best, float(finite.max()))
-            swarm.tell(-scores)
+            stopped = []
+            for (k, _), space_keys in zip(asked, keys, strict=True):
+                scores = np.array([cache[key] for key in space_keys], dtype=float)
+                finite = scores[np.isfinite(scores)]
+                if finite.size:
+                    best = max(best, float(finite.max()))
+                if swarms[k] is not None:
+                    swarms[k].tell(-scores)
+                    if swarms[k].stop_:
+                        running[k] = False
+                        stopped.append(k)
             self.n_iterations_ = iteration + 1
+            last = iteration + 1 == self.n_iter or not any(running)
             if progress is not None:
                 progress.line(
                     f"iteration {iteration + 1}/{self.n_iter}: {len(new_params)} new "
-                    f"candidates, {len(candidates) - len(new_params)} already scored; best "
+                    f"candidates, {n_asked - len(new_params)} already scored; best "
                     f"{objective} so far {best:.6g}; {progress.done}/{progress.total} "
                     f"candidates, {progress.elapsed:.1f} s elapsed"
-                    + ("" if iteration + 1 == self.n_iter
-                       else f", at most about {progress.left():.0f} s left")
+                    + ("" if last else f", at most about {progress.left():.0f} s left")
                 )
-            if swarm.stop_:
-                if progress is not None:
+                for k in stopped:
+                    of = "" if len(swarms) == 1 else f" of space {k}"
                     progress.line(
-                        f"early stop: no improvement for {self.patience} iterations"
+                        f"early stop{of}: no improvement for {self.patience} iterations"
                     )
+            if not any(running):
                 break
         if progress is not None:
             progress.close(f"best {objective} {best:.6g}")
-        self.swarm_ = swarm
+        self.swarms_ = swarms
+        if len(swarms) == 1:
+            self.swarm_ = swarms[0]

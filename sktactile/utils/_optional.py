@@ -17,6 +17,8 @@ _EXTRAS = {
     "distributed": ("dask[distributed]", "distributed"),
     "skops": ("skops", "skops"),
     "pylsl": ("pylsl", "lsl"),
+    "sktime": ("sktime", "sktime"),
+    "sktime.forecasting.base": ("sktime", "sktime"),
 }
 
 
