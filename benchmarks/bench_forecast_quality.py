@@ -5,7 +5,12 @@ Run: ``pip install -e ".[benchmark]" && python benchmarks/bench_forecast_quality
 ``--defaults-only``: the untuned ``ESNRegressor`` beside repeat-last and the lagged
 ridge, no search; ``--direct-only``: the baselines and the tuned direct ESN, without the
 MLP, the recursive ESNs and reservoirpy; ``--full-readout``: the tuned direct ESN with
-the full readout, the control of the default factored one; ``--search-seed N``: the
+the full readout, the control of the default factored one; ``--families``: the
+reservoir variants of the library at their defaults (NVAR, the default ESN, a deep ESN
+of four layers with a time constant each, an ensemble of five ESNs), each fit with the
+training groups, and the model-family search (``PSOSearchCV`` over
+``model_family_spaces``: the ESN, the deep ESN, NVAR and the lagged ridge, the same budget
+per family) beside the baselines; ``--search-seed N``: the
 PSO seed of the ESNs' searches, 0 by default: another seed measures how much a tuned
 row owes to its search).
 
@@ -28,7 +33,7 @@ On the real series the error is the RMSE over all steps and channels, each chann
 units of its training standard deviation.
 
 Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags and
-alpha chosen by its own cross-validation); ``MLPForecaster((30,))``; the ESN
+alpha chosen by its own cross-validation, holding out whole groups); ``MLPForecaster((30,))``; the ESN
 (``ESNRegressor(100, horizon=H, alpha_per_step=True)``, default direct strategy with
 ``alpha="auto"``, one alpha per block of steps or the last frame itself, held out by
 whole groups: each window's trial, recording or block of the series reaches its ``fit``
@@ -266,9 +271,16 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
 
     if not plan:
         record("repeat_last", lambda: (None, RepeatLastForecaster(H).fit(Xtr).predict(Xte)))
+    # the strongest simple baseline chooses its lags and alpha holding out whole groups,
+    # as the ESNs' searches and fits do
     ridge = LaggedRidgeForecaster(horizon=H, **known)
-    record("lagged_ridge", lambda: (ridge, ridge.fit(Xtr, ytr).predict(Xte)))
+    record("lagged_ridge",
+           lambda: (ridge, ridge.fit(Xtr, ytr, groups=train.groups).predict(Xte)))
     if models == "baselines":
+        return rows, (Xtr, ytr, Xte, yte, scale)
+    if models == "families":
+        run_families(task, train, Xtr, ytr, Xte, scoring, budget, known, record,
+                     search_seed)
         return rows, (Xtr, ytr, Xte, yte, scale)
     if not plan and models == "all":
         mlp = MLPForecaster((30,), horizon=H, max_iter=200, random_state=0)
@@ -310,9 +322,65 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
     return rows, (Xtr, ytr, Xte, yte, scale)
 
 
+def run_families(task, train, Xtr, ytr, Xte, scoring, budget, known, record, search_seed):
+    """The reservoir variants at their defaults (fit with the groups) and the model-family
+    search (``PSOSearchCV`` over ``model_family_spaces``, the same budget per family)."""
+    from sktactile.model_selection import model_family_spaces
+    from sktactile.nvar import NVARForecaster
+    from sktactile.pipeline import Pipeline
+
+    H = ytr.shape[1]
+    g = train.groups
+
+    def fitted(est):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ForecastDivergenceWarning)
+            return est, est.fit(Xtr, ytr, groups=g).predict(Xte)
+
+    record("nvar", lambda: fitted(NVARForecaster(horizon=H, **known)))
+    record("esn_default", lambda: fitted(ESNRegressor(100, horizon=H, random_state=0,
+                                                      **known)))
+    record("deep_esn_default", lambda: fitted(ESNRegressor(
+        100, n_layers=4, time_constants=(1.0, 0.5, 0.25, 0.125), horizon=H,
+        random_state=0, **known)))
+    if _ensemble_class() is not None:
+        record("esn_ensemble_5", lambda: fitted(_ensemble_class()(
+            ESNRegressor(100, horizon=H, **known), n_estimators=5, random_state=0)))
+
+    def family_search():
+        spaces = model_family_spaces(horizon=H, n_reservoir=100, random_state=0,
+                                     known_future=known.get("known_future"))
+        with sklearn.config_context(enable_metadata_routing=True):
+            for space in spaces:  # each family's fit holds out the groups too
+                space["model"][0].set_fit_request(groups=True)
+                space.pop("model__connectivity", None)  # as the ESN's own search
+        est, params = _tune(Pipeline([("model", ESNRegressor(horizon=H))]), spaces, train,
+                            Xtr, ytr, scoring, budget, seed=search_seed)
+        model = params["model"]
+        print(f"  ({task}: the family search chose {type(model).__name__}"
+              + (f"(n_layers={model.n_layers})" if hasattr(model, "n_layers") else "")
+              + ", " + ", ".join(f"{k[7:]}={np.round(v, 4)}" for k, v in sorted(params.items())
+                                 if k != "model") + ")")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ForecastDivergenceWarning)
+            return est, est.predict(Xte)
+
+    record("family_search", family_search)
+
+
+def _ensemble_class():
+    try:
+        from sktactile.ensemble import ReservoirEnsembleForecaster
+    except ImportError:
+        return None
+    return ReservoirEnsembleForecaster
+
+
 # the random models, and the parameter that draws their random weights
 _SEED_PARAMS = {"mlp_30": "random_state", "esn_direct_tuned": "random_state",
-                "esn_recursive_tuned": "random_state", "reservoirpy_tuned": "seed"}
+                "esn_recursive_tuned": "random_state", "reservoirpy_tuned": "seed",
+                "esn_default": "random_state", "deep_esn_default": "random_state",
+                "esn_ensemble_5": "random_state", "family_search": "model__random_state"}
 
 
 def _other_draws(task, model, Xtr, ytr, Xte, yte, scale, groups, seed_param="random_state"):
@@ -386,6 +454,9 @@ def main():
                              "ridge (minutes; no search)")
     parser.add_argument("--direct-only", action="store_true",
                         help="the baselines and the tuned direct ESN alone")
+    parser.add_argument("--families", action="store_true",
+                        help="the baselines, NVAR, the default ESN, the deep ESN, the "
+                             "ensemble of five ESNs and the model-family search")
     parser.add_argument("--full-readout", action="store_true",
                         help="the tuned direct ESN with the full (dense) readout "
                              "(readout_rank=None, horizon_rank=None): the control of the "
@@ -406,7 +477,8 @@ def main():
         rows, (Xtr, ytr, Xte, yte, scale) = run_task(
             task, train, test, budget, args.skip_reservoirpy,
             models=("baselines" if args.defaults_only
-                    else "direct" if args.direct_only else "all"),
+                    else "direct" if args.direct_only
+                    else "families" if args.families else "all"),
             full_readout=args.full_readout, search_seed=args.search_seed,
         )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
@@ -430,6 +502,9 @@ def main():
                 means[name] = err  # deterministic
                 continue
             param = _SEED_PARAMS[name]
+            if param not in model.get_params():  # the family search chose a model that
+                means[name] = err                # draws no random weights
+                continue
             draws = [err, *_other_draws(task, model, Xtr, ytr, Xte, yte, scale, train.groups,
                                         param)]
             means[name] = float(np.mean(draws))
@@ -438,7 +513,8 @@ def main():
                   + f"; mean of the five draws {means[name]:.4f} (ratio to lagged ridge "
                   f"{means[name] / ref:.3f}; the draws {min(draws) / ref:.3f}-"
                   f"{max(draws) / ref:.3f})")
-        report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
+        if not args.families:
+            report_defaults(task, Xtr, ytr, Xte, yte, scale, train.groups)
         summary.append((task, {k: v[0] for k, v in rows.items()}, means, ref))
         print(f"  ({time.perf_counter() - t0:.0f} s)")
     for title, which in (("error (ratio to the lagged ridge)", 1),

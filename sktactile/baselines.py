@@ -312,6 +312,8 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         Number of channels.
     n_weights_ : int
         Parameters fitted to data (``coef_.size``).
+    online_nbytes_ : int
+        Bytes of the sums (or rows) kept for :meth:`partial_fit`.
     calibration_ : object
         Interval calibration of :meth:`predict_interval`: the held-out forecasts of the
         training windows by the ridge of the other ``cv`` blocks, summarised (error
@@ -510,6 +512,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             kept = (ridge.KeptRows(blocks.Z, blocks.Y, blocks.fold)
                     if isinstance(blocks, ridge_rows.RowForm) else [b[:3] for b in blocks])
             self._online = ridge.OnlineSums(kept, self.cv, groups, folds)
+            self.online_nbytes_ = self._online.nbytes
         return self
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -579,6 +582,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             self.cv_errors_ = errors[None]
         self.coef_ = ridge.ridge_solve(
             sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_)
+        self.online_nbytes_ = online.nbytes
         return self
 
     def _alpha_grid(self):

@@ -3,38 +3,66 @@
 The NG-RC of Gauthier et al. (Nature Communications 12, 5564, 2021; reservoirpy's
 ``NVAR(delay, order, strides)``): no random reservoir, but a feature vector made of the
 constant, the last ``delay`` frames taken every ``strides`` steps (the linear part) and
-the unique monomials of order 2 to ``order`` of those values (the nonlinear part), read
-out by ridge regression. :class:`NVARForecaster` is that feature map over the library's
-multi-step ridge readout of the lagged ridge
-(:class:`~sktactile.baselines.LaggedRidgeForecaster`, which it extends): one readout to
-every step of the ``horizon`` at once (a direct forecast), the ridge strength chosen by
-held-out error over blocks or groups (purged blocks of overlapping windows), interval
-calibration, ``partial_fit``.
+the unique monomials of order 2 to ``order`` (or of order ``order`` only) of those
+values (the nonlinear part), read out by ridge regression. :class:`NVARForecaster` is
+that feature map over the library's ridge readouts, by one of two strategies:
+
+- ``strategy="direct"``: the multi-step readout of the lagged ridge
+  (:class:`~sktactile.baselines.LaggedRidgeForecaster`, which it extends), one readout
+  to every step of the ``horizon`` at once, the ridge strength chosen by held-out error
+  over blocks or groups (purged blocks of overlapping windows), interval calibration,
+  ``partial_fit``;
+- ``strategy="recursive"`` (the paper's, for generative use): a one-step readout fitted
+  on the teacher-forced features of every training step, rolled out by feeding each
+  forecast back as the next frame, the ridge strength chosen by the error of such
+  rollouts from held-out blocks, which also calibrate its intervals.
 """
 
 import functools
 import itertools
+import warnings
 from numbers import Integral
 
 import numpy as np
+from sklearn.utils.validation import check_is_fitted
 
-from sktactile.baselines import LaggedRidgeForecaster
+from sktactile.baselines import LaggedRidgeForecaster, LagStream
 from sktactile.esn._direct import plan_features
-from sktactile.utils._sklearn_compat import Interval
+from sktactile.esn._recursive import peak
+from sktactile.utils import _conformal as conformal
+from sktactile.utils import _ridge as ridge
+from sktactile.utils import limit_blas_threads
+from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
+from sktactile.utils._validation import check_nd_array
 
 __all__ = ["NVARForecaster", "nvar_features"]
 
+# A recursive forecast farther than this many training standard deviations from the
+# training mean (and more than twice as far as its primer) is reported as diverged, as
+# the ESN's; the held-out rollouts that choose alpha count an error at most this large.
+_DIVERGENCE_STD = 10.0
+# Held-out rollouts per block that choose alpha (fewer where they would compute more
+# than _CHOICE_BUDGET feature values in all), and of the interval calibration in all.
+_CHOICE_ROLLOUTS = 64
+_CHOICE_BUDGET = 20_000_000
+_MAX_ROLLOUTS = 1024
+# A diverged held-out rollout's error in the calibration (standardised units): finite
+# and far beyond any other, within float32 once in the input's units.
+_DIVERGED_ERROR = 1e20
+
 
 @functools.cache
-def _monomials(n_linear, order):
-    """Column index tuples of the unique monomials of order 2 .. ``order`` of
-    ``n_linear`` values, one (n_monomials, degree) array per degree."""
+def _monomials(n_linear, order, monomials="all"):
+    """Column index tuples of the unique monomials of order 2 .. ``order`` (``"highest"``:
+    of order ``order`` only) of ``n_linear`` values, one (n_monomials, degree) array per
+    degree."""
+    lowest = order if monomials == "highest" else 2
     return tuple(np.array(list(itertools.combinations_with_replacement(range(n_linear), d)),
                           dtype=np.intp).reshape(-1, d)
-                 for d in range(2, order + 1))
+                 for d in range(max(2, lowest), order + 1))
 
 
-def nvar_features(linear, order):
+def nvar_features(linear, order, *, monomials="all"):
     """The constant, ``linear`` (n, d) and its unique monomials of order 2 .. ``order``.
 
     Parameters
@@ -43,6 +71,9 @@ def nvar_features(linear, order):
         The linear part (the delayed frames, side by side).
     order : int
         Highest order of the monomials (1: the linear part only).
+    monomials : {"all", "highest"}, default="all"
+        The monomials of every order from 2 to ``order``, or of order ``order`` only
+        (reservoirpy's ``NVAR``; the same at ``order=2``; none at ``order=1``).
 
     Returns
     -------
@@ -50,26 +81,59 @@ def nvar_features(linear, order):
         ``[1, linear, degree-2 monomials (combinations with replacement, in
         lexicographic order), degree-3 ones, ...]``.
     """
+    if monomials not in ("all", "highest"):
+        raise ValueError(f'monomials must be "all" or "highest"; got {monomials!r}.')
     parts = [np.ones((linear.shape[0], 1)), linear]
-    for combos in _monomials(linear.shape[1], order):
+    for combos in _monomials(linear.shape[1], order, monomials):
         parts.append(np.prod(linear[:, combos], axis=2))
     return np.concatenate(parts, axis=1)
 
 
+def _label_sums(Z, Y, labels):
+    """``{label: (Z^T Z, Z^T Y, sum of Y**2 per column)}`` of the rows of each label, as
+    :class:`~sktactile.utils._ridge.BlockSums` gives them; labels in runs (the blocks of
+    one sequence's steps, or of whole sequences) are summed run by run, from slices."""
+    cuts = np.flatnonzero(np.diff(labels)) + 1
+    if cuts.size >= 4 * np.unique(labels).size:  # scattered: one selection per label
+        sums = ridge.BlockSums(Z.shape[0], 1, labels)
+        sums.add(Z, Y)
+        return sums.by_block()
+    out = {}
+    with limit_blas_threads(None):
+        for a, b in zip(np.r_[0, cuts], np.r_[cuts, labels.size], strict=True):
+            z, y = Z[a:b], Y[a:b]
+            part = (z.T @ z, z.T @ y, np.einsum("ij,ij->j", y, y))
+            j = int(labels[a])
+            out[j] = part if j not in out else tuple(s + p for s, p in zip(out[j], part,
+                                                                              strict=True))
+    return out
+
+
 class NVARForecaster(LaggedRidgeForecaster):
-    """Nonlinear vector autoregression (next-generation reservoir computing), direct.
+    """Nonlinear vector autoregression (next-generation reservoir computing).
 
     The features of a window ending at frame ``t`` are the constant, the linear part
     ``u(t), u(t - s), ..., u(t - (delay - 1) s)`` (``s`` = ``strides``; standardised
     channels, side by side, the newest first) and every unique monomial of order 2 to
-    ``order`` of those ``delay * n_channels`` values; one ridge readout maps them to
-    the change of every channel over the ``horizon`` steps after ``t`` (or their values,
-    ``target="absolute"``). The ridge strength is chosen from ``alphas`` by the
-    held-out error, as the lagged ridge chooses it (over ``cv`` contiguous blocks of the
-    training windows, the windows that overlap a held-out block purged; with ``fit``'s
-    ``groups``, whole groups), from the readout's rows or its Gram sums, whichever
-    costs less. For ``C`` channels and order 2 there are ``1 + d + d (d + 1) / 2``
-    features, ``d = delay * C``: keep ``delay`` small for many channels.
+    ``order`` of those ``delay * n_channels`` values (``monomials="highest"``: of order
+    ``order`` only). For ``C`` channels and order 2 there are ``1 + d + d (d + 1) / 2``
+    features, ``d = delay * C``: keep ``delay`` small for many channels. They are read
+    out by one of two strategies:
+
+    - ``strategy="direct"`` (default): one ridge readout maps them to the change of
+      every channel over the ``horizon`` steps after ``t`` (or their values,
+      ``target="absolute"``). The ridge strength is chosen from ``alphas`` by the
+      held-out error, as the lagged ridge chooses it (over ``cv`` contiguous blocks of
+      the training windows, the windows that overlap a held-out block purged; with
+      ``fit``'s ``groups``, whole groups), from the readout's rows or its Gram sums,
+      whichever costs less.
+    - ``strategy="recursive"`` (the paper's, for generative use): one ridge readout
+      maps them to the next frame's change (or value), fitted on the features of every
+      step of the training sequences after the first ``n_lags_`` (teacher forcing), and
+      :meth:`predict` rolls it out, each forecast fed back as the next frame, for
+      ``horizon`` steps. The ridge strength is chosen from ``alphas`` by the error of
+      rollouts from held-out blocks (see Notes), which also calibrate
+      :meth:`predict_interval`.
 
     Read more in the :ref:`User Guide <esn>`.
 
@@ -81,11 +145,20 @@ class NVARForecaster(LaggedRidgeForecaster):
         Steps between two of them (reservoirpy's ``strides``).
     order : int, default=2
         Highest order of the monomials (1: a linear autoregression on strided lags).
+    monomials : {"all", "highest"}, default="all"
+        The monomials of every order from 2 to ``order``, or of order ``order`` only:
+        the features of reservoirpy's ``NVAR`` (whose ``Ridge`` adds the constant as an
+        unpenalised bias, as this readout does; see Notes). The same at ``order=2``;
+        none at ``order=1``.
+    strategy : {"direct", "recursive"}, default="direct"
+        How ``horizon`` steps are forecast (see above), as
+        :class:`~sktactile.esn.ESNRegressor`'s ``strategy``.
     alphas : array-like, default=None
         Candidate ridge strengths; None: ``numpy.logspace(-4, 6, 21)``.
     cv : int, default=5
         Contiguous blocks of training windows held out in turn to choose ``alpha``
-        (with ``groups``: the most folds of whole groups).
+        and to calibrate the intervals (with ``groups``: the most folds of whole
+        groups; the recursive strategy on one sequence: blocks of its steps).
     horizon : int, default=300
         Steps to forecast.
     target : {"delta", "absolute"}, default="delta"
@@ -94,6 +167,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         Channels whose future is known (a planned motion), as in
         :class:`~sktactile.esn.ESNRegressor`: ``X`` holds the primer followed by
         ``horizon`` steps of the plan, fed to the readout beside the NVAR features.
+        Direct strategy only.
     known_future_degree : int, default=3
         Powers of the plan fed to the readout.
     forgetting_factor : float in (0, 1], default=1.0
@@ -108,9 +182,14 @@ class NVARForecaster(LaggedRidgeForecaster):
     alpha_ : float
         Ridge strength used.
     cv_errors_ : ndarray of shape (1, n_alphas)
-        Held-out squared error (standardised units) of each candidate.
-    coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs)
-        Readout: its rows follow the features, its columns step-major, standardised.
+        Held-out squared error (standardised units) of each candidate: of the direct
+        forecasts, or (recursive strategy) the mean over the held-out rollouts, steps
+        and channels, each squared error capped at 100 (10 training standard
+        deviations; a diverged rollout counts so); NaN for a single candidate, which
+        the recursive strategy does not score.
+    coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs) or (n_coef_rows, n_outputs)
+        Readout: its rows follow the features, its columns step-major, standardised;
+        recursive strategy: the one-step readout, one column per channel.
     center_, scale_ : ndarray of shape (n_features_in_,)
         Channel means and standard deviations of the training data.
     known_future_, output_channels_ : ndarray of int
@@ -119,14 +198,43 @@ class NVARForecaster(LaggedRidgeForecaster):
         Number of channels.
     n_weights_ : int
         Parameters fitted to data (``coef_.size``).
-    calibration_ : object
-        Interval calibration of :meth:`predict_interval` (see
-        :class:`~sktactile.baselines.LaggedRidgeForecaster`).
+    nbytes_ : int
+        Bytes of the fitted arrays (readout, standardisation, interval calibration):
+        about the size of the pickled model, without the sums kept for
+        :meth:`partial_fit`.
+    calibration_ : object or None
+        Interval calibration of :meth:`predict_interval`: the held-out forecasts of the
+        training windows (see :class:`~sktactile.baselines.LaggedRidgeForecaster`), or
+        (recursive strategy) the held-out rollouts; None where there are none.
 
     See Also
     --------
     sktactile.baselines.LaggedRidgeForecaster : The linear part alone, on the last frames.
     sktactile.esn.ESNRegressor : A random reservoir's states instead of monomials.
+
+    Notes
+    -----
+    The recursive strategy's held-out blocks: with several training sequences, ``cv``
+    contiguous blocks of whole sequences (overlapping windows purged from the
+    neighbours' training sums; with ``groups``, whole groups); with one sequence,
+    ``cv`` contiguous blocks of its steps, each fitted without the ``n_lags_`` steps on
+    either side. Each block's readout, fitted on the other blocks' sums, is rolled out
+    from primers inside the block (with futures ``y``: from the end of each primer)
+    over steps that the block holds, ``horizon`` of them or, for the choice of alpha,
+    as many as the sequences or half a block allow (at most 64 rollouts per block, as
+    few as 8 for a large model).
+    With a single candidate in ``alphas`` nothing is chosen and no rollout runs but
+    the calibration's. A later :meth:`partial_fit` call keeps ``alpha_`` (the
+    rollouts need the training series, which the kept sums do not hold), as the ESN's
+    recursive strategy does, and the first call's calibration.
+
+    reservoirpy 0.4.2's ``NVAR(delay, order, strides) >> Ridge(ridge=a)`` computes the
+    linear part (newest first) and the monomials of order ``order`` only, and its
+    ``Ridge`` fits an unpenalised bias: the features and the readout of
+    ``NVARForecaster(delay, strides, order, monomials="highest",
+    strategy="recursive", alphas=[a])`` on the same series, standardised beforehand
+    (here every channel is standardised by the training mean and deviation before
+    the features are made). ``benchmarks/bench_nvar.py`` compares the two.
 
     References
     ----------
@@ -143,6 +251,9 @@ class NVARForecaster(LaggedRidgeForecaster):
     >>> model = NVARForecaster(delay=2, order=2, horizon=20).fit(W[:, :40], W[:, 40:])
     >>> model.n_nvar_features_, bool(model.score(W[:, :40], W[:, 40:]) > 0.99)
     (15, True)
+    >>> gen = NVARForecaster(delay=2, order=2, strategy="recursive", horizon=20).fit(s)
+    >>> gen.coef_.shape, bool(gen.score(W[:, :40], W[:, 40:]) > 0.99)
+    ((15, 2), True)
     """
 
     _parameter_constraints: dict = {
@@ -151,14 +262,18 @@ class NVARForecaster(LaggedRidgeForecaster):
         "delay": [Interval(Integral, 1, None, closed="left")],
         "strides": [Interval(Integral, 1, None, closed="left")],
         "order": [Interval(Integral, 1, None, closed="left")],
+        "monomials": [StrOptions({"all", "highest"})],
+        "strategy": [StrOptions({"direct", "recursive"})],
     }
 
-    def __init__(self, delay=2, strides=1, order=2, *, alphas=None, cv=5, horizon=300,
-                 target="delta", known_future=None, known_future_degree=3,
-                 forgetting_factor=1.0):
+    def __init__(self, delay=2, strides=1, order=2, *, monomials="all", strategy="direct",
+                 alphas=None, cv=5, horizon=300, target="delta", known_future=None,
+                 known_future_degree=3, forgetting_factor=1.0):
         self.delay = delay
         self.strides = strides
         self.order = order
+        self.monomials = monomials
+        self.strategy = strategy
         self.alphas = alphas
         self.cv = cv
         self.horizon = horizon
@@ -171,15 +286,466 @@ class NVARForecaster(LaggedRidgeForecaster):
         return np.array([(self.delay - 1) * self.strides + 1])
 
     def _fit(self, X, y, groups, keep_sums=False):
-        out = super()._fit(X, y, groups, keep_sums)
+        if self.strategy == "recursive":
+            self._fit_recursive(X, y, groups, keep_sums)
+        else:
+            super()._fit(X, y, groups, keep_sums)
         d = self.delay * self.n_features_in_
-        self.n_nvar_features_ = int(1 + d + sum(len(c) for c in _monomials(d, self.order)))
-        return out
+        self.n_nvar_features_ = int(
+            1 + d + sum(len(c) for c in _monomials(d, self.order, self.monomials)))
+        self._set_nbytes()
+        return self
+
+    def _set_nbytes(self):
+        self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
+                               if k.endswith("_") and not k.startswith("_")
+                               and isinstance(v, np.ndarray)))
+        cal = self.calibration_
+        if cal is not None:  # the interval calibration's arrays
+            self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
 
     def _features(self, U, t, k, plan):
         m = U.shape[0]
         frames = t - 1 - self.strides * np.arange(self.delay)  # the newest first
-        parts = [nvar_features(U[:, frames].reshape(m, -1), self.order)]
+        parts = [nvar_features(U[:, frames].reshape(m, -1), self.order,
+                               monomials=self.monomials)]
         if plan is not None:
             parts.append(plan_features(plan, self.known_future_degree))
         return np.concatenate(parts, axis=1)
+
+    def _window_features(self, U, ends):
+        """The features of the windows of every sequence of ``U`` that end before each
+        step of ``ends``: (n * ends.size, n_nvar_features_), sequence-major (the rows of
+        :meth:`_features` at each step, in one pass)."""
+        frames = ends[:, None] - 1 - self.strides * np.arange(self.delay)
+        linear = U[:, frames].reshape(U.shape[0] * ends.size, -1)
+        return nvar_features(linear, self.order, monomials=self.monomials)
+
+    def _rows(self, U, steps, k):
+        # the lagged ridge's rows (the same numbers), every step in one pass
+        if self.known_future_.size:
+            return super()._rows(U, steps, k)
+        n, H, out = U.shape[0], self.horizon, self.output_channels_
+        fut = U[:, steps[:, None] + np.arange(H)][..., out]
+        if self.target == "delta":
+            fut = fut - U[:, steps - 1][:, :, None, out]
+        return self._window_features(U, steps), fut.reshape(n * steps.size, -1)
+
+    # ------------------------------------------------------------ recursive strategy
+    def _fit_recursive(self, X, y, groups, keep_sums):
+        S, P, _, _ = self._validate_fit_data(X, y)
+        if self.known_future_.size:
+            raise ValueError(
+                "strategy='recursive' does not take known_future: its rollout feeds its "
+                "own forecasts back, not a plan; use strategy='direct', which reads the "
+                "plan beside the features."
+            )
+        n, L, C = S.shape
+        k = self.n_lags_ = int(self._lag_candidates()[0])
+        if L <= k or (P is not None and P < k):
+            raise ValueError(
+                f"NVARForecaster(strategy='recursive') reads the last n_lags_={k} frames "
+                f"and learns the next one: it needs primers of at least {k} steps and "
+                f"sequences of more than {k}; got sequences of {L} steps"
+                + ("." if P is None else f" with primers of {P}.")
+            )
+        folds = ridge.group_folds(groups, n, self.cv)
+        self.center_ = S.reshape(-1, C).mean(axis=0)
+        sd = S.reshape(-1, C).std(axis=0)
+        self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
+        U = (S - self.center_) / self.scale_
+        rps = L - k  # rows per sequence: one per step after the first k
+        Z, Y = self._one_step_rows(U)
+        labels, purged, row_fold = self._one_step_blocks(S, rps, folds)
+        by_label = _label_sums(Z, Y, labels)
+        blocks = (ridge.purged_folds(by_label) if purged
+                  else [by_label[j] for j in sorted(by_label)])
+        G_all = sum(b[0] for b in blocks)
+        Z_all = sum(b[1] for b in blocks)
+        grid = self._alpha_grid()
+        if grid.size > 1:
+            self.cv_errors_ = self._rollout_alpha_errors(U, P, grid, blocks, G_all, Z_all,
+                                                         row_fold)[None]
+            self.alpha_ = float(grid[int(np.argmin(self.cv_errors_[0]))])
+        else:
+            self.alpha_ = float(grid[0])
+            self.cv_errors_ = np.full((1, 1), np.nan)
+        self.coef_ = ridge.ridge_solve(G_all, Z_all, self.alpha_)
+        self.n_weights_ = int(self.coef_.size)
+        self.calibration_ = (self._rollout_calibration(U, P, blocks, G_all, Z_all, row_fold)
+                             if conformal.calibrating() else None)
+        if keep_sums:
+            self._online = ridge.OnlineSums([b[:3] for b in blocks], self.cv, groups, folds)
+
+    def _one_step_rows(self, U):
+        """Teacher-forced rows: the features before each step ``t >= n_lags_`` of every
+        sequence of ``U`` and the frame at ``t`` (its change, ``target="delta"``)."""
+        n, L, C = U.shape
+        steps = np.arange(self.n_lags_, L)
+        nxt = U[:, steps]
+        if self.target == "delta":
+            nxt = nxt - U[:, steps - 1]
+        return self._window_features(U, steps), nxt.reshape(n * steps.size, C)
+
+    def _one_step_blocks(self, S, rps, folds):
+        """The held-out blocks of the one-step rows (``rps`` per sequence of ``S``):
+        ``(labels, purged, fold)``, the labels of :class:`~sktactile.utils._ridge.
+        BlockSums` (sub-blocks where ``purged``) and the block of each row. Several
+        sequences: blocks of whole sequences (:class:`~sktactile.utils._ridge.
+        HeldOutRows` on the sequences, purged by their overlap); one: of its steps,
+        purged by ``n_lags_`` rows (a row shares frames with that many on each side)."""
+        n = S.shape[0]
+        if n == 1:
+            held, per_row = ridge.HeldOutRows(rps, self.cv, None, self.n_lags_), 1
+        else:
+            width = 0 if folds is not None else ridge.purge_width(S)
+            held, per_row = ridge.HeldOutRows(n, self.cv, folds, width), rps
+        held.warn(errors="held-out rollouts", numeric_alpha=False, stacklevel=8)
+        purged = held.labels is not None
+        labels = np.repeat(held.labels if purged else held.fold, per_row)
+        return labels, purged, np.repeat(held.fold, per_row)
+
+    def _held_out_origins(self, U, P, row_fold, horizon):
+        """``(sequence, origin, block)`` of the held-out rollouts of ``horizon`` steps:
+        from the end of each primer (futures given, several sequences), else from
+        every step whose ``horizon`` rows lie in one block."""
+        n, L, _ = U.shape
+        k = self.n_lags_
+        if P is not None and n >= 2:
+            if L - P < horizon:
+                return (np.empty(0, dtype=np.intp),) * 3
+            seq, origin = np.arange(n), np.full(n, P)
+        else:
+            t = np.arange(k, L - horizon + 1)
+            seq, origin = np.repeat(np.arange(n), t.size), np.tile(t, n)
+        first = seq * (L - k) + origin - k  # the row that learns the frame at origin
+        same = row_fold[first] == row_fold[first + horizon - 1]
+        return seq[same], origin[same], row_fold[first[same]]
+
+    def _fold_rollouts(self, U, seq, origin, fold, horizon, readouts):
+        """Rollouts of ``horizon`` steps from the origins of each block by that block's
+        readouts (``readouts[b]``: (n_readouts, D, C), the same number for every
+        block): ``(n_readouts, n_origins, horizon, C)`` and the truth ``(n_origins,
+        horizon, C)``, the origins sorted by block."""
+        k = self.n_lags_
+        order = np.argsort(fold, kind="stable")
+        seq, origin, fold = seq[order], origin[order], fold[order]
+        used, counts = np.unique(fold, return_counts=True)
+        A = readouts[used[0]].shape[0]
+        primers = U[seq[:, None], origin[:, None] - k + np.arange(k)]  # (n_origins, k, C)
+        parts = np.split(primers, np.cumsum(counts)[:-1])
+        # each block's primers once per readout (readout-major), rolled out together
+        stacked = np.concatenate([np.tile(p, (A, 1, 1)) for p in parts])
+        pred = self._rollout(stacked, horizon, [readouts[b] for b in used], counts)
+        pred = np.concatenate([
+            p.reshape(A, c, horizon, -1)
+            for p, c in zip(np.split(pred, A * np.cumsum(counts)[:-1]), counts, strict=True)],
+            axis=1)
+        truth = U[seq[:, None], origin[:, None] + np.arange(horizon)]
+        return pred, truth
+
+    def _rollout_alpha_errors(self, U, P, grid, blocks, G_all, Z_all, row_fold):
+        """Mean squared error of the held-out rollouts of each alpha (capped)."""
+        n, L, C = U.shape
+        k = self.n_lags_
+        if n >= 2:  # blocks of whole sequences: from the primers' end, or anywhere
+            horizon = min(self.horizon, L - (k if P is None else P))
+        else:  # blocks of one sequence's steps: half the shortest
+            horizon = min(self.horizon, max(1, int(np.bincount(row_fold).min()) // 2))
+        seq, origin, fold = self._held_out_origins(U, P, row_fold, horizon)
+        if len(blocks) < 2 or np.unique(fold).size < 2:
+            raise ValueError(
+                f"NVARForecaster(strategy='recursive') chooses alpha among {grid.size} "
+                "candidates by rollouts from held-out blocks of the training data and needs "
+                f"two blocks with a primer of n_lags_={k} frames and steps after it; got "
+                f"{len(blocks)} block(s) of {n} sequence(s) of {L} steps. Give more or "
+                "longer sequences, or one candidate (alphas=[a])."
+            )
+        # at most 64 rollouts per block, fewer (8 at least) where the rollouts of all the
+        # candidates would compute more than _CHOICE_BUDGET feature values
+        D = G_all.shape[0]
+        per_block = int(np.clip(_CHOICE_BUDGET // (grid.size * len(blocks) * horizon * D),
+                                8, _CHOICE_ROLLOUTS))
+        keep = np.concatenate([
+            mine[np.unique(np.linspace(0, mine.size - 1, per_block).round().astype(np.intp))]
+            for mine in (np.flatnonzero(fold == b) for b in np.unique(fold))])
+        readouts = [np.stack([ridge.ridge_solve(*ridge.training_sums(G_all, Z_all, block), a)
+                              for a in grid]) for block in blocks]
+        pred, truth = self._fold_rollouts(U, seq[keep], origin[keep], fold[keep], horizon,
+                                          readouts)
+        with np.errstate(invalid="ignore", over="ignore"):
+            sq = (pred - truth) ** 2
+        cap = _DIVERGENCE_STD**2
+        sq = np.where(np.isfinite(sq), np.minimum(sq, cap), cap)
+        return sq.reshape(grid.size, -1).mean(axis=1)
+
+    def _rollout_calibration(self, U, P, blocks, G_all, Z_all, row_fold):
+        """Interval calibration from rollouts of ``horizon`` steps from held-out
+        origins, each by the readout of the other blocks (at ``alpha_``); None without
+        two blocks or such an origin."""
+        H = self.horizon
+        seq, origin, fold = self._held_out_origins(U, P, row_fold, H)
+        if len(blocks) < 2 or not seq.size:
+            return None
+        pick = conformal.calibration_rows(seq.size, H * U.shape[2])
+        pick = pick[:: max(1, -(-pick.size // _MAX_ROLLOUTS))]
+        readouts = [ridge.ridge_solve(*ridge.training_sums(G_all, Z_all, block),
+                                      self.alpha_)[None] for block in blocks]
+        pred, truth = self._fold_rollouts(U, seq[pick], origin[pick], fold[pick], H,
+                                          readouts)
+        with np.errstate(invalid="ignore", over="ignore"):
+            residuals = truth - pred[0]
+        residuals = np.where(np.isfinite(residuals), np.clip(
+            residuals, -_DIVERGED_ERROR, _DIVERGED_ERROR), _DIVERGED_ERROR)
+        return conformal.ConformalCalibration.from_residuals(residuals * self.scale_)
+
+    def _rollout(self, primers, horizon, readouts, counts=None):
+        """Standardised rollouts ``(N, horizon, C)`` from the primers ``(N, >= n_lags_,
+        C)``: the features of the last frames (those of :meth:`_features`, written in
+        place), the readout's next frame appended, ``horizon`` times. ``readouts`` (a
+        list of (A_j, D, C)): the rows go to them in turn, ``A_j * counts[j]`` rows to
+        stack ``j`` (``counts[j]`` primers per readout, readout-major); ``counts`` None:
+        one readout (1, D, C) for all."""
+        N, _, C = primers.shape
+        k, d = self.n_lags_, self.delay * C
+        offsets = 1 + self.strides * np.arange(self.delay)  # the newest first
+        if counts is None:
+            counts = [N]
+        sizes = [W.shape[0] * c for W, c in zip(readouts, counts, strict=True)]
+        edges = np.concatenate([[0], np.cumsum(sizes)]).astype(np.intp)
+        combos = _monomials(d, self.order, self.monomials)
+        ends = 1 + d + np.cumsum([len(c) for c in combos], dtype=np.intp)
+        z = np.empty((N, int(ends[-1]) if combos else 1 + d))
+        z[:, 0] = 1.0
+        linear = z[:, 1 : 1 + d]
+        buf = np.empty((N, k + horizon, C))
+        buf[:, :k] = primers[:, -k:]
+        delta = self.target == "delta"
+        columns = list(zip(combos, np.r_[1 + d, ends[:-1]], ends, strict=True))
+        # (rows, readout): a 2-D product where the stack holds one readout
+        products = [(slice(a, b), W[0] if W.shape[0] == 1 else W, c)
+                    for W, c, a, b in zip(readouts, counts, edges[:-1], edges[1:],
+                                          strict=True)]
+        with np.errstate(over="ignore", invalid="ignore"), limit_blas_threads(1):
+            for t in range(k, k + horizon):
+                linear[...] = buf[:, t - offsets].reshape(N, d)
+                for c, a, b in columns:
+                    z[:, a:b] = np.prod(linear[:, c], axis=2)
+                for rows, W, c in products:
+                    if W.ndim == 2:
+                        buf[rows, t] = z[rows] @ W
+                    else:
+                        buf[rows, t] = np.matmul(z[rows].reshape(W.shape[0], c, -1),
+                                                 W).reshape(-1, C)
+                if delta:
+                    buf[:, t] += buf[:, t - 1]
+        return buf[:, k:]
+
+    def _warn_if_diverged(self, pred, primers, where):
+        """Warn (:class:`~sktactile.exceptions.ForecastDivergenceWarning`) where a
+        standardised rollout went more than 10 training standard deviations from the
+        training mean and more than twice as far as its primer (NaN warns)."""
+        far = peak(pred)
+        bad = ~(far <= np.maximum(_DIVERGENCE_STD, 2.0 * peak(primers)))
+        if bad.any():
+            from sktactile.exceptions import ForecastDivergenceWarning  # above nvar
+
+            worst = float(np.max(far[bad]))
+            reach = (f"reaches {worst:.3g} training standard deviations from the training "
+                     "mean" if np.isfinite(worst) else "leaves the float range")
+            warnings.warn(
+                f"The recursive forecast {where} {reach} (more than {_DIVERGENCE_STD:g} "
+                "training standard deviations, and more than twice as far as its primer): "
+                "the rollout is unstable. Use a larger alpha (or several alphas, chosen by "
+                "held-out rollouts), target='delta', or strategy='direct' (no feedback).",
+                ForecastDivergenceWarning, stacklevel=3)
+
+    @property
+    def _calibration_requirement(self):
+        if self.strategy != "recursive":
+            return LaggedRidgeForecaster._calibration_requirement
+        return (
+            "strategy='recursive' calibrates from rollouts of horizon steps inside "
+            "held-out blocks of the training data, and needs two blocks (cv) and, inside "
+            f"a block, a primer of n_lags_ frames followed by horizon={self.horizon} "
+            "steps; give longer sequences (or futures y of horizon steps) or more of them"
+        )
+
+    # ------------------------------------------------------------------ public API
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y=None, groups=None):
+        """Fit the ridge on one more part of the training windows (or sequences).
+
+        Direct strategy: as :meth:`LaggedRidgeForecaster.partial_fit
+        <sktactile.baselines.LaggedRidgeForecaster.partial_fit>`. Recursive strategy:
+        the first call fits as :meth:`fit` does and keeps the one-step readout's sums
+        per held-out block; each later call adds the teacher-forced rows of its
+        sequences (every step after the first ``n_lags_``) as one block (each call in
+        turn, or each of its ``groups``), after weighing the earlier sums by
+        ``forgetting_factor``, and solves with the first call's ``alpha_``. With parts
+        that share the first call's standardisation, the readout equals :meth:`fit`'s
+        on all the parts at once for that alpha. The interval calibration is the first
+        call's.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers, as in :meth:`fit` (the fitted channels).
+        y : array-like of shape (n_windows, n_future, n_channels), default=None
+            Futures, as in :meth:`fit`.
+        groups : array-like of shape (n_windows,), default=None
+            Group of each window: each group is held out as one block (a group of an
+            earlier call goes back to its block).
+
+        Returns
+        -------
+        self : object
+            Fitted estimator.
+        """
+        if self.strategy != "recursive":
+            return super().partial_fit(X, y, groups)
+        ridge.check_partial_fit_start(self, "coef_")
+        if getattr(self, "_online", None) is None:
+            return self._fit(X, y, groups, keep_sums=True)
+        check_is_fitted(self)
+        S, _, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
+        n, L, C = S.shape
+        k = self.n_lags_
+        if L <= k:
+            raise ValueError(
+                f"NVARForecaster(strategy='recursive') reads the last n_lags_={k} frames "
+                f"and learns the next one; got sequences of {L} steps."
+            )
+        if self.coef_.shape[1] != C:
+            raise ValueError(
+                "This NVARForecaster was fitted with strategy='direct': refit it with fit "
+                "before partial_fit with strategy='recursive'."
+            )
+        if groups is not None:
+            ridge.group_folds(groups, n, self.cv)  # the label check
+        Z, Y = self._one_step_rows((S - self.center_) / self.scale_)
+        online = self._online
+        sums = ridge.BlockSums(Z.shape[0], 1, np.repeat(online.call_blocks(n, groups), L - k))
+        sums.add(Z, Y)
+        online.add_call(sums.by_block(), self.forgetting_factor)
+        blocks = online.sums()
+        self.coef_ = ridge.ridge_solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks),
+                                       self.alpha_)
+        return self
+
+    def predict(self, X):
+        """Forecast ``horizon`` steps after each primer.
+
+        Direct strategy: the multi-step readout of the last frames. Recursive strategy:
+        the one-step readout rolled out, each forecast fed back as the next frame (a
+        :class:`~sktactile.exceptions.ForecastDivergenceWarning` where a rollout goes
+        more than 10 training standard deviations from the training mean and more than
+        twice as far as its primer).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+            Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
+            Forecasts of the ``output_channels_``.
+        """
+        if self.strategy != "recursive":
+            return super().predict(X)
+        check_is_fitted(self)
+        arr = check_nd_array(X, input_name="X")
+        X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
+        if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
+            raise ValueError(
+                f"X must be (n_windows, n_steps, {self.n_features_in_}) or (n_steps, "
+                f"{self.n_features_in_}); got shape {arr.shape}."
+            )
+        k = self.n_lags_
+        if X3.shape[1] < k:
+            raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
+        U = (X3 - self.center_) / self.scale_
+        pred = self._rollout(U, self.horizon, [self.coef_[None]])
+        self._warn_if_diverged(pred, U, "in predict")
+        pred = pred * self.scale_ + self.center_
+        return pred[0] if was_2d else pred
+
+    def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
+        """Return a real-time driver: ``update(frame)`` -> the forecast from there.
+
+        The stream keeps the last ``n_lags_`` frames (zeros before the first) and
+        forecasts from them after each frame as :meth:`predict` does from a primer's
+        last frames (the recursive strategy: its rollout): after the frames of a primer,
+        the forecast equals ``predict`` on it. ``update(frame, return_interval=True)``
+        also returns the interval, as the ESN's stream does (its ``coverage``,
+        ``adaptation_rate`` and ``n_warmup``).
+
+        Parameters
+        ----------
+        coverage : float, default=0.9
+            Coverage of the intervals.
+        adaptation_rate : float, default=0.0
+            Step of the adaptive conformal inference of the intervals (see
+            :meth:`sktactile.esn.ESNRegressor.stream`); 0: none.
+        n_warmup : int, default=0
+            Frames after a reset whose forecasts do not adapt the intervals.
+
+        Returns
+        -------
+        stream : LagStream
+            ``update(frame) -> (horizon, n_outputs)``, ``reset()``.
+        """
+        if self.strategy != "recursive":
+            return super().stream(coverage=coverage, adaptation_rate=adaptation_rate,
+                                  n_warmup=n_warmup)
+        check_is_fitted(self)
+        intervals = conformal.check_stream_intervals(
+            self.calibration_, self.horizon, coverage, adaptation_rate, n_warmup)
+        return _RolloutStream(self, intervals)
+
+
+class _RolloutStream(LagStream):
+    """The stream of a recursive :class:`NVARForecaster`: the rollout after each frame."""
+
+    def update(self, frame, *, return_interval=False):
+        """Advance by one frame; return the rollout from there (and its interval).
+
+        Parameters
+        ----------
+        frame : array-like of shape (n_channels,)
+            The newest frame.
+        return_interval : bool, default=False
+            Also return the interval at the stream's coverage.
+
+        Returns
+        -------
+        forecast : ndarray of shape (horizon, n_outputs)
+            The forecast from this frame on, in the input's units.
+        interval : ndarray of shape (horizon, n_outputs, 2)
+            Lower and upper bounds (only with ``return_interval=True``).
+        """
+        est = self._est
+        u = np.asarray(frame, dtype=np.float64)
+        if u.shape != (self._C,) or not np.all(np.isfinite(u)):
+            raise ValueError(
+                f"frame must be a finite array of shape ({self._C},); got shape {u.shape}."
+            )
+        if return_interval and self._intervals is None:
+            raise ValueError(
+                "This stream has no interval calibration: the forecaster has none "
+                f"({est._calibration_requirement})."
+            )
+        self._frames[0, :-1] = self._frames[0, 1:]
+        self._frames[0, -1] = (u - est.center_) / est.scale_
+        self.n_seen += 1
+        pred = est._rollout(self._frames, self.horizon, [est.coef_[None]])
+        est._warn_if_diverged(pred, self._frames, "in stream")
+        forecast = pred[0] * est.scale_ + est.center_
+        intervals = self._intervals
+        if intervals is None:
+            return forecast
+        measured = u if intervals.adaptation_rate > 0 else None
+        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
+                                  return_interval)
+        return (forecast, interval) if return_interval else forecast

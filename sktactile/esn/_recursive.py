@@ -225,7 +225,7 @@ class RecursiveStrategy:
                 pred = self._rollout_from(x[held], U[seq[held], origin[held] - 1], H, readout,
                                           targets, weights)
             residuals[held] = future[held][:, :, outputs] - pred[:, :, outputs]
-        residuals = np.where(np.isfinite(residuals), residuals, 1e100)  # a diverged rollout
+        residuals = np.where(np.isfinite(residuals), residuals, 1e20)  # a diverged rollout
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[outputs])
 
     def _with_identity(self, readout):

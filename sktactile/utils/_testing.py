@@ -60,7 +60,9 @@ def _baselines():
         "LinearExtrapolationForecaster": [LinearExtrapolationForecaster(horizon=2)],
         "MLPForecaster": [MLPForecaster((4,), horizon=2, max_iter=20, random_state=0)],
         "LSTMForecaster": [LSTMForecaster(4, horizon=2, n_epochs=2, n_warmup=1, random_state=0)],
-        "NVARForecaster": [NVARForecaster(delay=2, order=2, cv=2, horizon=2)],
+        "NVARForecaster": [NVARForecaster(delay=2, order=2, cv=2, horizon=2),
+                           NVARForecaster(delay=2, order=2, cv=2, horizon=2,
+                                          strategy="recursive")],
     }
 
 
