@@ -15,6 +15,7 @@ _submodules = [
     "baselines",
     "control",
     "datasets",
+    "ensemble",
     "esn",
     "exceptions",
     "experiments",

@@ -16,7 +16,7 @@ def test_estimators_are_discovered():
     names = {type(est).__name__ for est in ESTIMATORS}
     assert {"ESNRegressor", "TekscanSectioner", "PSOSearchCV", "RepeatLastForecaster",
             "LaggedRidgeForecaster", "LinearExtrapolationForecaster", "MLPForecaster",
-            "LSTMForecaster"} <= names
+            "LSTMForecaster", "NVARForecaster", "ReservoirEnsembleForecaster"} <= names
 
 
 def test_only_the_fusion_takes_no_arrays():
@@ -42,7 +42,8 @@ def test_import_stays_light():
     code = (
         "import sys, sktactile\n"
         "for m in ('esn', 'fusion', 'preprocessing', 'model_selection', 'metrics', 'datasets',"
-        " 'io', 'experiments', 'utils', 'control', 'baselines', 'plotting', 'linear_model'):\n"
+        " 'io', 'experiments', 'utils', 'control', 'baselines', 'plotting', 'linear_model',"
+        " 'ensemble', 'nvar', 'pipeline'):\n"
         "    __import__('sktactile.' + m)\n"
         "from sktactile.utils import all_estimators; all_estimators()\n"
         "heavy = ['mujoco', 'librosa', 'optuna', 'matplotlib', 'numba', 'torch']\n"

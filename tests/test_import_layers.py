@@ -30,6 +30,7 @@ ALLOWED = {
     "lsl": {"utils"},
     "nvar": {"baselines", "esn", "utils"},
     "sktime": {"preprocessing", "utils"},
+    "ensemble": {"esn", "utils"},
     "model_selection": {"exceptions", "utils"},
     "metrics": {"preprocessing", "exceptions", "utils"},
     "io": {"preprocessing", "exceptions", "utils"},

@@ -66,6 +66,16 @@ def _baselines():
     }
 
 
+def _reservoir_ensemble():
+    # Sequence-regression members (horizon=None): the checks fit 2-D X with a per-sample
+    # y, which forecasting members reject (as the baselines); tests/test_ensemble.py
+    # checks the forecasts, streams and intervals.
+    from sktactile.ensemble import ReservoirEnsembleForecaster
+    from sktactile.esn import ESNRegressor
+
+    return [ReservoirEnsembleForecaster(ESNRegressor(20), n_estimators=2, random_state=0)]
+
+
 _BASELINE_NAMES = ("RepeatLastForecaster", "LaggedRidgeForecaster",
                    "LinearExtrapolationForecaster", "MLPForecaster", "LSTMForecaster",
                    "NVARForecaster")
@@ -77,6 +87,7 @@ INIT_PARAMS = {
     "MelSpectrogram": _mel_spectrogram,
     "TekscanSectioner": _tekscan_sectioner,
     "ESNClassifier": _esn_classifier,
+    "ReservoirEnsembleForecaster": _reservoir_ensemble,
     **{name: (lambda name=name: _baselines()[name]) for name in _BASELINE_NAMES},
 }
 
@@ -154,6 +165,10 @@ EXPECTED_FAILED_CHECKS = {
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
     },
     "Differencer": {
+        "check_methods_subset_invariance": _ORDER_DEPENDENT,
+        "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
+    },
+    "ReservoirEnsembleForecaster": {
         "check_methods_subset_invariance": _ORDER_DEPENDENT,
         "check_methods_sample_order_invariance": _ORDER_DEPENDENT,
     },

@@ -20,6 +20,8 @@ _ESTIMATOR_MODULES = [
     # NVAR is the lagged ridge's feature map with monomials: the same forecaster
     # conventions and the same declared failures
     "sktactile.nvar",
+    # the average of independently drawn forecasters (a meta-estimator over the above)
+    "sktactile.ensemble",
 ]
 
 
