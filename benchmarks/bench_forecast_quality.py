@@ -33,7 +33,9 @@ On the real series the error is the RMSE over all steps and channels, each chann
 units of its training standard deviation.
 
 Models, each with the same windows: repeat-last; ``LaggedRidgeForecaster`` (lags and
-alpha chosen by its own cross-validation, holding out whole groups); ``MLPForecaster((30,))``; the ESN
+alpha chosen by its own cross-validation, holding out whole groups, and again by purged
+contiguous blocks without them: every ratio is to the better of the two, the strongest
+simple baseline); ``MLPForecaster((30,))``; the ESN
 (``ESNRegressor(100, horizon=H, alpha_per_step=True)``, default direct strategy with
 ``alpha="auto"``, one alpha per block of steps or the last frame itself, held out by
 whole groups: each window's trial, recording or block of the series reaches its ``fit``
@@ -71,7 +73,7 @@ from sklearn.model_selection import GroupKFold
 
 from sktactile.baselines import LaggedRidgeForecaster, MLPForecaster, RepeatLastForecaster
 from sktactile.esn import ESNRegressor
-from sktactile.exceptions import ForecastDivergenceWarning
+from sktactile.exceptions import ForecastDivergenceWarning, OverlappingWindowsWarning
 from sktactile.metrics import get_scorer
 from sktactile.model_selection import PSOSearchCV, tactile_esn_space
 from sktactile.preprocessing import make_windows
@@ -276,6 +278,12 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
     ridge = LaggedRidgeForecaster(horizon=H, **known)
     record("lagged_ridge",
            lambda: (ridge, ridge.fit(Xtr, ytr, groups=train.groups).predict(Xte)))
+    # and without the groups (purged contiguous blocks): the stronger of the two is the
+    # reference of every ratio, the strongest simple baseline
+    purged = LaggedRidgeForecaster(horizon=H, **known)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", OverlappingWindowsWarning)
+        record("lagged_ridge_purged", lambda: (purged, purged.fit(Xtr, ytr).predict(Xte)))
     if models == "baselines":
         return rows, (Xtr, ytr, Xte, yte, scale)
     if models == "families":
@@ -389,6 +397,8 @@ def _other_draws(task, model, Xtr, ytr, Xte, yte, scale, groups, seed_param="ran
     The groups reach ``fit`` where it takes them, as in the search's refit.
     """
     fit_kw = {"groups": groups} if "groups" in inspect.signature(model.fit).parameters else {}
+    if hasattr(model, "steps"):  # the family search's Pipeline: its forecaster takes them
+        fit_kw = {f"{model.steps[-1][0]}__groups": groups}
     errors = []
     for seed in (1, 2, 3, 4):
         with warnings.catch_warnings():
@@ -482,11 +492,11 @@ def main():
             full_readout=args.full_readout, search_seed=args.search_seed,
         )
         unit = "palm CoP mm" if task.startswith("water") else "RMSE (train std)"
-        ref = rows["lagged_ridge"][0]
+        ref = min(rows["lagged_ridge"][0], rows["lagged_ridge_purged"][0])
         print(f"\n== {task}: {len(Xtr)} training / {len(Xte)} test windows, "
               f"{Xtr.shape[1]}-step primer, {ytr.shape[1]}-step forecast; {unit} ==")
         for name, (err, secs, _, _) in rows.items():
-            print(f"  {name:<22} {err:9.4f}   ratio to lagged ridge {err / ref:5.2f}   "
+            print(f"  {name:<22} {err:9.4f}   ratio to the lagged ridge {err / ref:5.2f}   "
                   f"{secs:7.1f} s")
         if "esn_direct_tuned" in rows:
             pred = rows["esn_direct_tuned"][3]

@@ -1058,9 +1058,12 @@ def test_model_family_spaces_and_the_family_spaces():
     )
     from sktactile.nvar import NVARForecaster
 
-    esn, deep, nvar, ridge = model_family_spaces(horizon=40, step="forecaster",
-                                                 n_reservoir=20, known_future=[2],
-                                                 random_state=3)
+    esn, deep, ensemble, nvar, ridge = model_family_spaces(
+        horizon=40, step="forecaster", n_reservoir=20, known_future=[2], random_state=3)
+    members = ensemble["forecaster"][0].estimator
+    assert ensemble == {"forecaster": ensemble["forecaster"]}  # nothing searched
+    assert (ensemble["forecaster"][0].n_estimators, ensemble["forecaster"][0].random_state,
+            members.n_reservoir, members.horizon, members.known_future) == (5, 3, 20, 40, [2])
     models = [space["forecaster"] for space in (esn, deep, nvar, ridge)]
     assert all(isinstance(m, list) and len(m) == 1 for m in models)  # a fixed value each
     assert [type(m[0]) for m in models] == [ESNRegressor, ESNRegressor, NVARForecaster,

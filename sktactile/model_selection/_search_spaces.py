@@ -323,6 +323,16 @@ def _deep_esn_family(horizon, prefix, n_reservoir, known_future, random_state):
     return model, space
 
 
+def _esn_ensemble_family(horizon, prefix, n_reservoir, known_future, random_state):
+    from sktactile.ensemble import ReservoirEnsembleForecaster
+    from sktactile.esn import ESNRegressor
+
+    # the default ESN's five draws averaged: one candidate (nothing searched), five fits
+    member = ESNRegressor(n_reservoir, horizon=horizon, known_future=known_future)
+    return ReservoirEnsembleForecaster(member, n_estimators=5,
+                                       random_state=random_state), {}
+
+
 def _nvar_family(horizon, prefix, n_reservoir, known_future, random_state):
     from sktactile.nvar import NVARForecaster
 
@@ -340,13 +350,14 @@ def _lagged_ridge_family(horizon, prefix, n_reservoir, known_future, random_stat
 _FAMILIES = {
     "esn": _esn_family,
     "deep_esn": _deep_esn_family,
+    "esn_ensemble": _esn_ensemble_family,
     "nvar": _nvar_family,
     "lagged_ridge": _lagged_ridge_family,
 }
 
 
 def model_family_spaces(*, horizon, step="model",
-                        families=("esn", "deep_esn", "nvar", "lagged_ridge"),
+                        families=("esn", "deep_esn", "esn_ensemble", "nvar", "lagged_ridge"),
                         n_reservoir=100, known_future=None, random_state=None):
     """A list of spaces, one per model family, for a search that chooses the family.
 
@@ -361,6 +372,9 @@ def model_family_spaces(*, horizon, step="model",
       constant per layer (a multi-timescale deep reservoir), ``layer_scaling`` in
       ``(0.05, 2, "log")`` and ``connectivity`` from ``3 / units per layer`` (a
       sparser small layer has no spectral radius to rescale);
+    * ``"esn_ensemble"``: :class:`~sktactile.ensemble.ReservoirEnsembleForecaster` of
+      five draws of the default ESN, nothing searched (one candidate, five fits): where
+      the draws spread (few training trials) their average beats any one draw;
     * ``"nvar"``: :class:`~sktactile.nvar.NVARForecaster` and :func:`nvar_space`;
     * ``"lagged_ridge"``: :class:`~sktactile.baselines.LaggedRidgeForecaster` and
       :func:`lagged_ridge_space` (empty: one candidate).
@@ -381,8 +395,8 @@ def model_family_spaces(*, horizon, step="model",
         The parameter of the searched estimator that holds the forecaster: a Pipeline
         step name (``"model"``, or ``"outer__model"`` for a nested one) or a
         meta-estimator's parameter.
-    families : sequence of {"esn", "deep_esn", "nvar", "lagged_ridge"}, \
-default=("esn", "deep_esn", "nvar", "lagged_ridge")
+    families : sequence of {"esn", "deep_esn", "esn_ensemble", "nvar", "lagged_ridge"}, \
+default=("esn", "deep_esn", "esn_ensemble", "nvar", "lagged_ridge")
         The families, in the order of the list.
     n_reservoir : int, default=100
         Reservoir size of the ESN (the ESN's default).
@@ -390,8 +404,8 @@ default=("esn", "deep_esn", "nvar", "lagged_ridge")
         Channels whose future is known (a planned motion), given to every forecaster
         (all three read it with the same meaning).
     random_state : int, RandomState instance or None, default=None
-        The ESNs' ``random_state`` (their reservoir draw); NVAR and the lagged ridge
-        draw nothing.
+        The ESNs' ``random_state`` (their reservoir draw; the ensemble's draws of its
+        members); NVAR and the lagged ridge draw nothing.
 
     Returns
     -------
@@ -406,13 +420,14 @@ default=("esn", "deep_esn", "nvar", "lagged_ridge")
     --------
     >>> from sktactile.model_selection import model_family_spaces
     >>> spaces = model_family_spaces(horizon=100, random_state=0)
-    >>> [type(space["model"][0]).__name__ for space in spaces]
-    ['ESNRegressor', 'ESNRegressor', 'NVARForecaster', 'LaggedRidgeForecaster']
+    >>> [type(space["model"][0]).__name__ for space in spaces]  # doctest: +NORMALIZE_WHITESPACE
+    ['ESNRegressor', 'ESNRegressor', 'ReservoirEnsembleForecaster', 'NVARForecaster',
+     'LaggedRidgeForecaster']
     >>> spaces[1]["model"][0].n_layers, spaces[1]["model__layer_scaling"]
     (4, (0.05, 2.0, 'log'))
-    >>> sorted(spaces[2])
+    >>> sorted(spaces[3])
     ['model', 'model__delay', 'model__strides']
-    >>> spaces[3]
+    >>> spaces[4]
     {'model': [LaggedRidgeForecaster(horizon=100)]}
     """
     _check_int("horizon", horizon, 1)
