@@ -312,6 +312,9 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         Number of channels.
     n_weights_ : int
         Parameters fitted to data (``coef_.size``).
+    nbytes_ : int
+        Bytes of the fitted arrays and the interval calibration: about the size of the
+        pickled model.
     online_nbytes_ : int
         Bytes of the sums (or rows) kept for :meth:`partial_fit`.
     calibration_ : object
@@ -513,7 +516,17 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                     if isinstance(blocks, ridge_rows.RowForm) else [b[:3] for b in blocks])
             self._online = ridge.OnlineSums(kept, self.cv, groups, folds)
             self.online_nbytes_ = self._online.nbytes
+        self._set_nbytes()
         return self
+
+    def _set_nbytes(self):
+        """``nbytes_``: every fitted array and the interval calibration's."""
+        self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
+                               if k.endswith("_") and not k.startswith("_")
+                               and isinstance(v, np.ndarray)))
+        cal = self.calibration_
+        if cal is not None:  # the interval calibration's arrays
+            self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None, groups=None):
@@ -583,6 +596,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         self.coef_ = ridge.ridge_solve(
             sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_)
         self.online_nbytes_ = online.nbytes
+        self._set_nbytes()
         return self
 
     def _alpha_grid(self):

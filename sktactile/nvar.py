@@ -296,14 +296,6 @@ class NVARForecaster(LaggedRidgeForecaster):
         self._set_nbytes()
         return self
 
-    def _set_nbytes(self):
-        self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
-                               if k.endswith("_") and not k.startswith("_")
-                               and isinstance(v, np.ndarray)))
-        cal = self.calibration_
-        if cal is not None:  # the interval calibration's arrays
-            self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
-
     def _features(self, U, t, k, plan):
         m = U.shape[0]
         frames = t - 1 - self.strides * np.arange(self.delay)  # the newest first

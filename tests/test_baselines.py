@@ -134,3 +134,18 @@ def test_lstm_forecaster(seed):
     for t in range(X.shape[1]):
         h, c = est._cell(((X[:2] - est.center_) / est.scale_)[:, t], h, c)
     assert_allclose(h, h_torch, rtol=1e-10, atol=1e-10)
+
+
+def test_lagged_ridge_reports_its_size():
+    rng = np.random.default_rng(0)
+    t = np.arange(2000) * 0.1
+    s = np.c_[np.sin(t), np.cos(0.3 * t)] + 0.01 * rng.normal(size=(2000, 2))
+    W = np.stack([s[i : i + 60] for i in range(0, 1900, 13)])
+    from sktactile.baselines import LaggedRidgeForecaster
+
+    model = LaggedRidgeForecaster(horizon=20).fit(W[:, :40], W[:, 40:])
+    cal = model.calibration_
+    arrays = (model.coef_, model.center_, model.scale_, model.cv_errors_,
+              model.known_future_, model.output_channels_, cal.scale, cal.quantiles)
+    assert model.nbytes_ == sum(a.nbytes for a in arrays)
+    assert model.online_nbytes_ > 0  # the sums kept for partial_fit, counted apart
