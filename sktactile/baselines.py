@@ -19,7 +19,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from sktactile.esn._base import ForecastDataMixin, SequenceRegressorMixin, split_plan
 from sktactile.esn._direct import plan_features
-from sktactile.linear_model._multistep import held_out_readouts
+from sktactile.linear_model._multistep import apply_readout, factor_readout, held_out_readouts
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
@@ -288,6 +288,16 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     known_future_degree : int, default=3
         Powers of the plan fed to the ridge (the plan features of
         :class:`~sktactile.esn.ESNRegressor`'s direct readout).
+    horizon_rank : int, default=None
+        Shapes over the ``horizon`` steps that every channel's forecast is a combination
+        of, and ``readout_rank`` components of the coordinates on them: the factored
+        readout of :class:`~sktactile.esn.ESNRegressor`'s direct strategy (its
+        defaults, 16 and 128, make it compact and its product, in ``predict`` and each
+        stream update, that much cheaper), fitted at the chosen lags and alpha. None
+        (default): every step its own coordinate, no reduction (the full ridge, the
+        baseline). A model with factors does not go on by :meth:`partial_fit`.
+    readout_rank : int, default=None
+        See ``horizon_rank``; None: no reduction.
     forgetting_factor : float in (0, 1], default=1.0
         Weight of the earlier windows at each :meth:`partial_fit` call (data ``j``
         calls old weigh ``forgetting_factor ** j``: a weighted batch ridge). :meth:`fit`
@@ -301,9 +311,14 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         Ridge strength used.
     cv_errors_ : ndarray of shape (n_lags, n_alphas)
         Held-out squared error (standardised units) of each candidate.
-    coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs)
+    coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs) or (n_coef_rows, r)
         Readout: bias, lags (oldest first), plan features; columns step-major,
-        standardised.
+        standardised (factored: to the coordinates, then ``@ readout_basis_``,
+        expanded over ``horizon_basis_``).
+    readout_basis_ : ndarray of shape (r, n_coordinates) or None
+        The components of ``readout_rank`` (None without reduction).
+    horizon_basis_ : ndarray of shape (horizon, horizon_rank) or None
+        The shapes over the steps (None without).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Channel means and standard deviations of the training data.
     known_future_, output_channels_ : ndarray of int
@@ -311,7 +326,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     n_features_in_ : int
         Number of channels.
     n_weights_ : int
-        Parameters fitted to data (``coef_.size``).
+        Parameters fitted to data (the factors' sizes: ``coef_.size`` unfactored).
     nbytes_ : int
         Bytes of the fitted arrays and the interval calibration: about the size of the
         pickled model.
@@ -348,12 +363,14 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         "target": [StrOptions({"delta", "absolute"})],
         "known_future": [None, "array-like"],
         "known_future_degree": [Interval(Integral, 1, None, closed="left")],
+        "horizon_rank": [None, Interval(Integral, 1, None, closed="left")],
+        "readout_rank": [None, Interval(Integral, 1, None, closed="left")],
         "forgetting_factor": [Interval(Real, 0, 1, closed="right")],
     }
 
     def __init__(self, lags=(1, 2, 4, 8, 16), *, alphas=None, cv=5, horizon=300,
                  target="delta", known_future=None, known_future_degree=3,
-                 forgetting_factor=1.0):
+                 horizon_rank=None, readout_rank=None, forgetting_factor=1.0):
         self.lags = lags
         self.alphas = alphas
         self.cv = cv
@@ -361,6 +378,8 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         self.target = target
         self.known_future = known_future
         self.known_future_degree = known_future_degree
+        self.horizon_rank = horizon_rank
+        self.readout_rank = readout_rank
         self.forgetting_factor = forgetting_factor
 
     def __sklearn_tags__(self):
@@ -501,14 +520,12 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         self.n_lags_ = int(lags[i])
         self.alpha_ = float(grid[j])
         self.cv_errors_ = errors
-        if isinstance(blocks, ridge_rows.RowForm):
-            choice = ridge.RidgeChoice([None], [self.alpha_], [None])
-            self.coef_ = blocks.full_readout(choice)
-        else:
-            self.coef_ = ridge.ridge_solve(
-                sum(b[0] for b in blocks), sum(b[1] for b in blocks), self.alpha_
-            )
-        self.n_weights_ = int(self.coef_.size)
+        choice = ridge.RidgeChoice([None], [self.alpha_], [None])
+        self.coef_, self.readout_basis_, self.horizon_basis_ = factor_readout(
+            blocks, choice, self.output_channels_.size, self.horizon_rank,
+            self.readout_rank)
+        self.n_weights_ = int(sum(a.size for a in (self.coef_, self.readout_basis_,
+                                                   self.horizon_basis_) if a is not None))
         self.calibration_ = (self._ridge_calibration(U, steps, blocks, held.fold)
                              if conformal.calibrating() else None)
         if keep_sums:
@@ -567,6 +584,11 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         if getattr(self, "_online", None) is None:
             return self._fit(X, y, groups, keep_sums=True)
         check_is_fitted(self)
+        if self.readout_basis_ is not None or self.horizon_basis_ is not None:
+            raise ValueError(
+                f"This {type(self).__name__} has a factored readout (horizon_rank="
+                f"{self.horizon_rank!r}, readout_rank={self.readout_rank!r}), which "
+                "partial_fit does not refit: set both to None to learn in parts.")
         S, P, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
         n, L, C = S.shape
         H, k = self.horizon, self.n_lags_
@@ -602,6 +624,10 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     def _alpha_grid(self):
         return (ridge.default_alphas() if self.alphas is None
                 else np.asarray(self.alphas, dtype=float).ravel())
+
+    def _readout(self, Z):
+        """The readout's forecast rows of the feature rows ``Z`` (standardised)."""
+        return apply_readout(Z, self.coef_, self.readout_basis_, self.horizon_basis_)
 
     def _rows(self, U, steps, k):
         """Readout rows (features, targets) of the windows cut at ``steps``
@@ -652,7 +678,8 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             truth = U[seq[:, None], origin[:, None] + np.arange(H)][:, :, out]
             if self.target == "delta":
                 truth = truth - U[seq, origin - 1][:, None, out]
-        pred = held_out_readouts(Z, row_fold[keep], blocks, solve, out.size)
+        pred = held_out_readouts(Z, row_fold[keep], blocks, solve, out.size,
+                                 self.horizon_basis_, self.readout_basis_)
         residuals = (truth.reshape(keep.size, -1) - pred).reshape(-1, H, out.size)
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
 
@@ -690,7 +717,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         # a few windows: one product too small to share, which on every BLAS thread
         # waits for the busiest core (8-12 ms instead of 0.1 with other jobs running)
         with limit_blas_threads(1 if U.shape[0] <= _FEW_WINDOWS else None):
-            pred = (self._features(U, U.shape[1], k, plan) @ self.coef_).reshape(
+            pred = self._readout(self._features(U, U.shape[1], k, plan)).reshape(
                 U.shape[0], self.horizon, out.size
             )
         if self.target == "delta":
@@ -768,7 +795,7 @@ class LagStream:
         out = self._out
         with limit_blas_threads(1):
             z = est._features(self._frames, self._k, self._k, None)
-            pred = (z @ est.coef_).reshape(self.horizon, out.size)
+            pred = est._readout(z).reshape(self.horizon, out.size)
         if est.target == "delta":
             pred += self._frames[0, -1, out]
         forecast = pred * est.scale_[out] + est.center_[out]

@@ -170,6 +170,18 @@ class NVARForecaster(LaggedRidgeForecaster):
         Direct strategy only.
     known_future_degree : int, default=3
         Powers of the plan fed to the readout.
+    horizon_rank : int or None, default=16
+        Direct strategy: the factored readout of
+        :class:`~sktactile.baselines.LaggedRidgeForecaster` (shapes over the steps, then
+        ``readout_rank`` components), with the defaults of the ESN's direct readout: on
+        the water task the readout of ``delay=2`` (3,160 features) to 300 steps of 39
+        channels keeps 0.8 % of the full readout's weights (2.3 MB instead of 296), its
+        stream update takes 0.12 ms instead of 10, at the same error. None: every step
+        its own coordinate (the full ridge). The recursive strategy reads out one step
+        and ignores both (a warning when they are set away from their defaults).
+    readout_rank : int or None, default=128
+        Direct strategy: components of the coordinates on the shapes (see
+        ``horizon_rank``); None: no reduction.
     forgetting_factor : float in (0, 1], default=1.0
         Weight of the earlier windows at each :meth:`partial_fit` call.
 
@@ -188,8 +200,12 @@ class NVARForecaster(LaggedRidgeForecaster):
         deviations; a diverged rollout counts so); NaN for a single candidate, which
         the recursive strategy does not score.
     coef_ : ndarray of shape (n_coef_rows, horizon * n_outputs) or (n_coef_rows, n_outputs)
-        Readout: its rows follow the features, its columns step-major, standardised;
-        recursive strategy: the one-step readout, one column per channel.
+        Readout: its rows follow the features, its columns step-major, standardised
+        (factored: to the coordinates of ``readout_basis_`` and ``horizon_basis_``, as
+        the lagged ridge's); recursive strategy: the one-step readout, one column per
+        channel.
+    readout_basis_, horizon_basis_ : ndarray or None
+        The direct readout's factors (None unfactored, and for the recursive strategy).
     center_, scale_ : ndarray of shape (n_features_in_,)
         Channel means and standard deviations of the training data.
     known_future_, output_channels_ : ndarray of int
@@ -268,7 +284,8 @@ class NVARForecaster(LaggedRidgeForecaster):
 
     def __init__(self, delay=2, strides=1, order=2, *, monomials="all", strategy="direct",
                  alphas=None, cv=5, horizon=300, target="delta", known_future=None,
-                 known_future_degree=3, forgetting_factor=1.0):
+                 known_future_degree=3, horizon_rank=16, readout_rank=128,
+                 forgetting_factor=1.0):
         self.delay = delay
         self.strides = strides
         self.order = order
@@ -280,6 +297,8 @@ class NVARForecaster(LaggedRidgeForecaster):
         self.target = target
         self.known_future = known_future
         self.known_future_degree = known_future_degree
+        self.horizon_rank = horizon_rank
+        self.readout_rank = readout_rank
         self.forgetting_factor = forgetting_factor
 
     def _lag_candidates(self):
@@ -325,6 +344,13 @@ class NVARForecaster(LaggedRidgeForecaster):
 
     # ------------------------------------------------------------ recursive strategy
     def _fit_recursive(self, X, y, groups, keep_sums):
+        for name, default in (("horizon_rank", 16), ("readout_rank", 128)):
+            if getattr(self, name) != default:  # as the ESN warns of its mode's parameters
+                warnings.warn(
+                    f"{name}={getattr(self, name)!r} is only read by the direct strategy "
+                    "(it factors the readout to every step); it has no effect with "
+                    "strategy='recursive', which reads out one step.", UserWarning,
+                    stacklevel=5)
         S, P, _, _ = self._validate_fit_data(X, y)
         if self.known_future_.size:
             raise ValueError(
@@ -363,6 +389,7 @@ class NVARForecaster(LaggedRidgeForecaster):
             self.alpha_ = float(grid[0])
             self.cv_errors_ = np.full((1, 1), np.nan)
         self.coef_ = ridge.ridge_solve(G_all, Z_all, self.alpha_)
+        self.readout_basis_ = self.horizon_basis_ = None  # one step: never factored
         self.n_weights_ = int(self.coef_.size)
         self.calibration_ = (self._rollout_calibration(U, P, blocks, G_all, Z_all, row_fold)
                              if conformal.calibrating() else None)

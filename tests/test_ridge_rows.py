@@ -328,3 +328,47 @@ def test_lagged_ridge_on_sequences_purges_the_rows_of_one_sequence(rng):
             W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
             brute[j] += np.sum((Y[test] - Z[test] @ W) ** 2)
     assert_allclose(model.cv_errors_[0], brute, rtol=1e-8)
+
+
+@pytest.mark.parametrize("make", ["lagged", "nvar"])
+def test_factored_lagged_readouts_in_either_form_stream_and_refuse_partial_fit(rng, make):
+    """The lagged ridge's (and NVAR's) readout factored as the direct ESN's: the same in
+    either form, a projection of the full readout's fitted values, streamed as
+    predicted; partial_fit refuses it, and the recursive NVAR refuses the ranks."""
+    from sktactile.baselines import LaggedRidgeForecaster
+    from sktactile.nvar import NVARForecaster
+
+    W = _overlapping_windows(rng)
+    X, y = W[:, :40], W[:, 40:]
+    groups = np.repeat(np.arange(4), len(X) // 4 + 1)[: len(X)]
+
+    def model(**kw):
+        if make == "lagged":
+            return LaggedRidgeForecaster(horizon=20, lags=(2, 8), **kw)
+        return NVARForecaster(delay=2, strides=3, order=2, horizon=20, **kw)
+
+    full = model(horizon_rank=None, readout_rank=None).fit(X, y, groups=groups)
+    same = model(horizon_rank=20, readout_rank=10_000).fit(X, y, groups=groups)
+    assert same.horizon_basis_ is None and same.readout_basis_ is None  # nothing to save
+    assert_array_equal(same.predict(X[:3]), full.predict(X[:3]))
+    gram, rows = _fit_both_forms(lambda: model(horizon_rank=4, readout_rank=3), X, y, groups)
+    assert rows.horizon_basis_.shape == (20, 4) and rows.readout_basis_.shape[0] == 3
+    assert_allclose(rows.predict(X[:4]), gram.predict(X[:4]), rtol=1e-7, atol=1e-9)
+    assert_allclose(rows.predict_interval(X[:4]), gram.predict_interval(X[:4]), rtol=1e-5,
+                    atol=1e-8)
+    D = full.coef_.shape[0]
+    assert rows.n_weights_ == D * 3 + 3 * 4 * 3 + 20 * 4
+    assert rows.n_weights_ < full.n_weights_ / 5
+    # a projection of the full readout: the forecasts stay close to the full ridge's
+    err_full = np.sqrt(np.mean((full.predict(X) - y) ** 2))
+    err_rows = np.sqrt(np.mean((rows.predict(X) - y) ** 2))
+    assert err_rows < 1.5 * err_full
+    stream = rows.stream()
+    for frame in X[5]:
+        out = stream.update(frame)
+    assert_allclose(out, rows.predict(X[5]), rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="factored readout .* set both to None"):
+        rows.partial_fit(X[:10], y[:10])
+    if make == "nvar":
+        with pytest.warns(UserWarning, match="horizon_rank=4 is only read by the direct"):
+            NVARForecaster(strategy="recursive", horizon_rank=4, horizon=5).fit(W[:, :30])

@@ -282,17 +282,9 @@ class MultiStepReadoutMixin:
                                  getattr(self, "readout_basis_", None))
 
     def _apply_readout(self, Z):
-        """The readout of the feature rows Z, step-major, in float64: ``Z @ readout_``,
-        ``@ readout_basis_``, expanded over ``horizon_basis_`` (in the readout's
-        precision)."""
-        out = Z.astype(self.readout_.dtype, copy=False) @ self.readout_
-        basis = getattr(self, "readout_basis_", None)
-        if basis is not None:
-            out = out @ basis
-        phi = getattr(self, "horizon_basis_", None)
-        if phi is not None:
-            out = ridge.from_horizon_basis(out, phi, out.shape[1] // phi.shape[1])
-        return out.astype(np.float64, copy=False)
+        """:func:`apply_readout` of this readout's factors."""
+        return apply_readout(Z, self.readout_, getattr(self, "readout_basis_", None),
+                             getattr(self, "horizon_basis_", None))
 
     def _set_size(self):
         """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array, the
@@ -306,6 +298,41 @@ class MultiStepReadoutMixin:
         cal = getattr(self, "calibration_", None)
         if cal is not None:  # the interval calibration's arrays
             self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
+
+
+def apply_readout(Z, left, basis=None, horizon_basis=None):
+    """The readout of the feature rows Z, step-major, in float64: ``Z @ left``,
+    ``@ basis``, expanded over ``horizon_basis`` (in the readout's precision)."""
+    out = Z.astype(left.dtype, copy=False) @ left
+    if basis is not None:
+        out = out @ basis
+    if horizon_basis is not None:
+        out = ridge.from_horizon_basis(out, horizon_basis,
+                                       out.shape[1] // horizon_basis.shape[1])
+    return out.astype(np.float64, copy=False)
+
+
+def factor_readout(blocks, choice, n_channels, horizon_rank, readout_rank):
+    """The readout of ``blocks`` (rows or Gram sums) under the ridge ``choice``, factored:
+    ``(left, basis, horizon_basis)`` with ``horizon_rank`` shapes over the steps (None,
+    or the number of steps or more: none) and ``readout_rank`` components (None, or a
+    rank that would not save weights: none), as the direct ESN's readout; unfactored,
+    ``(W, None, None)``."""
+    rows = isinstance(blocks, ridge_rows.RowForm)
+    D, K = ((blocks.n_features, blocks.n_targets) if rows
+            else blocks[0][1].shape)
+    H = K // n_channels
+    k = None if horizon_rank is None or horizon_rank >= H else int(horizon_rank)
+    coords = (H if k is None else k) * n_channels
+    reduce = (None if readout_rank is None or readout_rank * (D + coords) >= D * coords
+              else int(readout_rank))
+    if rows:
+        return ridge_rows.factored_readout(blocks, choice, n_channels, k, reduce)
+    G = sum(b[0] for b in blocks)
+    W = choice.solve(G, sum(b[1] for b in blocks))
+    if k is None and reduce is None:
+        return W, None, None
+    return ridge.factored_readout(G, W, n_channels, k, reduce)
 
 
 def held_out_readouts(Z, fold, blocks, solve, n_channels, horizon_basis=None,

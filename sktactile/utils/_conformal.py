@@ -112,13 +112,34 @@ _CALIBRATE = {"on": True}
 def calibration_skipped():
     """Within the block, forecasters fit without their interval calibration
     (``calibration_`` None): what a search does while it scores its candidates by
-    ``predict`` or ``score``. In this process and its threads only."""
+    ``predict`` or ``score``. In this process and its threads; an estimator pickled
+    within it (to a worker process) skips it at its next fit where it is loaded
+    (:func:`skip_next_calibration`)."""
     before = _CALIBRATE["on"]
     _CALIBRATE["on"] = False
     try:
         yield
     finally:
         _CALIBRATE["on"] = before
+
+
+def skip_next_calibration(estimator):
+    """Make the next ``fit`` of ``estimator`` (only that one) run without the interval
+    calibration, as within :func:`calibration_skipped`.
+
+    What an estimator pickled within that block (a search's candidate sent to a joblib
+    worker process, where the block does not hold) does when it is loaded: its fit
+    there is the candidate's. The instance's ``fit`` is shadowed once, so that a fit
+    outside a search keeps its frames (and its warnings their caller's line).
+    """
+    fit = estimator.fit
+
+    def fit_without_calibration(*args, **kwargs):
+        del estimator.__dict__["fit"]
+        with calibration_skipped():
+            return fit(*args, **kwargs)
+
+    estimator.__dict__["fit"] = fit_without_calibration
 
 
 def calibrating():

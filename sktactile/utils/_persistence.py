@@ -29,11 +29,12 @@ class VersionedStateMixin:
         state = dict(super().__getstate__(), **{_KEY: _version()})
         if not calibrating():
             # pickled by a search that skips the candidates' interval calibration (to
-            # a worker process): the next fit there skips it too (_fit_context)
+            # a worker process): the next fit there skips it too
             state["_calibration_skipped"] = True
         return state
 
     def __setstate__(self, state):
+        skipped = state.pop("_calibration_skipped", False)
         original = state.pop(_KEY, "unknown")
         if original != _version():
             from sktactile.exceptions import InconsistentVersionWarning
@@ -42,3 +43,7 @@ class VersionedStateMixin:
                 estimator_name=type(self).__name__, current_version=_version(),
                 original_version=original), stacklevel=2)
         super().__setstate__(state)
+        if skipped:
+            from sktactile.utils._conformal import skip_next_calibration
+
+            skip_next_calibration(self)

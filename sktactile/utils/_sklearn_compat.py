@@ -9,10 +9,9 @@ change in scikit-learn is mended in one file. The supported range is the one in
 """
 
 import contextlib
-import functools
 import re
 
-from sklearn.base import _fit_context as _sklearn_fit_context
+from sklearn.base import _fit_context
 from sklearn.model_selection._search import BaseSearchCV
 from sklearn.utils._indexing import _safe_indexing
 from sklearn.utils._param_validation import (
@@ -37,36 +36,6 @@ __all__ = [
     "validate_params",
 ]
 
-
-
-def _fit_context(*, prefer_skip_nested_validation):
-    """scikit-learn's ``_fit_context`` (parameter validation, nested validation skipped
-    or not), and the search's skipped interval calibration carried to other processes.
-
-    A search fits its candidates without the interval calibration
-    (:func:`~sktactile.utils._conformal.calibration_skipped`); where its candidates go
-    to worker processes (joblib's loky backend), each estimator pickled within that
-    block carries it in its state (``VersionedStateMixin``) and its next fit, in the
-    worker, runs without the calibration, once.
-    """
-    validated = _sklearn_fit_context(
-        prefer_skip_nested_validation=prefer_skip_nested_validation)
-
-    def decorator(fit_method):
-        checked = validated(fit_method)
-
-        @functools.wraps(fit_method)
-        def wrapper(estimator, *args, **kwargs):
-            if estimator.__dict__.pop("_calibration_skipped", False):
-                from sktactile.utils._conformal import calibration_skipped
-
-                with calibration_skipped():
-                    return checked(estimator, *args, **kwargs)
-            return checked(estimator, *args, **kwargs)
-
-        return wrapper
-
-    return decorator
 
 
 # sklearn.model_selection._validation._warn_or_raise_about_fit_failures raises
