@@ -792,20 +792,25 @@ class LagStream:
         self._frames[0, :-1] = self._frames[0, 1:]
         self._frames[0, -1] = (u - est.center_) / est.scale_
         self.n_seen += 1
-        out = self._out
+        forecast = self._forecast()
+        intervals = self._intervals
+        if intervals is None:
+            return forecast
+        measured = u[self._out] if intervals.adaptation_rate > 0 else None
+        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
+                                  return_interval)
+        return (forecast, interval) if return_interval else forecast
+
+    def _forecast(self):
+        """The forecast from the kept frames, in the input's units: the direct readout
+        of their features (a recursive NVAR's stream: the rollout)."""
+        est, out = self._est, self._out
         with limit_blas_threads(1):
             z = est._features(self._frames, self._k, self._k, None)
             pred = est._readout(z).reshape(self.horizon, out.size)
         if est.target == "delta":
             pred += self._frames[0, -1, out]
-        forecast = pred * est.scale_[out] + est.center_[out]
-        intervals = self._intervals
-        if intervals is None:
-            return forecast
-        measured = u[out] if intervals.adaptation_rate > 0 else None
-        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
-                                  return_interval)
-        return (forecast, interval) if return_interval else forecast
+        return pred * est.scale_[out] + est.center_[out]
 
 
 class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):

@@ -727,44 +727,8 @@ class NVARForecaster(LaggedRidgeForecaster):
 class _RolloutStream(LagStream):
     """The stream of a recursive :class:`NVARForecaster`: the rollout after each frame."""
 
-    def update(self, frame, *, return_interval=False):
-        """Advance by one frame; return the rollout from there (and its interval).
-
-        Parameters
-        ----------
-        frame : array-like of shape (n_channels,)
-            The newest frame.
-        return_interval : bool, default=False
-            Also return the interval at the stream's coverage.
-
-        Returns
-        -------
-        forecast : ndarray of shape (horizon, n_outputs)
-            The forecast from this frame on, in the input's units.
-        interval : ndarray of shape (horizon, n_outputs, 2)
-            Lower and upper bounds (only with ``return_interval=True``).
-        """
+    def _forecast(self):
         est = self._est
-        u = np.asarray(frame, dtype=np.float64)
-        if u.shape != (self._C,) or not np.all(np.isfinite(u)):
-            raise ValueError(
-                f"frame must be a finite array of shape ({self._C},); got shape {u.shape}."
-            )
-        if return_interval and self._intervals is None:
-            raise ValueError(
-                "This stream has no interval calibration: the forecaster has none "
-                f"({est._calibration_requirement})."
-            )
-        self._frames[0, :-1] = self._frames[0, 1:]
-        self._frames[0, -1] = (u - est.center_) / est.scale_
-        self.n_seen += 1
         pred = est._rollout(self._frames, self.horizon, [est.coef_[None]])
         est._warn_if_diverged(pred, self._frames, "in stream")
-        forecast = pred[0] * est.scale_ + est.center_
-        intervals = self._intervals
-        if intervals is None:
-            return forecast
-        measured = u if intervals.adaptation_rate > 0 else None
-        interval = intervals.step(measured, forecast, self.n_seen > intervals.n_warmup,
-                                  return_interval)
-        return (forecast, interval) if return_interval else forecast
+        return pred[0] * est.scale_ + est.center_
