@@ -374,13 +374,18 @@ class NVARForecaster(LaggedRidgeForecaster):
         U = (S - self.center_) / self.scale_
         rps = L - k  # rows per sequence: one per step after the first k
         Z, Y = self._one_step_rows(U)
-        labels, purged, row_fold = self._one_step_blocks(S, rps, folds)
-        by_label = _label_sums(Z, Y, labels)
-        blocks = (ridge.purged_folds(by_label) if purged
-                  else [by_label[j] for j in sorted(by_label)])
-        G_all = sum(b[0] for b in blocks)
-        Z_all = sum(b[1] for b in blocks)
         grid = self._alpha_grid()
+        held_out = grid.size > 1 or conformal.calibrating()
+        if held_out:
+            labels, purged, row_fold = self._one_step_blocks(S, rps, folds)
+            by_label = _label_sums(Z, Y, labels)
+            blocks = (ridge.purged_folds(by_label) if purged
+                      else [by_label[j] for j in sorted(by_label)])
+            G_all = sum(b[0] for b in blocks)
+            Z_all = sum(b[1] for b in blocks)
+        else:  # one alpha and no calibration (a search's candidate): nothing held out
+            G_all, Z_all = ridge.accumulate_gram(Z, Y)
+            blocks = [(G_all, Z_all, np.einsum("ij,ij->j", Y, Y))]
         if grid.size > 1:
             self.cv_errors_ = self._rollout_alpha_errors(U, P, grid, blocks, G_all, Z_all,
                                                          row_fold)[None]
@@ -394,7 +399,8 @@ class NVARForecaster(LaggedRidgeForecaster):
         self.calibration_ = (self._rollout_calibration(U, P, blocks, G_all, Z_all, row_fold)
                              if conformal.calibrating() else None)
         if keep_sums:
-            self._online = ridge.OnlineSums([b[:3] for b in blocks], self.cv, groups, folds)
+            self._online = (ridge.OnlineSums([b[:3] for b in blocks], self.cv, groups, folds)
+                            if held_out else ridge.OnlineSums(blocks, self.cv))
 
     def _one_step_rows(self, U):
         """Teacher-forced rows: the features before each step ``t >= n_lags_`` of every

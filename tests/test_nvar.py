@@ -381,3 +381,24 @@ def test_recursive_clear_errors(rng):
     direct = NVARForecaster(horizon=3).fit(s[None, :150])
     with pytest.raises(ValueError, match="fitted with strategy='direct': refit it"):
         direct.set_params(strategy="recursive").partial_fit(s[None, 150:])
+
+
+def test_recursive_fit_without_anything_held_out_keeps_one_block_and_goes_on():
+    """One alpha and the calibration skipped (a search's candidate): the readout is the
+    ridge of all the rows at once, the same as with the blocks, and partial_fit goes on
+    from its one kept block."""
+    from sktactile.utils._conformal import calibration_skipped
+
+    rng = np.random.default_rng(0)
+    s = np.cumsum(rng.normal(size=(700, 2)), axis=0) * 0.05
+    s[:, 1] = np.sin(np.arange(700) * 0.1)
+    make = lambda: NVARForecaster(delay=2, strides=2, strategy="recursive", alphas=[1e-3],  # noqa: E731
+                                  horizon=5)
+    blocked = make().fit(s[:500])
+    with calibration_skipped():
+        bare = make().fit(s[:500])
+    assert bare.calibration_ is None and blocked.calibration_ is not None
+    assert_allclose(bare.coef_, blocked.coef_, rtol=1e-8, atol=1e-9)
+    bare.partial_fit(s[500:])
+    blocked.partial_fit(s[500:])
+    assert_allclose(bare.coef_, blocked.coef_, rtol=1e-8, atol=1e-9)
