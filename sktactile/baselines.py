@@ -392,8 +392,8 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
 
         The stream keeps the last ``n_lags_`` frames (zeros before the first) and
         forecasts from them after each frame as :meth:`predict` does from a primer's
-        last frames: after the frames of a primer, the forecast equals ``predict`` on
-        it. ``update(frame, return_interval=True)`` also returns the interval, as the
+        last frames (a recursive NVAR forecaster: its rollout): after the frames of a
+        primer, the forecast equals ``predict`` on it. ``update(frame, return_interval=True)`` also returns the interval, as the
         ESN's stream does (its ``coverage``, ``adaptation_rate`` and ``n_warmup``).
 
         Parameters
@@ -419,9 +419,12 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                 "followed by its plan."
             )
         intervals = conformal.check_stream_intervals(
-            getattr(self, "calibration_", None), self.horizon, coverage, adaptation_rate,
-            n_warmup)
-        return LagStream(self, intervals)
+            self.calibration_, self.horizon, coverage, adaptation_rate, n_warmup)
+        return self._stream_type()(self, intervals)
+
+    def _stream_type(self):
+        """The stream of :meth:`stream` (a subclass's feature map may roll out)."""
+        return LagStream
 
     def _lag_candidates(self):
         """The numbers of last frames to choose among (sorted, checked)."""

@@ -696,38 +696,9 @@ class NVARForecaster(LaggedRidgeForecaster):
         pred = pred * self.scale_ + self.center_
         return pred[0] if was_2d else pred
 
-    def stream(self, *, coverage=0.9, adaptation_rate=0.0, n_warmup=0):
-        """Return a real-time driver: ``update(frame)`` -> the forecast from there.
-
-        The stream keeps the last ``n_lags_`` frames (zeros before the first) and
-        forecasts from them after each frame as :meth:`predict` does from a primer's
-        last frames (the recursive strategy: its rollout): after the frames of a primer,
-        the forecast equals ``predict`` on it. ``update(frame, return_interval=True)``
-        also returns the interval, as the ESN's stream does (its ``coverage``,
-        ``adaptation_rate`` and ``n_warmup``).
-
-        Parameters
-        ----------
-        coverage : float, default=0.9
-            Coverage of the intervals.
-        adaptation_rate : float, default=0.0
-            Step of the adaptive conformal inference of the intervals (see
-            :meth:`sktactile.esn.ESNRegressor.stream`); 0: none.
-        n_warmup : int, default=0
-            Frames after a reset whose forecasts do not adapt the intervals.
-
-        Returns
-        -------
-        stream : LagStream
-            ``update(frame) -> (horizon, n_outputs)``, ``reset()``.
-        """
-        if self.strategy != "recursive":
-            return super().stream(coverage=coverage, adaptation_rate=adaptation_rate,
-                                  n_warmup=n_warmup)
-        check_is_fitted(self)
-        intervals = conformal.check_stream_intervals(
-            self.calibration_, self.horizon, coverage, adaptation_rate, n_warmup)
-        return _RolloutStream(self, intervals)
+    def _stream_type(self):
+        """The stream of :meth:`stream`: the direct readout's, or the rollout's."""
+        return _RolloutStream if self.strategy == "recursive" else super()._stream_type()
 
 
 class _RolloutStream(LagStream):
