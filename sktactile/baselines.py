@@ -587,34 +587,19 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         if getattr(self, "_online", None) is None:
             return self._fit(X, y, groups, keep_sums=True)
         check_is_fitted(self)
-        if self.readout_basis_ is not None or self.horizon_basis_ is not None:
-            raise ValueError(
-                f"This {type(self).__name__} has a factored readout (horizon_rank="
-                f"{self.horizon_rank!r}, readout_rank={self.readout_rank!r}), which "
-                "partial_fit does not refit: set both to None to learn in parts.")
         S, P, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
-        n, L, C = S.shape
-        H, k = self.horizon, self.n_lags_
-        first = P if P is not None else k
-        if first < k or first + H > L:
-            raise ValueError(
-                f"{type(self).__name__} reads the last n_lags_={k} frames and learns "
-                f"from horizon={H} steps after them; got sequences of {L} steps with "
-                f"{first} before the first forecast."
-            )
+        Z, Y, rows_per_sequence = self._partial_rows(S, P)
+        n = S.shape[0]
         if groups is not None:
             ridge.group_folds(groups, n, self.cv)  # the label check
-        U = (S - self.center_) / self.scale_
-        steps = np.arange(first, L - H + 1)
         online = self._online
-        sums = ridge.BlockSums(n * steps.size, 1,
-                               np.repeat(online.call_blocks(n, groups), steps.size))
-        Z, Y = self._rows(U, steps, k)
+        sums = ridge.BlockSums(Z.shape[0], 1, np.repeat(online.call_blocks(n, groups),
+                                                        rows_per_sequence))
         sums.add(Z, Y)
         online.add_call(sums.by_block(), self.forgetting_factor)
         blocks = online.sums()
         grid = self._alpha_grid()
-        if grid.size > 1 and groups is not None:
+        if grid.size > 1 and groups is not None and self._rechooses_alpha():
             errors = ridge.ridge_cv_errors(blocks, grid)
             self.alpha_ = float(grid[int(np.argmin(errors))])
             self.cv_errors_ = errors[None]
@@ -623,6 +608,32 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         self.online_nbytes_ = online.nbytes
         self._set_nbytes()
         return self
+
+    def _partial_rows(self, S, P):
+        """The readout rows ``(Z, Y, rows per sequence)`` of a later ``partial_fit``
+        call's sequences ``S`` (primers of ``P`` steps), checked against the fit."""
+        if self.readout_basis_ is not None or self.horizon_basis_ is not None:
+            raise ValueError(
+                f"This {type(self).__name__} has a factored readout (horizon_rank="
+                f"{self.horizon_rank!r}, readout_rank={self.readout_rank!r}), which "
+                "partial_fit does not refit: set both to None to learn in parts.")
+        L = S.shape[1]
+        H, k = self.horizon, self.n_lags_
+        first = P if P is not None else k
+        if first < k or first + H > L:
+            raise ValueError(
+                f"{type(self).__name__} reads the last n_lags_={k} frames and learns "
+                f"from horizon={H} steps after them; got sequences of {L} steps with "
+                f"{first} before the first forecast."
+            )
+        steps = np.arange(first, L - H + 1)
+        Z, Y = self._rows((S - self.center_) / self.scale_, steps, k)
+        return Z, Y, steps.size
+
+    def _rechooses_alpha(self):
+        """Whether a ``partial_fit`` call with ``groups`` chooses ``alpha`` again from the
+        held-out sums (the direct readout's errors are those sums')."""
+        return True
 
     def _alpha_grid(self):
         return (ridge.default_alphas() if self.alphas is None

@@ -32,7 +32,7 @@ from sktactile.esn._recursive import peak
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import limit_blas_threads
-from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
+from sktactile.utils._sklearn_compat import Interval, StrOptions
 from sktactile.utils._validation import check_nd_array
 
 __all__ = ["NVARForecaster", "nvar_features"]
@@ -597,7 +597,6 @@ class NVARForecaster(LaggedRidgeForecaster):
         )
 
     # ------------------------------------------------------------------ public API
-    @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None, groups=None):
         """Fit the ridge on one more part of the training windows (or sequences).
 
@@ -627,14 +626,12 @@ class NVARForecaster(LaggedRidgeForecaster):
         self : object
             Fitted estimator.
         """
+        return super().partial_fit(X, y, groups)
+
+    def _partial_rows(self, S, P):
         if self.strategy != "recursive":
-            return super().partial_fit(X, y, groups)
-        ridge.check_partial_fit_start(self, "coef_")
-        if getattr(self, "_online", None) is None:
-            return self._fit(X, y, groups, keep_sums=True)
-        check_is_fitted(self)
-        S, _, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
-        n, L, C = S.shape
+            return super()._partial_rows(S, P)
+        L, C = S.shape[1:]
         k = self.n_lags_
         if L <= k:
             raise ValueError(
@@ -646,17 +643,13 @@ class NVARForecaster(LaggedRidgeForecaster):
                 "This NVARForecaster was fitted with strategy='direct': refit it with fit "
                 "before partial_fit with strategy='recursive'."
             )
-        if groups is not None:
-            ridge.group_folds(groups, n, self.cv)  # the label check
         Z, Y = self._one_step_rows((S - self.center_) / self.scale_)
-        online = self._online
-        sums = ridge.BlockSums(Z.shape[0], 1, np.repeat(online.call_blocks(n, groups), L - k))
-        sums.add(Z, Y)
-        online.add_call(sums.by_block(), self.forgetting_factor)
-        blocks = online.sums()
-        self.coef_ = ridge.ridge_solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks),
-                                       self.alpha_)
-        return self
+        return Z, Y, L - k
+
+    def _rechooses_alpha(self):
+        # the recursive alpha is chosen by held-out rollouts, which the kept one-step
+        # sums cannot score: the first call's stays
+        return self.strategy != "recursive"
 
     def predict(self, X):
         """Forecast ``horizon`` steps after each primer.
