@@ -14,6 +14,23 @@ def rng(seed):
 
 
 @pytest.fixture
+def noisy_trials():
+    """A maker of exchangeable synthetic trials ``(n_trials, n_steps, 2)``: two smooth
+    channels (one process at a random phase per trial) plus white Gaussian noise of std
+    ``sigma``, drawn from ``rng``."""
+
+    def make(n_trials, rng, *, sigma, n_steps=1000):
+        t = np.arange(n_steps) * 0.05
+        out = []
+        for phase in rng.uniform(0, 2 * np.pi, n_trials):
+            clean = np.c_[np.sin(t + phase), np.cos(t + phase) * np.sin(0.3 * (t + phase))]
+            out.append(clean + sigma * rng.randn(n_steps, 2))
+        return np.stack(out)
+
+    return make
+
+
+@pytest.fixture
 def stand_in_simulator(monkeypatch):
     """make_bottle_rotation without MuJoCo: seeded random trials of the same shapes.
 

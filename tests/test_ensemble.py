@@ -22,21 +22,12 @@ from sktactile.utils._scoring import sequence_r2_score
 H = 30
 
 
-def noisy_trials(n_trials, rng, n_steps=1000, sigma=0.02):
-    """Two smooth channels (one process at a random phase per trial: exchangeable trials)
-    plus white noise of std ``sigma``."""
-    t = np.arange(n_steps) * 0.05
-    out = []
-    for phase in rng.uniform(0, 2 * np.pi, n_trials):
-        clean = np.c_[np.sin(t + phase), np.cos(t + phase) * np.sin(0.3 * (t + phase))]
-        out.append(clean + sigma * rng.randn(n_steps, 2))
-    return np.stack(out)
-
-
 @pytest.fixture
-def data(rng):
-    train = make_windows(noisy_trials(6, rng), n_primer=100, horizon=H, stride=10)
-    test = make_windows(noisy_trials(6, rng), n_primer=100, horizon=H, stride=10)
+def data(rng, noisy_trials):
+    train = make_windows(noisy_trials(6, rng, sigma=0.02), n_primer=100, horizon=H,
+                         stride=10)
+    test = make_windows(noisy_trials(6, rng, sigma=0.02), n_primer=100, horizon=H,
+                        stride=10)
     return train, test
 
 
@@ -251,7 +242,7 @@ def test_stream_of_pipeline_members(small):
 
 
 @pytest.mark.parametrize("cv", [None, 2])
-def test_stream_adapts_the_intervals_to_a_drift(data, rng, cv):
+def test_stream_adapts_the_intervals_to_a_drift(data, rng, cv, noisy_trials):
     # a trial five times noisier than the training ones: the static intervals miss, the
     # adaptive levels (the ensemble's with cv, each member's without) fall to widen them
     train, _ = data

@@ -23,21 +23,12 @@ from sktactile.utils import _ridge as ridge
 SIGMA = 0.1  # the noise of the synthetic series: what no forecaster can predict
 
 
-def noisy_trials(n_trials, rng, n_steps=1000, sigma=SIGMA):
-    """Two smooth channels (one process at a random phase per trial, so trials are
-    exchangeable) plus white Gaussian noise of std ``sigma``."""
-    t = np.arange(n_steps) * 0.05
-    out = []
-    for phase in rng.uniform(0, 2 * np.pi, n_trials):
-        clean = np.c_[np.sin(t + phase), np.cos(t + phase) * np.sin(0.3 * (t + phase))]
-        out.append(clean + sigma * rng.randn(n_steps, 2))
-    return np.stack(out)
-
-
 @pytest.fixture
-def noisy(rng):
-    train = make_windows(noisy_trials(6, rng), n_primer=100, horizon=30, stride=10)
-    test = make_windows(noisy_trials(6, rng), n_primer=100, horizon=30, stride=10)
+def noisy(rng, noisy_trials):
+    train = make_windows(noisy_trials(6, rng, sigma=SIGMA), n_primer=100, horizon=30,
+                         stride=10)
+    test = make_windows(noisy_trials(6, rng, sigma=SIGMA), n_primer=100, horizon=30,
+                        stride=10)
     return train, test
 
 
@@ -88,8 +79,8 @@ def test_coverage_by_lead_time(noisy):
     assert np.all(np.abs(per_step.reshape(3, 10).mean(axis=1) - 0.9) < 0.035)
 
 
-def test_known_future_and_recursive_intervals(rng):
-    trials = noisy_trials(6, rng)
+def test_known_future_and_recursive_intervals(rng, noisy_trials):
+    trials = noisy_trials(6, rng, sigma=SIGMA)
     plan = np.linspace(0, 1, trials.shape[1])[None, :, None].repeat(6, axis=0)
     full = np.concatenate([trials, plan], axis=2)
     w = make_windows(full, n_primer=100, horizon=30, stride=10)
@@ -355,8 +346,8 @@ def test_stream_intervals_equal_predict_interval_without_adaptation(strategy, no
             est.stream(40).update(test.X[3, 0], return_interval=True)
 
 
-def test_stream_intervals_with_known_future(rng):
-    trials = noisy_trials(4, rng)
+def test_stream_intervals_with_known_future(rng, noisy_trials):
+    trials = noisy_trials(4, rng, sigma=SIGMA)
     plan = np.linspace(0, 1, trials.shape[1])[None, :, None].repeat(4, axis=0)
     w = make_windows(np.concatenate([trials, plan], axis=2), n_primer=100, horizon=30,
                      stride=10)
