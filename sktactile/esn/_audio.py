@@ -430,10 +430,13 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
                 (Y - pred).reshape((n,) + self._out_shape))
         if keep_sums:
             Yc = self._targets_on_basis(Y, n_channels)
-            coords = (ridge.KeptRows(Z, Yc, fold) if from_rows else [
-                (b[0], Z[fold == k].T @ Yc[fold == k],
-                 np.einsum("ij,ij->j", Yc[fold == k], Yc[fold == k]))
-                for k, b in enumerate(blocks)])
+            if from_rows:
+                coords = ridge.KeptRows(Z, Yc, fold)
+            else:  # each block's Gram matrix, its targets on the basis
+                coords = []
+                for k, b in enumerate(blocks):
+                    z, yc = Z[fold == k], Yc[fold == k]
+                    coords.append((b[0], z.T @ yc, np.einsum("ij,ij->j", yc, yc)))
             self._online = ridge.OnlineSums(coords, self.cv, groups, folds)
         self._set_size()
         return self

@@ -13,7 +13,6 @@ import warnings
 import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
-from sktactile.esn._base import fold_members
 from sktactile.esn._stream import ESNStream
 from sktactile.exceptions import ForecastDivergenceWarning
 from sktactile.utils import _conformal as conformal
@@ -83,27 +82,21 @@ class RecursiveStrategy:
             # groups, contiguous blocks whose overlapping neighbours (windows of one
             # recording) are purged from each block's training sums (purged folds
             # (G_k, ZtY_k, yty_k, G_purged, ZtY_purged), from the sums of the sub-blocks)
-            labels = self._purged_sequence_labels(U) if folds is None else None
+            held = ridge.HeldOutRows(n, self.cv, folds,
+                                     0 if folds is not None else ridge.purge_width(U))
+            held.warn(errors="held-out open-loop errors", stacklevel=6)
+            members = [np.flatnonzero(held.fold == k) for k in range(held.n_blocks)]
+            labels = held.labels
             if labels is not None:
-                members = [np.flatnonzero(labels // 3 == k)
-                           for k in range(int(labels.max()) // 3 + 1)]
                 sub_blocks = {j: self._sequence_sums(inputs[labels == j],
                                                      targets[labels == j], rng,
                                                      rows_per_sequence)
                               for j in np.unique(labels).tolist()}
                 fold_sums = ridge.purged_folds(sub_blocks)
             else:
-                if folds is None:
-                    edges = ridge.BlockSums(n, self.cv).edges
-                    members = [slice(a, b)
-                               for a, b in zip(edges[:-1], edges[1:], strict=True)]
-                else:
-                    members = fold_members(folds)
                 fold_sums = [self._sequence_sums(inputs[rows], targets[rows], rng,
                                                  rows_per_sequence) for rows in members]
-            seq_fold = np.empty(n, dtype=np.intp)
-            for k, rows in enumerate(members):
-                seq_fold[rows] = k
+            seq_fold = held.fold
             readout = self._recursive_alpha_by_forecast(
                 U, P, list(zip(members, fold_sums, strict=True)))
             blocks = fold_sums
@@ -129,14 +122,6 @@ class RecursiveStrategy:
         part = ridge.BlockSums(len(inputs) * rows_per_sequence, 1)
         self._teacher_forced_rows(inputs, targets, rng, part)
         return part.sums()[0]
-
-    def _purged_sequence_labels(self, U):
-        """Sub-block labels (:func:`~sktactile.utils._ridge.purged_labels`) of the
-        training windows U in contiguous blocks purged by their overlap, or None where
-        they do not overlap (or, with a warning, are too few to keep blocks apart)."""
-        held = ridge.HeldOutRows(U.shape[0], self.cv, None, ridge.purge_width(U))
-        held.warn(errors="held-out open-loop errors", stacklevel=7)
-        return held.labels
 
     def _teacher_forced_sums(self, U, blocks_of_sequences, rng):
         """``{block: sums}`` of the teacher-forced rows of the sequences of U, each
