@@ -333,6 +333,7 @@ def run_task(task, train, test, budget, skip_rpy, *, models="all", full_readout=
 def run_families(task, train, Xtr, ytr, Xte, scoring, budget, known, record, search_seed):
     """The reservoir variants at their defaults (fit with the groups) and the model-family
     search (``PSOSearchCV`` over ``model_family_spaces``, the same budget per family)."""
+    from sktactile.ensemble import ReservoirEnsembleForecaster
     from sktactile.model_selection import model_family_spaces
     from sktactile.nvar import NVARForecaster
     from sktactile.pipeline import Pipeline
@@ -351,9 +352,8 @@ def run_families(task, train, Xtr, ytr, Xte, scoring, budget, known, record, sea
     record("deep_esn_default", lambda: fitted(ESNRegressor(
         100, n_layers=4, time_constants=(1.0, 0.5, 0.25, 0.125), horizon=H,
         random_state=0, **known)))
-    if _ensemble_class() is not None:
-        record("esn_ensemble_5", lambda: fitted(_ensemble_class()(
-            ESNRegressor(100, horizon=H, **known), n_estimators=5, random_state=0)))
+    record("esn_ensemble_5", lambda: fitted(ReservoirEnsembleForecaster(
+        ESNRegressor(100, horizon=H, **known), n_estimators=5, random_state=0)))
 
     def family_search():
         spaces = model_family_spaces(horizon=H, n_reservoir=100, random_state=0,
@@ -374,14 +374,6 @@ def run_families(task, train, Xtr, ytr, Xte, scoring, budget, known, record, sea
             return est, est.predict(Xte)
 
     record("family_search", family_search)
-
-
-def _ensemble_class():
-    try:
-        from sktactile.ensemble import ReservoirEnsembleForecaster
-    except ImportError:
-        return None
-    return ReservoirEnsembleForecaster
 
 
 # the random models, and the parameter that draws their random weights
