@@ -508,7 +508,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             # the choice from the rows or from their Gram sums, whichever costs less; the
             # same numbers
             from_rows = ridge_rows.use_rows(Z.shape[0], Z.shape[1], Y.shape[1], self.cv)
-            blocks = held.from_rows(Z, Y, from_rows)
+            blocks = held.blocks_of(Z, Y, from_rows)
             if held.n_blocks >= 2:
                 errors[i] = (blocks.cv_errors(grid) if from_rows
                              else ridge.ridge_cv_errors(blocks, grid))

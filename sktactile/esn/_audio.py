@@ -413,7 +413,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         # fewer windows than features: the readout from the rows, else from their Gram
         # sums; the same numbers
         from_rows = ridge_rows.use_rows(n, Z.shape[1], Y.shape[1], held.n_blocks)
-        blocks = held.from_rows(Z, Y, from_rows)
+        blocks = held.blocks_of(Z, Y, from_rows)
         solve, _ = self._choose_ridge(blocks, "training windows")
         readout = None if from_rows else solve(sum(b[0] for b in blocks),
                                                sum(b[1] for b in blocks))

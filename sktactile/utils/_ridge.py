@@ -688,7 +688,7 @@ class HeldOutRows:
 
         return RowForm(Z, Y, self.fold, self.purged)
 
-    def from_rows(self, Z, Y, from_rows):
+    def blocks_of(self, Z, Y, from_rows):
         """The folds of the rows ``Z``, ``Y``: a :class:`~._ridge_rows.RowForm`, or
         (``from_rows`` False) their sums."""
         if from_rows:
