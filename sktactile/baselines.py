@@ -24,6 +24,7 @@ from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils import import_optional_dependency, limit_blas_threads
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._tags import set_sequence_tags
@@ -253,6 +254,7 @@ class RepeatLastForecaster(_UnfittedForecasterMixin, BaseEstimator):
         return np.repeat(X3[:, -1:], self.horizon, axis=1)
 
 
+@fill_doc
 class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     """Ridge regression from the last frames of each primer to all future steps at once.
 
@@ -269,17 +271,13 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
     ----------
     lags : int or array-like of int, default=(1, 2, 4, 8, 16)
         Candidate numbers of last frames; one int fixes it.
-    alphas : array-like, default=None
-        Candidate ridge strengths; None: ``numpy.logspace(-4, 6, 21)``.
+    %(ridge_alphas)s
     cv : int, default=5
         Number of contiguous blocks of training windows (or of the training steps of
         each sequence of ``X``, without ``y``) held out in turn to choose the lags and
         alpha (with ``fit``'s ``groups``: the most folds of whole groups, as
         :class:`~sktactile.esn.ESNRegressor`'s ``cv``).
-    horizon : int, default=300
-        Steps to forecast.
-    target : {"delta", "absolute"}, default="delta"
-        Learn the change from the last frame, or the values.
+    %(horizon_target)s
     known_future : array-like of int, default=None
         Channels whose future is known (a planned motion), as in
         :class:`~sktactile.esn.ESNRegressor`: ``X`` holds the primer followed by
@@ -319,12 +317,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         The components of ``readout_rank`` (None without reduction).
     horizon_basis_ : ndarray of shape (horizon, horizon_rank) or None
         The shapes over the steps (None without).
-    center_, scale_ : ndarray of shape (n_features_in_,)
-        Channel means and standard deviations of the training data.
-    known_future_, output_channels_ : ndarray of int
-        Channels read from the plan, and channels forecast.
-    n_features_in_ : int
-        Number of channels.
+    %(lagged_fitted_channels)s
     n_weights_ : int
         Parameters fitted to data (the factors' sizes: ``coef_.size`` unfactored).
     nbytes_ : int
@@ -549,6 +542,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             self.nbytes_ += int(cal.scale.nbytes + cal.quantiles.nbytes)
 
     @_fit_context(prefer_skip_nested_validation=True)
+    @fill_doc
     def partial_fit(self, X, y=None, groups=None):
         """Fit the ridge on one more part of the training windows.
 
@@ -563,28 +557,13 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         later call's windows are held out as one block (each call in turn, or each of
         its ``groups``). The interval calibration is the first call's.
 
-        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
-        (with fewer windows than readout features, the rows themselves, which are
-        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
-        estimators go on from ``fit``.
+        %(partial_fit_after_fit)s
 
         Parameters
         ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers, as in :meth:`fit` (the fitted channels).
-        y : array-like of shape (n_windows, n_future, n_channels), default=None
-            Futures, as in :meth:`fit`.
-        groups : array-like of shape (n_windows,), default=None
-            Group of each window: each group is held out as one block (a group of an
-            earlier call goes back to its block).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
+        %(partial_fit_primers)s
         """
-        ridge.check_partial_fit_start(self, "coef_")
-        if getattr(self, "_online", None) is None:
+        if ridge.is_first_partial_fit(self, "coef_"):
             return self._fit(X, y, groups, keep_sums=True)
         check_is_fitted(self)
         S, P, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels

@@ -25,6 +25,7 @@ from sklearn.utils.validation import check_is_fitted
 from sktactile.esn._base import SequenceRegressorMixin
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._persistence import VersionedStateMixin
 from sktactile.utils._sklearn_compat import HasMethods, Interval, _fit_context
 
@@ -498,6 +499,7 @@ class ReservoirEnsembleForecaster(VersionedStateMixin, MetaEstimatorMixin,
     )
 
     @available_if(_has_interval)
+    @fill_doc
     def predict_interval(self, X, coverage=0.9):
         """Forecast intervals of the averaged forecast.
 
@@ -507,20 +509,7 @@ class ReservoirEnsembleForecaster(VersionedStateMixin, MetaEstimatorMixin,
         calibration, ``forecast ± q * scale`` as for
         :class:`~sktactile.esn.ESNRegressor`.
 
-        Parameters
-        ----------
-        X : array-like
-            The input of :meth:`predict`.
-
-        coverage : float or sequence of float, default=0.9
-            Probability that the interval covers the measured value, each in (0, 1).
-
-        Returns
-        -------
-        intervals : ndarray of shape (n_windows, horizon, n_outputs, 2)
-            Lower (``[..., 0]``) and upper (``[..., 1]``) bounds (a 2-D ``X`` drops the
-            first axis). For a sequence of coverages the shape is ``(..., n_coverages,
-            2)``.
+        %(predict_interval_sections)s
         """
         coverages, scalar = conformal.check_coverage(coverage)
         check_is_fitted(self)
@@ -682,16 +671,13 @@ class EnsembleStream:
         total /= len(streams)
         return total
 
+    @fill_doc
     def update(self, frame, plan=None, *, return_interval=False):
         """Advance every member by one frame; return the average forecast from there.
 
         Parameters
         ----------
-        frame : array-like of shape (n_features,)
-            The newest measured frame.
-        plan : array-like of shape (horizon, n_known), default=None
-            The known future of the ``known_future`` channels after this frame (members
-            fitted with ``known_future`` only).
+        %(stream_frame_plan)s
         return_interval : bool, default=False
             Also return the interval of the average forecast at the stream's coverage.
 

@@ -32,6 +32,7 @@ from sktactile.esn._recursive import peak
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import limit_blas_threads
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._sklearn_compat import Interval, StrOptions
 from sktactile.utils._validation import check_nd_array
 
@@ -109,6 +110,7 @@ def _label_sums(Z, Y, labels):
     return out
 
 
+@fill_doc
 class NVARForecaster(LaggedRidgeForecaster):
     """Nonlinear vector autoregression (next-generation reservoir computing).
 
@@ -153,16 +155,12 @@ class NVARForecaster(LaggedRidgeForecaster):
     strategy : {"direct", "recursive"}, default="direct"
         How ``horizon`` steps are forecast (see above), as
         :class:`~sktactile.esn.ESNRegressor`'s ``strategy``.
-    alphas : array-like, default=None
-        Candidate ridge strengths; None: ``numpy.logspace(-4, 6, 21)``.
+    %(ridge_alphas)s
     cv : int, default=5
         Contiguous blocks of training windows held out in turn to choose ``alpha``
         and to calibrate the intervals (with ``groups``: the most folds of whole
         groups; the recursive strategy on one sequence: blocks of its steps).
-    horizon : int, default=300
-        Steps to forecast.
-    target : {"delta", "absolute"}, default="delta"
-        Learn the change from the last frame, or the values.
+    %(horizon_target)s
     known_future : array-like of int, default=None
         Channels whose future is known (a planned motion), as in
         :class:`~sktactile.esn.ESNRegressor`: ``X`` holds the primer followed by
@@ -206,12 +204,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         channel.
     readout_basis_, horizon_basis_ : ndarray or None
         The direct readout's factors (None unfactored, and for the recursive strategy).
-    center_, scale_ : ndarray of shape (n_features_in_,)
-        Channel means and standard deviations of the training data.
-    known_future_, output_channels_ : ndarray of int
-        Channels read from the plan, and channels forecast.
-    n_features_in_ : int
-        Number of channels.
+    %(lagged_fitted_channels)s
     n_weights_ : int
         Parameters fitted to data (``coef_.size``).
     nbytes_ : int
@@ -597,6 +590,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         )
 
     # ------------------------------------------------------------------ public API
+    @fill_doc
     def partial_fit(self, X, y=None, groups=None):
         """Fit the ridge on one more part of the training windows (or sequences).
 
@@ -613,18 +607,7 @@ class NVARForecaster(LaggedRidgeForecaster):
 
         Parameters
         ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers, as in :meth:`fit` (the fitted channels).
-        y : array-like of shape (n_windows, n_future, n_channels), default=None
-            Futures, as in :meth:`fit`.
-        groups : array-like of shape (n_windows,), default=None
-            Group of each window: each group is held out as one block (a group of an
-            earlier call goes back to its block).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
+        %(partial_fit_primers)s
         """
         return super().partial_fit(X, y, groups)
 

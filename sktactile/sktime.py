@@ -248,7 +248,7 @@ class TactileForecaster(BaseForecaster):
         fh : ForecastingHorizon
             The steps to forecast (those of ``fit``).
         X : pd.DataFrame or None
-            Ignored.
+            Ignored: the library's forecasters take no exogenous series here.
 
         Returns
         -------

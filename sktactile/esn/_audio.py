@@ -16,11 +16,13 @@ from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils import _ridge_rows as ridge_rows
 from sktactile.utils._conformal import IntervalForecasterMixin
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._sklearn_compat import Interval, _fit_context
 from sktactile.utils._tags import set_sequence_tags
 from sktactile.utils._validation import check_3d_input
 
 
+@fill_doc
 class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseESN):
     """Echo state network over Mel-spectrogram frames forecasting tactile steps in one shot.
 
@@ -34,11 +36,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
 
     Parameters
     ----------
-    n_reservoir : int, default=100
-        Number of reservoir units.
-
-    spectral_radius : float, default=0.9
-        Largest absolute eigenvalue the recurrent matrix is rescaled to.
+    %(n_reservoir_spectral_radius)s
 
     input_scaling : float or array-like, default=1.0
         Scale of the uniform input weights: one value, one value per Mel band, or one
@@ -46,22 +44,19 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         groups: 4 values for 32 bands scale bands 1-8, 9-16, 17-24 and 25-32, as in the
         paper's Table II).
 
-    bias_scaling : float, default=1.0
-        Scale of the uniform reservoir bias.
+    %(bias_scaling)s
 
     leak_rate : float, default=1.0
         Leaking rate in ``(0, 1]``.
 
-    connectivity : float, default=0.1
-        Fraction of non-zero recurrent weights, in ``(0, 1]``.
+    %(connectivity)s
 
     alpha : float or "auto", default="auto"
         Ridge regularisation of the readout (the bias is not penalised); ``"auto"``
         chooses it from ``alphas`` by the held-out error over ``cv`` contiguous blocks of
         windows, as :class:`~sktactile.esn.ESNRegressor` does (stored in ``alpha_``).
 
-    alphas : array-like, default=None
-        Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+    %(alphas)s
 
     cv : int, default=5
         Number of contiguous blocks of training windows held out in turn by
@@ -92,16 +87,13 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         within 0.1 % of the least error); None: no reduction. With the paper's 10 steps
         and the defaults nothing is reduced: the readout is small already.
 
-    readout_ranks : array-like of int, default=None
-        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
+    %(readout_ranks)s
 
     horizon_rank : int, "auto" or None, default=16
         Shapes over the ``horizon`` steps of a 3-D ``y`` (see ``readout_rank``); None
         or ``horizon`` or more: no projection. Unused for 1-D and 2-D ``y``.
 
-    horizon_ranks : array-like of int, default=None
-        Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
-        32)``, those below ``horizon``.
+    %(horizon_ranks)s
 
     readout_dtype : {"float64", "float32"} or numpy type, default="float64"
         The precision of the readout's weights (``readout_``, ``readout_basis_``) and
@@ -130,11 +122,9 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
     W_ : ndarray of shape (n_reservoir, n_reservoir)
         Recurrent weights.
 
-    bias_ : ndarray of shape (n_reservoir,)
-        Reservoir bias.
+    %(bias_)s
 
-    leak_rates_ : ndarray of shape (n_reservoir,)
-        Leaking rate of each unit.
+    %(leak_rates_)s
 
     readout_ : ndarray of shape (1 + n_reservoir + n_readout_frames_ * n_features_in_, readout_rank_)
         Ridge readout; rows are the bias, the final state and the last frames (oldest
@@ -447,6 +437,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         return self._out_shape[-1] if len(self._out_shape) == 2 else n_columns
 
     @_fit_context(prefer_skip_nested_validation=True)
+    @fill_doc
     def partial_fit(self, X, y, groups=None):
         """Fit the readout on one more part of the training windows.
 
@@ -462,10 +453,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         ``alpha``. A later call's windows are held out as one block (each call in turn,
         or each of its ``groups``); the interval calibration is the first call's.
 
-        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
-        (with fewer windows than readout features, the rows themselves, which are
-        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
-        estimators go on from ``fit``.
+        %(partial_fit_after_fit)s
 
         Parameters
         ----------
@@ -473,17 +461,9 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
             Mel frames of each window, as in :meth:`fit`.
         y : array-like
             Targets, as in :meth:`fit` (the fitted shape per window).
-        groups : array-like of shape (n_windows,), default=None
-            Group of each window: each group is held out as one block (a group of an
-            earlier call goes back to its block).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
+        %(partial_fit_groups)s
         """
-        ridge.check_partial_fit_start(self, "readout_")
-        if getattr(self, "_online", None) is None:
+        if ridge.is_first_partial_fit(self, "readout_"):
             self._fit(X, y, groups, keep_sums=True)
         else:
             check_is_fitted(self)

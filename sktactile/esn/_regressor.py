@@ -26,9 +26,11 @@ from sktactile.esn._stream import ESNStream
 from sktactile.utils import _conformal as conformal
 from sktactile.utils import _ridge as ridge
 from sktactile.utils._conformal import IntervalForecasterMixin
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 
 
+@fill_doc
 class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastDataMixin,
                    DirectStrategy, RecursiveStrategy, _BaseESN):
     """Echo state network regressor and open-loop forecaster.
@@ -55,19 +57,14 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
 
     Parameters
     ----------
-    n_reservoir : int, default=100
-        Number of reservoir units.
-
-    spectral_radius : float, default=0.9
-        Largest absolute eigenvalue the recurrent matrix is rescaled to.
+    %(n_reservoir_spectral_radius)s
 
     input_scaling : float or array-like, default=1.0
         Scale of the uniform input weights: one value, one value per input channel, or
         one value per group of channels (``g`` values split the channels into ``g``
         contiguous equal groups; ``g`` must divide the number of channels).
 
-    bias_scaling : float, default=1.0
-        Scale of the uniform reservoir bias.
+    %(bias_scaling)s
 
     leak_rate : float, default=1.0
         Leaking rate ``a`` in ``(0, 1]``; 1 means no leaky integration.
@@ -78,8 +75,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         as in the paper (a few time-constant groups instead of one rate per unit).
         None gives every unit ``leak_rate``.
 
-    connectivity : float, default=0.1
-        Fraction of non-zero entries of the recurrent matrix, in ``(0, 1]``.
+    %(connectivity)s
 
     n_layers : int, default=1
         The direct strategy and sequence regression: stacked reservoirs (a deep ESN, Gallicchio et al. 2017). The
@@ -113,8 +109,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         one-step error otherwise. The states and Gram matrices are computed once;
         each alpha costs one solve. The choice is stored in ``alpha_``.
 
-    alphas : array-like, default=None
-        Grid searched by ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
+    %(alphas)s
 
     input_alpha_ratio : float or "auto", default=1.0
         Direct strategy: the ridge penalty of the readout's weights on the inputs it
@@ -215,8 +210,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         None: no reduction. The recursive strategy and sequence regression read out
         ``n_outputs`` columns and are never factored.
 
-    readout_ranks : array-like of int, default=None
-        Ranks searched by ``readout_rank="auto"``; None: ``(1, 2, 4, ..., 128)``.
+    %(readout_ranks)s
 
     horizon_rank : int, "auto" or None, default=16
         Direct strategy: the number of shapes over the horizon that every channel's
@@ -230,9 +224,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         motion, weather); a signal that oscillates many times within it needs more, or
         the recursive strategy (see Notes).
 
-    horizon_ranks : array-like of int, default=None
-        Horizon ranks searched by ``horizon_rank="auto"``; None: ``(2, 4, 8, 16,
-        32)``, those below ``horizon``.
+    %(horizon_ranks)s
 
     readout_dtype : {"float64", "float32"} or numpy type, default="float64"
         Direct strategy: the precision of the readout's weights (``readout_``, ``readout_basis_``) and
@@ -265,11 +257,9 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
     W_ : ndarray of shape (n_reservoir, n_reservoir)
         Recurrent weights, spectral radius ``spectral_radius``.
 
-    bias_ : ndarray of shape (n_reservoir,)
-        Reservoir bias.
+    %(bias_)s
 
-    leak_rates_ : ndarray of shape (n_reservoir,)
-        Leaking rate of each unit.
+    %(leak_rates_)s
 
     readout_ : ndarray
         Ridge readout. Sequence regression and the recursive strategy: shape
@@ -703,6 +693,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         return self._solve_readout(sums.sums(), "training steps"), sums.sums()
 
     @_fit_context(prefer_skip_nested_validation=True)
+    @fill_doc
     def partial_fit(self, X, y=None, groups=None):
         """Fit the readout on one more part of the training data.
 
@@ -735,10 +726,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         first call's (adapt it in the stream with ``adaptation_rate``). :meth:`fit`
         starts over.
 
-        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
-        (with fewer windows than readout features, the rows themselves, which are
-        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
-        estimators go on from ``fit``.
+        %(partial_fit_after_fit)s
 
         Parameters
         ----------
@@ -746,14 +734,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
             Input sequences, as in :meth:`fit` (the fitted channels).
         y : array-like, default=None
             Targets or futures, as in :meth:`fit`.
-        groups : array-like of shape (n_sequences,), default=None
-            Group of each sequence: each group is held out as one block (a group of an
-            earlier call goes back to its block).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
+        %(partial_fit_sequence_groups)s
 
         Notes
         -----
@@ -763,9 +744,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         a call of a few windows, the inverse (``D**2``) and the readout's coordinates;
         pickled with the model; ``online_nbytes_`` gives their size.
         """
-        ridge.check_partial_fit_start(self, "readout_")
-        online = getattr(self, "_online", None)
-        if online is None:
+        if ridge.is_first_partial_fit(self, "readout_"):
             self._fit(X, y, groups, keep_sums=True)
         else:
             self._partial_fit(X, y, groups)

@@ -20,6 +20,7 @@ from sklearn.utils.validation import check_is_fitted, column_or_1d, validate_dat
 from sktactile.esn import _reservoir as reservoir
 from sktactile.esn._base import _BaseESN, fold_members
 from sktactile.utils import _ridge as ridge
+from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._sklearn_compat import Interval, StrOptions, _fit_context
 from sktactile.utils._validation import check_3d_input
 
@@ -258,6 +259,7 @@ class _SequenceSummaryESN(_BaseESN):
         return blocks
 
 
+@fill_doc
 class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     """Echo state network classifier: one label per sequence.
 
@@ -273,29 +275,19 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
 
     Parameters
     ----------
-    n_reservoir : int, default=100
-        Number of reservoir units.
-    spectral_radius : float, default=0.9
-        Largest absolute eigenvalue of the recurrent matrix.
+    %(n_reservoir_spectral_radius)s
     input_scaling : float or array-like, default=0.1
         Scale of the input weights (one value, one per channel, or one per group).
-    bias_scaling : float, default=1.0
-        Scale of the reservoir bias.
+    %(bias_scaling)s
     leak_rate : float, default=0.3
         Leaking rate in ``(0, 1]``.
     time_constants : array-like, default=None
         Relative time constants of equal groups of units (see ``ESNRegressor``).
-    connectivity : float, default=0.1
-        Fraction of non-zero recurrent weights.
+    %(connectivity)s
     alpha : float or "auto", default="auto"
         Ridge strength of the readout; ``"auto"`` chooses it from ``alphas``.
-    alphas : array-like, default=None
-        Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
-    cv : int, default=5
-        Random folds of the training sequences held out by ``alpha="auto"`` (with
-        ``fit``'s ``groups``: the most folds of whole groups).
-    n_warmup : int, default=0
-        First steps of each sequence left out of the mean state.
+    %(alphas)s
+    %(sequence_cv_warmup)s
     summary : {"mean", "last", "last+mean", "model_space"}, default="model_space"
         The reservoir's summary of a sequence: the mean of its states (after
         ``n_warmup``), its last state, both, or its reservoir model space (Bianchi et
@@ -313,10 +305,8 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
     model_space_alpha : float, default=1.0
         Ridge strength (> 0) of each sequence's state model in
         ``summary="model_space"``; unused otherwise.
-    standardize : bool, default=True
-        Centre and scale each input channel with the training statistics.
-    random_state : int, RandomState instance or None, default=None
-        Seed of the reservoir and of the folds.
+    %(standardize)s
+    %(sequence_random_state)s
 
     Attributes
     ----------
@@ -339,18 +329,7 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         Mean training state (``summary="model_space"`` only).
     explained_variance_ : ndarray of shape (n_components,)
         Variance of the training states along each axis (``summary="model_space"`` only).
-    center_, scale_ : ndarray of shape (n_features_in_,)
-        Input standardisation.
-    n_weights_ : int
-        Readout weights fitted to the data (``readout_.size``).
-
-    nbytes_ : int
-        Bytes of the fitted arrays: about the size of the pickled model.
-
-    n_features_in_ : int
-        Number of input channels.
-    feature_names_in_ : ndarray
-        Channel names, when fitted on a 2-D DataFrame.
+    %(sequence_fitted_sizes)s
 
     See Also
     --------
@@ -466,13 +445,13 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         losses = [_log_loss(_proba(D, t), codes) for t in temps]
         return float(temps[int(np.argmin(losses))])
 
+    @fill_doc
     def decision_function(self, X):
         """Readout of each sequence's summary: one value per class (1-D for two classes).
 
         Parameters
         ----------
-        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
-            Sequences.
+        %(sequence_X)s
 
         Returns
         -------
@@ -483,13 +462,13 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         D = self._features(self._validate_sequences(X, reset=False)) @ self.readout_
         return D[:, 0] if D.shape[1] == 1 else D
 
+    @fill_doc
     def predict(self, X):
         """Label of each sequence.
 
         Parameters
         ----------
-        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
-            Sequences.
+        %(sequence_X)s
 
         Returns
         -------
@@ -500,13 +479,13 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         idx = (D > 0).astype(int) if D.ndim == 1 else np.argmax(D, axis=1)
         return self.classes_[idx]
 
+    @fill_doc
     def predict_proba(self, X):
         """Class probabilities of each sequence (rows sum to 1).
 
         Parameters
         ----------
-        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
-            Sequences.
+        %(sequence_X)s
 
         Returns
         -------
@@ -516,13 +495,13 @@ class ESNClassifier(ClassifierMixin, _SequenceSummaryESN):
         D = self.decision_function(X)
         return _proba(D[:, None] if D.ndim == 1 else D, self.temperature_)
 
+    @fill_doc
     def predict_log_proba(self, X):
         """Logarithm of :meth:`predict_proba`.
 
         Parameters
         ----------
-        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
-            Sequences.
+        %(sequence_X)s
 
         Returns
         -------
@@ -546,6 +525,7 @@ def _log_loss(p, codes):
     return float(-np.mean(np.log(np.clip(p[np.arange(codes.size), codes], 1e-15, None))))
 
 
+@fill_doc
 class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
     """Echo state network regressor of one value (or vector) per sequence.
 
@@ -564,29 +544,19 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
 
     Parameters
     ----------
-    n_reservoir : int, default=100
-        Number of reservoir units.
-    spectral_radius : float, default=0.9
-        Largest absolute eigenvalue of the recurrent matrix.
+    %(n_reservoir_spectral_radius)s
     input_scaling : float or array-like, default=1.0
         Scale of the input weights.
-    bias_scaling : float, default=1.0
-        Scale of the reservoir bias.
+    %(bias_scaling)s
     leak_rate : float, default=1.0
         Leaking rate in ``(0, 1]``.
     time_constants : array-like, default=None
         Relative time constants of equal groups of units.
-    connectivity : float, default=0.1
-        Fraction of non-zero recurrent weights.
+    %(connectivity)s
     alpha : float or "auto", default="auto"
         Ridge strength; ``"auto"`` chooses it from ``alphas`` by held-out error.
-    alphas : array-like, default=None
-        Grid of ``alpha="auto"``; None: ``numpy.logspace(-4, 6, 21)``.
-    cv : int, default=5
-        Random folds of the training sequences held out by ``alpha="auto"`` (with
-        ``fit``'s ``groups``: the most folds of whole groups).
-    n_warmup : int, default=0
-        First steps of each sequence left out of the mean state.
+    %(alphas)s
+    %(sequence_cv_warmup)s
     summary : {"mean", "last", "last+mean", "model_space"}, default="mean"
         The reservoir's summary of a sequence (see :class:`ESNClassifier`).
     n_components : int, default=None
@@ -598,10 +568,8 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         Weight of the earlier sequences at each :meth:`partial_fit` call (data ``j``
         calls old weigh ``forgetting_factor ** j``: a weighted batch ridge). :meth:`fit`
         ignores it.
-    standardize : bool, default=True
-        Centre and scale each input channel with the training statistics.
-    random_state : int, RandomState instance or None, default=None
-        Seed of the reservoir and of the folds.
+    %(standardize)s
+    %(sequence_random_state)s
 
     Attributes
     ----------
@@ -616,18 +584,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
     components_, states_mean_, explained_variance_ : ndarray
         The states' principal axes, as in :class:`ESNClassifier` (``summary="model_space"``
         only).
-    center_, scale_ : ndarray of shape (n_features_in_,)
-        Input standardisation.
-    n_weights_ : int
-        Readout weights fitted to the data (``readout_.size``).
-
-    nbytes_ : int
-        Bytes of the fitted arrays: about the size of the pickled model.
-
-    n_features_in_ : int
-        Number of input channels.
-    feature_names_in_ : ndarray
-        Channel names, when fitted on a 2-D DataFrame.
+    %(sequence_fitted_sizes)s
 
     See Also
     --------
@@ -703,6 +660,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         return y
 
     @_fit_context(prefer_skip_nested_validation=True)
+    @fill_doc
     def partial_fit(self, X, y, groups=None):
         """Fit the readout on one more part of the training sequences.
 
@@ -717,10 +675,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         once for a numeric ``alpha``. A later call's sequences are held out as one fold
         (each call in turn, or each of its ``groups``).
 
-        A model fitted by :meth:`fit` goes on the same way: ``fit`` keeps the same sums
-        (with fewer windows than readout features, the rows themselves, which are
-        smaller; ``online_nbytes_`` gives their size), as scikit-learn's incremental
-        estimators go on from ``fit``.
+        %(partial_fit_after_fit)s
 
         Parameters
         ----------
@@ -728,18 +683,10 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
             Training sequences, as in :meth:`fit`.
         y : array-like of shape (n_sequences,) or (n_sequences, n_outputs)
             One value (or vector) per sequence, as in the first call.
-        groups : array-like of shape (n_sequences,), default=None
-            Group of each sequence: each group is held out as one fold (a group of an
-            earlier call goes back to its fold).
-
-        Returns
-        -------
-        self : object
-            Fitted estimator.
+        %(partial_fit_sequence_folds)s
         """
-        ridge.check_partial_fit_start(self, "readout_")
+        first = ridge.is_first_partial_fit(self, "readout_")
         _require_y(self, y)
-        first = getattr(self, "_online", None) is None
         X3 = self._validate_sequences(X, reset=first)
         y = self._check_y(y, X3.shape[0])
         if first:
@@ -766,13 +713,13 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         self._set_size()
         return self
 
+    @fill_doc
     def predict(self, X):
         """One value (or vector) per sequence.
 
         Parameters
         ----------
-        X : array-like of shape (n_sequences, n_steps, n_channels) or (n_sequences, n_channels)
-            Sequences.
+        %(sequence_X)s
 
         Returns
         -------

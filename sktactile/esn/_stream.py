@@ -11,6 +11,7 @@ import copy
 import numpy as np
 
 from sktactile.esn import _reservoir as reservoir
+from sktactile.utils._docstrings import fill_doc
 
 
 class ESNStream:
@@ -192,17 +193,14 @@ class ESNStream:
         self.n_seen += 1
         return u
 
+    @fill_doc
     def update(self, frame, plan=None, *, return_interval=False, blend=None,
                blend_weights=None):
         """Advance by one measured frame and return the forecast from there.
 
         Parameters
         ----------
-        frame : array-like of shape (n_features,)
-            The newest measured frame.
-        plan : array-like of shape (horizon, n_known), default=None
-            The known future of the ``known_future`` channels after this frame (only
-            for estimators fitted with ``known_future``).
+        %(stream_frame_plan)s
         return_interval : bool, default=False
             Also return the forecast's interval at the stream's ``coverage``: the one
             of ``predict_interval`` without adaptation, adapted online with

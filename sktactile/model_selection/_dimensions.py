@@ -238,7 +238,7 @@ class Categorical(_Dimension):
         Parameters
         ----------
         u : array-like of float
-            Unit coordinates in ``[0, 1]`` (clipped).
+            Unit coordinates, as for :meth:`decode`.
 
         Returns
         -------

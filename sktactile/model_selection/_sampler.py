@@ -177,7 +177,7 @@ class PSOSampler(BaseSampler):
         study : optuna.study.Study
             The study (single objective).
         trial : optuna.trial.FrozenTrial
-            The trial being sampled.
+            The trial being sampled (unused: the space is the study's).
 
         Returns
         -------

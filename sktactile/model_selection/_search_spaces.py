@@ -238,6 +238,7 @@ def nvar_space(*, max_delay=2, max_strides=16, max_order=2, prefix=""):
 
     See Also
     --------
+    sktactile.nvar.NVARForecaster : The estimator this space tunes.
     model_family_spaces : This space beside the ESN's and the lagged ridge's.
 
     Examples
@@ -287,6 +288,7 @@ def lagged_ridge_space(*, prefix=""):
 
     See Also
     --------
+    sktactile.baselines.LaggedRidgeForecaster : The estimator, which tunes itself.
     model_family_spaces : This space beside the ESN's and NVAR's.
 
     Examples

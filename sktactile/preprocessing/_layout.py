@@ -311,6 +311,7 @@ class TekscanLayout:
         Returns
         -------
         layout : TekscanLayout
+            The Allegro hand's 13 sections.
 
         Examples
         --------
@@ -349,6 +350,7 @@ class TekscanLayout:
         Returns
         -------
         layout : TekscanLayout
+            The sections, their taxel centres in row-major order.
 
         Examples
         --------

@@ -27,6 +27,8 @@ import math
 
 import numpy as np
 
+from sktactile.utils._docstrings import fill_doc
+
 # The levels at which the quantile function of the normalised scores is kept: every 2 %
 # up to 80 %, every 0.25 % up to 95 %, every 0.05 % above (200 numbers per block of
 # lead times).
@@ -471,6 +473,7 @@ class IntervalForecasterMixin:
             )
         return cal
 
+    @fill_doc
     def predict_interval(self, X, coverage=0.9):
         """Forecast intervals calibrated by conformal prediction on held-out forecasts.
 
@@ -480,20 +483,7 @@ class IntervalForecasterMixin:
         errors of its block of lead times (see the :ref:`User Guide <intervals>` for the
         guarantee and what it assumes).
 
-        Parameters
-        ----------
-        X : array-like
-            The input of :meth:`predict`.
-
-        coverage : float or sequence of float, default=0.9
-            Probability that the interval covers the measured value, each in (0, 1).
-
-        Returns
-        -------
-        intervals : ndarray of shape (n_windows, horizon, n_outputs, 2)
-            Lower (``[..., 0]``) and upper (``[..., 1]``) bounds around ``predict(X)``
-            (a 2-D ``X`` drops the first axis). For a sequence of coverages the shape is
-            ``(..., n_coverages, 2)``.
+        %(predict_interval_sections)s
         """
         coverages, scalar = check_coverage(coverage)
         cal = getattr(self, "calibration_", None)

@@ -1076,13 +1076,17 @@ def expand_columns(P, phi, basis, n_channels):
     return out
 
 
-def check_partial_fit_start(estimator, fitted_attr):
-    """Raise if ``estimator`` is fitted but keeps no readout sums (a model fitted and
-    pickled before ``fit`` kept them) and ``partial_fit`` is called: a later call needs
-    the first call's sums, and starting over would lose the fitted model."""
-    if getattr(estimator, "_online", None) is None and hasattr(estimator, fitted_attr):
+def is_first_partial_fit(estimator, fitted_attr):
+    """Whether this ``partial_fit`` of ``estimator`` is its first (it keeps no readout sums).
+
+    Raises if ``estimator`` is fitted (``fitted_attr``) but keeps no sums (a model fitted
+    and pickled before ``fit`` kept them): a later call needs the first call's sums, and
+    starting over would lose the fitted model."""
+    first = getattr(estimator, "_online", None) is None
+    if first and hasattr(estimator, fitted_attr):
         raise ValueError(
             f"This {type(estimator).__name__} keeps no readout sums (it was fitted by a "
             "version whose fit kept none), so partial_fit cannot add to it: refit it with "
             "fit or partial_fit (both keep them)."
         )
+    return first
