@@ -459,10 +459,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         self : object
             Fitted estimator.
         """
-        self.__dict__.pop("_online", None)
-        # the ridge's sums (or, fitted from its rows, the rows) are kept for a
-        # later partial_fit
-        return self._fit(X, y, groups, keep_sums=True)
+        return ridge.fit_keeping_sums(self, X, y, groups)
 
     def _fit(self, X, y, groups, keep_sums=False):
         # validation and the primer/future join: the forecasters' one set of rules
@@ -528,7 +525,6 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             kept = (ridge.KeptRows(blocks.Z, blocks.Y, blocks.fold)
                     if isinstance(blocks, ridge_rows.RowForm) else [b[:3] for b in blocks])
             self._online = ridge.OnlineSums(kept, self.cv, groups, folds)
-            self.online_nbytes_ = self._online.nbytes
         self._set_nbytes()
         return self
 
@@ -564,7 +560,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         %(partial_fit_primers)s
         """
         if ridge.is_first_partial_fit(self, "coef_"):
-            return self._fit(X, y, groups, keep_sums=True)
+            return ridge.fit_keeping_sums(self, X, y, groups)
         check_is_fitted(self)
         S, P, _, _ = self._validate_fit_data(X, y, reset=False)  # the fitted channels
         Z, Y, rows_per_sequence = self._partial_rows(S, P)
@@ -676,6 +672,28 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         residuals = (truth.reshape(keep.size, -1) - pred).reshape(-1, H, out.size)
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
 
+    def _standardized_primers(self, X):
+        """``predict``'s primers, checked and standardised: ``(U, plan, was_2d)``, the plan
+        (standardised, None without ``known_future``) split from the primers' last steps."""
+        check_is_fitted(self)
+        arr = check_nd_array(X, input_name="X",
+                             ensure_all_finite=self.known_future is None)
+        X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
+        if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
+            raise ValueError(
+                f"X must be (n_windows, n_steps, {self.n_features_in_}) or (n_steps, "
+                f"{self.n_features_in_}); got shape {arr.shape}."
+            )
+        plan = None
+        known = self.known_future_
+        if known.size:
+            X3, plan = split_plan(X3, self.horizon, known, where="in predict")
+            plan = (plan - self.center_[known]) / self.scale_[known]
+        k = self.n_lags_
+        if X3.shape[1] < k:
+            raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
+        return (X3 - self.center_) / self.scale_, plan, was_2d
+
     def predict(self, X):
         """Forecast ``horizon`` steps after each primer.
 
@@ -689,24 +707,8 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
         y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
             Forecasts of the ``output_channels_``.
         """
-        check_is_fitted(self)
-        arr = check_nd_array(X, input_name="X",
-                             ensure_all_finite=self.known_future is None)
-        X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
-        if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
-            raise ValueError(
-                f"X must be (n_windows, n_steps, {self.n_features_in_}) or (n_steps, "
-                f"{self.n_features_in_}); got shape {arr.shape}."
-            )
-        plan = None
-        known, out = self.known_future_, self.output_channels_
-        if known.size:
-            X3, plan = split_plan(X3, self.horizon, known, where="in predict")
-            plan = (plan - self.center_[known]) / self.scale_[known]
-        k = self.n_lags_
-        if X3.shape[1] < k:
-            raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
-        U = (X3 - self.center_) / self.scale_
+        U, plan, was_2d = self._standardized_primers(X)
+        k, out = self.n_lags_, self.output_channels_
         # a few windows: one product too small to share, which on every BLAS thread
         # waits for the busiest core (8-12 ms instead of 0.1 with other jobs running)
         with limit_blas_threads(1 if U.shape[0] <= _FEW_WINDOWS else None):
@@ -870,6 +872,7 @@ class LinearExtrapolationForecaster(_UnfittedForecasterMixin, BaseEstimator):
         return level_end[:, None, :] + slope[:, None, :] * steps
 
 
+@fill_doc
 class MLPForecaster(_ForecasterMixin, BaseEstimator):
     """A multilayer perceptron mapping the whole primer to the whole future in one shot.
 
@@ -892,12 +895,7 @@ class MLPForecaster(_ForecasterMixin, BaseEstimator):
         Epochs of the Adam solver.
     random_state : int, RandomState instance or None, default=None
         Seed of the network's initial weights and of the solver's shuffling.
-    cv : int or None, default=None
-        Contiguous blocks of training windows held out in turn to calibrate
-        :meth:`predict_interval`: each block is forecast by a clone fitted on the others
-        (``cv`` more fits; needs futures ``y`` of ``horizon`` steps). None (the default,
-        unlike the ``cv=5`` of the estimators whose held-out forecasts come with their
-        fit): no calibration, since it multiplies the fit time.
+    %(clone_calibration_cv)s
 
     Attributes
     ----------
@@ -1014,6 +1012,7 @@ def _sigmoid(v):
     return 0.5 * (1.0 + np.tanh(0.5 * v))
 
 
+@fill_doc
 class LSTMForecaster(_ForecasterMixin, BaseEstimator):
     """An LSTM run sequentially like the ESN: one-step-ahead training, open-loop rollout.
 
@@ -1039,12 +1038,7 @@ class LSTMForecaster(_ForecasterMixin, BaseEstimator):
     random_state : int, RandomState instance or None, default=None
         Seed of the initial weights and of the batch order (PyTorch's global generator is
         forked and restored, not reseeded).
-    cv : int or None, default=None
-        Contiguous blocks of training windows held out in turn to calibrate
-        :meth:`predict_interval`: each block is forecast by a clone fitted on the others
-        (``cv`` more fits; needs futures ``y`` of ``horizon`` steps). None (the default,
-        unlike the ``cv=5`` of the estimators whose held-out forecasts come with their
-        fit): no calibration, since it multiplies the fit time.
+    %(clone_calibration_cv)s
 
     Attributes
     ----------

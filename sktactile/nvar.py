@@ -24,7 +24,6 @@ import warnings
 from numbers import Integral
 
 import numpy as np
-from sklearn.utils.validation import check_is_fitted
 
 from sktactile.baselines import LaggedRidgeForecaster, LagStream
 from sktactile.esn._direct import plan_features
@@ -34,7 +33,6 @@ from sktactile.utils import _ridge as ridge
 from sktactile.utils import limit_blas_threads
 from sktactile.utils._docstrings import fill_doc
 from sktactile.utils._sklearn_compat import Interval, StrOptions
-from sktactile.utils._validation import check_nd_array
 
 __all__ = ["NVARForecaster", "nvar_features"]
 
@@ -655,18 +653,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         """
         if self.strategy != "recursive":
             return super().predict(X)
-        check_is_fitted(self)
-        arr = check_nd_array(X, input_name="X")
-        X3, was_2d = (arr[None], True) if arr.ndim == 2 else (arr, False)
-        if X3.ndim != 3 or X3.shape[2] != self.n_features_in_:
-            raise ValueError(
-                f"X must be (n_windows, n_steps, {self.n_features_in_}) or (n_steps, "
-                f"{self.n_features_in_}); got shape {arr.shape}."
-            )
-        k = self.n_lags_
-        if X3.shape[1] < k:
-            raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
-        U = (X3 - self.center_) / self.scale_
+        U, _, was_2d = self._standardized_primers(X)  # the recursive strategy has no plan
         pred = self._rollout(U, self.horizon, [self.coef_[None]])
         self._warn_if_diverged(pred, U, "in predict")
         pred = pred * self.scale_ + self.center_

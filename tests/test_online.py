@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from sktactile.baselines import LaggedRidgeForecaster
-from sktactile.esn import AudioESNForecaster, ESNRegressor
+from sktactile.esn import AudioESNForecaster, ESNRegressor, ESNSequenceRegressor
+from sktactile.nvar import NVARForecaster
 from sktactile.utils import _ridge as ridge
 
 H = 12
@@ -411,7 +412,7 @@ def test_partial_fit_after_fit_continues_from_the_fitted_model(make):
     # as scikit-learn's incremental estimators: a model fitted by fit (a search's
     # best_estimator_) is adapted by partial_fit, as if its fit had been a first call
     fitted = make().fit(X[:90], Y[:90])
-    assert fitted.online_nbytes_ > 0 if hasattr(fitted, "online_nbytes_") else True
+    assert fitted.online_nbytes_ == fitted._online.nbytes > 0
     started = make().partial_fit(X[:90], Y[:90])
     np.testing.assert_array_equal(fitted.predict(X[:3]), started.predict(X[:3]))
     fitted.partial_fit(X[90:], Y[90:])
@@ -450,3 +451,26 @@ def test_a_later_call_chooses_alpha_again_only_with_groups():
     lagged = LaggedRidgeForecaster(lags=2, horizon=H).partial_fit(X[:60], Y[:60])
     a0 = lagged.alpha_
     assert lagged.partial_fit(X[60:], Y[60:]).alpha_ == a0
+
+
+@pytest.mark.parametrize("make, data", [
+    (lambda: ESNRegressor(**ESN), "windows"),
+    (lambda: ESNRegressor(**{**ESN, "strategy": "recursive"}), "windows"),
+    (lambda: LaggedRidgeForecaster(lags=2, horizon=H), "windows"),
+    (lambda: NVARForecaster(delay=1, horizon=H), "windows"),
+    (lambda: NVARForecaster(delay=1, horizon=H, strategy="recursive"), "windows"),
+    (lambda: ESNSequenceRegressor(15, random_state=0), "sequences"),
+])
+def test_online_nbytes_is_the_size_of_what_a_later_partial_fit_adds_to(make, data):
+    # every estimator that keeps sums states their size after fit, after a first
+    # partial_fit and after each later one (the sums grow with the calls' blocks)
+    if data == "windows":
+        first, later = (X[:90], Y[:90]), (X[90:], Y[90:])
+    else:
+        rng = np.random.default_rng(0)
+        S, v = rng.normal(size=(40, 20, 2)), rng.normal(size=40)
+        first, later = (S[:30], v[:30]), (S[30:], v[30:])
+    for model in (make().fit(*first), make().partial_fit(*first)):
+        assert model.online_nbytes_ == model._online.nbytes > 0
+        model.partial_fit(*later)
+        assert model.online_nbytes_ == model._online.nbytes > 0

@@ -374,11 +374,7 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         self : object
             Fitted estimator.
         """
-        self.__dict__.pop("_online", None)
-        # the readout's sums (or its rows) are kept for a later partial_fit
-        self._fit(X, y, groups, keep_sums=True)
-        self.online_nbytes_ = self._online.nbytes
-        return self
+        return ridge.fit_keeping_sums(self, X, y, groups)
 
     def _fit(self, X, y, groups, keep_sums=False):
         X3 = self._validate_X(X, reset=True)
@@ -464,29 +460,28 @@ class AudioESNForecaster(IntervalForecasterMixin, SequenceRegressorMixin, _BaseE
         %(partial_fit_groups)s
         """
         if ridge.is_first_partial_fit(self, "readout_"):
-            self._fit(X, y, groups, keep_sums=True)
-        else:
-            check_is_fitted(self)
-            X3 = self._validate_X(X, reset=False)
-            n = X3.shape[0]
-            Y, channels, out_shape = self._validate_y(y, n)
-            if tuple(out_shape) != self._out_shape or (
-                    channels is not None and not np.array_equal(channels, self.channels_)):
-                raise ValueError(
-                    f"y holds targets of shape {tuple(out_shape)} per window; the model "
-                    f"was fitted on {self._out_shape}."
-                )
-            if groups is not None:
-                ridge.group_folds(groups, n, self.cv)  # the label check
-            Z = self._features(X3)
-            Yc = self._targets_on_basis(Y, self._n_target_channels(Y.shape[1]))
-            online = self._online
-            k = online.call_blocks(n, groups)
-            sums = ridge.BlockSums(n, 1, k)
-            sums.add(Z, Yc)
-            online.add_call(sums.by_block(), self.forgetting_factor)
-            online.rechoose = groups is not None
-            self._solve_online()
+            return ridge.fit_keeping_sums(self, X, y, groups)
+        check_is_fitted(self)
+        X3 = self._validate_X(X, reset=False)
+        n = X3.shape[0]
+        Y, channels, out_shape = self._validate_y(y, n)
+        if tuple(out_shape) != self._out_shape or (
+                channels is not None and not np.array_equal(channels, self.channels_)):
+            raise ValueError(
+                f"y holds targets of shape {tuple(out_shape)} per window; the model "
+                f"was fitted on {self._out_shape}."
+            )
+        if groups is not None:
+            ridge.group_folds(groups, n, self.cv)  # the label check
+        Z = self._features(X3)
+        Yc = self._targets_on_basis(Y, self._n_target_channels(Y.shape[1]))
+        online = self._online
+        k = online.call_blocks(n, groups)
+        sums = ridge.BlockSums(n, 1, k)
+        sums.add(Z, Yc)
+        online.add_call(sums.by_block(), self.forgetting_factor)
+        online.rechoose = groups is not None
+        self._solve_online()
         self.online_nbytes_ = self._online.nbytes
         return self
 

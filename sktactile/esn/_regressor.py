@@ -573,12 +573,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         self : object
             Fitted estimator.
         """
-        self.__dict__.pop("_online", None)
-        # the readout's sums (or, fitted from its rows, the rows) are kept for a
-        # later partial_fit: online_nbytes_
-        self._fit(X, y, groups, keep_sums=True)
-        self.online_nbytes_ = self._online.nbytes
-        return self
+        return ridge.fit_keeping_sums(self, X, y, groups)
 
     # the parameters that only some modes read: (the parameters, the modes that read them)
     _MODE_PARAMETERS = (
@@ -745,9 +740,8 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         pickled with the model; ``online_nbytes_`` gives their size.
         """
         if ridge.is_first_partial_fit(self, "readout_"):
-            self._fit(X, y, groups, keep_sums=True)
-        else:
-            self._partial_fit(X, y, groups)
+            return ridge.fit_keeping_sums(self, X, y, groups)
+        self._partial_fit(X, y, groups)
         self.online_nbytes_ = self._online.nbytes
         return self
 

@@ -630,9 +630,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         _require_y(self, y)
         X3 = self._validate_sequences(X, reset=True)
         y = self._check_y(y, X3.shape[0])
-        self.__dict__.pop("_online", None)
-        # the readout's sums are kept for a later partial_fit
-        return self._fit(X3, y, groups, keep_sums=True)
+        return ridge.fit_keeping_sums(self, X3, y, groups)
 
     def _fit(self, X3, y, groups, keep_sums=False):
         folds = self._group_folds(groups, X3.shape[0])
@@ -690,7 +688,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
         X3 = self._validate_sequences(X, reset=first)
         y = self._check_y(y, X3.shape[0])
         if first:
-            return self._fit(X3, y, groups, keep_sums=True)
+            return ridge.fit_keeping_sums(self, X3, y, groups)
         n_out = 1 if self.readout_.ndim == 1 else self.readout_.shape[1]
         if (y.ndim == 1) != (self.readout_.ndim == 1) or y.reshape(len(y), -1).shape[1] != n_out:
             raise ValueError(
@@ -710,6 +708,7 @@ class ESNSequenceRegressor(RegressorMixin, _SequenceSummaryESN):
                    else ridge.ridge_solve(sum(b[0] for b in blocks), sum(b[1] for b in blocks),
                                           self.alpha_))
         self.readout_ = readout[:, 0] if y.ndim == 1 else readout
+        self.online_nbytes_ = online.nbytes
         self._set_size()
         return self
 

@@ -709,7 +709,7 @@ class MultiStepRidge(VersionedStateMixin, MultiStepReadoutMixin, IntervalForecas
         self : object
             Fitted estimator.
         """
-        if getattr(self, "_online", None) is None:
+        if ridge.is_first_partial_fit(self, "readout_"):
             return self.fit(X, y, groups)
         if self.alpha_per_step and getattr(self, "horizon_basis_", None) is not None:
             raise ValueError(

@@ -80,6 +80,15 @@ known_future_, output_channels_ : ndarray of int
 n_features_in_ : int
     Number of channels."""
 
+# ------------------------------------------- the neural baselines' (baselines.py)
+docdict["clone_calibration_cv"] = """\
+cv : int or None, default=None
+    Contiguous blocks of training windows held out in turn to calibrate
+    :meth:`predict_interval`: each block is forecast by a clone fitted on the others
+    (``cv`` more fits; needs futures ``y`` of ``horizon`` steps). None (the default,
+    unlike the ``cv=5`` of the estimators whose held-out forecasts come with their
+    fit): no calibration, since it multiplies the fit time."""
+
 # ------------------------------------------------- the sequence estimators' (esn/_sequence.py)
 docdict["sequence_cv_warmup"] = """\
 cv : int, default=5

@@ -1090,3 +1090,17 @@ def is_first_partial_fit(estimator, fitted_attr):
             "fit or partial_fit (both keep them)."
         )
     return first
+
+
+def fit_keeping_sums(estimator, *data):
+    """``fit`` (and a first ``partial_fit``) of an estimator that keeps its readout's sums.
+
+    Drops what an earlier ``fit`` or ``partial_fit`` kept, fits through the estimator's
+    ``_fit(*data, keep_sums=True)`` (which keeps the readout's sums per held-out block, or
+    the rows themselves when they are fewer than the features, as ``_online``) and states
+    their size in ``online_nbytes_``: a later ``partial_fit`` adds to them, after ``fit``
+    as after a first ``partial_fit``."""
+    estimator.__dict__.pop("_online", None)
+    estimator._fit(*data, keep_sums=True)
+    estimator.online_nbytes_ = estimator._online.nbytes
+    return estimator
