@@ -129,3 +129,28 @@ def test_deep_sequence_regression_reads_every_layer():
     stream = model.stream()
     out = [stream.update(frame) for frame in u[1]]
     assert_allclose(np.ravel(out), model.predict(u[1]).ravel(), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("params", [
+    dict(horizon=20, strategy="recursive"),
+    dict(horizon=None),
+])
+def test_the_readout_factors_are_none_outside_the_direct_strategy(params):
+    # documented as None in the other modes: set, not missing, and set again (to None)
+    # when a direct model is refitted in another mode
+    rng = np.random.default_rng(5)
+    X, y = _windows(rng, n=30)
+    groups = np.arange(30) // 10  # three recordings: whole ones held out
+    direct = ESNRegressor(20, horizon=20, random_state=0).fit(X, y, groups=groups)
+    assert direct.horizon_basis_ is not None
+    fit_y = y if params["horizon"] else np.cumsum(X, axis=1)  # sequence regression
+    refit = direct.set_params(**params).fit(X, fit_y, groups=groups)
+    assert refit.readout_basis_ is None and refit.horizon_basis_ is None
+    # a model saved before the factors were stated in every mode loads and learns on
+    state = refit.__getstate__()
+    del state["readout_basis_"], state["horizon_basis_"]
+    old = ESNRegressor.__new__(ESNRegressor)
+    old.__setstate__(state)
+    assert old.readout_basis_ is None and old.horizon_basis_ is None
+    assert_array_equal(old.predict(X[:2]), refit.predict(X[:2]))
+    assert old.n_weights_ == refit.n_weights_

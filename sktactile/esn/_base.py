@@ -244,6 +244,11 @@ class _BaseESN(VersionedStateMixin, MultiStepReadoutMixin, BaseEstimator):
         # a model saved before deep reservoirs (one layer) has no layer bounds
         if "W_" in state and "layer_bounds_" not in state:
             state["layer_bounds_"] = np.array([0, np.shape(state["W_"])[0]])
+        # a forecaster saved before every mode stated its readout's factors (None but in
+        # the direct strategy) has them only where it was fitted with the direct one
+        if "readout_" in state and "horizon" in state:
+            state.setdefault("readout_basis_", None)
+            state.setdefault("horizon_basis_", None)
         super().__setstate__(state)
 
     # ------------------------------------------------------------------ setup

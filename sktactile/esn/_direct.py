@@ -304,7 +304,7 @@ class DirectStrategy:
     def _direct_coordinates(self, blocks, U, first, last, row_fold):
         """The fold sums of the first ``partial_fit`` call on the horizon basis just fitted
         (kept for the later calls, whose targets are projected on the same basis)."""
-        if getattr(self, "horizon_basis_", None) is None:
+        if self.horizon_basis_ is None:
             return blocks
         phi = np.asarray(self.horizon_basis_, dtype=np.float64)
         C = self.n_outputs_
@@ -366,7 +366,7 @@ class DirectStrategy:
                     online.add_row(int(k), z, y, 1.0)  # drops online.update
                 readout = update.add_rows(Z, Yc)
             online.update = update
-            if getattr(self, "readout_basis_", None) is None:
+            if self.readout_basis_ is None:
                 self.readout_ = readout.astype(np.dtype(self.readout_dtype))
             else:  # the reduction to readout_rank_ made again on the updated readout
                 self._set_online_readout(online.sums(), None, readout, self.n_outputs_)

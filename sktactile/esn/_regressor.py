@@ -649,10 +649,11 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
                 f"horizon={self.horizon!r}, strategy={self.strategy!r}, alpha={self.alpha!r}."
             )
         S, P, targets, y_1d = self._validate_fit_data(X, y)
-        # the factored readout of an earlier direct fit, gone before another mode's fit
-        for name in ("readout_basis_", "horizon_basis_", "readout_rank_", "horizon_rank_",
-                     "readout_rank_errors_", "calibration_"):
+        # the factored readout of an earlier direct fit, gone before another mode's fit;
+        # its factors are None in every mode but the direct one (which sets them)
+        for name in ("readout_rank_", "horizon_rank_", "readout_rank_errors_", "calibration_"):
             self.__dict__.pop(name, None)
+        self.readout_basis_ = self.horizon_basis_ = None
         # forecasting holds out folds even with a numeric alpha: the interval calibration
         folds = self._group_folds(groups, S.shape[0], always=self.horizon is not None)
         C = S.shape[2]
@@ -746,8 +747,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
         return self
 
     def _partial_fit(self, X, y, groups):
-        if self._direct and self.alpha_per_step and getattr(self, "horizon_basis_", None) \
-                is not None:
+        if self._direct and self.alpha_per_step and self.horizon_basis_ is not None:
             raise ValueError(
                 "alpha_per_step=True chooses an alpha per block of forecast steps, which "
                 "the later partial_fit calls cannot do on the horizon basis "
@@ -1059,7 +1059,7 @@ class ESNRegressor(IntervalForecasterMixin, SequenceRegressorMixin, ForecastData
                     "estimator has horizon=None (sequence regression): learn it with "
                     "partial_fit instead."
                 )
-            if self.alpha_per_step and getattr(self, "horizon_basis_", None) is not None:
+            if self.alpha_per_step and self.horizon_basis_ is not None:
                 raise ValueError(
                     "alpha_per_step=True with a horizon basis cannot be learnt in parts "
                     "(see partial_fit): set horizon_rank=None.")

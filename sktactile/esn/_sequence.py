@@ -78,6 +78,10 @@ class _SequenceSummaryESN(_BaseESN):
         self.standardize = standardize
         self.random_state = random_state
 
+    def _readout_factors(self):
+        # one readout to the targets, never factored
+        return self.readout_, None, None
+
     def _validate_sequences(self, X, *, reset):
         """3-D (n, T, C) sequences, or 2-D (n, C) read as sequences of one step."""
         ndim = getattr(X if hasattr(X, "ndim") else np.asarray(X), "ndim", 2)

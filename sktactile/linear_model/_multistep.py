@@ -248,7 +248,7 @@ class MultiStepReadoutMixin:
         """Step-major target rows (m, n_steps * n_channels) in the coordinates of the
         fitted horizon basis (m, k * n_channels); unchanged without one (what a later
         ``partial_fit`` call adds to the kept sums)."""
-        phi = getattr(self, "horizon_basis_", None)
+        phi = self._readout_factors()[2]
         if phi is None:
             return Y
         return ridge.to_horizon_basis(Y, np.asarray(phi, dtype=np.float64), n_channels)
@@ -260,13 +260,14 @@ class MultiStepReadoutMixin:
         one (kept from the first call, ``readout`` in its coordinates), reduced again to
         the first call's ``readout_rank_`` (if it was reduced) on those coordinates.
         """
-        if getattr(self, "horizon_basis_", None) is None:
+        _, basis, phi = self._readout_factors()
+        if phi is None:
             self.readout_, self.readout_basis_, self.horizon_basis_ = \
                 self._fit_factored_readout(blocks, solve, readout, "training windows",
                                            n_channels)
             return
-        if getattr(self, "readout_basis_", None) is None:
-            left, basis = readout, None
+        if basis is None:
+            left = readout
         else:
             left, basis = ridge.reduced_rank(sum(b[0] for b in blocks), readout,
                                              self.readout_rank_)
@@ -275,22 +276,24 @@ class MultiStepReadoutMixin:
         self.readout_ = left.astype(dtype, copy=False)
         self.readout_basis_ = None if basis is None else basis.astype(dtype, copy=False)
 
+    def _readout_factors(self):
+        """The fitted readout's factors ``(readout_, readout_basis_, horizon_basis_)``
+        (a basis None where the readout is not factored on it)."""
+        return self.readout_, self.readout_basis_, self.horizon_basis_
+
     def _held_out_readouts(self, Z, fold, blocks, solve, n_channels):
         """:func:`held_out_readouts` of this readout's factors."""
-        return held_out_readouts(Z, fold, blocks, solve, n_channels,
-                                 getattr(self, "horizon_basis_", None),
-                                 getattr(self, "readout_basis_", None))
+        _, basis, phi = self._readout_factors()
+        return held_out_readouts(Z, fold, blocks, solve, n_channels, phi, basis)
 
     def _apply_readout(self, Z):
         """:func:`apply_readout` of this readout's factors."""
-        return apply_readout(Z, self.readout_, getattr(self, "readout_basis_", None),
-                             getattr(self, "horizon_basis_", None))
+        return apply_readout(Z, *self._readout_factors())
 
     def _set_size(self):
         """``n_weights_`` (readout weights) and ``nbytes_`` (every fitted array, the
         interval calibration's included)."""
-        factors = [self.readout_, getattr(self, "readout_basis_", None),
-                   getattr(self, "horizon_basis_", None)]
+        factors = self._readout_factors()
         self.n_weights_ = int(sum(a.size for a in factors if a is not None))
         self.nbytes_ = int(sum(v.nbytes for k, v in vars(self).items()
                                if k.endswith("_") and not k.startswith("_")
@@ -711,7 +714,7 @@ class MultiStepRidge(VersionedStateMixin, MultiStepReadoutMixin, IntervalForecas
         """
         if ridge.is_first_partial_fit(self, "readout_"):
             return self.fit(X, y, groups)
-        if self.alpha_per_step and getattr(self, "horizon_basis_", None) is not None:
+        if self.alpha_per_step and self.horizon_basis_ is not None:
             raise ValueError(
                 "alpha_per_step=True chooses an alpha per block of forecast steps, which "
                 "the later partial_fit calls cannot do on the horizon basis "
