@@ -31,6 +31,30 @@ def noisy_trials():
 
 
 @pytest.fixture
+def purged_block_errors():
+    """A brute force of the purged held-out choice of a ridge strength: for each alpha, the
+    summed squared error of each of ``n_blocks`` contiguous blocks of the rows ``(Z, Y)``,
+    predicted by the ridge (the first column, the bias, unpenalised) refitted on the rows
+    more than ``width`` rows away from the block."""
+
+    def errors(Z, Y, alphas, n_blocks, width):
+        n = len(Z)
+        rows = np.arange(n)
+        edges = np.linspace(0, n, n_blocks + 1).round().astype(int)
+        out = np.zeros(len(alphas))
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            far = (rows < lo - width) | (rows >= hi + width)
+            for j, a in enumerate(alphas):
+                P = a * np.eye(Z.shape[1])
+                P[0, 0] = 0.0
+                W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
+                out[j] += np.sum((Y[lo:hi] - Z[lo:hi] @ W) ** 2)
+        return out
+
+    return errors
+
+
+@pytest.fixture
 def stand_in_simulator(monkeypatch):
     """make_bottle_rotation without MuJoCo: seeded random trials of the same shapes.
 

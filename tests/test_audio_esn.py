@@ -186,7 +186,7 @@ def test_in_pipeline_with_mel_and_indexed_scalings(rng):
     assert np.abs(pred - y).mean() < 0.05
 
 
-def test_overlapping_futures_are_purged_from_each_held_out_block(rng):
+def test_overlapping_futures_are_purged_from_each_held_out_block(rng, purged_block_errors):
     """Windows cut from one recording at a stride shorter than the horizon: without
     groups, each block's alpha is fitted without the neighbours whose futures overlap its
     windows' (brute force on the model's own feature rows), in either form."""
@@ -204,18 +204,7 @@ def test_overlapping_futures_are_purged_from_each_held_out_block(rng):
     alphas = np.logspace(-3, 3, 5)
     model = AudioESNForecaster(n_reservoir=15, horizon=H, readout_rank=None,
                                horizon_rank=None, alphas=alphas, random_state=0).fit(X, y)
-    Z, Y = model._features(X), y.reshape(len(y), -1)
-    n = len(Z)
-    edges = np.linspace(0, n, 6).round().astype(int)
-    brute = np.zeros(alphas.size)
-    for k in range(5):
-        test = np.arange(edges[k], edges[k + 1])
-        far = (np.arange(n) < edges[k] - width) | (np.arange(n) >= edges[k + 1] + width)
-        for j, a in enumerate(alphas):
-            P = a * np.eye(Z.shape[1])
-            P[0, 0] = 0.0
-            W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
-            brute[j] += np.sum((Y[test] - Z[test] @ W) ** 2)
+    brute = purged_block_errors(model._features(X), y.reshape(len(y), -1), alphas, 5, width)
     assert_allclose(model.alpha_errors_, brute, rtol=1e-7)
     # a few windows (the rows' form) purge alike; the calibration's held-out forecasts
     # come from the same folds

@@ -238,7 +238,7 @@ def _overlapping_windows(rng, n_series=2, L=60, stride=6):
     return np.stack(windows)
 
 
-def test_esn_without_groups_purges_the_overlapping_neighbours_of_each_block(rng):
+def test_esn_without_groups_purges_the_overlapping_neighbours_of_each_block(rng, purged_block_errors):
     from sktactile.esn import ESNRegressor
 
     W = _overlapping_windows(rng)  # 2 x 57 windows of 60 steps, stride 6: 9 neighbours
@@ -253,19 +253,8 @@ def test_esn_without_groups_purges_the_overlapping_neighbours_of_each_block(rng)
     # against a hand-made purged split of the ESN's own rows, brute force
     U = rows._standardize(np.concatenate([X, y], axis=1))
     _, Z, Y = next(rows._direct_rows(U, 40, 40, np.random.default_rng(0)))
-    n = Z.shape[0]
-    edges = np.linspace(0, n, 6).round().astype(int)
-    for j, a in enumerate(ridge.default_alphas()[::5]):
-        err = 0.0
-        for k in range(5):
-            test = np.arange(edges[k], edges[k + 1])
-            far = (np.arange(n) < edges[k] - width) | (np.arange(n) >= edges[k + 1] + width)
-            F, ybar = Z[far, 1:], Y[far].mean(axis=0)
-            m = F.mean(axis=0)
-            WF = np.linalg.solve((F - m).T @ (F - m) + a * np.eye(F.shape[1]),
-                                 (F - m).T @ (Y[far] - ybar))
-            err += np.sum((Y[test] - ybar - (Z[test, 1:] - m) @ WF) ** 2)
-        assert_allclose(rows.alpha_errors_[5 * j], err, rtol=1e-7)
+    brute = purged_block_errors(Z, Y, ridge.default_alphas()[::5], 5, width)
+    assert_allclose(rows.alpha_errors_[::5], brute, rtol=1e-7)
 
 
 def test_windows_too_few_to_purge_are_warned_of(rng):
@@ -303,7 +292,7 @@ def test_purged_labels_purge_only_the_neighbours_of_one_sequence():
     assert_array_equal(labels, np.repeat([1, 4], 10))
 
 
-def test_lagged_ridge_on_sequences_purges_the_rows_of_one_sequence(rng):
+def test_lagged_ridge_on_sequences_purges_the_rows_of_one_sequence(rng, purged_block_errors):
     """Without y, the windows cut at every step of one sequence overlap their next
     ``horizon`` neighbours: each held-out block's fit leaves them out (brute force)."""
     from sktactile.baselines import LaggedRidgeForecaster
@@ -316,18 +305,7 @@ def test_lagged_ridge_on_sequences_purges_the_rows_of_one_sequence(rng):
     starts = np.arange(k, 300 - H + 1)  # the first forecast step of each row
     Z = np.stack([np.r_[1.0, U[t0 - k : t0].ravel()] for t0 in starts])
     Y = np.stack([(U[t0 : t0 + H] - U[t0 - 1]).ravel() for t0 in starts])
-    n = len(starts)
-    edges = np.linspace(0, n, 4).round().astype(int)
-    brute = np.zeros(alphas.size)
-    for b in range(3):
-        test = np.arange(edges[b], edges[b + 1])
-        far = (np.arange(n) < edges[b] - H) | (np.arange(n) >= edges[b + 1] + H)
-        for j, a in enumerate(alphas):
-            P = np.eye(Z.shape[1]) * a
-            P[0, 0] = 0.0
-            W = np.linalg.solve(Z[far].T @ Z[far] + P, Z[far].T @ Y[far])
-            brute[j] += np.sum((Y[test] - Z[test] @ W) ** 2)
-    assert_allclose(model.cv_errors_[0], brute, rtol=1e-8)
+    assert_allclose(model.cv_errors_[0], purged_block_errors(Z, Y, alphas, 3, H), rtol=1e-8)
 
 
 @pytest.mark.parametrize("make", ["lagged", "nvar"])
