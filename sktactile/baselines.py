@@ -694,18 +694,12 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
             raise ValueError(f"The model reads the last {k} frames; got primers of {X3.shape[1]}.")
         return (X3 - self.center_) / self.scale_, plan, was_2d
 
+    @fill_doc
+    @fill_doc
     def predict(self, X):
         """Forecast ``horizon`` steps after each primer.
 
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
-            Forecasts of the ``output_channels_``.
+        %(lagged_predict_sections)s
         """
         U, plan, was_2d = self._standardized_primers(X)
         k, out = self.n_lags_, self.output_channels_

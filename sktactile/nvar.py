@@ -632,6 +632,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         # sums cannot score: the first call's stays
         return self.strategy != "recursive"
 
+    @fill_doc
     def predict(self, X):
         """Forecast ``horizon`` steps after each primer.
 
@@ -641,15 +642,7 @@ class NVARForecaster(LaggedRidgeForecaster):
         more than 10 training standard deviations from the training mean and more than
         twice as far as its primer).
 
-        Parameters
-        ----------
-        X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
-            Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
-            Forecasts of the ``output_channels_``.
+        %(lagged_predict_sections)s
         """
         if self.strategy != "recursive":
             return super().predict(X)

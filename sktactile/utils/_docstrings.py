@@ -72,6 +72,17 @@ horizon : int, default=300
 target : {"delta", "absolute"}, default="delta"
     Learn the change from the last frame, or the values."""
 
+docdict["lagged_predict_sections"] = """\
+Parameters
+----------
+X : array-like of shape (n_windows, n_primer, n_channels) or (n_primer, n_channels)
+    Primers (with ``known_future``: followed by ``horizon`` steps of the plan).
+
+Returns
+-------
+y_pred : ndarray of shape (n_windows, horizon, n_outputs) or (horizon, n_outputs)
+    Forecasts of the ``output_channels_``."""
+
 docdict["lagged_fitted_channels"] = """\
 center_, scale_ : ndarray of shape (n_features_in_,)
     Channel means and standard deviations of the training data.
