@@ -477,9 +477,7 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                 f"steps followed by horizon={H} steps; got sequences of {L} steps with "
                 f"{first} before the first forecast."
             )
-        self.center_ = S.reshape(-1, C).mean(axis=0)
-        sd = S.reshape(-1, C).std(axis=0)
-        self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
+        self._fit_standardisation(S)
         U = (S - self.center_) / self.scale_
         steps = np.arange(first, L - H + 1)
         grid = self._alpha_grid()
@@ -671,6 +669,14 @@ class LaggedRidgeForecaster(ForecastDataMixin, _ForecasterMixin, BaseEstimator):
                                  self.horizon_basis_, self.readout_basis_)
         residuals = (truth.reshape(keep.size, -1) - pred).reshape(-1, H, out.size)
         return conformal.ConformalCalibration.from_residuals(residuals * self.scale_[out])
+
+    def _fit_standardisation(self, S):
+        """``center_`` and ``scale_`` of the training sequences ``S``: the channel means and
+        deviations (1 where a deviation is at rounding level of the data)."""
+        flat = S.reshape(-1, S.shape[2])
+        self.center_ = flat.mean(axis=0)
+        sd = flat.std(axis=0)
+        self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
 
     def _standardized_primers(self, X):
         """``predict``'s primers, checked and standardised: ``(U, plan, was_2d)``, the plan

@@ -359,9 +359,7 @@ class NVARForecaster(LaggedRidgeForecaster):
                 + ("." if P is None else f" with primers of {P}.")
             )
         folds = ridge.group_folds(groups, n, self.cv)
-        self.center_ = S.reshape(-1, C).mean(axis=0)
-        sd = S.reshape(-1, C).std(axis=0)
-        self.scale_ = np.where(sd > 1e-12 * max(1.0, np.abs(self.center_).max()), sd, 1.0)
+        self._fit_standardisation(S)
         U = (S - self.center_) / self.scale_
         rps = L - k  # rows per sequence: one per step after the first k
         Z, Y = self._one_step_rows(U)
