@@ -109,6 +109,20 @@ def _stream_ms(model, frames):
     return 1e3 * float(np.median(out))
 
 
+def _baseline_rows(train, horizon, score):
+    """The rows of the strongest simple baselines on the same windows: the lagged ridge
+    (fitted with the training groups) and repeat-last."""
+    rows = []
+    for name, est in [("lagged ridge", LaggedRidgeForecaster(horizon=horizon)),
+                      ("repeat-last", RepeatLastForecaster(horizon=horizon))]:
+        t0 = time.perf_counter()
+        est.fit(train.X, train.y, **({"groups": train.groups}
+                                     if name == "lagged ridge" else {}))
+        rows.append((name, np.array([score(est)]), time.perf_counter() - t0,
+                     getattr(est, "n_weights_", 0), None))
+    return rows
+
+
 def _print(task, rows, unit):
     print(f"\n{task} ({unit})")
     print(f"{'model':<36}{'error':>9}{'spread':>19}{'/ 1 layer':>11}{'fit s':>8}"
@@ -197,13 +211,7 @@ def bench_mackey_glass(n_draws, quick):
             lambda m: m.fit(train.X, train.y, groups=train.groups), score, n_draws,
             _grid("n_layers" in kw), validate)
         rows.append((name, err, fit_s, w, None))
-    for name, est in [("lagged ridge", LaggedRidgeForecaster(horizon=100)),
-                      ("repeat-last", RepeatLastForecaster(horizon=100))]:
-        t0 = time.perf_counter()
-        est.fit(train.X, train.y, **({"groups": train.groups}
-                                     if name == "lagged ridge" else {}))
-        rows.append((name, np.array([score(est)]), time.perf_counter() - t0,
-                     getattr(est, "n_weights_", 0), None))
+    rows += _baseline_rows(train, 100, score)
     _print("Mackey-Glass, 100-step forecast, 100 units", rows, "test NRMSE")
 
 
@@ -232,13 +240,7 @@ def bench_water(n_draws):
             lambda seed, kw=kw: ESNRegressor(30, horizon=300, random_state=seed, **kw),
             lambda m: m.fit(train.X, train.y, groups=train.groups), score, n_draws)
         rows.append((name, err, fit_s, w, _stream_ms(models[0], frames)))
-    for name, est in [("lagged ridge", LaggedRidgeForecaster(horizon=300)),
-                      ("repeat-last", RepeatLastForecaster(horizon=300))]:
-        t0 = time.perf_counter()
-        est.fit(train.X, train.y, **({"groups": train.groups}
-                                     if name == "lagged ridge" else {}))
-        rows.append((name, np.array([score(est)]), time.perf_counter() - t0,
-                     getattr(est, "n_weights_", 0), None))
+    rows += _baseline_rows(train, 300, score)
     _print("water, palm CoP, 30 units", rows, "mm")
 
 
